@@ -1,0 +1,202 @@
+"""Gaits: the paper's speed-based gait selector and the phase-based trot scheduler."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from enum import IntEnum
+
+import numpy as np
+
+from semloco.robot.a1 import NUM_LEGS
+
+
+def _check_finite(owner: str, **values: float) -> None:
+    for name, value in values.items():
+        if not math.isfinite(value):
+            raise ValueError(f"{owner}.{name} must be finite, got {value}")
+
+
+@dataclass(frozen=True)
+class GaitParams:
+    """A trot gait (paper §5).
+
+    Attributes
+    ----------
+    stepping_frequency_hz : SF, locomotion cycles per second.
+    swing_height_m : SH, peak foot clearance during swing.
+    base_height_m : BH, desired trunk height above the ground.
+    """
+
+    stepping_frequency_hz: float
+    swing_height_m: float
+    base_height_m: float
+
+    def __post_init__(self):
+        _check_finite("GaitParams", stepping_frequency_hz=self.stepping_frequency_hz,
+                      swing_height_m=self.swing_height_m, base_height_m=self.base_height_m)
+        if not 0.5 <= self.stepping_frequency_hz <= 6.0:
+            raise ValueError(f"GaitParams.stepping_frequency_hz={self.stepping_frequency_hz} outside [0.5, 6] Hz")
+        if not 0.02 <= self.swing_height_m <= 0.25:
+            raise ValueError(f"GaitParams.swing_height_m={self.swing_height_m} outside [0.02, 0.25] m")
+        if not 0.18 <= self.base_height_m <= 0.34:
+            raise ValueError(f"GaitParams.base_height_m={self.base_height_m} outside [0.18, 0.34] m")
+
+
+@dataclass(frozen=True)
+class Skill:
+    """What the skill policy asks of the locomotion controller.
+
+    Attributes
+    ----------
+    forward_speed_mps : desired forward speed in the heading direction.
+    yaw_rate_radps : desired turning rate (left positive).
+    gait : the trot gait to use.
+    """
+
+    forward_speed_mps: float
+    yaw_rate_radps: float
+    gait: GaitParams
+
+    def __post_init__(self):
+        _check_finite("Skill", forward_speed_mps=self.forward_speed_mps, yaw_rate_radps=self.yaw_rate_radps)
+        if abs(self.forward_speed_mps) > 3.0:
+            raise ValueError(f"Skill.forward_speed_mps={self.forward_speed_mps} beyond ±3 m/s")
+        if abs(self.yaw_rate_radps) > 3.0:
+            raise ValueError(f"Skill.yaw_rate_radps={self.yaw_rate_radps} beyond ±3 rad/s")
+
+
+@dataclass(frozen=True)
+class GaitSelector:
+    """Speed → gait, linear between the paper's two anchor gaits (paper §5, Fig. 3).
+
+    ``SF = 2.8 + 0.7 (v − 0.5)``, ``SH = 0.16 − 0.04 (v − 0.5)``, ``BH = 0.29 − 0.02 (v − 0.5)``
+    with ``v`` clipped to ``[min_speed_mps, max_speed_mps] = [0.5, 1.5]``.
+    """
+
+    min_speed_mps: float = 0.5
+    max_speed_mps: float = 1.5
+    slow_gait: GaitParams = field(default_factory=lambda: GaitParams(2.8, 0.16, 0.29))
+    fast_gait: GaitParams = field(default_factory=lambda: GaitParams(3.5, 0.12, 0.27))
+
+    def gait(self, speed_mps: float) -> GaitParams:
+        """The gait for a desired forward speed (m/s)."""
+        _check_finite("GaitSelector.gait", speed_mps=speed_mps)
+        v = min(max(speed_mps, self.min_speed_mps), self.max_speed_mps)
+        w = (v - self.min_speed_mps) / (self.max_speed_mps - self.min_speed_mps)
+        a, b = self.slow_gait, self.fast_gait
+        return GaitParams(
+            stepping_frequency_hz=a.stepping_frequency_hz + w * (b.stepping_frequency_hz - a.stepping_frequency_hz),
+            swing_height_m=a.swing_height_m + w * (b.swing_height_m - a.swing_height_m),
+            base_height_m=a.base_height_m + w * (b.base_height_m - a.base_height_m),
+        )
+
+    def skill(self, speed_mps: float, yaw_rate_radps: float = 0.0) -> Skill:
+        """A full skill: the speed as asked, with the selector's gait for it."""
+        return Skill(forward_speed_mps=speed_mps, yaw_rate_radps=yaw_rate_radps, gait=self.gait(speed_mps))
+
+
+class LegMode(IntEnum):
+    """Contact state of one leg as the controller treats it."""
+
+    SWING = 0
+    STANCE = 1
+    EARLY_CONTACT = 2  # scheduled swing, but touched down late in the swing: held as stance
+    LOST_CONTACT = 3  # scheduled stance, but no ground yet: keeps reaching down
+
+
+TROT_OFFSETS_RAD = np.array([0.0, np.pi, np.pi, 0.0])
+"""Phase of each leg relative to FR in a trot: FL = RR = FR + π, RL = FR (paper App. A)."""
+
+
+@dataclass(frozen=True)
+class SchedulerConfig:
+    """Contact-detection settings of `TrotScheduler`.
+
+    Attributes
+    ----------
+    contact_force_n : foot-force reading above which a foot counts as touching down.
+    early_contact_after : swing progress after which a touchdown ends the swing early.
+    lost_contact_before : stance progress until which a foot without contact keeps reaching
+        down instead of being loaded by the MPC.
+    """
+
+    contact_force_n: float = 12.0
+    early_contact_after: float = 0.6
+    lost_contact_before: float = 0.5
+
+
+class TrotScheduler:
+    """Phase-based trot contact scheduler (paper App. A).
+
+    ``φ_FR ← φ_FR + 2π·SF·Δt``; the other legs follow `TROT_OFFSETS_RAD`. A leg swings while
+    its phase is in ``[0, π)`` and stands in ``[π, 2π)``. Measured contact refines this:
+    an early touchdown late in swing is held as stance (`LegMode.EARLY_CONTACT`), and a leg
+    that should stand but has not touched down keeps reaching for the ground
+    (`LegMode.LOST_CONTACT`) until it does or half the stance has passed.
+    """
+
+    def __init__(self, config: SchedulerConfig | None = None, initial_phase_rad: float = 0.0):
+        self.config = config or SchedulerConfig()
+        self.phase_fr_rad = float(initial_phase_rad)
+        self.modes = np.array([LegMode.STANCE] * NUM_LEGS)
+        self._touched = np.ones(NUM_LEGS, bool)  # touched down since this phase began
+
+    def reset(self, phase_rad: float = 0.0) -> None:
+        self.phase_fr_rad = float(phase_rad) % (2.0 * np.pi)
+        self.modes[:] = LegMode.STANCE
+        self._touched[:] = True
+
+    def phases(self, phase_fr_rad: float | np.ndarray | None = None) -> np.ndarray:
+        """Leg phases in ``[0, 2π)`` (shape (4,), or (..., 4) for an array of FR phases)."""
+        p = self.phase_fr_rad if phase_fr_rad is None else phase_fr_rad
+        return (np.asarray(p)[..., None] + TROT_OFFSETS_RAD) % (2.0 * np.pi)
+
+    @staticmethod
+    def scheduled_stance(phases: np.ndarray) -> np.ndarray:
+        """Boolean stance flags for the given phases (stance when ``φ ≥ π``)."""
+        return phases >= np.pi
+
+    def progress(self) -> np.ndarray:
+        """Progress in ``[0, 1)`` of each leg through its current swing or stance half."""
+        return (self.phases() % np.pi) / np.pi
+
+    def predicted_stance(self, dt_s: float, steps: int, frequency_hz: float) -> np.ndarray:
+        """Scheduled stance flags ``(steps, 4)`` at ``t + k·dt_s``, ``k = 0..steps-1``.
+
+        Row 0 is replaced by the current contact-refined modes.
+        """
+        fr = self.phase_fr_rad + 2.0 * np.pi * frequency_hz * dt_s * np.arange(steps)
+        stance = self.scheduled_stance(self.phases(fr))
+        stance[0] = self.in_contact_modes()
+        return stance
+
+    def in_contact_modes(self) -> np.ndarray:
+        """Legs the stance controller should load now."""
+        return (self.modes == LegMode.STANCE) | (self.modes == LegMode.EARLY_CONTACT)
+
+    def update(self, dt_s: float, frequency_hz: float, foot_contact: np.ndarray) -> np.ndarray:
+        """Advance the phase by one control period and refine modes with measured contact.
+
+        Returns the new `LegMode` per leg; ``lift_off`` and ``touch_down`` events can be read
+        by comparing with the previous modes.
+        """
+        before = self.scheduled_stance(self.phases())
+        self.phase_fr_rad = (self.phase_fr_rad + 2.0 * np.pi * frequency_hz * dt_s) % (2.0 * np.pi)
+        phases = self.phases()
+        stance = self.scheduled_stance(phases)
+        progress = (phases % np.pi) / np.pi
+        changed = stance != before
+        self._touched[changed] = False
+        cfg = self.config
+        # a swinging foot only counts as touching down late in the swing: right after
+        # lift-off its force sensor still reads the load it just carried
+        self._touched |= foot_contact & (stance | (progress > cfg.early_contact_after))
+        for leg in range(NUM_LEGS):
+            if stance[leg]:
+                late = not self._touched[leg] and progress[leg] < cfg.lost_contact_before
+                self.modes[leg] = LegMode.LOST_CONTACT if late else LegMode.STANCE
+            else:
+                early = self._touched[leg] and progress[leg] > cfg.early_contact_after
+                self.modes[leg] = LegMode.EARLY_CONTACT if early else LegMode.SWING
+        return self.modes.copy()

@@ -1,0 +1,236 @@
+"""`ConvexMpc`: the stance-leg convex MPC (after Di Carlo et al. 2018; paper App. A).
+
+The base is a single rigid body with the robot's locked inertia, driven by the ground
+reaction forces of the stance feet. With state
+``x = (roll, pitch, yaw, p, ω, v, g)`` (13; the last entry is the constant gravity
+magnitude) the linearised dynamics, expressed in a yaw-aligned *ground* frame, are
+
+    Θ̇ = ω,   ṗ = v,   ω̇ = I⁻¹ Σ rᵢ × fᵢ,   v̇ = Σ fᵢ / m + g ĝ
+
+with ĝ the gravity direction in that frame (not −z on a slope). Euler discretisation over
+``dt_s`` gives ``x⁺ = A x + Σ Bᵢ fᵢ``. Stacking the horizon, ``X = Φ x₀ + Γ U`` (condensed
+form), and the QP over the stance-foot forces ``U`` is
+
+    min ½ Uᵀ H U + gᵀ U,   H = Γᵀ L Γ + α I,   g = Γᵀ L (Φ x₀ − X_ref)
+    s.t. |fx|, |fy| ≤ μ fz,   fz_min ≤ fz ≤ fz_max          (friction pyramid, force bounds)
+
+Force variables of legs that are predicted to swing at a horizon step are removed, so the
+QP has 3 variables per (step, stance leg). It is solved through qpsolvers with the ProxQP
+backend, warm-started from the previous tick's solution.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+import qpsolvers
+
+from semloco.robot.a1 import NUM_LEGS
+
+STATE_DIM = 13
+GRAVITY_MPS2 = 9.81
+
+
+@dataclass(frozen=True)
+class MpcWeights:
+    """Diagonal tracking weights of the MPC state (defaults: the authors' controller, with
+    a yaw-rate weight raised to make turning commands tracked)."""
+
+    roll: float = 1.0
+    pitch: float = 1.0
+    yaw: float = 0.0
+    x: float = 0.0
+    y: float = 0.0
+    z: float = 20.0
+    roll_rate: float = 0.0
+    pitch_rate: float = 0.0
+    yaw_rate: float = 0.1
+    vx: float = 0.1
+    vy: float = 0.1
+    vz: float = 0.0
+
+    def as_array(self) -> np.ndarray:
+        """The 13 weights in state order (gravity entry 0)."""
+        w = np.array([self.roll, self.pitch, self.yaw, self.x, self.y, self.z,
+                      self.roll_rate, self.pitch_rate, self.yaw_rate, self.vx, self.vy, self.vz, 0.0])
+        if not np.isfinite(w).all() or (w < 0).any():
+            raise ValueError(f"MpcWeights must be finite and non-negative, got {self}")
+        return w
+
+
+@dataclass(frozen=True)
+class MpcConfig:
+    """Settings of `ConvexMpc`.
+
+    Attributes
+    ----------
+    horizon_steps, dt_s : prediction horizon (10 × 0.025 s in the paper).
+    weights : state tracking weights.
+    force_regularization : α, weight on ‖f‖² (1e-5).
+    friction_coef : μ of the friction pyramid (0.4–0.45 in the authors' controller).
+    fz_min_n, fz_max_n : normal-force bounds per stance foot (N).
+    eps_abs : ProxQP absolute tolerance.
+    """
+
+    horizon_steps: int = 10
+    dt_s: float = 0.025
+    weights: MpcWeights = field(default_factory=MpcWeights)
+    force_regularization: float = 1e-5
+    friction_coef: float = 0.45
+    fz_min_n: float = 5.0
+    fz_max_n: float = 300.0
+    eps_abs: float = 1e-4
+
+    def __post_init__(self):
+        if self.horizon_steps < 1 or self.dt_s <= 0:
+            raise ValueError(f"MPC horizon must be ≥ 1 step of positive length, got "
+                             f"{self.horizon_steps} × {self.dt_s} s")
+        if not 0 < self.friction_coef < 2:
+            raise ValueError(f"friction_coef={self.friction_coef} outside (0, 2)")
+        if not 0 <= self.fz_min_n < self.fz_max_n:
+            raise ValueError(f"need 0 ≤ fz_min_n < fz_max_n, got {self.fz_min_n}, {self.fz_max_n}")
+
+
+@dataclass
+class MpcProblem:
+    """One tick's MPC inputs, all in the yaw-aligned ground frame.
+
+    Attributes
+    ----------
+    x0 : (13,) current state (roll, pitch, yaw, p, ω, v, g).
+    x_ref : (horizon, 13) desired states at steps 1..N.
+    foot_pos_rel_com : (4, 3) foot positions relative to the COM (predicted landing
+        positions for swinging legs).
+    stance : (horizon, 4) bool, which legs may push at each step (row 0 = now).
+    inertia : (3, 3) locked inertia about the COM in this frame.
+    mass_kg : total mass.
+    gravity_dir : (3,) unit gravity direction in this frame ((0, 0, −1) on flat ground).
+    """
+
+    x0: np.ndarray
+    x_ref: np.ndarray
+    foot_pos_rel_com: np.ndarray
+    stance: np.ndarray
+    inertia: np.ndarray
+    mass_kg: float
+    gravity_dir: np.ndarray
+
+
+@dataclass
+class MpcSolution:
+    """Result of one MPC solve.
+
+    Attributes
+    ----------
+    found : whether ProxQP reported the QP solved.
+    forces : (4, 3) ground reaction forces on the robot at step 0 (zeros for swing legs).
+    num_variables, num_constraints : QP size this tick.
+    """
+
+    found: bool
+    forces: np.ndarray
+    num_variables: int
+    num_constraints: int
+
+
+def skew(v: np.ndarray) -> np.ndarray:
+    """Cross-product matrix: ``skew(a) @ b == a × b``."""
+    return np.array([[0.0, -v[2], v[1]], [v[2], 0.0, -v[0]], [-v[1], v[0], 0.0]])
+
+
+def friction_pyramid(mu: float) -> np.ndarray:
+    """Rows ``C`` with ``C f ≤ (0, 0, 0, 0, −fz_min, fz_max)``: the pyramid and normal bounds."""
+    return np.array([
+        [1.0, 0.0, -mu], [-1.0, 0.0, -mu], [0.0, 1.0, -mu], [0.0, -1.0, -mu],
+        [0.0, 0.0, -1.0], [0.0, 0.0, 1.0],
+    ])
+
+
+class ConvexMpc:
+    """Condensed convex MPC over stance-foot forces, solved every control tick.
+
+    Constant structure (A's powers pattern, lag indices, weights) is built once; each
+    `solve` only fills in this tick's inertia, foot positions and contact schedule.
+    """
+
+    def __init__(self, config: MpcConfig | None = None):
+        self.config = cfg = config or MpcConfig()
+        n = cfg.horizon_steps
+        w = cfg.weights.as_array()
+        self._rows = np.flatnonzero(w)  # only weighted states enter the cost
+        self._w = np.tile(w[self._rows], n)
+        steps = np.arange(n + 1, dtype=float)
+        self._k1 = steps[:, None, None]
+        self._k2 = (steps * (steps - 1) / 2.0)[:, None, None]
+        i, j = np.meshgrid(np.arange(n), np.arange(n), indexing="ij")
+        self._lag = np.where(i >= j, i - j, n)  # index n selects a zero block
+        self._pyramid = friction_pyramid(cfg.friction_coef)
+        self._h_block = np.array([0.0, 0.0, 0.0, 0.0, -cfg.fz_min_n, cfg.fz_max_n])
+        self._constraints: dict[int, tuple[np.ndarray, np.ndarray]] = {}
+        self._warm = np.zeros(n * NUM_LEGS * 3)  # last solution, full (step, leg, axis) layout
+        self.last_solution: MpcSolution | None = None
+
+    def _constraint_rows(self, blocks: int) -> tuple[np.ndarray, np.ndarray]:
+        if blocks not in self._constraints:
+            G = np.kron(np.eye(blocks), self._pyramid)
+            h = np.tile(self._h_block, blocks)
+            self._constraints[blocks] = (G, h)
+        return self._constraints[blocks]
+
+    def dynamics(self, problem: MpcProblem) -> tuple[np.ndarray, np.ndarray]:
+        """Powers ``A^k`` (k = 0..N, shape (N+1, 13, 13)) and ``B`` (13, 12) for all 4 legs."""
+        dt = self.config.dt_s
+        M = np.zeros((STATE_DIM, STATE_DIM))
+        M[0:3, 6:9] = np.eye(3) * dt
+        M[3:6, 9:12] = np.eye(3) * dt
+        M[9:12, 12] = problem.gravity_dir * dt
+        # M is nilpotent of order 3 (Θ←ω, p←v←g), so A^k = I + k M + k(k−1)/2 M² exactly
+        powers = np.eye(STATE_DIM) + self._k1 * M + self._k2 * (M @ M)
+        inv_inertia = np.linalg.inv(problem.inertia)
+        B = np.zeros((STATE_DIM, 3 * NUM_LEGS))
+        for leg in range(NUM_LEGS):
+            B[6:9, 3 * leg:3 * leg + 3] = inv_inertia @ skew(problem.foot_pos_rel_com[leg]) * dt
+            B[9:12, 3 * leg:3 * leg + 3] = np.eye(3) * (dt / problem.mass_kg)
+        return powers, B
+
+    def solve(self, problem: MpcProblem) -> MpcSolution:
+        """Solve this tick's QP and return the step-0 foot forces."""
+        cfg = self.config
+        n = cfg.horizon_steps
+        active = np.repeat(problem.stance.reshape(n, NUM_LEGS), 3, axis=1).reshape(-1)
+        n_var = int(active.sum())
+        forces = np.zeros((NUM_LEGS, 3))
+        if n_var == 0:
+            self.last_solution = MpcSolution(False, forces, 0, 0)
+            return self.last_solution
+        powers, B = self.dynamics(problem)
+        rows = self._rows
+        # Γ block (i, j) = A^(i−j) B for i ≥ j, restricted to weighted rows and active columns
+        blocks = np.concatenate([powers[:n, rows, :] @ B, np.zeros((1, rows.size, B.shape[1]))])
+        gamma = blocks[self._lag].transpose(0, 2, 1, 3).reshape(n * rows.size, n * B.shape[1])
+        gamma = gamma[:, active]
+        free = (powers[1:] @ problem.x0)[:, rows].reshape(-1)
+        err = free - problem.x_ref[:, rows].reshape(-1)
+        wg = self._w[:, None] * gamma
+        H = gamma.T @ wg
+        H[np.diag_indices_from(H)] += cfg.force_regularization
+        g = wg.T @ err
+        G, h = self._constraint_rows(n_var // 3)
+        warm = self._warm.copy()
+        n_stance_now = max(int(problem.stance[0].sum()), 1)
+        fresh = active & (warm == 0.0)
+        warm[2::3][fresh[2::3]] = problem.mass_kg * GRAVITY_MPS2 / n_stance_now
+        result = qpsolvers.solve_problem(
+            qpsolvers.Problem(H, g, G, h), solver="proxqp", initvals=warm[active],
+            backend="dense", eps_abs=cfg.eps_abs, eps_rel=0.0,
+        )
+        found = bool(result.found) and result.x is not None and np.isfinite(result.x).all()
+        self._warm[:] = 0.0
+        if found:
+            self._warm[active] = result.x
+            step0 = np.zeros(NUM_LEGS * 3)
+            step0[active[: NUM_LEGS * 3]] = result.x[: int(active[: NUM_LEGS * 3].sum())]
+            forces = step0.reshape(NUM_LEGS, 3)
+        self.last_solution = MpcSolution(found, forces, n_var, G.shape[0])
+        return self.last_solution

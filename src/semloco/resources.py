@@ -1,0 +1,47 @@
+"""Locate the data that ships with semloco: the A1 model, environment and training recipes.
+
+In a wheel, the repository's top-level ``assets/``, ``envs/`` and ``train/`` folders are
+installed as ``semloco/_data/...``; in a source checkout (editable install) they are read
+from the repository root. Both are resolved here, once, so no other module guesses paths.
+"""
+
+from __future__ import annotations
+
+from importlib import resources
+from pathlib import Path
+
+_TOP_LEVEL = ("assets", "envs", "train")
+
+
+def data_path(kind: str) -> Path:
+    """Return the folder holding one kind of shipped data.
+
+    Parameters
+    ----------
+    kind : {"assets", "envs", "train"}
+        Which top-level data folder.
+
+    Raises
+    ------
+    ValueError
+        For an unknown kind.
+    FileNotFoundError
+        When the folder is neither installed nor in a source checkout.
+    """
+    if kind not in _TOP_LEVEL:
+        raise ValueError(f"unknown data kind {kind!r}; expected one of {_TOP_LEVEL}")
+    installed = Path(str(resources.files("semloco"))) / "_data" / kind
+    if installed.is_dir():
+        return installed
+    checkout = Path(__file__).resolve().parents[2] / kind
+    if checkout.is_dir():
+        return checkout
+    raise FileNotFoundError(
+        f"semloco data folder {kind!r} not found (looked in {installed} and {checkout}); "
+        "reinstall semloco"
+    )
+
+
+def a1_model_path() -> Path:
+    """Path of the A1 MJCF that ships with semloco (``assets/a1/a1.xml``)."""
+    return data_path("assets") / "a1" / "a1.xml"

@@ -1,0 +1,49 @@
+"""Unitree A1 constants: names, joint order, limits and poses (one place for every MJCF name).
+
+Joint order everywhere in semloco is the A1's own: legs FR=0, FL=1, RR=2, RL=3, and within a
+leg hip (abduction), thigh, calf, so joint ``j = 3 * leg + k``.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+LEG_NAMES: tuple[str, ...] = ("FR", "FL", "RR", "RL")
+"""Leg order of every 4-vector and (4, 3) array."""
+
+JOINT_KINDS: tuple[str, ...] = ("hip", "thigh", "calf")
+JOINT_NAMES: tuple[str, ...] = tuple(f"{leg}_{kind}_joint" for leg in LEG_NAMES for kind in JOINT_KINDS)
+"""The 12 actuated joints, in A1 order."""
+
+NUM_LEGS = 4
+NUM_JOINTS = 12
+
+TRUNK_BODY = "trunk"
+FOOT_BODIES: tuple[str, ...] = tuple(f"{leg}_foot" for leg in LEG_NAMES)
+CALF_BODIES: tuple[str, ...] = tuple(f"{leg}_calf" for leg in LEG_NAMES)
+THIGH_BODIES: tuple[str, ...] = tuple(f"{leg}_thigh" for leg in LEG_NAMES)
+IMU_SITE = "imu"
+IMU_QUAT_SENSOR = "imu_quat"
+IMU_GYRO_SENSOR = "imu_gyro"
+IMU_ACC_SENSOR = "imu_acc"
+FOOT_FORCE_SENSORS: tuple[str, ...] = tuple(f"{leg}_foot_force" for leg in LEG_NAMES)
+FRONT_CAMERA = "front_camera"
+
+TORQUE_LIMIT_NM = 33.5
+"""Peak motor torque of every A1 joint (Nm)."""
+VELOCITY_LIMIT_RADPS = 21.0
+
+# Per joint kind: (lower, upper) in rad, from the A1 description.
+_KIND_LIMITS = {"hip": (-0.802, 0.802), "thigh": (-1.05, 4.19), "calf": (-2.70, -0.916)}
+JOINT_LOWER_RAD = np.array([_KIND_LIMITS[k][0] for _ in LEG_NAMES for k in JOINT_KINDS])
+JOINT_UPPER_RAD = np.array([_KIND_LIMITS[k][1] for _ in LEG_NAMES for k in JOINT_KINDS])
+
+STAND_POSE_RAD = np.tile([0.0, 0.9, -1.8], NUM_LEGS)
+"""Nominal standing joint angles; the trunk is then about 0.27 m above flat ground."""
+LIE_POSE_RAD = np.tile([0.0, 1.25, -2.65], NUM_LEGS)
+"""Folded pose used by sit-down (trunk resting close to the ground)."""
+
+POS_STOP_F = 2.146e9
+"""Sentinel q_des that disables a joint's position loop (Unitree ``PosStopF``)."""
+VEL_STOP_F = 16000.0
+"""Sentinel dq_des that disables a joint's velocity loop (Unitree ``VelStopF``)."""

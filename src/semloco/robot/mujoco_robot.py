@@ -1,0 +1,260 @@
+"""`MujocoRobot`: the A1 in MuJoCo, driven exactly as the real motor drivers drive it."""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable
+from dataclasses import dataclass, field
+
+import mujoco
+import numpy as np
+
+from semloco.robot import a1
+from semloco.robot.model_check import check_model
+from semloco.robot.safety import SafetyLimits, clamp_command, effective_targets
+from semloco.robot.types import MotorCommand, PrivilegedState, RobotState
+
+SubstepCallback = Callable[[mujoco.MjModel, mujoco.MjData], None]
+"""Called before every physics substep (terrain drag, pushes, ...)."""
+
+
+@dataclass(frozen=True)
+class SensorNoise:
+    """Standard deviations of white Gaussian noise added to each measured channel."""
+
+    q_rad: float = 0.0
+    dq_radps: float = 0.0
+    gyro_radps: float = 0.0
+    acc_mps2: float = 0.0
+    foot_force_n: float = 0.0
+
+    def __post_init__(self):
+        for name, value in vars(self).items():
+            if not (math.isfinite(value) and value >= 0.0):
+                raise ValueError(f"SensorNoise.{name} must be finite and ≥ 0, got {value}")
+
+
+@dataclass(frozen=True)
+class MujocoRobotConfig:
+    """Timing, measurement and safety settings of the simulated A1.
+
+    Attributes
+    ----------
+    control_dt_s : period of one `MujocoRobot.apply` call (0.0025 s = 400 Hz).
+    sim_dt_s : physics step; must divide ``control_dt_s``. 1.25 ms is stable for the A1
+        with ``implicitfast`` and twice as fast as 0.5 ms (see ``semloco bench perf``).
+    latency_s : age of the state `read_state` returns (multiple of ``sim_dt_s``).
+    noise : measurement noise.
+    limits : the command safety layer's limits.
+    """
+
+    control_dt_s: float = 0.0025
+    sim_dt_s: float = 0.00125
+    latency_s: float = 0.0
+    noise: SensorNoise = field(default_factory=SensorNoise)
+    limits: SafetyLimits = field(default_factory=SafetyLimits)
+
+    def __post_init__(self):
+        if not (self.sim_dt_s > 0 and self.control_dt_s > 0):
+            raise ValueError(f"time steps must be positive: sim_dt_s={self.sim_dt_s}, control_dt_s={self.control_dt_s}")
+        ratio = self.control_dt_s / self.sim_dt_s
+        if abs(ratio - round(ratio)) > 1e-9 or round(ratio) < 1:
+            raise ValueError(
+                f"sim_dt_s={self.sim_dt_s} must divide control_dt_s={self.control_dt_s} into whole substeps"
+            )
+        lag = self.latency_s / self.sim_dt_s
+        if self.latency_s < 0 or abs(lag - round(lag)) > 1e-9:
+            raise ValueError(f"latency_s={self.latency_s} must be ≥ 0 and a multiple of sim_dt_s={self.sim_dt_s}")
+
+    @property
+    def substeps(self) -> int:
+        """Physics steps per control period."""
+        return round(self.control_dt_s / self.sim_dt_s)
+
+    @property
+    def latency_steps(self) -> int:
+        return round(self.latency_s / self.sim_dt_s)
+
+
+# Layout of one flat measurement record (used for the latency buffer).
+_Q, _DQ, _TAU, _QUAT, _GYRO, _ACC, _FF = (
+    slice(0, 12), slice(12, 24), slice(24, 36), slice(36, 40), slice(40, 43), slice(43, 46), slice(46, 50)
+)
+_RECORD = 50
+
+
+class MujocoRobot:
+    """The simulated A1.
+
+    Every physics substep applies the A1 motor law
+    ``tau = kp (q_des - q) + kd (dq_des - dq) + tau_ff``, clipped to ±33.5 Nm, as the real
+    motor drivers do at their own rate. `read_state` reports only what the A1 measures
+    (joint encoders, motor torque estimate, IMU, foot force sensors), with the configured
+    noise and latency; ground truth is available only through `privileged_state`.
+
+    Parameters
+    ----------
+    model : a compiled scene containing the A1 (see `semloco.sim.scene.build_walk_scene`).
+    config : timing, noise and safety settings.
+    rng : random generator for measurement noise.
+    """
+
+    def __init__(self, model: mujoco.MjModel, config: MujocoRobotConfig | None = None,
+                 rng: np.random.Generator | None = None):
+        check_model(model)
+        self.config = config or MujocoRobotConfig()
+        self.model = model
+        self.model.opt.timestep = self.config.sim_dt_s
+        self.data = mujoco.MjData(model)
+        self.control_dt_s = self.config.control_dt_s
+        self.rng = rng if rng is not None else np.random.default_rng(0)
+        self.before_substep: list[SubstepCallback] = []
+
+        def jid(name):
+            return mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_JOINT, name)
+
+        def sensor_adr(name):
+            sid = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_SENSOR, name)
+            return model.sensor_adr[sid]
+
+        joint_ids = [jid(n) for n in a1.JOINT_NAMES]
+        self._qadr = np.array([model.jnt_qposadr[j] for j in joint_ids])
+        self._vadr = np.array([model.jnt_dofadr[j] for j in joint_ids])
+        self._act = np.array(
+            [next(i for i in range(model.nu) if model.actuator_trnid[i, 0] == j) for j in joint_ids]
+        )
+        self._trunk = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, a1.TRUNK_BODY)
+        root = next(j for j in range(model.njnt) if model.jnt_bodyid[j] == self._trunk
+                    and model.jnt_type[j] == mujoco.mjtJoint.mjJNT_FREE)
+        self._root_q = model.jnt_qposadr[root]
+        self._root_v = model.jnt_dofadr[root]
+        self._quat_adr = sensor_adr(a1.IMU_QUAT_SENSOR)
+        self._gyro_adr = sensor_adr(a1.IMU_GYRO_SENSOR)
+        self._acc_adr = sensor_adr(a1.IMU_ACC_SENSOR)
+        self._ff_adr = np.array([sensor_adr(n) for n in a1.FOOT_FORCE_SENSORS])
+        self._foot_bodies = np.array(
+            [mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, n) for n in a1.FOOT_BODIES]
+        )
+        robot_bodies = [b for b in range(model.nbody) if model.body_rootid[b] == self._trunk]
+        self._is_robot_geom = np.isin(model.geom_bodyid, robot_bodies)
+        self._foot_of_body = {int(b): i for i, b in enumerate(self._foot_bodies)}
+        body_names = {mujoco.mj_id2name(model, mujoco.mjtObj.mjOBJ_BODY, b) for b in robot_bodies}
+        upper = {a1.TRUNK_BODY, *a1.THIGH_BODIES, *(f"{leg}_hip" for leg in a1.LEG_NAMES)}
+        self._upper_bodies = {
+            mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, n) for n in upper & body_names
+        }
+        self._cmd = MotorCommand.damping(kd=0.0)
+        self._targets = effective_targets(self._cmd)
+        self._tau = np.zeros(a1.NUM_JOINTS)
+        self._history = np.zeros((self.config.latency_steps + 1, _RECORD))
+        self._head = 0
+        self.reset()
+
+    # --- simulation control -------------------------------------------------------------
+    def reset(self, joint_pos_rad: np.ndarray | None = None, base_pos_m=(0.0, 0.0, 0.269),
+              base_quat_wxyz=(1.0, 0.0, 0.0, 0.0)) -> RobotState:
+        """Put the robot at a pose with zero velocity and zero command; return its state."""
+        mujoco.mj_resetData(self.model, self.data)
+        q = a1.STAND_POSE_RAD if joint_pos_rad is None else np.asarray(joint_pos_rad, float)
+        if q.shape != (a1.NUM_JOINTS,) or not np.isfinite(q).all():
+            raise ValueError(f"joint_pos_rad must be 12 finite angles, got {q!r}")
+        self.data.qpos[self._root_q:self._root_q + 3] = base_pos_m
+        self.data.qpos[self._root_q + 3:self._root_q + 7] = base_quat_wxyz
+        self.data.qpos[self._qadr] = q
+        mujoco.mj_forward(self.model, self.data)
+        self._cmd = MotorCommand.damping(kd=0.0)
+        self._targets = effective_targets(self._cmd)
+        self._tau[:] = 0.0
+        self._record()
+        self._history[:] = self._history[self._head]
+        return self.read_state()
+
+    def apply(self, cmd: MotorCommand) -> None:
+        """Clamp ``cmd`` through the safety layer and run one control period of physics."""
+        self._cmd = clamp_command(cmd, self.config.limits)
+        q_des, dq_des, kp, kd = effective_targets(self._cmd)
+        tau_ff = self._cmd.tau_ff
+        data, qadr, vadr, act = self.data, self._qadr, self._vadr, self._act
+        for _ in range(self.config.substeps):
+            for callback in self.before_substep:
+                callback(self.model, data)
+            tau = kp * (q_des - data.qpos[qadr]) + kd * (dq_des - data.qvel[vadr]) + tau_ff
+            np.clip(tau, -a1.TORQUE_LIMIT_NM, a1.TORQUE_LIMIT_NM, out=self._tau)
+            data.ctrl[act] = self._tau
+            mujoco.mj_step(self.model, data)
+            if self.config.latency_steps:
+                self._record()
+        if not self.config.latency_steps:
+            self._record()
+
+    def apply_base_force(self, force_world_n: np.ndarray) -> None:
+        """Apply a constant external force (N, world frame) at the trunk until changed."""
+        self.data.xfrc_applied[self._trunk, :3] = force_world_n
+
+    @property
+    def time_s(self) -> float:
+        return float(self.data.time)
+
+    # --- measurements ---------------------------------------------------------------------
+    def _record(self) -> None:
+        self._head = (self._head + 1) % len(self._history)
+        r = self._history[self._head]
+        d = self.data
+        r[_Q] = d.qpos[self._qadr]
+        r[_DQ] = d.qvel[self._vadr]
+        r[_TAU] = self._tau
+        r[_QUAT] = d.sensordata[self._quat_adr:self._quat_adr + 4]
+        r[_GYRO] = d.sensordata[self._gyro_adr:self._gyro_adr + 3]
+        r[_ACC] = d.sensordata[self._acc_adr:self._acc_adr + 3]
+        r[_FF] = d.sensordata[self._ff_adr]
+
+    def read_state(self) -> RobotState:
+        """The A1's own measurements, ``latency_s`` old, with noise."""
+        lag = self.config.latency_steps
+        r = self._history[(self._head - lag) % len(self._history)]
+        n = self.config.noise
+        rng = self.rng
+
+        def noisy(x, std):
+            return x + rng.normal(0.0, std, x.shape) if std > 0 else x.copy()
+
+        return RobotState(
+            t_s=float(self.data.time) - self.config.latency_s,
+            q=noisy(r[_Q], n.q_rad),
+            dq=noisy(r[_DQ], n.dq_radps),
+            tau_est=r[_TAU].copy(),
+            quat_wxyz=r[_QUAT].copy(),
+            gyro_radps=noisy(r[_GYRO], n.gyro_radps),
+            acc_mps2=noisy(r[_ACC], n.acc_mps2),
+            foot_force_n=np.maximum(noisy(r[_FF], n.foot_force_n), 0.0),
+        )
+
+    def privileged_state(self) -> PrivilegedState:
+        """Simulator ground truth (no real A1 can report this)."""
+        d, m = self.data, self.model
+        feet = [""] * a1.NUM_LEGS
+        upper_contact = False
+        for c in d.contact[: d.ncon]:
+            g1, g2 = c.geom1, c.geom2
+            r1, r2 = self._is_robot_geom[g1], self._is_robot_geom[g2]
+            if r1 == r2:
+                continue
+            robot_geom, other = (g1, g2) if r1 else (g2, g1)
+            body = m.geom_bodyid[robot_geom]
+            if body in self._foot_of_body:
+                feet[self._foot_of_body[body]] = mujoco.mj_id2name(m, mujoco.mjtObj.mjOBJ_GEOM, other) or f"geom{other}"
+            elif body in self._upper_bodies:
+                upper_contact = True
+        rq, rv = self._root_q, self._root_v
+        quat = d.qpos[rq + 3:rq + 7].copy()
+        rot = np.zeros(9)
+        mujoco.mju_quat2Mat(rot, quat)
+        return PrivilegedState(
+            base_pos_m=d.qpos[rq:rq + 3].copy(),
+            base_quat_wxyz=quat,
+            base_lin_vel_world_mps=d.qvel[rv:rv + 3].copy(),
+            base_ang_vel_world_radps=rot.reshape(3, 3) @ d.qvel[rv + 3:rv + 6],
+            foot_pos_world_m=d.xpos[self._foot_bodies].copy(),
+            foot_ground_geoms=tuple(feet),
+            trunk_ground_contact=upper_contact,
+        )

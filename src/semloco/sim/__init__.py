@@ -1,0 +1,1 @@
+"""Simulation scenes and closed-loop runs built on `MujocoRobot`."""
