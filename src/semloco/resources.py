@@ -37,8 +37,7 @@ def data_path(kind: str) -> Path:
     if checkout.is_dir():
         return checkout
     raise FileNotFoundError(
-        f"semloco data folder {kind!r} not found (looked in {installed} and {checkout}); "
-        "reinstall semloco"
+        f"semloco data folder {kind!r} not found (looked in {installed} and {checkout}); reinstall semloco"
     )
 
 

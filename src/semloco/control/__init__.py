@@ -7,7 +7,14 @@ from semloco.control.controller import (
     LocomotionController,
 )
 from semloco.control.estimation import GroundEstimator, VelocityEstimator, fit_ground_normal
-from semloco.control.gait import GaitParams, GaitSelector, LegMode, SchedulerConfig, Skill, TrotScheduler
+from semloco.control.gait import (
+    GaitParams,
+    GaitSelector,
+    LegMode,
+    SchedulerConfig,
+    Skill,
+    TrotScheduler,
+)
 from semloco.control.kinematics import A1Kinematics, leg_fk, leg_ik
 from semloco.control.mpc import ConvexMpc, MpcConfig, MpcProblem, MpcSolution, MpcWeights
 from semloco.control.swing import raibert_landing, swing_point

@@ -22,11 +22,10 @@ from semloco.control.estimation import (
     GroundEstimatorConfig,
     VelocityEstimator,
     VelocityEstimatorConfig,
-    matrix_to_rpy,
-    quat_to_matrix,
     stance_trust,
 )
 from semloco.control.gait import LegMode, SchedulerConfig, Skill, TrotScheduler
+from semloco.control.geometry import cross_rows, matrix_to_rpy, quat_to_matrix, yaw_cross
 from semloco.control.kinematics import A1Kinematics
 from semloco.control.mpc import GRAVITY_MPS2, ConvexMpc, MpcConfig, MpcProblem, MpcSolution
 from semloco.control.swing import raibert_landing, swing_point
@@ -69,6 +68,8 @@ class ControllerConfig:
         integrator shifts its height reference to cancel that (1/s, clamp).
     speed_integral_gain, speed_integral_limit_mps : the same for forward speed, against the
         drag of joint friction and foot scuffing the MPC does not model (1/s, clamp).
+    max_heading_error_rad : the desired heading (integrated yaw-rate command) is kept within
+        this of the measured heading.
     leg_gravity_compensation : add the leg links' own gravity torques (Pinocchio) to every
         command, so stance forces and swing curves are not eaten by the legs' weight.
     joint_damping_compensation : fraction of the description's passive joint damping that is
@@ -96,6 +97,7 @@ class ControllerConfig:
     height_integral_limit_m: float = 0.05
     speed_integral_gain: float = 1.0
     speed_integral_limit_mps: float = 0.3
+    max_heading_error_rad: float = 0.3
     leg_gravity_compensation: bool = True
     joint_damping_compensation: float = 1.0
     limit_blas_threads: bool = True
@@ -169,6 +171,14 @@ class LocomotionController:
         self._blend_duration = 1.0
         self._height_offset = 0.0
         self._speed_offset = 0.0
+        self._last_gyro = np.zeros(3)
+        self._yaw_des = 0.0
+        n = cfg.mpc.horizon_steps
+        self._t_horizon = cfg.mpc.dt_s * np.arange(1, n + 1)
+        self._x_ref = np.zeros((n, 13))
+        self._x_ref[:, 12] = GRAVITY_MPS2
+        self.stand_height_m = 0.27
+        """Trunk height the four-leg balance holds (m)."""
 
     # --- behaviours ---------------------------------------------------------------------
     def reset(self, state: RobotState, standing: bool = False, phase_rad: float = 0.0) -> None:
@@ -217,6 +227,7 @@ class LocomotionController:
         is ignored.
         """
         _check_state(state)
+        self._last_gyro = state.gyro_radps
         if skill is not None and not isinstance(skill, Skill):
             raise TypeError(f"skill must be a semloco Skill or None, got {type(skill).__name__}")
         cfg = self.config
@@ -232,6 +243,7 @@ class LocomotionController:
             self.scheduler.reset(0.0)
             self._prev_modes[:] = LegMode.STANCE
             self._speed_offset = 0.0
+            self._yaw_des = _yaw_of(quat_to_matrix(state.quat_wxyz))
             self.mode = ControllerMode.WALK
         elif skill is None and self.mode is ControllerMode.WALK:
             self.mode = ControllerMode.STAND
@@ -244,8 +256,13 @@ class LocomotionController:
         w = 0.5 - 0.5 * math.cos(math.pi * s)
         q_des = self._blend_from + w * (self._blend_to - self._blend_from)
         n = a1.NUM_JOINTS
-        cmd = MotorCommand(q_des=q_des, dq_des=np.zeros(n), kp=np.full(n, cfg.stand_kp),
-                           kd=np.full(n, cfg.stand_kd), tau_ff=np.zeros(n))
+        cmd = MotorCommand(
+            q_des=q_des,
+            dq_des=np.zeros(n),
+            kp=np.full(n, cfg.stand_kp),
+            kd=np.full(n, cfg.stand_kd),
+            tau_ff=np.zeros(n),
+        )
         if s >= 1.0:
             if self.mode is ControllerMode.STAND_UP:
                 self.reset(state, standing=True)
@@ -259,152 +276,237 @@ class LocomotionController:
         R_wb = quat_to_matrix(state.quat_wxyz)
         feet, jac = self.kin.update(state.q)
         dq_legs = state.dq.reshape(a1.NUM_LEGS, 3)
-        foot_vel = np.einsum("lij,lj->li", jac, dq_legs)
         contact = state.foot_force_n > cfg.scheduler.contact_force_n
 
-        # --- contact schedule ---
         if walking:
-            gait = skill.gait
-            modes = self.scheduler.update(dt, gait.stepping_frequency_hz, contact)
-            v_des_b = np.array([skill.forward_speed_mps, 0.0, 0.0])
+            modes = self.scheduler.update(dt, skill.gait.stepping_frequency_hz, contact)
+            v_des = np.array([skill.forward_speed_mps, 0.0, 0.0])
             yaw_rate = skill.yaw_rate_radps
-            height_des = gait.base_height_m
+            height_des = skill.gait.base_height_m
+            frequency = skill.gait.stepping_frequency_hz
         else:
-            modes = np.full(a1.NUM_LEGS, LegMode.STANCE)
-            v_des_b = np.zeros(3)
+            modes = np.full(a1.NUM_LEGS, _STANCE)
+            v_des = np.zeros(3)
             yaw_rate = 0.0
-            height_des = self._stand_height()
-        loaded = (modes == LegMode.STANCE) | (modes == LegMode.EARLY_CONTACT)
-        was_loaded = (self._prev_modes == LegMode.STANCE) | (self._prev_modes == LegMode.EARLY_CONTACT)
-        lifted = ~loaded & was_loaded & (modes == LegMode.SWING)
+            height_des = self.stand_height_m
+            frequency = 1.0
+        loaded = (modes == _STANCE) | (modes == _EARLY)
+        self._track_events(dt, modes, loaded, feet)
+
+        est = self._estimate(dt, state, R_wb, feet, jac, dq_legs, modes, loaded & contact, walking)
+        self._update_integrators(dt, est, v_des[0], yaw_rate, height_des, walking)
+
+        # --- foot targets: swing curve, reaching down, or the stance reference ---
+        target = np.empty((a1.NUM_LEGS, 3))
+        target_vel = np.empty((a1.NUM_LEGS, 3))
+        stance_duration = 0.5 / frequency
+        progress = self.scheduler.progress()
+        for leg in np.flatnonzero(~loaded):
+            neutral = self._hip_neutral[leg] + (height_des - cfg.foot_radius_m) * est.gravity_b
+            landing = raibert_landing(
+                neutral, est.v_base, v_des, yaw_rate, stance_duration, height_des, cfg.raibert_feedback_gain
+            )
+            # onto the ground plane, a little below it so the foot lands firmly in time
+            plane = est.height_m - cfg.foot_radius_m + cfg.touchdown_depth_m
+            landing += (-plane - est.up_b @ landing) * est.up_b
+            if modes[leg] == _SWING:
+                self._landing[leg] = landing
+                target[leg], target_vel[leg] = swing_point(
+                    self._lift_off[leg],
+                    landing,
+                    skill.gait.swing_height_m,
+                    est.up_b,
+                    progress[leg],
+                    stance_duration,
+                    -(v_des + yaw_cross(yaw_rate, landing)),
+                    cfg.swing_vertical_speed_mps,
+                )
+            else:  # LOST_CONTACT: keep reaching down below the planned landing
+                reach = min(cfg.lost_contact_reach_mps * self._lost_since[leg], cfg.lost_contact_reach_max_m)
+                target[leg] = self._landing[leg] - reach * est.up_b
+                target_vel[leg] = -cfg.lost_contact_reach_mps * est.up_b
+        # stance reference: where a non-slipping foot would be, p_ref ← p_ref − v̄ Δt, along the
+        # ground only (the height belongs to the MPC)
+        up = est.up_b
+        ref_vel = -(v_des + yaw_cross(yaw_rate, self._p_ref))
+        ref_vel -= np.outer(ref_vel @ up, up)
+        p_ref = self._p_ref + ref_vel * dt
+        p_ref += np.outer((feet - p_ref) @ up, up)
+        self._p_ref[loaded] = p_ref[loaded]
+        target[loaded] = p_ref[loaded]
+        target_vel[loaded] = ref_vel[loaded]
+
+        solution = self._solve_mpc(est, feet, loaded, v_des[0], yaw_rate, height_des, frequency, walking)
+        forces_b = solution.forces @ est.R_gb  # rows: R_gbᵀ f
+
+        # --- assemble the command ---
+        q_des = self.kin.ik_all(target)
+        dq_des = _solve_legs(jac, target_vel).reshape(-1)
+        loaded_j = np.repeat(loaded, 3)
+        # the foot pushes the ground with −f, so τ = Jᵀ(−f); swing legs have f = 0
+        tau_ff = -np.einsum("lji,lj->li", jac, forces_b).reshape(-1)
+        if cfg.leg_gravity_compensation:
+            tau_ff += self.kin.leg_gravity_torques(state.q, R_wb)
+        # cancel the description's passive joint damping: measured velocity in stance (it would
+        # otherwise brake the trunk and lift it), planned velocity in swing
+        tau_ff += (
+            cfg.joint_damping_compensation * self.kin.joint_damping * np.where(loaded_j, state.dq, dq_des)
+        )
+        kp = np.where(loaded_j, cfg.stance_kp, cfg.swing_kp)
+        kd = np.where(loaded_j, cfg.stance_kd, cfg.swing_kd)
+
+        d = self.diagnostics
+        d.mode, d.leg_modes, d.mpc, d.height_m = self.mode, modes, solution, est.height_m
+        d.velocity_world_mps, d.velocity_ground_mps, d.ground_up_world = (
+            est.v_world,
+            est.v_ground,
+            est.up_world,
+        )
+        return MotorCommand(q_des=q_des, dq_des=dq_des, kp=kp, kd=kd, tau_ff=tau_ff)
+
+    def _track_events(self, dt: float, modes: np.ndarray, loaded: np.ndarray, feet: np.ndarray) -> None:
+        """Record lift-off positions, reset stance references at touchdown, time lost contact."""
+        prev = self._prev_modes
+        was_loaded = (prev == _STANCE) | (prev == _EARLY)
+        lifted = ~loaded & was_loaded & (modes == _SWING)
         touched = loaded & ~was_loaded
         self._lift_off[lifted] = feet[lifted]
         self._p_ref[touched] = feet[touched]
-        newly_lost = (modes == LegMode.LOST_CONTACT) & (self._prev_modes != LegMode.LOST_CONTACT)
-        self._lost_since[newly_lost] = 0.0
-        self._lost_since[modes == LegMode.LOST_CONTACT] += dt
+        lost = modes == _LOST
+        self._lost_since[lost & (prev != _LOST)] = 0.0
+        self._lost_since[lost] += dt
         self._prev_modes = modes
 
-        # --- estimation (measured contact only) ---
-        support = loaded & contact
+    def _estimate(self, dt, state, R_wb, feet, jac, dq_legs, modes, support, walking) -> _Estimate:
+        """Velocity (Kalman filter) and ground plane from measured contacts only."""
+        cfg = self.config
         if walking:
-            trust = np.where(support & (modes == LegMode.STANCE), stance_trust(self.scheduler.progress()), 0.0)
+            trust = np.where(support & (modes == _STANCE), stance_trust(self.scheduler.progress()), 0.0)
         else:
             trust = support.astype(float)
         # a rolling foot sphere's centre moves although its contact point does not:
-        # v_contact = v_centre + ω_foot × (−r·up), so subtract the rolling part
+        # v_contact = v_centre + ω_foot × (−r·up), so take the rolling part out
         up_b = R_wb.T @ self.ground.up_world
+        foot_vel = np.einsum("lij,lj->li", jac, dq_legs)
         omega_foot = state.gyro_radps + np.einsum("lij,lj->li", self.kin.angular_jacobians, dq_legs)
-        contact_vel = foot_vel - np.cross(omega_foot, cfg.foot_radius_m * up_b)
+        contact_vel = foot_vel - cross_rows(omega_foot, cfg.foot_radius_m * up_b)
         v_world = self.velocity.update(dt, R_wb, state.acc_mps2, state.gyro_radps, feet, contact_vel, trust)
         up_world = self.ground.update(R_wb, feet, support)
         R_wg = self.ground.ground_frame(R_wb)
-        R_gb = R_wg.T @ R_wb
         up_b = R_wb.T @ up_world
-        gravity_b = R_wb.T @ np.array([0.0, 0.0, -1.0])
         heights = -(feet @ up_b)
         height = (heights[support].mean() if support.any() else heights.mean()) + cfg.foot_radius_m
-        v_base = R_wb.T @ v_world
-        v_ground = R_wg.T @ v_world
-        self._height_offset = float(np.clip(
-            self._height_offset + cfg.height_integral_gain * (height_des - height) * dt,
-            -cfg.height_integral_limit_m, cfg.height_integral_limit_m))
+        return _Estimate(
+            R_wb=R_wb,
+            R_wg=R_wg,
+            R_gb=R_wg.T @ R_wb,
+            up_world=up_world,
+            up_b=up_b,
+            gravity_b=-R_wb[2],
+            height_m=float(height),
+            v_world=v_world,
+            v_base=R_wb.T @ v_world,
+            v_ground=R_wg.T @ v_world,
+        )
+
+    def _update_integrators(self, dt, est: _Estimate, speed_des, yaw_rate, height_des, walking) -> None:
+        cfg = self.config
+        height = self._height_offset + cfg.height_integral_gain * (height_des - est.height_m) * dt
+        self._height_offset = _clamp(height, cfg.height_integral_limit_m)
         if walking:
-            self._speed_offset = float(np.clip(
-                self._speed_offset + cfg.speed_integral_gain * (v_des_b[0] - v_ground[0]) * dt,
-                -cfg.speed_integral_limit_mps, cfg.speed_integral_limit_mps))
+            speed = self._speed_offset + cfg.speed_integral_gain * (speed_des - est.v_ground[0]) * dt
+            self._speed_offset = _clamp(speed, cfg.speed_integral_limit_mps)
+            # desired heading: the integral of the commanded yaw rate, never further than
+            # `max_heading_error_rad` from the actual one (a push must not cause a spin back)
+            yaw = _yaw_of(est.R_wb)
+            err = _wrap(self._yaw_des + yaw_rate * dt - yaw)
+            self._yaw_des = yaw + _clamp(err, cfg.max_heading_error_rad)
+        else:
+            self._yaw_des = _yaw_of(est.R_wb)
 
-        # --- swing and lost-contact legs: foot targets ---
-        gait_sf = skill.gait.stepping_frequency_hz if walking else 3.0
-        stance_duration = 0.5 / gait_sf
-        foot_plane = height - cfg.foot_radius_m  # base height above the plane of foot centres
-        q_des = np.empty(a1.NUM_JOINTS)
-        dq_des = np.zeros(a1.NUM_JOINTS)
-        kp = np.empty(a1.NUM_JOINTS)
-        kd = np.empty(a1.NUM_JOINTS)
-        progress = self.scheduler.progress()
-        for leg in range(a1.NUM_LEGS):
-            j = slice(3 * leg, 3 * leg + 3)
-            if loaded[leg]:
-                continue
-            neutral = self._hip_neutral[leg] + (height_des - cfg.foot_radius_m) * gravity_b
-            landing = raibert_landing(neutral, v_base, v_des_b, yaw_rate, stance_duration,
-                                      height_des, cfg.raibert_feedback_gain)
-            # onto the ground plane, a little below it so the foot lands firmly in time
-            landing = landing + (-foot_plane - cfg.touchdown_depth_m - up_b @ landing) * up_b
-            if modes[leg] == LegMode.SWING:
-                self._landing[leg] = landing
-                ground_vel = -(v_des_b + np.cross([0.0, 0.0, yaw_rate], landing))
-                pos, vel = swing_point(self._lift_off[leg], landing, skill.gait.swing_height_m,
-                                       up_b, progress[leg], stance_duration, ground_vel,
-                                       cfg.swing_vertical_speed_mps)
-            else:  # LOST_CONTACT: keep reaching down below the planned landing
-                reach = min(cfg.lost_contact_reach_mps * self._lost_since[leg], cfg.lost_contact_reach_max_m)
-                pos = self._landing[leg] - reach * up_b
-                vel = -cfg.lost_contact_reach_mps * up_b
-            q_des[j] = self.kin.ik(leg, pos)
-            dq_des[j] = np.linalg.solve(jac[leg], vel) if abs(np.linalg.det(jac[leg])) > 1e-6 else 0.0
-            kp[j] = cfg.swing_kp
-            kd[j] = cfg.swing_kd
-
-        # --- stance legs: convex MPC + impedance ---
+    def _solve_mpc(
+        self, est: _Estimate, feet, loaded, speed_des, yaw_rate, height_des, frequency, walking
+    ) -> MpcSolution:
+        """Set up this tick's MPC problem in the yaw-aligned ground frame and solve it."""
         mpc_cfg = self.config.mpc
         n = mpc_cfg.horizon_steps
         if walking:
-            stance = self.scheduler.predicted_stance(mpc_cfg.dt_s, n, gait_sf)
+            stance = self.scheduler.predicted_stance(mpc_cfg.dt_s, n, frequency)
         else:
             stance = np.ones((n, a1.NUM_LEGS), bool)
-        stance[0] = loaded
+        # swinging legs push at their planned landing once they touch down within the horizon
         planned = np.where(loaded[:, None], feet, self._landing)
-        rel_com_g = (planned - self._com_base) @ R_gb.T
-        rpy = matrix_to_rpy(R_gb)
+        R_gb = est.R_gb
         x0 = np.zeros(13)
-        x0[0:2] = rpy[0:2]
-        x0[5] = height
-        x0[6:9] = R_gb @ state.gyro_radps
-        x0[9:12] = v_ground
+        x0[0:2] = matrix_to_rpy(R_gb)[0:2]
+        x0[2] = _wrap(_yaw_of(est.R_wb) - self._yaw_des)  # heading error (the frame's yaw is the robot's)
+        x0[5] = est.height_m
+        x0[6:9] = R_gb @ self._last_gyro
+        x0[9:12] = est.v_ground
         x0[12] = GRAVITY_MPS2
-        x_ref = np.zeros((n, 13))
-        t_h = mpc_cfg.dt_s * np.arange(1, n + 1)
-        x_ref[:, 2] = yaw_rate * t_h
-        vx_ref = v_des_b[0] + (self._speed_offset if walking else 0.0)
-        x_ref[:, 3] = vx_ref * t_h
+        vx_ref = speed_des + (self._speed_offset if walking else 0.0)
+        x_ref = self._x_ref
+        x_ref[:, 2] = yaw_rate * self._t_horizon
+        x_ref[:, 3] = vx_ref * self._t_horizon
         x_ref[:, 5] = height_des + self._height_offset
         x_ref[:, 8] = yaw_rate
         x_ref[:, 9] = vx_ref
-        x_ref[:, 12] = GRAVITY_MPS2
-        solution = self.mpc.solve(MpcProblem(
-            x0=x0, x_ref=x_ref, foot_pos_rel_com=rel_com_g, stance=stance,
-            inertia=R_gb @ self._inertia_base @ R_gb.T, mass_kg=self.mass_kg,
-            gravity_dir=R_wg.T @ np.array([0.0, 0.0, -1.0]),
-        ))
-        forces_b = solution.forces @ R_gb  # rows: R_gbᵀ f
-        tau_ff = self.kin.leg_gravity_torques(state.q, R_wb) if cfg.leg_gravity_compensation else np.zeros(12)
-        # cancel the description's passive joint damping: measured velocity in stance (it would
-        # otherwise brake the trunk and lift it), planned velocity in swing
-        damping = cfg.joint_damping_compensation * self.kin.joint_damping
-        tau_ff += damping * np.where(np.repeat(loaded, 3), state.dq, dq_des)
-        for leg in np.flatnonzero(loaded):
-            j = slice(3 * leg, 3 * leg + 3)
-            # the foot pushes the ground with −f, so τ = Jᵀ(−f)
-            tau_ff[j] += -jac[leg].T @ forces_b[leg]
-            foot_vel_ref = -(v_des_b + np.cross([0.0, 0.0, yaw_rate], self._p_ref[leg]))
-            foot_vel_ref -= (foot_vel_ref @ up_b) * up_b
-            p_ref = self._p_ref[leg] + foot_vel_ref * dt
-            # the term resists slipping along the ground only: height belongs to the MPC
-            self._p_ref[leg] = p_ref + ((feet[leg] - p_ref) @ up_b) * up_b
-            q_des[j] = self.kin.ik(leg, self._p_ref[leg])
-            dq_des[j] = np.linalg.solve(jac[leg], foot_vel_ref) if abs(np.linalg.det(jac[leg])) > 1e-6 else 0.0
-            kp[j] = cfg.stance_kp
-            kd[j] = cfg.stance_kd
+        return self.mpc.solve(
+            MpcProblem(
+                x0=x0,
+                x_ref=x_ref,
+                foot_pos_rel_com=(planned - self._com_base) @ R_gb.T,
+                stance=stance,
+                inertia=R_gb @ self._inertia_base @ R_gb.T,
+                mass_kg=self.mass_kg,
+                gravity_dir=-est.R_wg[2],
+            )
+        )
 
-        d = self.diagnostics
-        d.mode, d.leg_modes, d.mpc, d.height_m = self.mode, modes, solution, float(height)
-        d.velocity_world_mps, d.velocity_ground_mps, d.ground_up_world = v_world, x0[9:12].copy(), up_world
-        return MotorCommand(q_des=q_des, dq_des=dq_des, kp=kp, kd=kd, tau_ff=tau_ff)
 
-    def _stand_height(self) -> float:
-        return 0.27
+_SWING, _STANCE, _EARLY, _LOST = (
+    int(m) for m in (LegMode.SWING, LegMode.STANCE, LegMode.EARLY_CONTACT, LegMode.LOST_CONTACT)
+)
+
+
+@dataclass
+class _Estimate:
+    """One tick's state estimate (frames: w world, b base, g yaw-aligned ground)."""
+
+    R_wb: np.ndarray
+    R_wg: np.ndarray
+    R_gb: np.ndarray
+    up_world: np.ndarray
+    up_b: np.ndarray
+    gravity_b: np.ndarray
+    height_m: float
+    v_world: np.ndarray
+    v_base: np.ndarray
+    v_ground: np.ndarray
+
+
+def _yaw_of(R_wb: np.ndarray) -> float:
+    return math.atan2(R_wb[1, 0], R_wb[0, 0])
+
+
+def _wrap(angle: float) -> float:
+    return (angle + math.pi) % (2.0 * math.pi) - math.pi
+
+
+def _clamp(value: float, limit: float) -> float:
+    return min(max(float(value), -limit), limit)
+
+
+def _solve_legs(jac: np.ndarray, foot_vel: np.ndarray) -> np.ndarray:
+    """Joint velocities (4, 3) that give each foot velocity, ``J⁻¹ v``; zero at singularities."""
+    try:
+        return np.linalg.solve(jac, foot_vel[..., None])[..., 0]
+    except np.linalg.LinAlgError:
+        out = np.zeros_like(foot_vel)
+        for leg in range(len(jac)):
+            if abs(np.linalg.det(jac[leg])) > 1e-9:
+                out[leg] = np.linalg.solve(jac[leg], foot_vel[leg])
+        return out
 
 
 def _check_state(state: RobotState) -> None:

@@ -2,32 +2,15 @@
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
 
+from semloco.control.geometry import cross, cross_rows, matrix_to_rpy, normalized, quat_to_matrix
 from semloco.robot.a1 import NUM_LEGS
 
 GRAVITY_WORLD = np.array([0.0, 0.0, -9.81])
-
-
-def quat_to_matrix(q_wxyz: np.ndarray) -> np.ndarray:
-    """Rotation matrix (base → world) of a unit quaternion (w, x, y, z)."""
-    w, x, y, z = q_wxyz / np.linalg.norm(q_wxyz)
-    return np.array([
-        [1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y)],
-        [2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x)],
-        [2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)],
-    ])
-
-
-def matrix_to_rpy(R: np.ndarray) -> np.ndarray:
-    """Roll, pitch, yaw (ZYX convention) of a rotation matrix."""
-    return np.array([
-        np.arctan2(R[2, 1], R[2, 2]),
-        np.arcsin(np.clip(-R[2, 0], -1.0, 1.0)),
-        np.arctan2(R[1, 0], R[0, 0]),
-    ])
 
 
 def fit_ground_normal(contact_pos_base: np.ndarray) -> tuple[np.ndarray, float]:
@@ -40,8 +23,11 @@ def fit_ground_normal(contact_pos_base: np.ndarray) -> tuple[np.ndarray, float]:
     up : (3,) unit normal pointing away from the ground (towards the base), base frame.
     height_m : distance of the base-frame origin from the plane.
     """
-    n, *_ = np.linalg.lstsq(contact_pos_base, np.ones(len(contact_pos_base)), rcond=None)
-    norm = float(np.linalg.norm(n))
+    P = contact_pos_base
+    # normal equations of the 4×3 least-squares problem (PᵀP is well conditioned: the feet
+    # span a plane that does not pass through the base)
+    n = np.linalg.solve(P.T @ P, P.sum(axis=0))
+    norm = math.sqrt(float(n @ n))
     # the origin (base) is on the side nᵀp < 1, i.e. the normal n points from the base to the ground
     return -n / norm, 1.0 / norm
 
@@ -74,8 +60,11 @@ class GroundEstimator:
 
     def reset(self, contact_pos_base: np.ndarray | None = None) -> None:
         self.contact_pos_base = (
-            np.array(contact_pos_base, float) if contact_pos_base is not None
-            else np.array([[0.18, -0.13, -0.27], [0.18, 0.13, -0.27], [-0.18, -0.13, -0.27], [-0.18, 0.13, -0.27]])
+            np.array(contact_pos_base, float)
+            if contact_pos_base is not None
+            else np.array(
+                [[0.18, -0.13, -0.27], [0.18, 0.13, -0.27], [-0.18, -0.13, -0.27], [-0.18, 0.13, -0.27]]
+            )
         )
         self.up_world = np.array([0.0, 0.0, 1.0])
 
@@ -87,12 +76,12 @@ class GroundEstimator:
         up_base, _ = fit_ground_normal(self.contact_pos_base)
         up = R_wb @ up_base
         a = self.config.smoothing
-        filtered = (1.0 - a) * self.up_world + a * up
-        filtered /= np.linalg.norm(filtered)
-        tilt = np.arccos(np.clip(filtered[2], -1.0, 1.0))
-        if tilt > self.config.max_tilt_rad:
-            horiz = filtered[:2] / max(np.linalg.norm(filtered[:2]), 1e-9)
-            filtered = np.array([*(np.sin(self.config.max_tilt_rad) * horiz), np.cos(self.config.max_tilt_rad)])
+        filtered = normalized((1.0 - a) * self.up_world + a * up)
+        if filtered[2] < math.cos(self.config.max_tilt_rad):
+            horiz = filtered[:2] / max(math.hypot(filtered[0], filtered[1]), 1e-9)
+            filtered = np.array(
+                [*(np.sin(self.config.max_tilt_rad) * horiz), np.cos(self.config.max_tilt_rad)]
+            )
         self.up_world = filtered
         return filtered
 
@@ -100,9 +89,8 @@ class GroundEstimator:
         """Rotation ``R_wg`` of the yaw-aligned ground frame: z = ground normal, x = heading."""
         z = self.up_world
         heading = R_wb[:, 0]
-        x = heading - (heading @ z) * z
-        x /= max(np.linalg.norm(x), 1e-9)
-        return np.column_stack([x, np.cross(z, x), z])
+        x = normalized(heading - (heading @ z) * z)
+        return np.column_stack([x, cross(z, x), z])
 
 
 @dataclass(frozen=True)
@@ -137,11 +125,20 @@ class VelocityEstimator:
         self.v_world = np.zeros(3) if velocity_world is None else np.array(velocity_world, float)
         self.variance = 0.01
         self._window = np.tile(self.v_world, (self.config.window, 1))
+        self._sum = self._window.sum(axis=0)
         self._k = 0
         self.filtered_world = self.v_world.copy()
 
-    def update(self, dt_s: float, R_wb: np.ndarray, acc_base: np.ndarray, gyro_base: np.ndarray,
-               foot_pos_base: np.ndarray, foot_vel_base: np.ndarray, trust: np.ndarray) -> np.ndarray:
+    def update(
+        self,
+        dt_s: float,
+        R_wb: np.ndarray,
+        acc_base: np.ndarray,
+        gyro_base: np.ndarray,
+        foot_pos_base: np.ndarray,
+        foot_vel_base: np.ndarray,
+        trust: np.ndarray,
+    ) -> np.ndarray:
         """One filter step; returns the (moving-average) velocity in the world frame.
 
         ``foot_vel_base`` is ``J q̇`` per leg: foot velocity relative to the base, base frame.
@@ -154,15 +151,17 @@ class VelocityEstimator:
         total = float(trust.sum())
         if total > 1e-3:
             legs = trust > 0
-            leg_v = -(foot_vel_base[legs] + np.cross(gyro_base, foot_pos_base[legs]))
+            leg_v = -(foot_vel_base[legs] - cross_rows(foot_pos_base[legs], gyro_base))
             z = R_wb @ (trust[legs] @ leg_v / total)
             r = cfg.leg_noise_mps**2 / total
             gain = self.variance / (self.variance + r)
             self.v_world = self.v_world + gain * (z - self.v_world)
             self.variance *= 1.0 - gain
+        # moving average as a running sum over a ring buffer
+        self._sum += self.v_world - self._window[self._k]
         self._window[self._k] = self.v_world
         self._k = (self._k + 1) % len(self._window)
-        self.filtered_world = self._window.mean(axis=0)
+        self.filtered_world = self._sum / len(self._window)
         return self.filtered_world
 
 

@@ -33,10 +33,16 @@ class GaitParams:
     base_height_m: float
 
     def __post_init__(self):
-        _check_finite("GaitParams", stepping_frequency_hz=self.stepping_frequency_hz,
-                      swing_height_m=self.swing_height_m, base_height_m=self.base_height_m)
+        _check_finite(
+            "GaitParams",
+            stepping_frequency_hz=self.stepping_frequency_hz,
+            swing_height_m=self.swing_height_m,
+            base_height_m=self.base_height_m,
+        )
         if not 0.5 <= self.stepping_frequency_hz <= 6.0:
-            raise ValueError(f"GaitParams.stepping_frequency_hz={self.stepping_frequency_hz} outside [0.5, 6] Hz")
+            raise ValueError(
+                f"GaitParams.stepping_frequency_hz={self.stepping_frequency_hz} outside [0.5, 6] Hz"
+            )
         if not 0.02 <= self.swing_height_m <= 0.25:
             raise ValueError(f"GaitParams.swing_height_m={self.swing_height_m} outside [0.02, 0.25] m")
         if not 0.18 <= self.base_height_m <= 0.34:
@@ -86,7 +92,8 @@ class GaitSelector:
         w = (v - self.min_speed_mps) / (self.max_speed_mps - self.min_speed_mps)
         a, b = self.slow_gait, self.fast_gait
         return GaitParams(
-            stepping_frequency_hz=a.stepping_frequency_hz + w * (b.stepping_frequency_hz - a.stepping_frequency_hz),
+            stepping_frequency_hz=a.stepping_frequency_hz
+            + w * (b.stepping_frequency_hz - a.stepping_frequency_hz),
             swing_height_m=a.swing_height_m + w * (b.swing_height_m - a.swing_height_m),
             base_height_m=a.base_height_m + w * (b.base_height_m - a.base_height_m),
         )
@@ -104,6 +111,8 @@ class LegMode(IntEnum):
     EARLY_CONTACT = 2  # scheduled swing, but touched down late in the swing: held as stance
     LOST_CONTACT = 3  # scheduled stance, but no ground yet: keeps reaching down
 
+
+_SWING, _STANCE, _EARLY, _LOST = (int(m) for m in LegMode)
 
 TROT_OFFSETS_RAD = np.array([0.0, np.pi, np.pi, 0.0])
 """Phase of each leg relative to FR in a trot: FL = RR = FR + π, RL = FR (paper App. A)."""
@@ -139,18 +148,26 @@ class TrotScheduler:
     def __init__(self, config: SchedulerConfig | None = None, initial_phase_rad: float = 0.0):
         self.config = config or SchedulerConfig()
         self.phase_fr_rad = float(initial_phase_rad)
-        self.modes = np.array([LegMode.STANCE] * NUM_LEGS)
+        self.modes = np.full(NUM_LEGS, _STANCE)
         self._touched = np.ones(NUM_LEGS, bool)  # touched down since this phase began
+        self.reset(initial_phase_rad)
+
+    def _set_phase(self, phase_fr_rad: float) -> None:
+        self.phase_fr_rad = float(phase_fr_rad) % (2.0 * np.pi)
+        self._phases = self.phases(self.phase_fr_rad)
+        self._progress = (self._phases % np.pi) / np.pi
 
     def reset(self, phase_rad: float = 0.0) -> None:
-        self.phase_fr_rad = float(phase_rad) % (2.0 * np.pi)
-        self.modes[:] = LegMode.STANCE
-        self._touched[:] = True
+        self._set_phase(phase_rad)
+        self.modes[:] = _STANCE
+        # standing legs have ground; legs that start in swing have yet to touch down
+        self._touched[:] = self.scheduled_stance(self._phases)
 
     def phases(self, phase_fr_rad: float | np.ndarray | None = None) -> np.ndarray:
         """Leg phases in ``[0, 2π)`` (shape (4,), or (..., 4) for an array of FR phases)."""
-        p = self.phase_fr_rad if phase_fr_rad is None else phase_fr_rad
-        return (np.asarray(p)[..., None] + TROT_OFFSETS_RAD) % (2.0 * np.pi)
+        if phase_fr_rad is None:
+            return self._phases
+        return (np.asarray(phase_fr_rad)[..., None] + TROT_OFFSETS_RAD) % (2.0 * np.pi)
 
     @staticmethod
     def scheduled_stance(phases: np.ndarray) -> np.ndarray:
@@ -159,7 +176,7 @@ class TrotScheduler:
 
     def progress(self) -> np.ndarray:
         """Progress in ``[0, 1)`` of each leg through its current swing or stance half."""
-        return (self.phases() % np.pi) / np.pi
+        return self._progress
 
     def predicted_stance(self, dt_s: float, steps: int, frequency_hz: float) -> np.ndarray:
         """Scheduled stance flags ``(steps, 4)`` at ``t + k·dt_s``, ``k = 0..steps-1``.
@@ -173,7 +190,7 @@ class TrotScheduler:
 
     def in_contact_modes(self) -> np.ndarray:
         """Legs the stance controller should load now."""
-        return (self.modes == LegMode.STANCE) | (self.modes == LegMode.EARLY_CONTACT)
+        return (self.modes == _STANCE) | (self.modes == _EARLY)
 
     def update(self, dt_s: float, frequency_hz: float, foot_contact: np.ndarray) -> np.ndarray:
         """Advance the phase by one control period and refine modes with measured contact.
@@ -181,22 +198,20 @@ class TrotScheduler:
         Returns the new `LegMode` per leg; ``lift_off`` and ``touch_down`` events can be read
         by comparing with the previous modes.
         """
-        before = self.scheduled_stance(self.phases())
-        self.phase_fr_rad = (self.phase_fr_rad + 2.0 * np.pi * frequency_hz * dt_s) % (2.0 * np.pi)
-        phases = self.phases()
-        stance = self.scheduled_stance(phases)
-        progress = (phases % np.pi) / np.pi
+        before = self.scheduled_stance(self._phases)
+        self._set_phase(self.phase_fr_rad + 2.0 * np.pi * frequency_hz * dt_s)
+        stance = self.scheduled_stance(self._phases)
+        progress = self._progress
         changed = stance != before
         self._touched[changed] = False
         cfg = self.config
         # a swinging foot only counts as touching down late in the swing: right after
         # lift-off its force sensor still reads the load it just carried
         self._touched |= foot_contact & (stance | (progress > cfg.early_contact_after))
-        for leg in range(NUM_LEGS):
-            if stance[leg]:
-                late = not self._touched[leg] and progress[leg] < cfg.lost_contact_before
-                self.modes[leg] = LegMode.LOST_CONTACT if late else LegMode.STANCE
-            else:
-                early = self._touched[leg] and progress[leg] > cfg.early_contact_after
-                self.modes[leg] = LegMode.EARLY_CONTACT if early else LegMode.SWING
+        lost = ~self._touched & (progress < cfg.lost_contact_before)
+        early = self._touched & (progress > cfg.early_contact_after)
+        modes = np.where(stance, _STANCE, _SWING)
+        modes[stance & lost] = _LOST
+        modes[~stance & early] = _EARLY
+        self.modes = modes
         return self.modes.copy()

@@ -69,6 +69,32 @@ def leg_ik(geom: LegGeometry, foot_pos: np.ndarray) -> np.ndarray:
     return np.array([q0, q1, q2])
 
 
+def stack_geometry(geoms: tuple[LegGeometry, ...]) -> tuple[np.ndarray, ...]:
+    """Leg geometries as arrays ``(hip_pos (n, 3), hip_offset_y, thigh_length, calf_length)``."""
+    return (
+        np.array([g.hip_pos for g in geoms]),
+        np.array([g.hip_offset_y for g in geoms]),
+        np.array([g.thigh_length for g in geoms]),
+        np.array([g.calf_length for g in geoms]),
+    )
+
+
+def legs_ik(geometry: tuple[np.ndarray, ...], foot_pos: np.ndarray) -> np.ndarray:
+    """`leg_ik` for all legs at once: ``foot_pos`` (n, 3) → joint angles (3n,).
+
+    ``geometry`` is `stack_geometry` of the legs.
+    """
+    hip, d, l2, l3 = geometry
+    x, y, z = (np.asarray(foot_pos, float) - hip).T
+    cos_knee = (x * x + y * y + z * z - d * d - l2 * l2 - l3 * l3) / (2.0 * l2 * l3)
+    q2 = -np.arccos(np.clip(cos_knee, -1.0, 1.0))
+    a, b = l2 + l3 * np.cos(q2), l3 * np.sin(q2)
+    q1 = np.arcsin(np.clip(-x / np.hypot(a, b), -1.0, 1.0)) - np.arctan2(b, a)
+    zs = -np.sqrt(np.maximum(y * y + z * z - d * d, 0.0))
+    q0 = (np.arctan2(z, y) - np.arctan2(zs, d) + np.pi) % (2.0 * np.pi) - np.pi
+    return np.column_stack([q0, q1, q2]).reshape(-1)
+
+
 class A1Kinematics:
     """Foot positions, foot Jacobians and composite inertia of the A1 (Pinocchio).
 
@@ -95,9 +121,10 @@ class A1Kinematics:
         self.joint_damping = np.array(self.model.damping)[self._joint_v]
         """Passive viscous damping of each joint in the description (Nm·s/rad)."""
         self.legs = tuple(self._leg_geometry(leg) for leg in range(a1.NUM_LEGS))
+        self._stacked_legs = stack_geometry(self.legs)
 
     def _leg_geometry(self, leg: int) -> LegGeometry:
-        names = a1.JOINT_NAMES[3 * leg:3 * leg + 3]
+        names = a1.JOINT_NAMES[3 * leg : 3 * leg + 3]
         hip, thigh, calf = (self.model.getJointId(n) for n in names)
         # positions at the neutral configuration, relative to the trunk frame
         q = pin.neutral(self.model)
@@ -133,7 +160,7 @@ class A1Kinematics:
         for leg, frame in enumerate(self._foot_frames):
             pos[leg] = data.oMf[frame].translation
             J = pin.getFrameJacobian(model, data, frame, pin.ReferenceFrame.LOCAL_WORLD_ALIGNED)
-            cols = self._joint_v[3 * leg:3 * leg + 3]
+            cols = self._joint_v[3 * leg : 3 * leg + 3]
             jac[leg] = J[:3, cols]
             self.angular_jacobians[leg] = J[3:, cols]
         return pos, jac
@@ -162,6 +189,10 @@ class A1Kinematics:
     def ik(self, leg: int, foot_pos: np.ndarray) -> np.ndarray:
         """Closed-form leg IK (see `leg_ik`) for one leg."""
         return leg_ik(self.legs[leg], foot_pos)
+
+    def ik_all(self, foot_pos: np.ndarray) -> np.ndarray:
+        """Closed-form IK of all legs (see `legs_ik`): (4, 3) foot positions → (12,) angles."""
+        return legs_ik(self._stacked_legs, foot_pos)
 
     def fk(self, leg: int, q_leg: np.ndarray) -> np.ndarray:
         """Closed-form leg FK (see `leg_fk`) for one leg."""

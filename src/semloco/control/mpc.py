@@ -26,6 +26,7 @@ from dataclasses import dataclass, field
 import numpy as np
 import qpsolvers
 
+from semloco.control.geometry import skew
 from semloco.robot.a1 import NUM_LEGS
 
 STATE_DIM = 13
@@ -34,12 +35,21 @@ GRAVITY_MPS2 = 9.81
 
 @dataclass(frozen=True)
 class MpcWeights:
-    """Diagonal tracking weights of the MPC state (defaults: the authors' controller, with
-    a yaw-rate weight raised to make turning commands tracked)."""
+    """Diagonal tracking weights of the MPC state.
+
+    Defaults are the authors' controller's, except two:
+
+    - ``yaw``: they left heading free (0), which lets the trunk's heading wander ~2° over
+      20 s and the robot drift 0.6 m sideways at 1.5 m/s; tracking the integrated yaw-rate
+      command with weight 1 keeps the drift ≈ 0.15 m.
+    - ``vz``: with 0, the last force of the horizon only costs regularisation, so the
+      optimum tapers the forces to zero at the horizon's end and over-pushes now (a standing
+      robot gets 1.2 m g at step 0); 0.1, as for vx and vy, removes that end effect.
+    """
 
     roll: float = 1.0
     pitch: float = 1.0
-    yaw: float = 0.0
+    yaw: float = 1.0
     x: float = 0.0
     y: float = 0.0
     z: float = 20.0
@@ -48,12 +58,27 @@ class MpcWeights:
     yaw_rate: float = 0.1
     vx: float = 0.1
     vy: float = 0.1
-    vz: float = 0.0
+    vz: float = 0.1
 
     def as_array(self) -> np.ndarray:
         """The 13 weights in state order (gravity entry 0)."""
-        w = np.array([self.roll, self.pitch, self.yaw, self.x, self.y, self.z,
-                      self.roll_rate, self.pitch_rate, self.yaw_rate, self.vx, self.vy, self.vz, 0.0])
+        w = np.array(
+            [
+                self.roll,
+                self.pitch,
+                self.yaw,
+                self.x,
+                self.y,
+                self.z,
+                self.roll_rate,
+                self.pitch_rate,
+                self.yaw_rate,
+                self.vx,
+                self.vy,
+                self.vz,
+                0.0,
+            ]
+        )
         if not np.isfinite(w).all() or (w < 0).any():
             raise ValueError(f"MpcWeights must be finite and non-negative, got {self}")
         return w
@@ -71,6 +96,9 @@ class MpcConfig:
     friction_coef : μ of the friction pyramid (0.4–0.45 in the authors' controller).
     fz_min_n, fz_max_n : normal-force bounds per stance foot (N).
     eps_abs : ProxQP absolute tolerance.
+    warm_start : start ProxQP from the previous tick's primal and dual solution.
+    precondition : let ProxQP equilibrate the problem first. Off by default: on this QP it
+        gives the same forces and costs ~20 % of the solve (``semloco bench perf``).
     """
 
     horizon_steps: int = 10
@@ -81,11 +109,14 @@ class MpcConfig:
     fz_min_n: float = 5.0
     fz_max_n: float = 300.0
     eps_abs: float = 1e-4
+    warm_start: bool = True
+    precondition: bool = False
 
     def __post_init__(self):
         if self.horizon_steps < 1 or self.dt_s <= 0:
-            raise ValueError(f"MPC horizon must be ≥ 1 step of positive length, got "
-                             f"{self.horizon_steps} × {self.dt_s} s")
+            raise ValueError(
+                f"MPC horizon needs ≥ 1 step of positive length: {self.horizon_steps} steps of {self.dt_s} s"
+            )
         if not 0 < self.friction_coef < 2:
             raise ValueError(f"friction_coef={self.friction_coef} outside (0, 2)")
         if not 0 <= self.fz_min_n < self.fz_max_n:
@@ -134,17 +165,18 @@ class MpcSolution:
     num_constraints: int
 
 
-def skew(v: np.ndarray) -> np.ndarray:
-    """Cross-product matrix: ``skew(a) @ b == a × b``."""
-    return np.array([[0.0, -v[2], v[1]], [v[2], 0.0, -v[0]], [-v[1], v[0], 0.0]])
-
-
 def friction_pyramid(mu: float) -> np.ndarray:
     """Rows ``C`` with ``C f ≤ (0, 0, 0, 0, −fz_min, fz_max)``: the pyramid and normal bounds."""
-    return np.array([
-        [1.0, 0.0, -mu], [-1.0, 0.0, -mu], [0.0, 1.0, -mu], [0.0, -1.0, -mu],
-        [0.0, 0.0, -1.0], [0.0, 0.0, 1.0],
-    ])
+    return np.array(
+        [
+            [1.0, 0.0, -mu],
+            [-1.0, 0.0, -mu],
+            [0.0, 1.0, -mu],
+            [0.0, -1.0, -mu],
+            [0.0, 0.0, -1.0],
+            [0.0, 0.0, 1.0],
+        ]
+    )
 
 
 class ConvexMpc:
@@ -163,12 +195,20 @@ class ConvexMpc:
         steps = np.arange(n + 1, dtype=float)
         self._k1 = steps[:, None, None]
         self._k2 = (steps * (steps - 1) / 2.0)[:, None, None]
+        M = np.zeros((STATE_DIM, STATE_DIM))
+        M[0:3, 6:9] = np.eye(3) * cfg.dt_s
+        M[3:6, 9:12] = np.eye(3) * cfg.dt_s
+        self._powers = np.eye(STATE_DIM) + self._k1 * M  # gravity column filled per tick
+        self._B = np.zeros((STATE_DIM, 3 * NUM_LEGS))
         i, j = np.meshgrid(np.arange(n), np.arange(n), indexing="ij")
         self._lag = np.where(i >= j, i - j, n)  # index n selects a zero block
         self._pyramid = friction_pyramid(cfg.friction_coef)
         self._h_block = np.array([0.0, 0.0, 0.0, 0.0, -cfg.fz_min_n, cfg.fz_max_n])
         self._constraints: dict[int, tuple[np.ndarray, np.ndarray]] = {}
-        self._warm = np.zeros(n * NUM_LEGS * 3)  # last solution, full (step, leg, axis) layout
+        # last primal and dual solution in the full (step, leg, axis|row) layout, so that the
+        # next tick can warm-start although its set of stance variables shifts
+        self._warm = np.zeros(n * NUM_LEGS * 3)
+        self._warm_dual = np.zeros(n * NUM_LEGS * len(self._h_block))
         self.last_solution: MpcSolution | None = None
 
     def _constraint_rows(self, blocks: int) -> tuple[np.ndarray, np.ndarray]:
@@ -179,19 +219,21 @@ class ConvexMpc:
         return self._constraints[blocks]
 
     def dynamics(self, problem: MpcProblem) -> tuple[np.ndarray, np.ndarray]:
-        """Powers ``A^k`` (k = 0..N, shape (N+1, 13, 13)) and ``B`` (13, 12) for all 4 legs."""
+        """Powers ``A^k`` (k = 0..N, shape (N+1, 13, 13)) and ``B`` (13, 12) for all 4 legs.
+
+        ``A = I + M`` with M nilpotent of order 3 (Θ←ω, p←v←g), so
+        ``A^k = I + k M + k(k−1)/2 M²`` exactly; only the gravity column depends on the tick.
+        """
         dt = self.config.dt_s
-        M = np.zeros((STATE_DIM, STATE_DIM))
-        M[0:3, 6:9] = np.eye(3) * dt
-        M[3:6, 9:12] = np.eye(3) * dt
-        M[9:12, 12] = problem.gravity_dir * dt
-        # M is nilpotent of order 3 (Θ←ω, p←v←g), so A^k = I + k M + k(k−1)/2 M² exactly
-        powers = np.eye(STATE_DIM) + self._k1 * M + self._k2 * (M @ M)
-        inv_inertia = np.linalg.inv(problem.inertia)
-        B = np.zeros((STATE_DIM, 3 * NUM_LEGS))
-        for leg in range(NUM_LEGS):
-            B[6:9, 3 * leg:3 * leg + 3] = inv_inertia @ skew(problem.foot_pos_rel_com[leg]) * dt
-            B[9:12, 3 * leg:3 * leg + 3] = np.eye(3) * (dt / problem.mass_kg)
+        powers = self._powers
+        g = problem.gravity_dir
+        powers[:, 9:12, 12] = self._k1[:, :, 0] * (g * dt)
+        powers[:, 3:6, 12] = self._k2[:, :, 0] * (g * dt * dt)
+        B = self._B
+        # ω̇ = I⁻¹ Σ rᵢ × fᵢ for all legs at once: I⁻¹ [r₁]× … I⁻¹ [r₄]× side by side
+        angular = np.linalg.inv(problem.inertia) @ skew(problem.foot_pos_rel_com)  # (4, 3, 3)
+        B[6:9] = angular.transpose(1, 0, 2).reshape(3, 3 * NUM_LEGS) * dt
+        B[9:12] = np.tile(np.eye(3) * (dt / problem.mass_kg), NUM_LEGS)
         return powers, B
 
     def solve(self, problem: MpcProblem) -> MpcSolution:
@@ -214,21 +256,35 @@ class ConvexMpc:
         err = free - problem.x_ref[:, rows].reshape(-1)
         wg = self._w[:, None] * gamma
         H = gamma.T @ wg
-        H[np.diag_indices_from(H)] += cfg.force_regularization
+        H.flat[:: n_var + 1] += cfg.force_regularization
         g = wg.T @ err
+        # the cost is tiny in newtons (dt²/m² ~ 1e-5); scale it to unit curvature so ProxQP's
+        # absolute tolerance means the same thing whatever the weights (same minimiser)
+        scale = 1.0 / float(H.diagonal().max())
+        H *= scale
+        g *= scale
         G, h = self._constraint_rows(n_var // 3)
         warm = self._warm.copy()
         n_stance_now = max(int(problem.stance[0].sum()), 1)
         fresh = active & (warm == 0.0)
         warm[2::3][fresh[2::3]] = problem.mass_kg * GRAVITY_MPS2 / n_stance_now
+        active_rows = np.repeat(active[2::3], len(self._h_block))
+        warm_start = {"initvals": warm[active], "z": self._warm_dual[active_rows]} if cfg.warm_start else {}
         result = qpsolvers.solve_problem(
-            qpsolvers.Problem(H, g, G, h), solver="proxqp", initvals=warm[active],
-            backend="dense", eps_abs=cfg.eps_abs, eps_rel=0.0,
+            qpsolvers.Problem(H, g, G, h),
+            solver="proxqp",
+            backend="dense",
+            eps_abs=cfg.eps_abs,
+            eps_rel=0.0,
+            compute_preconditioner=cfg.precondition,
+            **warm_start,
         )
         found = bool(result.found) and result.x is not None and np.isfinite(result.x).all()
         self._warm[:] = 0.0
+        self._warm_dual[:] = 0.0
         if found:
             self._warm[active] = result.x
+            self._warm_dual[active_rows] = result.z
             step0 = np.zeros(NUM_LEGS * 3)
             step0[active[: NUM_LEGS * 3]] = result.x[: int(active[: NUM_LEGS * 3].sum())]
             forces = step0.reshape(NUM_LEGS, 3)

@@ -4,6 +4,8 @@ from __future__ import annotations
 
 import numpy as np
 
+from semloco.control.geometry import yaw_cross
+
 RAIBERT_CLIP_M = np.array([0.15, 0.1, 0.05])
 """Largest landing offset from the neutral foothold per axis (authors' controller)."""
 
@@ -24,7 +26,7 @@ def raibert_landing(
     velocity at the hip (forward speed plus ``ω × p_neutral``), the offset clipped per axis to
     `RAIBERT_CLIP_M`. Only x and y change; z stays at the neutral height.
     """
-    turn = yaw_rate_radps * np.array([-neutral_pos[1], neutral_pos[0], 0.0])
+    turn = yaw_cross(yaw_rate_radps, neutral_pos)
     v_hip_des = desired_vel + turn
     v_hip = base_vel + turn
     offset = 0.5 * stance_duration_s * v_hip_des

@@ -56,7 +56,9 @@ class MujocoRobotConfig:
 
     def __post_init__(self):
         if not (self.sim_dt_s > 0 and self.control_dt_s > 0):
-            raise ValueError(f"time steps must be positive: sim_dt_s={self.sim_dt_s}, control_dt_s={self.control_dt_s}")
+            raise ValueError(
+                f"time steps must be positive: sim_dt_s={self.sim_dt_s}, control_dt_s={self.control_dt_s}"
+            )
         ratio = self.control_dt_s / self.sim_dt_s
         if abs(ratio - round(ratio)) > 1e-9 or round(ratio) < 1:
             raise ValueError(
@@ -64,7 +66,9 @@ class MujocoRobotConfig:
             )
         lag = self.latency_s / self.sim_dt_s
         if self.latency_s < 0 or abs(lag - round(lag)) > 1e-9:
-            raise ValueError(f"latency_s={self.latency_s} must be ≥ 0 and a multiple of sim_dt_s={self.sim_dt_s}")
+            raise ValueError(
+                f"latency_s={self.latency_s} must be ≥ 0 and a multiple of sim_dt_s={self.sim_dt_s}"
+            )
 
     @property
     def substeps(self) -> int:
@@ -78,7 +82,13 @@ class MujocoRobotConfig:
 
 # Layout of one flat measurement record (used for the latency buffer).
 _Q, _DQ, _TAU, _QUAT, _GYRO, _ACC, _FF = (
-    slice(0, 12), slice(12, 24), slice(24, 36), slice(36, 40), slice(40, 43), slice(43, 46), slice(46, 50)
+    slice(0, 12),
+    slice(12, 24),
+    slice(24, 36),
+    slice(36, 40),
+    slice(40, 43),
+    slice(43, 46),
+    slice(46, 50),
 )
 _RECORD = 50
 
@@ -99,8 +109,12 @@ class MujocoRobot:
     rng : random generator for measurement noise.
     """
 
-    def __init__(self, model: mujoco.MjModel, config: MujocoRobotConfig | None = None,
-                 rng: np.random.Generator | None = None):
+    def __init__(
+        self,
+        model: mujoco.MjModel,
+        config: MujocoRobotConfig | None = None,
+        rng: np.random.Generator | None = None,
+    ):
         check_model(model)
         self.config = config or MujocoRobotConfig()
         self.model = model
@@ -124,8 +138,11 @@ class MujocoRobot:
             [next(i for i in range(model.nu) if model.actuator_trnid[i, 0] == j) for j in joint_ids]
         )
         self._trunk = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, a1.TRUNK_BODY)
-        root = next(j for j in range(model.njnt) if model.jnt_bodyid[j] == self._trunk
-                    and model.jnt_type[j] == mujoco.mjtJoint.mjJNT_FREE)
+        root = next(
+            j
+            for j in range(model.njnt)
+            if model.jnt_bodyid[j] == self._trunk and model.jnt_type[j] == mujoco.mjtJoint.mjJNT_FREE
+        )
         self._root_q = model.jnt_qposadr[root]
         self._root_v = model.jnt_dofadr[root]
         self._quat_adr = sensor_adr(a1.IMU_QUAT_SENSOR)
@@ -151,15 +168,19 @@ class MujocoRobot:
         self.reset()
 
     # --- simulation control -------------------------------------------------------------
-    def reset(self, joint_pos_rad: np.ndarray | None = None, base_pos_m=(0.0, 0.0, 0.269),
-              base_quat_wxyz=(1.0, 0.0, 0.0, 0.0)) -> RobotState:
+    def reset(
+        self,
+        joint_pos_rad: np.ndarray | None = None,
+        base_pos_m=(0.0, 0.0, 0.269),
+        base_quat_wxyz=(1.0, 0.0, 0.0, 0.0),
+    ) -> RobotState:
         """Put the robot at a pose with zero velocity and zero command; return its state."""
         mujoco.mj_resetData(self.model, self.data)
         q = a1.STAND_POSE_RAD if joint_pos_rad is None else np.asarray(joint_pos_rad, float)
         if q.shape != (a1.NUM_JOINTS,) or not np.isfinite(q).all():
             raise ValueError(f"joint_pos_rad must be 12 finite angles, got {q!r}")
-        self.data.qpos[self._root_q:self._root_q + 3] = base_pos_m
-        self.data.qpos[self._root_q + 3:self._root_q + 7] = base_quat_wxyz
+        self.data.qpos[self._root_q : self._root_q + 3] = base_pos_m
+        self.data.qpos[self._root_q + 3 : self._root_q + 7] = base_quat_wxyz
         self.data.qpos[self._qadr] = q
         mujoco.mj_forward(self.model, self.data)
         self._cmd = MotorCommand.damping(kd=0.0)
@@ -203,9 +224,9 @@ class MujocoRobot:
         r[_Q] = d.qpos[self._qadr]
         r[_DQ] = d.qvel[self._vadr]
         r[_TAU] = self._tau
-        r[_QUAT] = d.sensordata[self._quat_adr:self._quat_adr + 4]
-        r[_GYRO] = d.sensordata[self._gyro_adr:self._gyro_adr + 3]
-        r[_ACC] = d.sensordata[self._acc_adr:self._acc_adr + 3]
+        r[_QUAT] = d.sensordata[self._quat_adr : self._quat_adr + 4]
+        r[_GYRO] = d.sensordata[self._gyro_adr : self._gyro_adr + 3]
+        r[_ACC] = d.sensordata[self._acc_adr : self._acc_adr + 3]
         r[_FF] = d.sensordata[self._ff_adr]
 
     def read_state(self) -> RobotState:
@@ -242,18 +263,20 @@ class MujocoRobot:
             robot_geom, other = (g1, g2) if r1 else (g2, g1)
             body = m.geom_bodyid[robot_geom]
             if body in self._foot_of_body:
-                feet[self._foot_of_body[body]] = mujoco.mj_id2name(m, mujoco.mjtObj.mjOBJ_GEOM, other) or f"geom{other}"
+                feet[self._foot_of_body[body]] = (
+                    mujoco.mj_id2name(m, mujoco.mjtObj.mjOBJ_GEOM, other) or f"geom{other}"
+                )
             elif body in self._upper_bodies:
                 upper_contact = True
         rq, rv = self._root_q, self._root_v
-        quat = d.qpos[rq + 3:rq + 7].copy()
+        quat = d.qpos[rq + 3 : rq + 7].copy()
         rot = np.zeros(9)
         mujoco.mju_quat2Mat(rot, quat)
         return PrivilegedState(
-            base_pos_m=d.qpos[rq:rq + 3].copy(),
+            base_pos_m=d.qpos[rq : rq + 3].copy(),
             base_quat_wxyz=quat,
-            base_lin_vel_world_mps=d.qvel[rv:rv + 3].copy(),
-            base_ang_vel_world_radps=rot.reshape(3, 3) @ d.qvel[rv + 3:rv + 6],
+            base_lin_vel_world_mps=d.qvel[rv : rv + 3].copy(),
+            base_ang_vel_world_radps=rot.reshape(3, 3) @ d.qvel[rv + 3 : rv + 6],
             foot_pos_world_m=d.xpos[self._foot_bodies].copy(),
             foot_ground_geoms=tuple(feet),
             trunk_ground_contact=upper_contact,

@@ -55,11 +55,15 @@ def clamp_command(cmd: MotorCommand, limits: SafetyLimits) -> MotorCommand:
     ):
         bad = ~np.isfinite(value) if exempt is None else ~(np.isfinite(value) | exempt)
         if bad.any():
-            raise UnsafeCommandError(f"MotorCommand.{name} is not finite at joints {np.flatnonzero(bad).tolist()}")
+            raise UnsafeCommandError(
+                f"MotorCommand.{name} is not finite at joints {np.flatnonzero(bad).tolist()}"
+            )
     if (cmd.kp < 0).any() or (cmd.kd < 0).any():
         raise UnsafeCommandError("MotorCommand gains kp and kd must be non-negative")
     position_loop = (cmd.kp > 0) & ~q_stop
-    q_des = np.where(position_loop, np.clip(cmd.q_des, limits.joint_lower_rad, limits.joint_upper_rad), cmd.q_des)
+    q_des = np.where(
+        position_loop, np.clip(cmd.q_des, limits.joint_lower_rad, limits.joint_upper_rad), cmd.q_des
+    )
     return MotorCommand(
         q_des=q_des,
         dq_des=cmd.dq_des.copy(),

@@ -9,10 +9,6 @@ import numpy as np
 from semloco.robot.a1 import NUM_JOINTS, NUM_LEGS
 
 
-def _zeros(n: int):
-    return field(default_factory=lambda: np.zeros(n))
-
-
 @dataclass
 class RobotState:
     """What the A1 itself measures, at one instant.
@@ -34,13 +30,13 @@ class RobotState:
     """
 
     t_s: float = 0.0
-    q: np.ndarray = _zeros(NUM_JOINTS)
-    dq: np.ndarray = _zeros(NUM_JOINTS)
-    tau_est: np.ndarray = _zeros(NUM_JOINTS)
+    q: np.ndarray = field(default_factory=lambda: np.zeros(NUM_JOINTS))
+    dq: np.ndarray = field(default_factory=lambda: np.zeros(NUM_JOINTS))
+    tau_est: np.ndarray = field(default_factory=lambda: np.zeros(NUM_JOINTS))
     quat_wxyz: np.ndarray = field(default_factory=lambda: np.array([1.0, 0.0, 0.0, 0.0]))
-    gyro_radps: np.ndarray = _zeros(3)
+    gyro_radps: np.ndarray = field(default_factory=lambda: np.zeros(3))
     acc_mps2: np.ndarray = field(default_factory=lambda: np.array([0.0, 0.0, 9.81]))
-    foot_force_n: np.ndarray = _zeros(NUM_LEGS)
+    foot_force_n: np.ndarray = field(default_factory=lambda: np.zeros(NUM_LEGS))
 
 
 @dataclass
@@ -51,11 +47,11 @@ class MotorCommand:
     to the motor's torque limit. ``kp = kd = 0`` with ``tau_ff = 0`` leaves a joint limp.
     """
 
-    q_des: np.ndarray = _zeros(NUM_JOINTS)
-    dq_des: np.ndarray = _zeros(NUM_JOINTS)
-    kp: np.ndarray = _zeros(NUM_JOINTS)
-    kd: np.ndarray = _zeros(NUM_JOINTS)
-    tau_ff: np.ndarray = _zeros(NUM_JOINTS)
+    q_des: np.ndarray = field(default_factory=lambda: np.zeros(NUM_JOINTS))
+    dq_des: np.ndarray = field(default_factory=lambda: np.zeros(NUM_JOINTS))
+    kp: np.ndarray = field(default_factory=lambda: np.zeros(NUM_JOINTS))
+    kd: np.ndarray = field(default_factory=lambda: np.zeros(NUM_JOINTS))
+    tau_ff: np.ndarray = field(default_factory=lambda: np.zeros(NUM_JOINTS))
 
     @classmethod
     def damping(cls, kd: float = 5.0) -> MotorCommand:

@@ -82,15 +82,24 @@ def _add_ramp(spec: mujoco.MjSpec, ws: WalkSceneSpec) -> None:
         q = np.zeros(4)
         mujoco.mju_axisAngle2Quat(q, np.array([0.0, 1.0, 0.0]), pitch)
         world.add_geom(
-            name=name, type=mujoco.mjtGeom.mjGEOM_BOX, size=[0.5 * ws.ramp_length_m, 2.0, half_t],
-            pos=centre, quat=q, friction=[ws.friction, 0.02, 0.01], rgba=[0.55, 0.5, 0.45, 1],
+            name=name,
+            type=mujoco.mjtGeom.mjGEOM_BOX,
+            size=[0.5 * ws.ramp_length_m, 2.0, half_t],
+            pos=centre,
+            quat=q,
+            friction=[ws.friction, 0.02, 0.01],
+            rgba=[0.55, 0.5, 0.45, 1],
         )
 
     ramp_box("ramp_up", x0, 0.0, -theta)
     plateau_c = [x0 + run + 0.5 * ws.plateau_length_m, 0.0, rise - half_t]
     world.add_geom(
-        name="ramp_top", type=mujoco.mjtGeom.mjGEOM_BOX, size=[0.5 * ws.plateau_length_m, 2.0, half_t],
-        pos=plateau_c, friction=[ws.friction, 0.02, 0.01], rgba=[0.5, 0.5, 0.45, 1],
+        name="ramp_top",
+        type=mujoco.mjtGeom.mjGEOM_BOX,
+        size=[0.5 * ws.plateau_length_m, 2.0, half_t],
+        pos=plateau_c,
+        friction=[ws.friction, 0.02, 0.01],
+        rgba=[0.5, 0.5, 0.45, 1],
     )
     ramp_box("ramp_down", x0 + run + ws.plateau_length_m, rise, theta)
 
@@ -100,10 +109,15 @@ def build_walk_scene(ws: WalkSceneSpec) -> mujoco.MjModel:
     spec = load_robot_spec(ws.model_path)
     spec.modelname = "a1_walk_scene"
     world = spec.worldbody
-    world.add_light(name="sun", pos=[0, 0, 5], dir=[0, 0, -1], type=mujoco.mjtLightType.mjLIGHT_DIRECTIONAL, castshadow=0)
+    world.add_light(
+        name="sun", pos=[0, 0, 5], dir=[0, 0, -1], type=mujoco.mjtLightType.mjLIGHT_DIRECTIONAL, castshadow=0
+    )
     world.add_geom(
-        name="floor", type=mujoco.mjtGeom.mjGEOM_PLANE, size=[0, 0, 0.05],
-        friction=[ws.friction, 0.02, 0.01], rgba=[0.6, 0.6, 0.6, 1],
+        name="floor",
+        type=mujoco.mjtGeom.mjGEOM_PLANE,
+        size=[0, 0, 0.05],
+        friction=[ws.friction, 0.02, 0.01],
+        rgba=[0.6, 0.6, 0.6, 1],
     )
     if ws.slope_deg != 0.0:
         _add_ramp(spec, ws)

@@ -5,7 +5,6 @@ from __future__ import annotations
 import math
 import time
 from dataclasses import asdict, dataclass, field
-from pathlib import Path
 
 import numpy as np
 
@@ -30,6 +29,7 @@ class WalkConfig:
     seed : seeds sensor noise.
     robot : simulated robot settings (physics step, noise, latency).
     controller : controller settings.
+    settle_s : standing time before walking.
     ramp_speed_s : time over which the commanded speed ramps up from 0.
     """
 
@@ -55,15 +55,25 @@ class WalkConfig:
 
 @dataclass
 class WalkResult:
-    """Metrics of a run (ground truth from the simulator; the controller never saw it).
+    """Metrics of a run, from simulator ground truth (the controller never saw it).
 
-    Speeds are averaged over the walk after the speed ramp; ``tick_ms_*`` time the
-    controller alone; ``realtime_factor`` is simulated time / wall time of the closed loop.
+    Attributes
+    ----------
+    mean_speed_mps : mean forward speed along the current heading, measured from one second
+        after the speed ramp to the end.
+    mean_yaw_rate : mean turning rate over the same window (rad/s).
+    lateral_drift_m : sideways distance from the starting line at the end (straight runs;
+        ``None`` when turning).
+    falls : 1 if the robot fell (the run stops there), else 0.
+    distance_m : path length of the trunk over the ground.
+    tick_ms_median, tick_ms_p99 : `LocomotionController.step` time, MPC solve included.
+    realtime_factor : simulated time / wall time of the whole closed loop (physics too).
+    estimated_speed_mps : the controller's own velocity estimate over the same window.
     """
 
     mean_speed_mps: float
     mean_yaw_rate: float
-    lateral_drift_m: float
+    lateral_drift_m: float | None
     falls: int
     distance_m: float
     tick_ms_median: float
@@ -72,119 +82,119 @@ class WalkResult:
     duration_s: float
     commanded_speed_mps: float
     commanded_yaw_rate: float
-    mpc_failures: int
     estimated_speed_mps: float
+    mpc_failures: int
+    fall_time_s: float | None = None
 
     def to_dict(self) -> dict:
         return asdict(self)
 
 
 def fell(robot: MujocoRobot) -> bool:
-    """Trunk too low over the ground beneath it, tipped over, or trunk/hip/thigh contact."""
+    """Trunk, hip or thigh touching the ground, tipped over (> 60°), or trunk too low."""
     p = robot.privileged_state()
-    z_axis_z = 1.0 - 2.0 * (p.base_quat_wxyz[1] ** 2 + p.base_quat_wxyz[2] ** 2)
+    _, x, y, _ = p.base_quat_wxyz
+    up_z = 1.0 - 2.0 * (x * x + y * y)  # world-z component of the trunk's z axis
     ground_z = float(np.min(p.foot_pos_world_m[:, 2])) - 0.02
-    return p.trunk_ground_contact or z_axis_z < 0.5 or p.base_pos_m[2] - max(ground_z, 0.0) < 0.12
+    return p.trunk_ground_contact or up_z < 0.5 or p.base_pos_m[2] - max(ground_z, 0.0) < 0.12
+
+
+def _yaw(q_wxyz: np.ndarray) -> float:
+    w, x, y, z = q_wxyz
+    return math.atan2(2.0 * (w * z + x * y), 1.0 - 2.0 * (y * y + z * z))
+
+
+def _wrap(angle: float) -> float:
+    return (angle + math.pi) % (2.0 * math.pi) - math.pi
+
+
+SAMPLE_EVERY = 10
+"""Ground-truth metrics are sampled every this many control ticks (25 ms)."""
 
 
 def run_walk(config: WalkConfig) -> WalkResult:
-    """Stand, then walk with the commanded skill; return the metrics.
+    """Stand for ``settle_s``, then walk under the commanded skill; return the metrics.
 
-    The run stops at the first fall (``falls = 1``).
+    The controller sees only `RobotState`; pushes are applied to the simulator directly. The
+    run stops at the first fall.
     """
     robot = MujocoRobot(build_walk_scene(config.scene), config.robot, rng=np.random.default_rng(config.seed))
     controller = LocomotionController(config.controller, model_path=config.scene.model_path)
     selector = GaitSelector()
-    state = robot.reset()
-    controller.reset(state, standing=True)
+    controller.reset(robot.reset(), standing=True)
     dt = robot.control_dt_s
     for _ in range(round(config.settle_s / dt)):
         robot.apply(controller.step(robot.read_state(), None))
+
     ticks = round(config.duration_s / dt)
-    tick_s = np.empty(ticks)
+    ramp_ticks = round(config.ramp_speed_s / dt)
+    measure_from = ramp_ticks + round(1.0 / dt)
+    push_on = round(config.push_at_s / dt) if config.push_n else -1
+    push_off = push_on + round(PUSH_DURATION_S / dt)
+    full_skill = selector.skill(config.speed_mps, config.yaw_rate_radps)
+
     start = robot.privileged_state()
-    measure_from = None
-    yaw0 = None
-    est_speeds = []
-    falls = 0
-    mpc_failures = 0
-    push_start = round(config.push_at_s / dt)
-    push_end = push_start + round(PUSH_DURATION_S / dt)
+    heading0 = _yaw(start.base_quat_wxyz)
+    last_pos, last_yaw = start.base_pos_m.copy(), heading0
+    path, yaw_turned, forward, est_forward, n_samples = 0.0, 0.0, 0.0, 0.0, 0
+    tick_s = np.empty(ticks)
+    falls, fall_time, mpc_failures = 0, None, 0
     wall0 = time.perf_counter()
-    k = 0
+    k = -1
     for k in range(ticks):
-        t_walk = k * dt
-        ramp = min(1.0, t_walk / config.ramp_speed_s) if config.ramp_speed_s > 0 else 1.0
-        skill = selector.skill(config.speed_mps * ramp, config.yaw_rate_radps * ramp)
-        if config.push_n and k == push_start:
+        if k < ramp_ticks:
+            ramp = k / ramp_ticks
+            skill = selector.skill(config.speed_mps * ramp, config.yaw_rate_radps * ramp)
+        else:
+            skill = full_skill
+        if k == push_on:
             robot.apply_base_force(np.array([0.0, config.push_n, 0.0]))
-        if config.push_n and k == push_end:
+        elif k == push_off:
             robot.apply_base_force(np.zeros(3))
         state = robot.read_state()
         t0 = time.perf_counter()
         cmd = controller.step(state, skill)
         tick_s[k] = time.perf_counter() - t0
         robot.apply(cmd)
-        if controller.diagnostics.mpc is not None and not controller.diagnostics.mpc.found:
+        diag = controller.diagnostics
+        if diag.mpc is not None and not diag.mpc.found:
             mpc_failures += 1
-        if measure_from is None and t_walk >= config.ramp_speed_s + 1.0:
-            measure_from = (robot.privileged_state(), robot.time_s)
-        if measure_from is not None:
-            est_speeds.append(controller.diagnostics.velocity_ground_mps[0])
-        if k % 20 == 0 and fell(robot):
-            falls = 1
+        if k % SAMPLE_EVERY:
+            continue
+        truth = robot.privileged_state()
+        yaw = _yaw(truth.base_quat_wxyz)
+        path += float(np.linalg.norm(truth.base_pos_m[:2] - last_pos[:2]))
+        if k >= measure_from:
+            heading = np.array([math.cos(yaw), math.sin(yaw)])
+            forward += float(truth.base_lin_vel_world_mps[:2] @ heading)
+            est_forward += float(diag.velocity_ground_mps[0])
+            yaw_turned += _wrap(yaw - last_yaw)
+            n_samples += 1
+        last_pos, last_yaw = truth.base_pos_m.copy(), yaw
+        if fell(robot):
+            falls, fall_time = 1, round((k + 1) * dt, 4)
             break
     wall = time.perf_counter() - wall0
-    ticks_done = k + 1
+    done = k + 1
     end = robot.privileged_state()
-    if measure_from is None:
-        measure_from = (start, robot.time_s - ticks_done * dt)
-    p0, t0_s = measure_from
-    elapsed = max(robot.time_s - t0_s, 1e-9)
-    yaw0 = _yaw(p0.base_quat_wxyz)
-    yaw1 = _yaw(end.base_quat_wxyz)
-    heading = np.array([math.cos(yaw0), math.sin(yaw0)])
-    delta = end.base_pos_m[:2] - p0.base_pos_m[:2]
+    window_s = max(n_samples * SAMPLE_EVERY * dt, 1e-9)
+    lateral = None
     if config.yaw_rate_radps == 0.0:
-        forward = float(delta @ heading)
-        lateral = float(abs(np.cross(heading, end.base_pos_m[:2] - start.base_pos_m[:2])))
-    else:  # on a curve, speed is path length over time
-        forward = _path_speed_placeholder(delta)
-        lateral = float("nan")
-    unwrapped = yaw1 - yaw0
-    turns = robot.time_s - t0_s
+        d = end.base_pos_m[:2] - start.base_pos_m[:2]
+        lateral = abs(-math.sin(heading0) * d[0] + math.cos(heading0) * d[1])
     return WalkResult(
-        mean_speed_mps=forward / elapsed,
-        mean_yaw_rate=_wrap(unwrapped) / turns if config.yaw_rate_radps == 0.0 else controller_yaw_rate(unwrapped, turns),
+        mean_speed_mps=forward / n_samples if n_samples else float("nan"),
+        mean_yaw_rate=yaw_turned / window_s if n_samples else float("nan"),
         lateral_drift_m=lateral,
         falls=falls,
-        distance_m=float(np.linalg.norm(end.base_pos_m[:2] - start.base_pos_m[:2])),
-        tick_ms_median=float(np.median(tick_s[:ticks_done]) * 1e3),
-        tick_ms_p99=float(np.percentile(tick_s[:ticks_done], 99) * 1e3),
-        realtime_factor=ticks_done * dt / wall,
-        duration_s=ticks_done * dt,
+        distance_m=path,
+        tick_ms_median=float(np.median(tick_s[:done]) * 1e3),
+        tick_ms_p99=float(np.percentile(tick_s[:done], 99) * 1e3),
+        realtime_factor=done * dt / wall,
+        duration_s=done * dt,
         commanded_speed_mps=config.speed_mps,
         commanded_yaw_rate=config.yaw_rate_radps,
+        estimated_speed_mps=est_forward / n_samples if n_samples else float("nan"),
         mpc_failures=mpc_failures,
-        estimated_speed_mps=float(np.mean(est_speeds)) if est_speeds else float("nan"),
+        fall_time_s=fall_time,
     )
-
-
-def _yaw(q: np.ndarray) -> float:
-    w, x, y, z = q
-    return math.atan2(2 * (w * z + x * y), 1 - 2 * (y * y + z * z))
-
-
-def _wrap(a: float) -> float:
-    return (a + math.pi) % (2 * math.pi) - math.pi
-
-
-def _path_speed_placeholder(delta):
-    return float(np.linalg.norm(delta))
-
-
-def controller_yaw_rate(unwrapped, turns):
-    return unwrapped / turns
-
-
-__all__ = ["WalkConfig", "WalkResult", "run_walk", "fell", "Path"]

@@ -1,0 +1,1 @@
+"""Benchmarks (run from ``semloco bench ...``; never part of the test suite)."""

@@ -1,0 +1,70 @@
+"""``semloco bench perf``: controller cost and closed-loop tracking on flat ground.
+
+Measures, in one process on one core: the `LocomotionController.step` time (median and
+p99, the MPC QP solved on every tick), the real-time factor of the whole closed loop
+(controller + MuJoCo physics), and the speed-tracking error at each commanded speed with the
+selector's gait, using only the controller's own velocity estimate for control.
+"""
+
+from __future__ import annotations
+
+import os
+import platform
+import time
+
+import numpy as np
+
+from semloco.sim.walk import WalkConfig, WalkResult, run_walk
+
+
+def run_perf(speeds_mps=(0.5, 0.8, 1.0, 1.25, 1.5), duration_s: float = 10.0, seed: int = 0) -> dict:
+    """Walk at each speed and collect the figures; returns a JSON-ready report."""
+    runs: list[tuple[float, WalkResult]] = []
+    started = time.perf_counter()
+    for speed in speeds_mps:
+        runs.append((speed, run_walk(WalkConfig(speed_mps=float(speed), duration_s=duration_s, seed=seed))))
+    ticks = [r.tick_ms_median for _, r in runs]
+    return {
+        "machine": {
+            "cpu_count": os.cpu_count(),
+            "python": platform.python_version(),
+            "processor": platform.processor() or platform.machine(),
+        },
+        "duration_s_per_speed": duration_s,
+        "tick_ms_median": float(np.median(ticks)),
+        "tick_ms_p99": float(max(r.tick_ms_p99 for _, r in runs)),
+        "realtime_factor": float(np.median([r.realtime_factor for _, r in runs])),
+        "speeds": [
+            {
+                "commanded_mps": speed,
+                "mean_speed_mps": r.mean_speed_mps,
+                "tracking_error_pct": 100.0 * (r.mean_speed_mps - speed) / speed,
+                "estimated_speed_mps": r.estimated_speed_mps,
+                "lateral_drift_m": r.lateral_drift_m,
+                "falls": r.falls,
+                "tick_ms_median": r.tick_ms_median,
+                "tick_ms_p99": r.tick_ms_p99,
+                "realtime_factor": r.realtime_factor,
+            }
+            for speed, r in runs
+        ],
+        "wall_s": time.perf_counter() - started,
+    }
+
+
+def format_perf_table(report: dict) -> str:
+    """The report as a Markdown table with a summary line."""
+    lines = [
+        f"controller tick: median {report['tick_ms_median']:.3f} ms, p99 {report['tick_ms_p99']:.3f} ms "
+        f"(MPC every tick); closed-loop real-time factor {report['realtime_factor']:.2f}x",
+        "",
+        "| speed (m/s) | measured (m/s) | error (%) | estimate (m/s) | drift (m) | falls | tick (ms) |",
+        "|---|---|---|---|---|---|---|",
+    ]
+    for s in report["speeds"]:
+        drift = "-" if s["lateral_drift_m"] is None else f"{s['lateral_drift_m']:.3f}"
+        lines.append(
+            f"| {s['commanded_mps']:.2f} | {s['mean_speed_mps']:.3f} | {s['tracking_error_pct']:+.1f} | "
+            f"{s['estimated_speed_mps']:.3f} | {drift} | {s['falls']} | {s['tick_ms_median']:.3f} |"
+        )
+    return "\n".join(lines)

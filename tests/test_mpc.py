@@ -1,0 +1,98 @@
+import numpy as np
+import pytest
+
+from semloco.control import ConvexMpc, MpcConfig, MpcProblem
+from semloco.control.mpc import GRAVITY_MPS2
+
+MASS = 12.45
+INERTIA = np.diag([0.15, 0.38, 0.39])
+FEET = np.array([[0.18, -0.13, -0.27], [0.18, 0.13, -0.27], [-0.18, -0.13, -0.27], [-0.18, 0.13, -0.27]])
+
+
+def _problem(stance, vx_ref=0.0, height=0.27, gravity_dir=(0.0, 0.0, -1.0), n=10):
+    x0 = np.zeros(13)
+    x0[5], x0[12] = height, GRAVITY_MPS2
+    x_ref = np.zeros((n, 13))
+    x_ref[:, 5], x_ref[:, 9], x_ref[:, 12] = 0.27, vx_ref, GRAVITY_MPS2
+    return MpcProblem(x0, x_ref, FEET, stance, INERTIA, MASS, np.asarray(gravity_dir))
+
+
+def test_four_leg_balance_at_equilibrium_carries_the_weight_evenly():
+    # with a negligible force regulariser the equilibrium (f = m g / 4 per foot) is optimal
+    mpc = ConvexMpc(MpcConfig(force_regularization=1e-9))
+    sol = mpc.solve(_problem(np.ones((10, 4), bool)))
+    assert sol.found
+    np.testing.assert_allclose(sol.forces[:, 2], MASS * GRAVITY_MPS2 / 4, rtol=1e-3)
+    np.testing.assert_allclose(sol.forces[:, :2], 0.0, atol=1e-2)
+
+
+def test_unconstrained_optimum_matches_the_closed_form_solution():
+    """Without active constraints the QP minimiser is −H⁻¹g of the condensed problem."""
+    import qpsolvers
+
+    seen = {}
+    original = qpsolvers.solve_problem
+
+    def spy(problem, **kwargs):
+        seen["problem"] = problem
+        return original(problem, **kwargs)
+
+    qpsolvers.solve_problem = spy
+    try:
+        sol = ConvexMpc(MpcConfig(eps_abs=1e-9)).solve(_problem(np.ones((10, 4), bool), height=0.26))
+    finally:
+        qpsolvers.solve_problem = original
+    p = seen["problem"]
+    closed_form = -np.linalg.solve(p.P, p.q)
+    np.testing.assert_allclose(sol.forces.reshape(-1), closed_form[:12], atol=1e-3)
+
+
+def test_trot_qp_respects_friction_pyramid_bounds_and_removes_swing_legs():
+    cfg = MpcConfig()
+    mpc = ConvexMpc(cfg)
+    stance = np.zeros((10, 4), bool)
+    stance[:6, [0, 3]] = True
+    stance[6:, [1, 2]] = True
+    sol = mpc.solve(_problem(stance, vx_ref=1.5))
+    assert sol.found
+    assert sol.num_variables == 60  # 2 stance legs × 3 forces × 10 steps
+    assert sol.num_constraints == 120
+    np.testing.assert_array_equal(sol.forces[[1, 2]], 0.0)
+    f = sol.forces[[0, 3]]
+    tol = 1e-3 * cfg.fz_max_n
+    assert np.all(np.abs(f[:, 0]) <= cfg.friction_coef * f[:, 2] + tol)
+    assert np.all(np.abs(f[:, 1]) <= cfg.friction_coef * f[:, 2] + tol)
+    assert np.all(f[:, 2] >= cfg.fz_min_n - tol) and np.all(f[:, 2] <= cfg.fz_max_n + tol)
+    assert f[:, 0].sum() > 0  # accelerating forward
+
+
+def test_friction_limit_binds_when_asking_for_more_than_grip_allows():
+    cfg = MpcConfig(friction_coef=0.1)
+    sol = ConvexMpc(cfg).solve(_problem(np.ones((10, 4), bool), vx_ref=3.0))
+    f = sol.forces
+    assert sol.found
+    ratio = np.abs(f[:, 0]) / f[:, 2]
+    assert ratio.max() == pytest.approx(0.1, abs=2e-3)
+
+
+def test_dynamics_powers_equal_repeated_multiplication():
+    mpc = ConvexMpc()
+    g = np.array([0.1, -0.05, -1.0])
+    g /= np.linalg.norm(g)
+    powers, _ = mpc.dynamics(_problem(np.ones((10, 4), bool), gravity_dir=g))
+    A = powers[1]
+    for k in range(11):
+        np.testing.assert_allclose(powers[k], np.linalg.matrix_power(A, k), atol=1e-12)
+
+
+def test_no_stance_leg_gives_zero_forces_and_no_solve():
+    sol = ConvexMpc().solve(_problem(np.zeros((10, 4), bool)))
+    assert not sol.found and sol.num_variables == 0
+    np.testing.assert_array_equal(sol.forces, 0.0)
+
+
+def test_config_rejects_inconsistent_values():
+    with pytest.raises(ValueError, match="fz_min_n"):
+        MpcConfig(fz_min_n=50.0, fz_max_n=10.0)
+    with pytest.raises(ValueError, match="friction_coef"):
+        MpcConfig(friction_coef=-1.0)
