@@ -24,7 +24,9 @@ def test_plane_fit_recovers_a_tilted_ground_and_the_base_height():
 def test_ground_estimator_converges_to_the_slope_in_world_frame():
     est = GroundEstimator()
     slope = _rot_y(np.radians(-8.0))
-    feet_w = np.array([[0.18, -0.13, 0.0], [0.18, 0.13, 0.0], [-0.18, -0.13, 0.0], [-0.18, 0.13, 0.0]]) @ slope.T
+    feet_w = (
+        np.array([[0.18, -0.13, 0.0], [0.18, 0.13, 0.0], [-0.18, -0.13, 0.0], [-0.18, 0.13, 0.0]]) @ slope.T
+    )
     R_wb = np.eye(3)  # a water-level base above sloped ground
     feet_b = feet_w - np.array([0.0, 0.0, 0.27])
     for _ in range(2000):
@@ -69,7 +71,14 @@ def test_geometry_helpers_match_numpy():
     R = quat_to_matrix(q)
     np.testing.assert_allclose(R @ R.T, np.eye(3), atol=1e-12)
     roll, pitch, yaw = matrix_to_rpy(R)
-    cr, sr, cp, sp, cy, sy = np.cos(roll), np.sin(roll), np.cos(pitch), np.sin(pitch), np.cos(yaw), np.sin(yaw)
+    cr, sr, cp, sp, cy, sy = (
+        np.cos(roll),
+        np.sin(roll),
+        np.cos(pitch),
+        np.sin(pitch),
+        np.cos(yaw),
+        np.sin(yaw),
+    )
     Rz = np.array([[cy, -sy, 0], [sy, cy, 0], [0, 0, 1]])
     Rx = np.array([[1, 0, 0], [0, cr, -sr], [0, sr, cr]])
     np.testing.assert_allclose(Rz @ _rot_y(pitch) @ Rx, R, atol=1e-12)

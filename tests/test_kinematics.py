@@ -27,12 +27,13 @@ def test_ik_inverts_fk_on_random_reachable_poses(kin):
     for _ in range(200):
         q = _random_pose(rng)
         for leg in range(4):
-            p = leg_fk(kin.legs[leg], q[3 * leg:3 * leg + 3])
+            p = leg_fk(kin.legs[leg], q[3 * leg : 3 * leg + 3])
             q_back = leg_ik(kin.legs[leg], p)
             np.testing.assert_allclose(leg_fk(kin.legs[leg], q_back), p, atol=1e-9)
-            np.testing.assert_allclose(q_back, q[3 * leg:3 * leg + 3], atol=1e-7)
-        np.testing.assert_allclose(kin.ik_all(np.array([leg_fk(kin.legs[i], q[3 * i:3 * i + 3])
-                                                        for i in range(4)])), q, atol=1e-7)
+            np.testing.assert_allclose(q_back, q[3 * leg : 3 * leg + 3], atol=1e-7)
+        np.testing.assert_allclose(
+            kin.ik_all(np.array([leg_fk(kin.legs[i], q[3 * i : 3 * i + 3]) for i in range(4)])), q, atol=1e-7
+        )
 
 
 def test_closed_form_fk_matches_pinocchio(kin):
@@ -41,7 +42,7 @@ def test_closed_form_fk_matches_pinocchio(kin):
         q = _random_pose(rng)
         feet, _ = kin.update(q)
         for leg in range(4):
-            np.testing.assert_allclose(kin.fk(leg, q[3 * leg:3 * leg + 3]), feet[leg], atol=1e-12)
+            np.testing.assert_allclose(kin.fk(leg, q[3 * leg : 3 * leg + 3]), feet[leg], atol=1e-12)
 
 
 def test_pinocchio_and_mujoco_agree_on_feet_and_jacobians():

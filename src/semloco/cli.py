@@ -3,7 +3,9 @@
 semloco walk [--speed M/S] [--yaw-rate RAD/S] [--duration S] [--push-n N --push-at S]
              [--payload-kg KG] [--slope-deg DEG] [--friction MU] [--model PATH]
              [--seed K] [--json]
+             [--controller TOML]
 semloco bench perf [--duration S] [--speeds ...] [--json] [--out FILE]
+semloco bench scenarios [--file TOML] [--duration S] [--only NAME ...] [--seed K] [--json] [--out FILE]
 """
 
 from __future__ import annotations
@@ -50,13 +52,25 @@ def _add_walk(sub) -> None:
     p.add_argument("--friction", type=_finite("--friction"), default=0.8, help="ground friction coefficient")
     p.add_argument("--model", type=Path, default=None, help="another A1 MJCF with the documented names")
     p.add_argument("--seed", type=int, default=0, help="seed of the sensor noise")
+    p.add_argument(
+        "--controller",
+        type=Path,
+        default=None,
+        help="controller gains TOML (see train/controller_gains.toml)",
+    )
     p.add_argument("--json", action="store_true", help="print one JSON object")
     p.set_defaults(run=_run_walk)
 
 
 def _run_walk(args) -> int:
+    from semloco.config import load_toml
+    from semloco.control import ControllerConfig
     from semloco.sim.scene import WalkSceneSpec
     from semloco.sim.walk import WalkConfig, run_walk
+
+    controller = ControllerConfig()
+    if args.controller is not None:
+        controller = load_toml(ControllerConfig, args.controller, table="controller")
 
     scene = WalkSceneSpec(
         model_path=args.model, slope_deg=args.slope_deg, friction=args.friction, payload_kg=args.payload_kg
@@ -69,6 +83,7 @@ def _run_walk(args) -> int:
         push_at_s=args.push_at,
         scene=scene,
         seed=args.seed,
+        controller=controller,
     )
     result = run_walk(config).to_dict()
     if args.json:
@@ -89,8 +104,12 @@ def _add_bench(sub) -> None:
     perf.add_argument("--out", type=Path, default=None, help="also write the JSON report here")
     perf.set_defaults(run=_run_perf)
     scen = bench.add_parser("scenarios", help="acceptance walks: flat speeds, turning, push, payload, ramp")
+    scen.add_argument("--file", type=Path, default=None, help="scenarios TOML (default: the shipped one)")
     scen.add_argument(
-        "--duration", type=_finite("--duration"), default=20.0, help="walk per flat scenario (s)"
+        "--duration",
+        type=_finite("--duration"),
+        default=None,
+        help="override every scenario's walking time (s)",
     )
     scen.add_argument("--only", nargs="+", default=None, help="run only these scenarios")
     scen.add_argument("--seed", type=int, default=0)
@@ -100,17 +119,14 @@ def _add_bench(sub) -> None:
 
 
 def _run_scenarios(args) -> int:
-    from semloco.bench.scenarios import default_scenarios, format_scenarios, run_scenarios
+    from semloco.bench.scenarios import format_scenarios, load_scenarios, run_scenarios
 
     def progress(row):
-        print(
-            f"  {row['name']}: {'pass' if row['passed'] else 'FAIL ' + '; '.join(row['failures'])}",
-            file=sys.stderr,
-        )
+        verdict = "pass" if row["passed"] else "FAIL " + "; ".join(row["failures"])
+        print(f"  {row['name']}: {verdict}", file=sys.stderr)
 
-    report = run_scenarios(
-        default_scenarios(args.duration), seed=args.seed, only=args.only, progress=progress
-    )
+    scenarios = load_scenarios(args.file, duration_s=args.duration)
+    report = run_scenarios(scenarios, seed=args.seed, only=args.only, progress=progress)
     if args.out is not None:
         args.out.parent.mkdir(parents=True, exist_ok=True)
         args.out.write_text(json.dumps(report, indent=2))

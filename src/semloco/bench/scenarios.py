@@ -1,15 +1,18 @@
 """``semloco bench scenarios``: the walking controller's acceptance scenarios.
 
-Each scenario is a `WalkConfig` plus the pass criteria it is judged by; the table is data,
-so adding a scenario is one entry. Figures come from simulator ground truth while the
-controller uses only its own estimates.
+Each scenario is a `WalkConfig` plus the pass criteria it is judged by. They are data
+(``envs/walk_scenarios.toml``, or a file of your own), so adding one is one TOML entry.
+Figures come from simulator ground truth; the controller uses only its own estimates.
 """
 
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, replace
+import tomllib
+from dataclasses import dataclass, fields, replace
+from pathlib import Path
 
+from semloco.resources import data_path
 from semloco.sim.scene import WalkSceneSpec
 from semloco.sim.walk import WalkConfig, WalkResult, run_walk
 
@@ -49,36 +52,60 @@ class Scenario:
         return why
 
 
-def default_scenarios(duration_s: float = 20.0) -> list[Scenario]:
-    """The scenarios of the controller's acceptance list (flat speeds, turning, disturbances)."""
-    flat = [
-        Scenario(f"flat_{v:g}mps", WalkConfig(speed_mps=v, duration_s=duration_s), 0.10, None, 0.5)
-        for v in (0.5, 0.8, 1.0, 1.25, 1.5)
-    ]
-    return [
-        *flat,
-        Scenario(
-            "yaw_0.5radps",
-            WalkConfig(speed_mps=0.5, yaw_rate_radps=0.5, duration_s=duration_s),
-            yaw_tolerance=0.20,
-        ),
-        Scenario("push_30N_1mps", WalkConfig(speed_mps=1.0, push_n=30.0, push_at_s=5.0, duration_s=10.0)),
-        Scenario(
-            "payload_2kg_1mps",
-            WalkConfig(speed_mps=1.0, duration_s=10.0, scene=WalkSceneSpec(payload_kg=2.0)),
-        ),
-        Scenario(
-            "ramp_10deg_0.5mps",
-            WalkConfig(speed_mps=0.5, duration_s=max(duration_s, 20.0), scene=WalkSceneSpec(slope_deg=10.0)),
-        ),
-    ]
+_SCENARIO_KEYS = {"name", "speed_tolerance", "yaw_tolerance", "max_drift_m", "scene"}
+
+
+def load_scenarios(path: Path | None = None, duration_s: float | None = None) -> list[Scenario]:
+    """Read scenarios from a TOML file (default: the shipped ``envs/walk_scenarios.toml``).
+
+    ``duration_s`` overrides every scenario's walking time when given.
+
+    Raises
+    ------
+    ValueError
+        For an unreadable file, a missing name, or an unknown key (named in the message).
+    """
+    path = Path(path) if path is not None else data_path("envs") / "walk_scenarios.toml"
+    try:
+        entries = tomllib.loads(path.read_text()).get("scenario", [])
+    except (OSError, tomllib.TOMLDecodeError) as err:
+        raise ValueError(f"cannot read scenarios from {path}: {err}") from err
+    walk_keys = {f.name for f in fields(WalkConfig)} - {"scene", "robot", "controller"}
+    scene_keys = {f.name for f in fields(WalkSceneSpec)}
+    scenarios = []
+    for i, entry in enumerate(entries):
+        if "name" not in entry:
+            raise ValueError(f"{path}: scenario #{i + 1} has no name")
+        unknown = set(entry) - _SCENARIO_KEYS - walk_keys
+        unknown_scene = set(entry.get("scene", {})) - scene_keys
+        if unknown or unknown_scene:
+            raise ValueError(
+                f"{path}: scenario {entry['name']!r} has unknown keys "
+                f"{sorted(unknown | {f'scene.{k}' for k in unknown_scene})}"
+            )
+        walk = {k: v for k, v in entry.items() if k in walk_keys}
+        if duration_s is not None:
+            walk["duration_s"] = duration_s
+        scene = WalkSceneSpec(**entry.get("scene", {}))
+        scenarios.append(
+            Scenario(
+                name=entry["name"],
+                walk=WalkConfig(scene=scene, **walk),
+                speed_tolerance=entry.get("speed_tolerance"),
+                yaw_tolerance=entry.get("yaw_tolerance"),
+                max_drift_m=entry.get("max_drift_m"),
+            )
+        )
+    if not scenarios:
+        raise ValueError(f"{path} defines no [[scenario]]")
+    return scenarios
 
 
 def run_scenarios(
     scenarios: list[Scenario] | None = None, seed: int = 0, only: list[str] | None = None, progress=None
 ) -> dict:
     """Run scenarios (all, or those named in ``only``); returns a JSON-ready report."""
-    scenarios = scenarios or default_scenarios()
+    scenarios = scenarios if scenarios is not None else load_scenarios()
     if only:
         known = {s.name for s in scenarios}
         unknown = sorted(set(only) - known)

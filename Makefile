@@ -1,0 +1,50 @@
+# semloco: every set-up step lives here, so a fresh machine needs only `make demo` / `make test`.
+PYTHON ?= python3
+VENV ?= .venv
+TORCH ?= torch==2.13.0
+BIN := $(VENV)/bin
+STAMP := $(VENV)/.semloco-installed
+
+.PHONY: setup demo test test-all lint bench wheel-check clean
+
+setup: $(STAMP)
+
+$(STAMP): pyproject.toml constraints.txt
+	$(PYTHON) -m venv $(VENV)
+	$(BIN)/python -m pip install --quiet --upgrade pip
+	# torch first, pinned: an unpinned torch would pull a multi-GB CUDA build
+	$(BIN)/python -m pip install --quiet "$(TORCH)"
+	$(BIN)/python -m pip install --quiet -e ".[dev]" "$(TORCH)"
+	touch $@
+
+demo: setup  ## the main job: a headless closed-loop walk at 1 m/s, then the acceptance summary
+	$(BIN)/semloco walk --speed 1.0 --duration 10
+	$(BIN)/semloco bench scenarios --duration 10
+
+test: setup  ## the default test run (fast; no slow-marked tests)
+	$(BIN)/python -m pytest
+
+test-all: setup
+	$(BIN)/python -m pytest -m "slow or not slow"
+
+lint: setup
+	$(BIN)/ruff check .
+	$(BIN)/ruff format --check .
+
+bench: setup
+	$(BIN)/semloco bench perf
+
+# A non-editable install from the built wheel, imported from another folder.
+wheel-check: setup
+	rm -rf build/wheel build/site
+	$(BIN)/python -m pip wheel --quiet --no-deps -w build/wheel .
+	$(BIN)/python -m pip install --quiet --no-deps --target build/site build/wheel/*.whl
+	cd /tmp && PYTHONPATH=$(CURDIR)/build/site $(CURDIR)/$(BIN)/python -c \
+	  "import semloco, semloco.resources as r; \
+	   assert 'build/site' in semloco.__file__, semloco.__file__; \
+	   assert r.a1_model_path().is_file() and r.data_path('envs').is_dir() and r.data_path('train').is_dir(); \
+	   print('wheel ok:', r.a1_model_path())"
+	cd /tmp && PYTHONPATH=$(CURDIR)/build/site $(CURDIR)/$(BIN)/python -m semloco.cli walk --duration 1 --json
+
+clean:
+	rm -rf build dist $(VENV) .pytest_cache .ruff_cache

@@ -1,0 +1,129 @@
+import json
+
+import pytest
+
+from semloco.cli import main
+from semloco.resources import a1_model_path, data_path
+
+WALK_KEYS = {
+    "mean_speed_mps",
+    "mean_yaw_rate",
+    "lateral_drift_m",
+    "falls",
+    "distance_m",
+    "tick_ms_median",
+    "tick_ms_p99",
+    "realtime_factor",
+}
+
+
+def test_walk_json_has_the_documented_keys(capsys):
+    assert main(["walk", "--speed", "0.8", "--duration", "1.5", "--json", "--seed", "3"]) == 0
+    out = json.loads(capsys.readouterr().out)
+    assert out.keys() >= WALK_KEYS
+    assert out["falls"] == 0 and out["commanded_speed_mps"] == 0.8
+
+
+def test_walk_accepts_every_documented_option(capsys):
+    args = [
+        "walk",
+        "--speed",
+        "0.5",
+        "--yaw-rate",
+        "0.2",
+        "--duration",
+        "1",
+        "--push-n",
+        "10",
+        "--push-at",
+        "0.5",
+        "--payload-kg",
+        "1",
+        "--slope-deg",
+        "5",
+        "--friction",
+        "0.6",
+        "--model",
+        str(a1_model_path()),
+        "--seed",
+        "1",
+        "--json",
+    ]
+    assert main(args) == 0
+    assert json.loads(capsys.readouterr().out)["falls"] == 0
+
+
+@pytest.mark.parametrize("value", ["nan", "inf", "fast"])
+def test_walk_rejects_non_numeric_speed_before_any_work(value, capsys):
+    with pytest.raises(SystemExit) as exc:
+        main(["walk", "--speed", value])
+    assert exc.value.code == 2
+    assert "--speed" in capsys.readouterr().err
+
+
+def test_walk_with_a_model_missing_a_joint_fails_clearly(tmp_path, capsys):
+    bad = tmp_path / "a1.xml"
+    bad.write_text(a1_model_path().read_text().replace('"FR_hip_joint"', '"FR_abduction"'))
+    assert main(["walk", "--duration", "0.1", "--model", str(bad)]) == 2
+    err = capsys.readouterr().err
+    assert "FR_hip_joint" in err and "Traceback" not in err
+
+
+def test_walk_with_a_bad_payload_names_it(capsys):
+    assert main(["walk", "--duration", "0.1", "--payload-kg", "-3"]) == 2
+    assert "payload_kg" in capsys.readouterr().err
+
+
+def test_shipped_data_is_found():
+    assert a1_model_path().is_file()
+    for kind in ("assets", "envs", "train"):
+        assert data_path(kind).is_dir()
+    with pytest.raises(ValueError, match="unknown data kind"):
+        data_path("weights")
+
+
+def test_scenarios_file_with_unknown_key_is_rejected_by_name(tmp_path):
+    from semloco.bench.scenarios import load_scenarios
+
+    f = tmp_path / "s.toml"
+    f.write_text('[[scenario]]\nname = "x"\nspeed_mps = 1.0\nsped_tolerance = 0.1\n')
+    with pytest.raises(ValueError, match="sped_tolerance"):
+        load_scenarios(f)
+
+
+def test_shipped_scenarios_cover_the_acceptance_list():
+    from semloco.bench.scenarios import load_scenarios
+
+    names = {s.name for s in load_scenarios()}
+    assert {
+        "flat_0.5mps",
+        "flat_1.5mps",
+        "yaw_0.5radps",
+        "push_30N_1mps",
+        "payload_2kg_1mps",
+        "ramp_10deg_0.5mps",
+    } <= names
+
+
+def test_bench_scenarios_runs_a_short_scenario(capsys):
+    assert main(["bench", "scenarios", "--only", "payload_2kg_1mps", "--duration", "2.5", "--json"]) == 0
+    report = json.loads(capsys.readouterr().out)
+    assert report["passed"] and report["scenarios"][0]["name"] == "payload_2kg_1mps"
+
+
+def test_shipped_controller_recipe_equals_the_library_defaults():
+    from semloco.config import load_toml
+    from semloco.control import ControllerConfig
+    from semloco.resources import data_path
+
+    assert (
+        load_toml(ControllerConfig, data_path("train") / "controller_gains.toml", "controller")
+        == ControllerConfig()
+    )
+
+
+def test_controller_recipe_with_a_typo_names_the_key(tmp_path, capsys):
+    f = tmp_path / "gains.toml"
+    f.write_text("[controller.mpc]\nhorizon_stesp = 12\n")
+    assert main(["walk", "--duration", "0.1", "--controller", str(f)]) == 2
+    assert "mpc.horizon_stesp" in capsys.readouterr().err
