@@ -293,7 +293,7 @@ class LocomotionController:
         loaded = (modes == _STANCE) | (modes == _EARLY)
         self._track_events(dt, modes, loaded, feet)
 
-        est = self._estimate(dt, state, R_wb, feet, jac, dq_legs, modes, loaded & contact, walking)
+        est = self._estimate(dt, state, R_wb, feet, dq_legs, modes, loaded & contact, walking)
         self._update_integrators(dt, est, v_des[0], yaw_rate, height_des, walking)
 
         # --- foot targets: swing curve, reaching down, or the stance reference ---
@@ -301,30 +301,37 @@ class LocomotionController:
         target_vel = np.empty((a1.NUM_LEGS, 3))
         stance_duration = 0.5 / frequency
         progress = self.scheduler.progress()
-        for leg in np.flatnonzero(~loaded):
-            neutral = self._hip_neutral[leg] + (height_des - cfg.foot_radius_m) * est.gravity_b
+        airborne = ~loaded
+        if airborne.any():
+            neutral = self._hip_neutral[airborne] + (height_des - cfg.foot_radius_m) * est.gravity_b
             landing = raibert_landing(
                 neutral, est.v_base, v_des, yaw_rate, stance_duration, height_des, cfg.raibert_feedback_gain
             )
             # onto the ground plane, a little below it so the foot lands firmly in time
             plane = est.height_m - cfg.foot_radius_m + cfg.touchdown_depth_m
-            landing += (-plane - est.up_b @ landing) * est.up_b
-            if modes[leg] == _SWING:
-                self._landing[leg] = landing
+            landing += np.outer(-plane - landing @ est.up_b, est.up_b)
+            swinging = modes[airborne] == _SWING
+            legs = np.flatnonzero(airborne)
+            swing_legs, lost_legs = legs[swinging], legs[~swinging]
+            self._landing[swing_legs] = landing[swinging]
+            ground_vel = -(v_des + yaw_cross(yaw_rate, landing[swinging]))
+            for k, leg in enumerate(swing_legs):
                 target[leg], target_vel[leg] = swing_point(
                     self._lift_off[leg],
-                    landing,
+                    self._landing[leg],
                     skill.gait.swing_height_m,
                     est.up_b,
                     progress[leg],
                     stance_duration,
-                    -(v_des + yaw_cross(yaw_rate, landing)),
+                    ground_vel[k],
                     cfg.swing_vertical_speed_mps,
                 )
-            else:  # LOST_CONTACT: keep reaching down below the planned landing
-                reach = min(cfg.lost_contact_reach_mps * self._lost_since[leg], cfg.lost_contact_reach_max_m)
-                target[leg] = self._landing[leg] - reach * est.up_b
-                target_vel[leg] = -cfg.lost_contact_reach_mps * est.up_b
+            if lost_legs.size:  # LOST_CONTACT: keep reaching down below the planned landing
+                reach = np.minimum(
+                    cfg.lost_contact_reach_mps * self._lost_since[lost_legs], cfg.lost_contact_reach_max_m
+                )
+                target[lost_legs] = self._landing[lost_legs] - np.outer(reach, est.up_b)
+                target_vel[lost_legs] = -cfg.lost_contact_reach_mps * est.up_b
         # stance reference: where a non-slipping foot would be, p_ref ← p_ref − v̄ Δt, along the
         # ground only (the height belongs to the MPC)
         up = est.up_b
@@ -377,25 +384,25 @@ class LocomotionController:
         self._lost_since[lost] += dt
         self._prev_modes = modes
 
-    def _estimate(self, dt, state, R_wb, feet, jac, dq_legs, modes, support, walking) -> _Estimate:
-        """Velocity (Kalman filter) and ground plane from measured contacts only."""
+    def _estimate(self, dt, state, R_wb, feet, dq_legs, modes, support, walking) -> _Estimate:
+        """Ground plane and velocity (Kalman filter) from measured contacts only."""
         cfg = self.config
+        up_world = self.ground.update(R_wb, feet, support)
+        R_wg = self.ground.ground_frame(R_wb)
+        R_bw = R_wb.T
+        up_b = R_bw @ up_world
         if walking:
             trust = np.where(support & (modes == _STANCE), stance_trust(self.scheduler.progress()), 0.0)
         else:
             trust = support.astype(float)
         # a rolling foot sphere's centre moves although its contact point does not:
         # v_contact = v_centre + ω_foot × (−r·up), so take the rolling part out
-        up_b = R_wb.T @ self.ground.up_world
-        foot_vel = np.einsum("lij,lj->li", jac, dq_legs)
-        omega_foot = state.gyro_radps + np.einsum("lij,lj->li", self.kin.angular_jacobians, dq_legs)
-        contact_vel = foot_vel - cross_rows(omega_foot, cfg.foot_radius_m * up_b)
+        twist = np.einsum("lij,lj->li", self.kin.foot_jacobians6, dq_legs)  # (v, ω) per foot
+        omega_foot = state.gyro_radps + twist[:, 3:]
+        contact_vel = twist[:, :3] - cross_rows(omega_foot, cfg.foot_radius_m * up_b)
         v_world = self.velocity.update(dt, R_wb, state.acc_mps2, state.gyro_radps, feet, contact_vel, trust)
-        up_world = self.ground.update(R_wb, feet, support)
-        R_wg = self.ground.ground_frame(R_wb)
-        up_b = R_wb.T @ up_world
-        heights = -(feet @ up_b)
-        height = (heights[support].mean() if support.any() else heights.mean()) + cfg.foot_radius_m
+        heights = feet @ up_b
+        height = cfg.foot_radius_m - float(heights[support].mean() if support.any() else heights.mean())
         return _Estimate(
             R_wb=R_wb,
             R_wg=R_wg,
@@ -403,9 +410,9 @@ class LocomotionController:
             up_world=up_world,
             up_b=up_b,
             gravity_b=-R_wb[2],
-            height_m=float(height),
+            height_m=height,
             v_world=v_world,
-            v_base=R_wb.T @ v_world,
+            v_base=R_bw @ v_world,
             v_ground=R_wg.T @ v_world,
         )
 

@@ -116,7 +116,7 @@ class A1Kinematics:
         self._foot_frames = [self.model.getFrameId(n) for n in a1.FOOT_BODIES]
         self._q = pin.neutral(self.model)
         self._gravity_data = self.model.createData()
-        self.angular_jacobians = np.zeros((a1.NUM_LEGS, 3, 3))
+        self.foot_jacobians6 = np.zeros((a1.NUM_LEGS, 6, 3))
         self.total_mass_kg = float(sum(inertia.mass for inertia in self.model.inertias))
         self.joint_damping = np.array(self.model.damping)[self._joint_v]
         """Passive viscous damping of each joint in the description (Nm·s/rad)."""
@@ -147,23 +147,20 @@ class A1Kinematics:
         """Foot positions ``(4, 3)`` and leg Jacobians ``(4, 3, 3)`` in the base frame.
 
         ``jacobians[leg]`` maps that leg's joint velocities (hip, thigh, calf) to its foot
-        velocity relative to the trunk, expressed in the base frame. The matching angular
-        Jacobians (foot angular velocity relative to the trunk) are kept in
-        ``self.angular_jacobians`` (4, 3, 3).
+        velocity relative to the trunk, expressed in the base frame. The full 6-D Jacobians
+        (linear rows, then angular rows: the foot's twist relative to the trunk) are kept in
+        ``self.foot_jacobians6`` (4, 6, 3).
         """
         self._q[self._joint_q] = q_joints
         model, data = self.model, self.data
         pin.computeJointJacobians(model, data, self._q)
         pin.updateFramePlacements(model, data)
         pos = np.empty((a1.NUM_LEGS, 3))
-        jac = np.empty((a1.NUM_LEGS, 3, 3))
         for leg, frame in enumerate(self._foot_frames):
             pos[leg] = data.oMf[frame].translation
             J = pin.getFrameJacobian(model, data, frame, pin.ReferenceFrame.LOCAL_WORLD_ALIGNED)
-            cols = self._joint_v[3 * leg : 3 * leg + 3]
-            jac[leg] = J[:3, cols]
-            self.angular_jacobians[leg] = J[3:, cols]
-        return pos, jac
+            self.foot_jacobians6[leg] = J[:, self._joint_v[3 * leg : 3 * leg + 3]]
+        return pos, self.foot_jacobians6[:, :3, :].copy()
 
     def leg_gravity_torques(self, q_joints: np.ndarray, R_wb: np.ndarray) -> np.ndarray:
         """Joint torques (12,) that hold the leg links against gravity at base attitude ``R_wb``.

@@ -200,16 +200,35 @@ class ConvexMpc:
         M[3:6, 9:12] = np.eye(3) * cfg.dt_s
         self._powers = np.eye(STATE_DIM) + self._k1 * M  # gravity column filled per tick
         self._B = np.zeros((STATE_DIM, 3 * NUM_LEGS))
+        self._unit_forces = np.tile(np.eye(3), NUM_LEGS)  # v̇ = Σ fᵢ / m
         i, j = np.meshgrid(np.arange(n), np.arange(n), indexing="ij")
         self._lag = np.where(i >= j, i - j, n)  # index n selects a zero block
         self._pyramid = friction_pyramid(cfg.friction_coef)
         self._h_block = np.array([0.0, 0.0, 0.0, 0.0, -cfg.fz_min_n, cfg.fz_max_n])
         self._constraints: dict[int, tuple[np.ndarray, np.ndarray]] = {}
+        self._gamma_indices: dict[bytes, np.ndarray] = {}
+        self._blocks = np.zeros((n + 1, self._rows.size, 3 * NUM_LEGS))  # last block stays zero
         # last primal and dual solution in the full (step, leg, axis|row) layout, so that the
         # next tick can warm-start although its set of stance variables shifts
         self._warm = np.zeros(n * NUM_LEGS * 3)
         self._warm_dual = np.zeros(n * NUM_LEGS * len(self._h_block))
         self.last_solution: MpcSolution | None = None
+
+    def _gamma_index(self, active: np.ndarray) -> np.ndarray:
+        """Flat indices into the stacked blocks that assemble Γ for one pattern of stance
+        variables; a trot repeats a handful of patterns, so they are built once each."""
+        key = active.tobytes()
+        index = self._gamma_indices.get(key)
+        if index is None:
+            n, r, m = self.config.horizon_steps, self._rows.size, 3 * NUM_LEGS
+            cols = np.flatnonzero(active)
+            step, col = cols // m, cols % m
+            i = np.repeat(np.arange(n), r)  # Γ row → horizon step
+            row = np.tile(np.arange(r), n)  # Γ row → weighted state
+            lag = self._lag[i[:, None], step[None, :]]
+            index = (lag * r + row[:, None]) * m + col[None, :]
+            self._gamma_indices[key] = index
+        return index
 
     def _constraint_rows(self, blocks: int) -> tuple[np.ndarray, np.ndarray]:
         if blocks not in self._constraints:
@@ -233,7 +252,7 @@ class ConvexMpc:
         # ω̇ = I⁻¹ Σ rᵢ × fᵢ for all legs at once: I⁻¹ [r₁]× … I⁻¹ [r₄]× side by side
         angular = np.linalg.inv(problem.inertia) @ skew(problem.foot_pos_rel_com)  # (4, 3, 3)
         B[6:9] = angular.transpose(1, 0, 2).reshape(3, 3 * NUM_LEGS) * dt
-        B[9:12] = np.tile(np.eye(3) * (dt / problem.mass_kg), NUM_LEGS)
+        B[9:12] = self._unit_forces * (dt / problem.mass_kg)
         return powers, B
 
     def solve(self, problem: MpcProblem) -> MpcSolution:
@@ -248,10 +267,10 @@ class ConvexMpc:
             return self.last_solution
         powers, B = self.dynamics(problem)
         rows = self._rows
-        # Γ block (i, j) = A^(i−j) B for i ≥ j, restricted to weighted rows and active columns
-        blocks = np.concatenate([powers[:n, rows, :] @ B, np.zeros((1, rows.size, B.shape[1]))])
-        gamma = blocks[self._lag].transpose(0, 2, 1, 3).reshape(n * rows.size, n * B.shape[1])
-        gamma = gamma[:, active]
+        # Γ block (i, j) = A^(i−j) B for i ≥ j, restricted to weighted rows and active columns:
+        # one gather from the stacked blocks (the last one zero, for i < j)
+        np.matmul(powers[:n, rows, :], B, out=self._blocks[:n])
+        gamma = self._blocks.ravel()[self._gamma_index(active)]
         free = (powers[1:] @ problem.x0)[:, rows].reshape(-1)
         err = free - problem.x_ref[:, rows].reshape(-1)
         wg = self._w[:, None] * gamma

@@ -20,19 +20,19 @@ def raibert_landing(
     feedback_gain: float,
     gravity_mps2: float = 9.81,
 ) -> np.ndarray:
-    """Landing position (base frame) by the Raibert heuristic with velocity feedback.
+    """Landing positions (base frame) by the Raibert heuristic with velocity feedback.
 
-    ``p_land = p_neutral + v̄ T_st / 2 + k √(h/g) (v − v̄)``, with ``v̄`` the desired foot
-    velocity at the hip (forward speed plus ``ω × p_neutral``), the offset clipped per axis to
-    `RAIBERT_CLIP_M`. Only x and y change; z stays at the neutral height.
+    ``p_land = p_neutral + v̄ T_st / 2 + k √(h/g) (v − v̄_base)``, with ``v̄`` the desired
+    velocity of the hip (forward speed plus ``ω × p_neutral``), the offset clipped per axis to
+    `RAIBERT_CLIP_M`. Only x and y change; z stays at the neutral height. ``neutral_pos`` is
+    one foothold (3,) or one per leg (n, 3).
     """
-    turn = yaw_cross(yaw_rate_radps, neutral_pos)
-    v_hip_des = desired_vel + turn
-    v_hip = base_vel + turn
+    v_hip_des = desired_vel + yaw_cross(yaw_rate_radps, neutral_pos)
     offset = 0.5 * stance_duration_s * v_hip_des
-    offset = offset + feedback_gain * np.sqrt(base_height_m / gravity_mps2) * (v_hip - v_hip_des)
-    offset[2] = 0.0
-    return neutral_pos + np.clip(offset, -RAIBERT_CLIP_M, RAIBERT_CLIP_M)
+    # the turning part is common to v and v̄, so the feedback sees the base velocity error only
+    offset = offset + feedback_gain * np.sqrt(base_height_m / gravity_mps2) * (base_vel - desired_vel)
+    offset[..., 2] = 0.0
+    return neutral_pos + np.minimum(np.maximum(offset, -RAIBERT_CLIP_M), RAIBERT_CLIP_M)
 
 
 def hermite(p0: np.ndarray | float, v0, p1, v1, s: float, duration_s: float):

@@ -42,34 +42,26 @@ def clamp_command(cmd: MotorCommand, limits: SafetyLimits) -> MotorCommand:
     Raises
     ------
     UnsafeCommandError
-        If any field is non-finite (the sentinels excepted) or a gain is negative.
+        If any field is non-finite or a gain is negative.
     """
+    fields = (cmd.q_des, cmd.dq_des, cmd.kp, cmd.kd, cmd.tau_ff)
+    if not all(np.isfinite(value).all() for value in fields):  # the stop sentinels are finite
+        for name, value in zip(("q_des", "dq_des", "kp", "kd", "tau_ff"), fields, strict=True):
+            bad = np.flatnonzero(~np.isfinite(value))
+            if bad.size:
+                raise UnsafeCommandError(f"MotorCommand.{name} is not finite at joints {bad.tolist()}")
     q_stop = cmd.q_des == a1.POS_STOP_F
-    dq_stop = cmd.dq_des == a1.VEL_STOP_F
-    for name, value, exempt in (
-        ("q_des", cmd.q_des, q_stop),
-        ("dq_des", cmd.dq_des, dq_stop),
-        ("kp", cmd.kp, None),
-        ("kd", cmd.kd, None),
-        ("tau_ff", cmd.tau_ff, None),
-    ):
-        bad = ~np.isfinite(value) if exempt is None else ~(np.isfinite(value) | exempt)
-        if bad.any():
-            raise UnsafeCommandError(
-                f"MotorCommand.{name} is not finite at joints {np.flatnonzero(bad).tolist()}"
-            )
-    if (cmd.kp < 0).any() or (cmd.kd < 0).any():
+    if cmd.kp.min() < 0 or cmd.kd.min() < 0:
         raise UnsafeCommandError("MotorCommand gains kp and kd must be non-negative")
     position_loop = (cmd.kp > 0) & ~q_stop
-    q_des = np.where(
-        position_loop, np.clip(cmd.q_des, limits.joint_lower_rad, limits.joint_upper_rad), cmd.q_des
-    )
+    clipped = np.minimum(np.maximum(cmd.q_des, limits.joint_lower_rad), limits.joint_upper_rad)
+    q_des = np.where(position_loop, clipped, cmd.q_des)
     return MotorCommand(
         q_des=q_des,
         dq_des=cmd.dq_des.copy(),
         kp=np.minimum(cmd.kp, limits.kp_max),
         kd=np.minimum(cmd.kd, limits.kd_max),
-        tau_ff=np.clip(cmd.tau_ff, -limits.torque_limit_nm, limits.torque_limit_nm),
+        tau_ff=np.minimum(np.maximum(cmd.tau_ff, -limits.torque_limit_nm), limits.torque_limit_nm),
     )
 
 

@@ -9,7 +9,7 @@ from dataclasses import asdict, dataclass, field
 import numpy as np
 
 from semloco.control import ControllerConfig, GaitSelector, LocomotionController
-from semloco.robot import MujocoRobot, MujocoRobotConfig
+from semloco.robot import MujocoRobot, MujocoRobotConfig, PrivilegedState
 from semloco.sim.scene import WalkSceneSpec, build_walk_scene
 
 PUSH_DURATION_S = 0.2
@@ -90,9 +90,9 @@ class WalkResult:
         return asdict(self)
 
 
-def fell(robot: MujocoRobot) -> bool:
+def fell(robot: MujocoRobot, truth: PrivilegedState | None = None) -> bool:
     """Trunk, hip or thigh touching the ground, tipped over (> 60°), or trunk too low."""
-    p = robot.privileged_state()
+    p = truth if truth is not None else robot.privileged_state()
     _, x, y, _ = p.base_quat_wxyz
     up_z = 1.0 - 2.0 * (x * x + y * y)  # world-z component of the trunk's z axis
     ground_z = float(np.min(p.foot_pos_world_m[:, 2])) - 0.02
@@ -171,7 +171,7 @@ def run_walk(config: WalkConfig) -> WalkResult:
             yaw_turned += _wrap(yaw - last_yaw)
             n_samples += 1
         last_pos, last_yaw = truth.base_pos_m.copy(), yaw
-        if fell(robot):
+        if fell(robot, truth):
             falls, fall_time = 1, round((k + 1) * dt, 4)
             break
     wall = time.perf_counter() - wall0
