@@ -100,6 +100,13 @@ def _add_bench(sub) -> None:
     perf = bench.add_parser("perf", help="controller tick time, real-time factor, speed tracking")
     perf.add_argument("--duration", type=_finite("--duration"), default=10.0, help="walk per speed (s)")
     perf.add_argument("--speeds", type=_finite("--speeds"), nargs="+", default=[0.5, 0.8, 1.0, 1.25, 1.5])
+    perf.add_argument(
+        "--sim-dts",
+        type=_finite("--sim-dts"),
+        nargs="*",
+        default=[0.0005, 0.00125],
+        help="physics steps (s) to compare at 1 m/s",
+    )
     perf.add_argument("--json", action="store_true", help="print one JSON object")
     perf.add_argument("--out", type=Path, default=None, help="also write the JSON report here")
     perf.set_defaults(run=_run_perf)
@@ -137,7 +144,7 @@ def _run_scenarios(args) -> int:
 def _run_perf(args) -> int:
     from semloco.bench.perf import format_perf_table, run_perf
 
-    report = run_perf(speeds_mps=args.speeds, duration_s=args.duration)
+    report = run_perf(speeds_mps=args.speeds, duration_s=args.duration, sim_dts_s=args.sim_dts)
     if args.out is not None:
         args.out.parent.mkdir(parents=True, exist_ok=True)
         args.out.write_text(json.dumps(report, indent=2))

@@ -14,15 +14,39 @@ import time
 
 import numpy as np
 
+from semloco.robot import MujocoRobotConfig
 from semloco.sim.walk import WalkConfig, WalkResult, run_walk
 
 
-def run_perf(speeds_mps=(0.5, 0.8, 1.0, 1.25, 1.5), duration_s: float = 10.0, seed: int = 0) -> dict:
-    """Walk at each speed and collect the figures; returns a JSON-ready report."""
+def run_perf(
+    speeds_mps=(0.5, 0.8, 1.0, 1.25, 1.5),
+    duration_s: float = 10.0,
+    seed: int = 0,
+    sim_dts_s=(0.0005, 0.00125),
+) -> dict:
+    """Walk at each speed and collect the figures; returns a JSON-ready report.
+
+    ``sim_dts_s`` lists physics steps to compare at 1 m/s (stability and cost); the speed
+    sweep uses the library default.
+    """
     runs: list[tuple[float, WalkResult]] = []
     started = time.perf_counter()
     for speed in speeds_mps:
         runs.append((speed, run_walk(WalkConfig(speed_mps=float(speed), duration_s=duration_s, seed=seed))))
+    physics = []
+    for sim_dt in sim_dts_s:
+        robot = MujocoRobotConfig(sim_dt_s=float(sim_dt))
+        r = run_walk(WalkConfig(speed_mps=1.0, duration_s=duration_s, seed=seed, robot=robot))
+        physics.append(
+            {
+                "sim_dt_s": float(sim_dt),
+                "substeps": robot.substeps,
+                "falls": r.falls,
+                "mean_speed_mps": r.mean_speed_mps,
+                "lateral_drift_m": r.lateral_drift_m,
+                "realtime_factor": r.realtime_factor,
+            }
+        )
     ticks = [r.tick_ms_median for _, r in runs]
     return {
         "machine": {
@@ -48,6 +72,7 @@ def run_perf(speeds_mps=(0.5, 0.8, 1.0, 1.25, 1.5), duration_s: float = 10.0, se
             }
             for speed, r in runs
         ],
+        "physics_step": physics,
         "wall_s": time.perf_counter() - started,
     }
 
@@ -67,4 +92,15 @@ def format_perf_table(report: dict) -> str:
             f"| {s['commanded_mps']:.2f} | {s['mean_speed_mps']:.3f} | {s['tracking_error_pct']:+.1f} | "
             f"{s['estimated_speed_mps']:.3f} | {drift} | {s['falls']} | {s['tick_ms_median']:.3f} |"
         )
+    if report.get("physics_step"):
+        lines += [
+            "",
+            "| physics step (ms) | substeps | falls | speed at 1 m/s | real-time factor |",
+            "|---|---|---|---|---|",
+        ]
+        for p in report["physics_step"]:
+            lines.append(
+                f"| {1e3 * p['sim_dt_s']:.2f} | {p['substeps']} | {p['falls']} | "
+                f"{p['mean_speed_mps']:.3f} | {p['realtime_factor']:.2f} |"
+            )
     return "\n".join(lines)
