@@ -39,6 +39,8 @@ class Scenario:
         why = []
         if r.falls:
             why.append(f"fell at {r.fall_time_s} s")
+        if r.mean_speed_mps is None:
+            return [*why, "walk too short to measure"]
         if self.speed_tolerance is not None:
             err = abs(r.mean_speed_mps - self.walk.speed_mps) / self.walk.speed_mps
             if not err <= self.speed_tolerance:
@@ -136,7 +138,11 @@ def format_scenarios(report: dict) -> str:
     for r in report["scenarios"]:
         drift = "-" if r["lateral_drift_m"] is None else f"{r['lateral_drift_m']:.3f}"
         lines.append(
-            f"| {r['name']} | {'yes' if r['passed'] else 'NO'} | {r['mean_speed_mps']:.3f} | "
-            f"{r['mean_yaw_rate']:.3f} | {drift} | {r['falls']} | {'; '.join(r['failures'])} |"
+            f"| {r['name']} | {'yes' if r['passed'] else 'NO'} | {_fmt(r['mean_speed_mps'])} | "
+            f"{_fmt(r['mean_yaw_rate'])} | {drift} | {r['falls']} | {'; '.join(r['failures'])} |"
         )
     return "\n".join(lines)
+
+
+def _fmt(value: float | None) -> str:
+    return "-" if value is None else f"{value:.3f}"

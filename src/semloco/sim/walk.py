@@ -60,7 +60,7 @@ class WalkResult:
     Attributes
     ----------
     mean_speed_mps : mean forward speed along the current heading, measured from one second
-        after the speed ramp to the end.
+        after the speed ramp to the end (over the second half of runs shorter than that).
     mean_yaw_rate : mean turning rate over the same window (rad/s).
     lateral_drift_m : sideways distance from the starting line at the end (straight runs;
         ``None`` when turning).
@@ -69,10 +69,12 @@ class WalkResult:
     tick_ms_median, tick_ms_p99 : `LocomotionController.step` time, MPC solve included.
     realtime_factor : simulated time / wall time of the whole closed loop (physics too).
     estimated_speed_mps : the controller's own velocity estimate over the same window.
+
+    The windowed figures are ``None`` when the run was too short to sample any.
     """
 
-    mean_speed_mps: float
-    mean_yaw_rate: float
+    mean_speed_mps: float | None
+    mean_yaw_rate: float | None
     lateral_drift_m: float | None
     falls: int
     distance_m: float
@@ -82,7 +84,7 @@ class WalkResult:
     duration_s: float
     commanded_speed_mps: float
     commanded_yaw_rate: float
-    estimated_speed_mps: float
+    estimated_speed_mps: float | None
     mpc_failures: int
     fall_time_s: float | None = None
 
@@ -128,7 +130,8 @@ def run_walk(config: WalkConfig) -> WalkResult:
 
     ticks = round(config.duration_s / dt)
     ramp_ticks = round(config.ramp_speed_s / dt)
-    measure_from = ramp_ticks + round(1.0 / dt)
+    # judge the walk after the speed ramp and a second of settling (the second half of a short run)
+    measure_from = min(ramp_ticks + round(1.0 / dt), ticks // 2)
     push_on = round(config.push_at_s / dt) if config.push_n else -1
     push_off = push_on + round(PUSH_DURATION_S / dt)
     full_skill = selector.skill(config.speed_mps, config.yaw_rate_radps)
@@ -183,8 +186,8 @@ def run_walk(config: WalkConfig) -> WalkResult:
         d = end.base_pos_m[:2] - start.base_pos_m[:2]
         lateral = abs(-math.sin(heading0) * d[0] + math.cos(heading0) * d[1])
     return WalkResult(
-        mean_speed_mps=forward / n_samples if n_samples else float("nan"),
-        mean_yaw_rate=yaw_turned / window_s if n_samples else float("nan"),
+        mean_speed_mps=forward / n_samples if n_samples else None,
+        mean_yaw_rate=yaw_turned / window_s if n_samples else None,
         lateral_drift_m=lateral,
         falls=falls,
         distance_m=path,
@@ -194,7 +197,7 @@ def run_walk(config: WalkConfig) -> WalkResult:
         duration_s=done * dt,
         commanded_speed_mps=config.speed_mps,
         commanded_yaw_rate=config.yaw_rate_radps,
-        estimated_speed_mps=est_forward / n_samples if n_samples else float("nan"),
+        estimated_speed_mps=est_forward / n_samples if n_samples else None,
         mpc_failures=mpc_failures,
         fall_time_s=fall_time,
     )
