@@ -29,6 +29,8 @@ def run_perf(
     ``sim_dts_s`` lists physics steps to compare at 1 m/s (stability and cost); the speed
     sweep uses the library default.
     """
+    if not duration_s >= 3.0:
+        raise ValueError(f"bench perf needs walks of at least 3 s to measure tracking, got {duration_s}")
     runs: list[tuple[float, WalkResult]] = []
     started = time.perf_counter()
     for speed in speeds_mps:
