@@ -5,4 +5,14 @@ A reproduction of "Learning Semantics-Aware Locomotion Skills from Human Demonst
 controller driven by a speed-based gait selector, and the tools around them.
 """
 
+from semloco.sensors.camera import select_gl_backend as _select_gl_backend
+
+# headless by default: choose the GL back end before anything imports MuJoCo (it reads
+# MUJOCO_GL once, at import)
+_select_gl_backend()
+
 __version__ = "0.1.0"
+
+from semloco.envs import register_envs as _register_envs  # noqa: E402  (after the GL choice)
+
+_register_envs()

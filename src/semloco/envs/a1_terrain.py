@@ -1,0 +1,394 @@
+"""`A1TerrainEnv`: the A1 on a semantic-terrain trail, seen through its front camera.
+
+Observation (``Dict``)
+
+=========  ==================  =======================================================
+key        space               content
+=========  ==================  =======================================================
+image      Box(0, 255, (H, W, 3), uint8)   front camera RGB (424×240 by default)
+proprio    Box(−inf, inf, (38,), float32)  what the A1 measures: q (12, rad), q̇ (12, rad/s),
+                                           IMU quaternion w,x,y,z (4), gyro (3, rad/s),
+                                           accelerometer (3, m/s²), foot forces (4, N)
+=========  ==================  =======================================================
+
+Action, by ``action_mode``:
+
+- ``"speed"`` (default, ``semloco/A1Terrain-v0``): ``Box([0, −1], [2, 1])`` — forward speed
+  (m/s) and yaw rate (rad/s); the gait (SF, SH, BH) comes from the paper's `GaitSelector`.
+  One step = one skill period (`EnvTiming.skill_dt_s`, 133 control ticks ≈ 1/3 s).
+- ``"skill"``: ``Box([0, −1, 0.5, 0.02, 0.18], [2, 1, 6, 0.25, 0.34])`` — speed, yaw rate,
+  SF (Hz), SH (m), BH (m); same timing.
+- ``"motor"`` (``semloco/A1TerrainMotor-v0``): ``Dict`` of five (12,) boxes ``q_des``,
+  ``dq_des``, ``kp``, ``kd``, ``tau_ff`` — a raw `MotorCommand` for one 2.5 ms tick. The image
+  is re-rendered once per skill period and repeated in between.
+
+Reward = ``progress`` (metres gained along the trail this step) − ``failure_penalty`` on a
+failure; both terms are in ``info["reward_terms"]``. ``terminated`` on a failure: a fall
+(trunk/hip/thigh touching the ground, trunk tipped over 60°, trunk lower than 12 cm), being
+stuck (less than ``stuck_progress_m`` gained in ``stuck_window_s`` while asked to move), or
+leaving the trail sideways. ``truncated`` at the trail's end or after ``max_episode_s``.
+
+``info``: ``x_m``, ``y_m``, ``distance_m`` (from the start), ``speed_mps`` (mean forward speed
+over the step), ``time_s``, ``terrain`` and ``terrain_ahead`` (class under the trunk and 1 m
+ahead, where the speed policy looks), ``max_safe_speed_mps`` / ``max_safe_speed_ahead_mps``,
+``failure`` (None or a dict with ``kind``, ``reason``, ``x_m``) and ``reward_terms``.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from pathlib import Path
+
+import gymnasium as gym
+import numpy as np
+from gymnasium import spaces
+
+from semloco.control import ControllerConfig, GaitParams, GaitSelector, LocomotionController, Skill
+from semloco.robot import MotorCommand, MujocoRobot, MujocoRobotConfig, a1
+from semloco.sensors import MujocoCamera
+from semloco.sim.walk import fell
+from semloco.terrain import TrailSpec, load_catalogue, load_trail
+from semloco.terrain.world import LayerDrag, TerrainWorld, WorldConfig
+
+PROPRIO_DIM = 38
+ACTION_MODES = ("speed", "skill", "motor")
+LOOK_AHEAD_M = 1.0
+
+
+@dataclass(frozen=True)
+class EnvTiming:
+    """The env's clocks, declared once: physics in the robot config, control and skill here.
+
+    ``skill_dt_s`` must be a whole number of control ticks (133 × 2.5 ms = 0.3325 s ≈ 3 Hz).
+    """
+
+    control_dt_s: float = 0.0025
+    skill_dt_s: float = 0.3325
+    settle_s: float = 0.5
+
+    def __post_init__(self):
+        ratio = self.skill_dt_s / self.control_dt_s
+        if abs(ratio - round(ratio)) > 1e-6 or round(ratio) < 1:
+            raise ValueError(
+                f"skill_dt_s={self.skill_dt_s} is not a whole number of control_dt_s={self.control_dt_s}"
+            )
+
+    @property
+    def ticks_per_skill(self) -> int:
+        return round(self.skill_dt_s / self.control_dt_s)
+
+
+class A1TerrainEnv(gym.Env):
+    """The A1 walking a trail of semantic terrain (see the module docstring for the spaces).
+
+    Parameters
+    ----------
+    trail : trail name (``envs/trails``), terrain name (its course), TOML path, or a `TrailSpec`.
+    action_mode : ``"speed"``, ``"skill"`` or ``"motor"``.
+    render_mode : ``"rgb_array"`` (chase camera) or ``"human"`` (MuJoCo viewer; needs a display).
+    image_size : (width, height) of the front camera.
+    terrain_seed : seeds the world's bumps and textures (fixed for the env's lifetime; the
+        ``seed`` of `reset` seeds sensor noise and the start, so a seed replays an episode).
+    catalogue_path : another terrain catalogue TOML.
+    failure_penalty : reward subtracted on a failure.
+    max_episode_s : time limit (default: trail length at 0.25 m/s + 30 s).
+    """
+
+    metadata = {"render_modes": ["rgb_array", "human"], "render_fps": 3}
+
+    def __init__(
+        self,
+        trail: str | Path | TrailSpec = "paper_test_trail",
+        action_mode: str = "speed",
+        render_mode: str | None = None,
+        image_size: tuple[int, int] = (424, 240),
+        terrain_seed: int = 0,
+        catalogue_path: str | Path | None = None,
+        failure_penalty: float = 10.0,
+        max_episode_s: float | None = None,
+        stuck_window_s: float = 6.0,
+        stuck_progress_m: float = 0.2,
+        timing: EnvTiming | None = None,
+        world_config: WorldConfig | None = None,
+        controller_config: ControllerConfig | None = None,
+        robot_config: MujocoRobotConfig | None = None,
+        model_path: str | Path | None = None,
+    ):
+        if action_mode not in ACTION_MODES:
+            raise ValueError(f"action_mode must be one of {ACTION_MODES}, got {action_mode!r}")
+        if render_mode not in (None, *self.metadata["render_modes"]):
+            raise ValueError(
+                f"render_mode must be one of {self.metadata['render_modes']} or None, got {render_mode!r}"
+            )
+        self.catalogue = load_catalogue(catalogue_path)
+        self.trail = trail if isinstance(trail, TrailSpec) else load_trail(trail, self.catalogue)
+        self.trail.validate(self.catalogue)
+        self.action_mode = action_mode
+        self.render_mode = render_mode
+        self.timing = timing or EnvTiming()
+        self.failure_penalty = float(failure_penalty)
+        self.max_episode_s = max_episode_s or self.trail.length_m / 0.25 + 30.0
+        self.stuck_window_s, self.stuck_progress_m = stuck_window_s, stuck_progress_m
+        self.world = TerrainWorld(
+            self.trail, self.catalogue, seed=terrain_seed, config=world_config, model_path=model_path
+        )
+        rc = robot_config or MujocoRobotConfig(control_dt_s=self.timing.control_dt_s)
+        if rc.control_dt_s != self.timing.control_dt_s:
+            raise ValueError(
+                f"robot control_dt_s={rc.control_dt_s} differs from the env's {self.timing.control_dt_s}"
+            )
+        self.robot = MujocoRobot(self.world.model, rc)
+        self.drag = LayerDrag(self.world, self.world.model)
+        self.robot.before_substep.append(self.drag)
+        cc = controller_config or ControllerConfig(control_dt_s=self.timing.control_dt_s)
+        self.controller = LocomotionController(cc, model_path=model_path)
+        self.selector = GaitSelector()
+        width, height = image_size
+        self.camera = MujocoCamera(
+            self.world.model,
+            self.robot.data,
+            "front_camera",
+            width,
+            height,
+            geom_labels=self.world.geom_labels,
+            background_label=self.world.background_label(),
+            hfield_versions=self.world.hfield_versions,
+        )
+        self._chase: MujocoCamera | None = None
+        self._viewer = None
+
+        self.observation_space = spaces.Dict(
+            {
+                "image": spaces.Box(0, 255, (height, width, 3), np.uint8),
+                "proprio": spaces.Box(-np.inf, np.inf, (PROPRIO_DIM,), np.float32),
+            }
+        )
+        if action_mode == "speed":
+            self.action_space = spaces.Box(
+                np.array([0.0, -1.0], np.float32), np.array([2.0, 1.0], np.float32)
+            )
+        elif action_mode == "skill":
+            self.action_space = spaces.Box(
+                np.array([0.0, -1.0, 0.5, 0.02, 0.18], np.float32),
+                np.array([2.0, 1.0, 6.0, 0.25, 0.34], np.float32),
+            )
+        else:
+            self.action_space = spaces.Dict(
+                {
+                    "q_des": spaces.Box(
+                        a1.JOINT_LOWER_RAD.astype(np.float32), a1.JOINT_UPPER_RAD.astype(np.float32)
+                    ),
+                    "dq_des": spaces.Box(
+                        -a1.VELOCITY_LIMIT_RADPS, a1.VELOCITY_LIMIT_RADPS, (12,), np.float32
+                    ),
+                    "kp": spaces.Box(0.0, 300.0, (12,), np.float32),
+                    "kd": spaces.Box(0.0, 20.0, (12,), np.float32),
+                    "tau_ff": spaces.Box(-a1.TORQUE_LIMIT_NM, a1.TORQUE_LIMIT_NM, (12,), np.float32),
+                }
+            )
+        self._image = np.zeros((height, width, 3), np.uint8)
+        self._ticks_since_render = 0
+        self._start_x = self.world.config.start_x_m
+
+    # --- gym API -------------------------------------------------------------------------------
+    def reset(self, *, seed: int | None = None, options: dict | None = None):
+        """Stand the robot at the start (``options["x_m"]`` to start elsewhere) and settle."""
+        super().reset(seed=seed)
+        self.robot.rng = np.random.default_rng(self.np_random.integers(2**63))
+        x = float((options or {}).get("x_m", self.world.config.start_x_m))
+        if not 0.0 <= x < self.trail.length_m - 1.0:
+            raise ValueError(f"start x_m={x} outside the trail (0 … {self.trail.length_m - 1.0:.1f} m)")
+        self._place_robot(x, yaw=0.0)
+        self._start_x = x
+        self._time_s = 0.0
+        self._progress_log = [(0.0, x)]
+        self._last_x = x
+        self._failure = None
+        obs = self._observation(render=True)
+        return obs, self._info(speed=0.0, terms={"progress": 0.0, "failure": 0.0})
+
+    def step(self, action):
+        self._check_action(action)
+        if self._failure is not None:
+            raise RuntimeError("step() after a failure: call reset() (or use RecoverFromFailures)")
+        if self.action_mode == "motor":
+            cmd = MotorCommand(
+                **{k: np.asarray(action[k], float) for k in ("q_des", "dq_des", "kp", "kd", "tau_ff")}
+            )
+            self._run_ticks(1, command=cmd)
+            self._ticks_since_render += 1
+            render = self._ticks_since_render >= self.timing.ticks_per_skill
+        else:
+            self._run_ticks(self.timing.ticks_per_skill, skill=self._skill(action))
+            render = True
+        x = float(self.robot.data.qpos[0])
+        progress = x - self._last_x
+        dt = self.timing.control_dt_s * (1 if self.action_mode == "motor" else self.timing.ticks_per_skill)
+        speed = progress / dt
+        self._last_x = x
+        failure = self._failure or self._check_failure(action)
+        self._failure = failure
+        terms = {"progress": progress, "failure": -self.failure_penalty if failure else 0.0}
+        terminated = failure is not None
+        truncated = (not terminated) and (
+            x >= self.trail.length_m - 1.0 or self._time_s >= self.max_episode_s
+        )
+        obs = self._observation(render=render)
+        return obs, float(sum(terms.values())), terminated, truncated, self._info(speed=speed, terms=terms)
+
+    def render(self):
+        if self.render_mode == "rgb_array":
+            if self._chase is None:
+                self._chase = MujocoCamera(
+                    self.world.model,
+                    self.robot.data,
+                    "chase",
+                    640,
+                    480,
+                    hfield_versions=self.world.hfield_versions,
+                )
+            return self._chase.read().rgb
+        if self.render_mode == "human":
+            return self._render_human()
+        return None
+
+    def close(self):
+        for cam in (self.camera, self._chase):
+            if cam is not None:
+                cam.close()
+        self._chase = None
+        if self._viewer is not None:
+            self._viewer.close()
+            self._viewer = None
+
+    # --- recovery (used by RecoverFromFailures) ------------------------------------------------
+    def recover(self) -> None:
+        """Put the robot back on its feet where it failed, facing along the trail."""
+        x = min(max(float(self.robot.data.qpos[0]), 0.5), self.trail.length_m - 1.5)
+        self._place_robot(x, yaw=0.0)
+        self._failure = None
+        self._last_x = x
+        self._progress_log = [(self._time_s, x)]
+
+    # --- internals --------------------------------------------------------------------------------
+    def _place_robot(self, x: float, yaw: float) -> None:
+        self.world.reset(x)
+        z = float(self.world.ground_height(np.array([x - 0.2, x, x + 0.2]), np.zeros(3)).max())
+        quat = (math.cos(yaw / 2), 0.0, 0.0, math.sin(yaw / 2))
+        state = self.robot.reset(base_pos_m=(x, 0.0, z + 0.29), base_quat_wxyz=quat)
+        self.drag.reset()
+        self.controller.reset(state, standing=True)
+        for _ in range(round(self.timing.settle_s / self.timing.control_dt_s)):
+            self.robot.apply(self.controller.step(self.robot.read_state(), None))
+        self._ticks_since_render = self.timing.ticks_per_skill
+
+    def _skill(self, action) -> Skill:
+        a = np.asarray(action, float)
+        if self.action_mode == "speed":
+            return self.selector.skill(float(a[0]), float(a[1]))
+        return Skill(float(a[0]), float(a[1]), GaitParams(float(a[2]), float(a[3]), float(a[4])))
+
+    def _run_ticks(self, ticks: int, skill: Skill | None = None, command: MotorCommand | None = None) -> None:
+        robot, ctrl, world = self.robot, self.controller, self.world
+        for k in range(ticks):
+            cmd = command if command is not None else ctrl.step(robot.read_state(), skill)
+            robot.apply(cmd)
+            if k % 20 == 19 or k == ticks - 1:
+                world.update(float(robot.data.qpos[0]))
+                if fell(robot):
+                    self._failure = {
+                        "kind": "fall",
+                        "reason": _fall_reason(robot),
+                        "x_m": float(robot.data.qpos[0]),
+                    }
+                    break
+        self._time_s += ticks * self.timing.control_dt_s
+
+    def _check_failure(self, action) -> dict | None:
+        x, y = float(self.robot.data.qpos[0]), float(self.robot.data.qpos[1])
+        if abs(y) > self.world.config.width_m / 2 - 0.25:
+            return {"kind": "off_trail", "reason": f"left the trail sideways (y = {y:.2f} m)", "x_m": x}
+        self._progress_log.append((self._time_s, x))
+        while self._progress_log and self._progress_log[0][0] < self._time_s - self.stuck_window_s:
+            t0, x0 = self._progress_log.pop(0)
+            asked = self.action_mode == "motor" or float(np.asarray(action, float)[0]) >= 0.3
+            if asked and self._time_s - t0 >= self.stuck_window_s and x - x0 < self.stuck_progress_m:
+                return {
+                    "kind": "stuck",
+                    "reason": f"gained {x - x0:.2f} m in {self.stuck_window_s:.0f} s",
+                    "x_m": x,
+                }
+        return None
+
+    def _observation(self, render: bool) -> dict:
+        if render:
+            self._image = self.camera.read().rgb
+            self._ticks_since_render = 0
+        s = self.robot.read_state()
+        proprio = np.concatenate([s.q, s.dq, s.quat_wxyz, s.gyro_radps, s.acc_mps2, s.foot_force_n])
+        return {"image": self._image.copy(), "proprio": proprio.astype(np.float32)}
+
+    def _info(self, speed: float, terms: dict) -> dict:
+        x, y = float(self.robot.data.qpos[0]), float(self.robot.data.qpos[1])
+        here, ahead = self.world.terrain_at(x), self.world.terrain_at(x + LOOK_AHEAD_M)
+        return {
+            "x_m": x,
+            "y_m": y,
+            "distance_m": x - self._start_x,
+            "speed_mps": speed,
+            "time_s": self._time_s,
+            "terrain": here.name,
+            "terrain_ahead": ahead.name,
+            "max_safe_speed_mps": here.max_safe_speed_mps,
+            "max_safe_speed_ahead_mps": ahead.max_safe_speed_mps,
+            "failure": self._failure,
+            "reward_terms": dict(terms),
+        }
+
+    def _check_action(self, action) -> None:
+        if self.action_mode == "motor":
+            if not isinstance(action, dict) or set(action) != set(self.action_space.spaces):
+                raise ValueError(f"motor action must be a dict with keys {sorted(self.action_space.spaces)}")
+            items = [
+                (k, np.asarray(action[k], float), self.action_space[k]) for k in self.action_space.spaces
+            ]
+        else:
+            items = [("action", np.asarray(action, float), self.action_space)]
+        for name, value, space in items:
+            if value.shape != space.shape:
+                raise ValueError(f"{name} must have shape {space.shape}, got {value.shape}")
+            if not np.isfinite(value).all():
+                raise ValueError(f"{name} is not finite: {value}")
+            low, high = space.low.astype(float), space.high.astype(float)
+            out = np.flatnonzero((value < low - 1e-6) | (value > high + 1e-6))
+            if out.size:
+                raise ValueError(
+                    f"{name} outside the action space at index {out.tolist()}: "
+                    f"{value[out].tolist()} not within [{low[out].tolist()}, {high[out].tolist()}]"
+                )
+
+    def _render_human(self):
+        import os
+
+        if not (os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY")):
+            raise RuntimeError(
+                "render_mode='human' needs a display (DISPLAY is not set); "
+                "use render_mode='rgb_array' for headless rendering"
+            )
+        if self._viewer is None:
+            import mujoco.viewer
+
+            self._viewer = mujoco.viewer.launch_passive(self.world.model, self.robot.data)
+        self._viewer.sync()
+        return None
+
+
+def _fall_reason(robot: MujocoRobot) -> str:
+    p = robot.privileged_state()
+    if p.trunk_ground_contact:
+        return "trunk, hip or thigh touched the ground"
+    _, qx, qy, _ = p.base_quat_wxyz
+    if 1.0 - 2.0 * (qx * qx + qy * qy) < 0.5:
+        return "trunk tipped over"
+    return "trunk too low"

@@ -1,0 +1,163 @@
+"""Camera images: a `Camera` protocol and `MujocoCamera`, the simulated RealSense of the A1.
+
+Rendering is headless by default. `select_gl_backend` (called by ``import semloco``, before
+MuJoCo is imported) picks EGL when no display is set — it also renders on the CPU through
+Mesa — and OSMesa when EGL's library is absent; when a renderer cannot start,
+`RenderBackendError` says what to install.
+"""
+
+from __future__ import annotations
+
+import ctypes.util
+import os
+from dataclasses import dataclass
+from typing import Protocol, runtime_checkable
+
+import numpy as np
+
+
+def select_gl_backend(environ=os.environ) -> str | None:
+    """Choose ``MUJOCO_GL`` for headless use; returns the choice (None: left to MuJoCo).
+
+    Respects an existing ``MUJOCO_GL``; with a display, MuJoCo's default (GLFW) is kept.
+    """
+    if environ.get("MUJOCO_GL"):
+        return environ["MUJOCO_GL"]
+    if environ.get("DISPLAY") or environ.get("WAYLAND_DISPLAY"):
+        return None
+    for backend, library in (("egl", "EGL"), ("osmesa", "OSMesa")):
+        if ctypes.util.find_library(library):
+            environ["MUJOCO_GL"] = backend
+            environ.setdefault("PYOPENGL_PLATFORM", backend)
+            return backend
+    return None
+
+
+class RenderBackendError(RuntimeError):
+    """No OpenGL backend could create an offscreen context."""
+
+
+_INSTALL_HINT = (
+    "semloco renders headless through EGL (Mesa renders it on the CPU) or OSMesa. Install one, e.g. "
+    "`apt-get install libegl1 libgl1-mesa-dri` (EGL) or `apt-get install libosmesa6` (OSMesa), "
+    "or set MUJOCO_GL=egl|osmesa|glfw explicitly. MUJOCO_GL is now {gl!r}."
+)
+
+
+@dataclass
+class CameraFrame:
+    """One camera frame.
+
+    Attributes
+    ----------
+    rgb : (H, W, 3) uint8.
+    labels : (H, W) int32 RUGD class ids, when requested.
+    depth : (H, W) float32 metres along the optical axis, when requested.
+    t_s : time of the frame.
+    """
+
+    rgb: np.ndarray
+    labels: np.ndarray | None = None
+    depth: np.ndarray | None = None
+    t_s: float = 0.0
+
+
+@runtime_checkable
+class Camera(Protocol):
+    """A source of camera frames (the simulated front camera, or a real RealSense)."""
+
+    width: int
+    height: int
+
+    def read(self, labels: bool = False, depth: bool = False) -> CameraFrame:
+        """The current frame; ``labels`` / ``depth`` add those channels where supported."""
+        ...
+
+    def close(self) -> None: ...
+
+
+class MujocoCamera:
+    """Renders a named MuJoCo camera (RGB, and on request RUGD labels and depth).
+
+    Shadows and reflections are off (they cost ~10× on a CPU renderer). Height-field tiles
+    rewritten by a `TerrainWorld` are re-uploaded before the next render.
+
+    Parameters
+    ----------
+    model, data : the simulation.
+    camera : camera name (``front_camera`` on the A1, ``chase`` in a terrain world).
+    width, height : image size in pixels (default 424×240, the paper's).
+    geom_labels : (ngeom,) RUGD id of each geom, for label images.
+    background_label : label of pixels that hit no geom (the sky).
+    hfield_versions : per-hfield rewrite counters (from `TerrainWorld`), to know what to upload.
+    """
+
+    def __init__(
+        self,
+        model,
+        data,
+        camera: str = "front_camera",
+        width: int = 424,
+        height: int = 240,
+        geom_labels: np.ndarray | None = None,
+        background_label: int = 7,
+        hfield_versions: np.ndarray | None = None,
+    ):
+        import mujoco
+
+        if not (16 <= width <= model.vis.global_.offwidth and 16 <= height <= model.vis.global_.offheight):
+            raise ValueError(
+                f"camera size {width}×{height} outside 16…{model.vis.global_.offwidth}×"
+                f"{model.vis.global_.offheight} (the model's offscreen buffer)"
+            )
+        if mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_CAMERA, camera) < 0:
+            raise ValueError(f"model has no camera named {camera!r}")
+        self._mujoco = mujoco
+        self.model, self.data, self.camera = model, data, camera
+        self.width, self.height = width, height
+        try:
+            self._renderer = mujoco.Renderer(model, height=height, width=width)
+        except Exception as err:  # GL back ends fail with many exception types
+            raise RenderBackendError(
+                _INSTALL_HINT.format(gl=os.environ.get("MUJOCO_GL")) + f" ({type(err).__name__}: {err})"
+            ) from err
+        flags = self._renderer.scene.flags
+        flags[mujoco.mjtRndFlag.mjRND_SHADOW] = False
+        flags[mujoco.mjtRndFlag.mjRND_REFLECTION] = False
+        flags[mujoco.mjtRndFlag.mjRND_SKYBOX] = True
+        self.geom_labels = geom_labels if geom_labels is not None else np.zeros(model.ngeom, np.int32)
+        self.background_label = background_label
+        self._hfield_versions = hfield_versions
+        self._uploaded = np.full(model.nhfield, -1, dtype=np.int64)
+
+    def _upload_changed_hfields(self) -> None:
+        if self._hfield_versions is None:
+            return
+        changed = np.flatnonzero(self._hfield_versions != self._uploaded)
+        if changed.size:
+            r = self._renderer
+            r._gl_context.make_current()  # mujoco.Renderer has no public upload call
+            for hf in changed:
+                self._mujoco.mjr_uploadHField(self.model, r._mjr_context, int(hf))
+            self._uploaded[changed] = self._hfield_versions[changed]
+
+    def read(self, labels: bool = False, depth: bool = False) -> CameraFrame:
+        self._upload_changed_hfields()
+        r = self._renderer
+        r.update_scene(self.data, camera=self.camera)
+        frame = CameraFrame(rgb=r.render(), t_s=float(self.data.time))
+        if labels:
+            r.enable_segmentation_rendering()
+            seg = r.render()
+            r.disable_segmentation_rendering()
+            geom = seg[..., 1] == self._mujoco.mjtObj.mjOBJ_GEOM
+            ids = np.clip(seg[..., 0], 0, self.model.ngeom - 1)
+            frame.labels = np.where(geom, self.geom_labels[ids], self.background_label).astype(np.int32)
+        if depth:
+            r.enable_depth_rendering()
+            frame.depth = r.render().astype(np.float32)
+            r.disable_depth_rendering()
+        return frame
+
+    def close(self) -> None:
+        self._renderer.close()

@@ -1,0 +1,116 @@
+"""The terrain catalogue: looks, labels and physics of each class, from one TOML entry."""
+
+from __future__ import annotations
+
+import math
+import tomllib
+from dataclasses import dataclass, fields
+from pathlib import Path
+
+from semloco.resources import data_path
+from semloco.terrain.rugd import RUGD_CLASSES
+from semloco.terrain.texture import PATTERNS, TextureSpec
+
+
+@dataclass(frozen=True)
+class TerrainClass:
+    """One terrain class (see the header of ``envs/terrains.toml`` for every key).
+
+    Physics map onto MuJoCo as: ``friction`` → geom friction; ``contact_timeconst_s`` →
+    solref time constant (damping ratio 1); ``sinkage_m`` → solimp width (how far a
+    loaded foot sinks); ``roughness_m`` / ``roughness_wavelength_m`` / ``stones`` → the
+    height field; ``layer_height_m`` / ``layer_drag_nspm2`` → the drag on feet moving
+    through vegetation or mud (`semloco.terrain.world.LayerDrag`).
+    """
+
+    name: str
+    rugd_id: int
+    rugd_color: tuple[int, int, int]
+    friction: float
+    contact_timeconst_s: float
+    sinkage_m: float
+    roughness_m: float
+    roughness_wavelength_m: float
+    stones: float
+    layer_height_m: float
+    layer_drag_nspm2: float
+    texture: TextureSpec
+    max_safe_speed_mps: float
+
+    def __post_init__(self):
+        def bad(msg):
+            return ValueError(f"terrain {self.name!r}: {msg}")
+
+        if not 0 <= self.rugd_id < len(RUGD_CLASSES):
+            raise bad(f"rugd_id {self.rugd_id} is not a RUGD id (0–{len(RUGD_CLASSES) - 1})")
+        if tuple(self.rugd_color) != RUGD_CLASSES[self.rugd_id][1]:
+            raise bad(
+                f"rugd_color {list(self.rugd_color)} is not RUGD's colour for id {self.rugd_id} "
+                f"({RUGD_CLASSES[self.rugd_id][0]}: {list(RUGD_CLASSES[self.rugd_id][1])})"
+            )
+        ranges = {
+            "friction": (0.05, 2.0),
+            "contact_timeconst_s": (0.004, 0.2),
+            "sinkage_m": (0.0, 0.1),
+            "roughness_m": (0.0, 0.2),
+            "roughness_wavelength_m": (0.05, 5.0),
+            "stones": (0.0, 1.0),
+            "layer_height_m": (0.0, 0.4),
+            "layer_drag_nspm2": (0.0, 5000.0),
+            "max_safe_speed_mps": (0.0, 3.0),
+        }
+        for key, (lo, hi) in ranges.items():
+            value = getattr(self, key)
+            if not (isinstance(value, int | float) and math.isfinite(value) and lo <= value <= hi):
+                raise bad(f"{key} = {value!r} outside [{lo}, {hi}]")
+
+
+def _terrain_from_table(name: str, table: dict, source: str) -> TerrainClass:
+    known = {f.name for f in fields(TerrainClass)} - {"name"}
+    unknown = sorted(set(table) - known)
+    missing = sorted(known - set(table))
+    if unknown or missing:
+        raise ValueError(f"{source}: terrain {name!r}: unknown keys {unknown}, missing keys {missing}")
+    tex = dict(table["texture"])
+    tex_unknown = sorted(set(tex) - {"pattern", "colors", "scale"})
+    if tex_unknown or tex.get("pattern") not in PATTERNS:
+        raise ValueError(
+            f"{source}: terrain {name!r}: texture needs pattern in {sorted(PATTERNS)}, "
+            f"colors and scale; got {table['texture']!r}"
+        )
+    texture = TextureSpec(
+        pattern=tex["pattern"],
+        colors=tuple(tuple(c) for c in tex["colors"]),
+        scale=float(tex.get("scale", 1.0)),
+    )
+    values = {k: v for k, v in table.items() if k != "texture"}
+    values["rugd_color"] = tuple(values["rugd_color"])
+    return TerrainClass(name=name, texture=texture, **values)
+
+
+def load_catalogue(path: Path | str | None = None) -> dict[str, TerrainClass]:
+    """Read the terrain catalogue (default: the shipped ``envs/terrains.toml``).
+
+    Raises
+    ------
+    ValueError
+        For an unreadable file or an entry with unknown, missing or out-of-range keys,
+        naming the terrain and the key.
+    """
+    path = Path(path) if path is not None else data_path("envs") / "terrains.toml"
+    try:
+        data = tomllib.loads(path.read_text())
+    except (OSError, tomllib.TOMLDecodeError) as err:
+        raise ValueError(f"cannot read terrain catalogue {path}: {err}") from err
+    tables = data.get("terrain")
+    if not isinstance(tables, dict) or not tables:
+        raise ValueError(f"{path}: no [terrain.NAME] tables")
+    return {name: _terrain_from_table(name, table, str(path)) for name, table in tables.items()}
+
+
+def get_terrain(name: str, catalogue: dict[str, TerrainClass] | None = None) -> TerrainClass:
+    """The class called ``name``, with an error listing the known names otherwise."""
+    catalogue = catalogue if catalogue is not None else load_catalogue()
+    if name not in catalogue:
+        raise ValueError(f"unknown terrain {name!r}; known terrains: {', '.join(sorted(catalogue))}")
+    return catalogue[name]

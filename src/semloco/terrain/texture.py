@@ -1,0 +1,179 @@
+"""Procedural, seeded terrain textures (uint8 RGB images), one pattern per look.
+
+Every pattern draws from the class's palette (``colors``: base, dark, light) with structure at
+the class's ``scale`` (features per texture tile), so two classes differ in colour statistics
+*and* in texture structure, and two seeds of one class differ in detail only.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+
+@dataclass(frozen=True)
+class TextureSpec:
+    """How a class looks: a pattern name, a palette (base, dark, light RGB) and a feature scale."""
+
+    pattern: str
+    colors: tuple[tuple[int, int, int], ...]
+    scale: float = 1.0
+
+    def __post_init__(self):
+        if len(self.colors) != 3 or any(
+            len(c) != 3 or not all(0 <= v <= 255 for v in c) for c in self.colors
+        ):
+            raise ValueError(f"texture colors must be three RGB triples in 0–255, got {self.colors!r}")
+        if not 0.1 <= self.scale <= 64:
+            raise ValueError(f"texture scale must be within [0.1, 64], got {self.scale}")
+
+
+def _smooth_noise(rng: np.random.Generator, size: int, features: float) -> np.ndarray:
+    """Tileable noise in [0, 1] with about ``features`` blobs across the image (FFT-filtered)."""
+    white = rng.standard_normal((size, size))
+    k = np.fft.fftfreq(size)[:, None] ** 2 + np.fft.fftfreq(size)[None, :] ** 2
+    sigma = max(features, 0.5) / size
+    field = np.real(np.fft.ifft2(np.fft.fft2(white) * np.exp(-k / (2 * sigma**2))))
+    field -= field.min()
+    return field / max(field.max(), 1e-12)
+
+
+def _blend(palette: np.ndarray, t: np.ndarray) -> np.ndarray:
+    """Map t ∈ [0, 1] through dark → base → light."""
+    dark, base, light = palette[1], palette[0], palette[2]
+    t = t[..., None]
+    low = dark + (base - dark) * np.clip(2 * t, 0, 1)
+    return np.where(t < 0.5, low, base + (light - base) * np.clip(2 * t - 1, 0, 1))
+
+
+def _speckle(rng, size, palette, scale):
+    t = 0.6 * _smooth_noise(rng, size, 2 * scale) + 0.4 * rng.random((size, size))
+    return _blend(palette, t)
+
+
+def _mottled(rng, size, palette, scale):
+    t = 0.7 * _smooth_noise(rng, size, scale) + 0.3 * _smooth_noise(rng, size, 6 * scale)
+    return _blend(palette, t)
+
+
+def _cells(rng, size, n, jitter=1.0):
+    """Voronoi-like cell ids and distance to the nearest seed, for pebbles / stones / slabs."""
+    pts = rng.random((n, 2)) * size
+    yy, xx = np.mgrid[0:size, 0:size]
+    d = np.full((size, size), np.inf)
+    d2 = np.full((size, size), np.inf)
+    cid = np.zeros((size, size), int)
+    for i, (py, px) in enumerate(pts):
+        dy = np.abs(yy - py)
+        dx = np.abs(xx - px)
+        dist = np.hypot(np.minimum(dy, size - dy), np.minimum(dx, size - dx)) * jitter
+        closer = dist < d
+        d2 = np.where(closer, d, np.minimum(d2, dist))
+        cid = np.where(closer, i, cid)
+        d = np.minimum(d, dist)
+    return cid, d, d2
+
+
+def _pebbles(rng, size, palette, scale):
+    n = int(8 * scale * scale)
+    cid, d, d2 = _cells(rng, size, n)
+    shade = rng.random(n)[cid]
+    edge = np.clip((d2 - d) / 3.0, 0, 1)  # dark gaps between pebbles
+    t = (0.35 + 0.65 * shade) * edge
+    return _blend(palette, t)
+
+
+def _stones(rng, size, palette, scale):
+    n = int(4 * scale * scale)
+    cid, d, d2 = _cells(rng, size, n)
+    shade = rng.random(n)[cid]
+    edge = np.clip((d2 - d) / 6.0, 0, 1)
+    grain = _smooth_noise(rng, size, 10 * scale)
+    t = (0.25 + 0.55 * shade + 0.2 * grain) * (0.3 + 0.7 * edge)
+    return _blend(palette, t)
+
+
+def _slabs(rng, size, palette, scale):
+    t = 0.5 + 0.25 * (_smooth_noise(rng, size, 4) - 0.5) + 0.15 * (rng.random((size, size)) - 0.5)
+    joint = max(int(size / max(scale, 1) / 2), 8)
+    yy, xx = np.mgrid[0:size, 0:size]
+    t = np.where((yy % joint < 2) | (xx % joint < 2), 0.05, t)
+    return _blend(palette, t)
+
+
+def _puddles(rng, size, palette, scale):
+    t = _smooth_noise(rng, size, scale)
+    wet = t < 0.35
+    t = np.where(wet, 0.05 + 0.1 * t, 0.4 + 0.6 * _smooth_noise(rng, size, 5 * scale))
+    img = _blend(palette, t)
+    img[wet] = img[wet] * 0.7 + np.array([30, 30, 35]) * 0.3  # glossy, darker water
+    return img
+
+
+def _chips(rng, size, palette, scale):
+    img = _blend(palette, 0.5 * _smooth_noise(rng, size, 3))
+    n = int(60 * scale)
+    for _ in range(n):  # elongated wood chips
+        y, x = rng.integers(0, size, 2)
+        length, angle = rng.integers(4, 12), rng.uniform(0, np.pi)
+        shade = rng.random()
+        for s in range(length):
+            yy = int(y + s * np.sin(angle)) % size
+            xx = int(x + s * np.cos(angle)) % size
+            img[yy, xx : xx + 2] = _blend(palette, np.array([shade]))[0]
+    return img
+
+
+def _ripples(rng, size, palette, scale):
+    yy, xx = np.mgrid[0:size, 0:size] / size
+    warp = _smooth_noise(rng, size, 2)
+    t = 0.5 + 0.35 * np.sin(2 * np.pi * (scale * yy + 0.6 * warp)) + 0.15 * (rng.random((size, size)) - 0.5)
+    return _blend(palette, np.clip(t, 0, 1))
+
+
+def _blades(rng, size, palette, scale, length=(3, 8)):
+    img = _blend(palette, 0.4 * _smooth_noise(rng, size, 2) + 0.3)
+    n = int(size * size / 6 * scale / 12)
+    ys, xs = rng.integers(0, size, n), rng.integers(0, size, n)
+    lengths = rng.integers(length[0], length[1], n)
+    shades = rng.random(n)
+    for y, x, ln, sh in zip(ys, xs, lengths, shades, strict=True):
+        col = _blend(palette, np.array([sh]))[0]
+        lean = rng.integers(-1, 2)
+        for s in range(ln):  # a blade: a short, mostly vertical stroke
+            img[(y - s) % size, (x + (s * lean) // 3) % size] = col
+    return img
+
+
+def _tall_blades(rng, size, palette, scale):
+    img = _blades(rng, size, palette, scale, length=(8, 20))
+    seeds = _smooth_noise(rng, size, 3) > 0.75  # seed heads
+    img[seeds] = img[seeds] * 0.5 + np.array(palette[2]) * 0.5
+    return img
+
+
+PATTERNS = {
+    "speckle": _speckle,
+    "mottled": _mottled,
+    "pebbles": _pebbles,
+    "stones": _stones,
+    "slabs": _slabs,
+    "puddles": _puddles,
+    "chips": _chips,
+    "ripples": _ripples,
+    "blades": _blades,
+    "tall_blades": _tall_blades,
+}
+
+
+def make_texture(spec: TextureSpec, seed: int, size: int = 256) -> np.ndarray:
+    """A (size, size, 3) uint8 texture of ``spec``, deterministic in ``seed``, tileable."""
+    if spec.pattern not in PATTERNS:
+        raise ValueError(f"unknown texture pattern {spec.pattern!r}; known: {sorted(PATTERNS)}")
+    rng = np.random.default_rng(seed)
+    palette = np.array(spec.colors, dtype=float)
+    # per-instance variation: a small random tint and contrast change
+    palette = palette * rng.uniform(0.9, 1.1) + rng.uniform(-3, 3, 3)
+    img = PATTERNS[spec.pattern](rng, size, palette, spec.scale)
+    return np.clip(img, 0, 255).astype(np.uint8)

@@ -1,0 +1,381 @@
+"""`TerrainWorld`: an A1 on a trail of semantic terrain, built once and streamed.
+
+The trail is laid out as a window of height-field *tiles* that moves with the robot: when it
+crosses a tile boundary, the tile furthest behind is rewritten as the next one ahead
+(heights, friction, softness, texture, label). A step therefore costs the same on a 20 m
+course and on the 450 m test trail, and a reset only rewrites the window.
+
+Terrain feel (see `semloco.terrain.catalogue.TerrainClass`):
+
+- grip and softness per tile geom (friction, solref, solimp);
+- bumps from a continuous height function of world (x, y): a sum of seeded random
+  sinusoids at the class's wavelength, peaked for stony classes, blended to zero over
+  `BLEND_M` at class boundaries so neighbouring tiles always meet;
+- `LayerDrag`: vegetation and mud resist a foot moving through their layer, in proportion to
+  its depth in the layer and its speed, applied before every physics substep; a foot swung
+  above the layer escapes it, which is what makes swing height matter.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from functools import lru_cache
+from pathlib import Path
+
+import mujoco
+import numpy as np
+
+from semloco.robot import a1
+from semloco.sim.scene import load_robot_spec
+from semloco.terrain.catalogue import TerrainClass
+from semloco.terrain.rugd import RUGD_SKY, RUGD_VOID
+from semloco.terrain.texture import TextureSpec, make_texture
+from semloco.terrain.trail import TrailSpec
+
+BLEND_M = 0.3
+"""Bumps fade out over this distance on both sides of a class boundary (m)."""
+COMPONENTS = 16
+"""Random sinusoids per segment in the height function."""
+
+
+@dataclass(frozen=True)
+class WorldConfig:
+    """Geometry of the streamed terrain window.
+
+    Attributes
+    ----------
+    tile_length_m : length of one height-field tile along the trail.
+    tiles : tiles in the window; ``tiles_behind`` of them stay behind the robot.
+    width_m : width of the trail.
+    resolution_x_m, resolution_y_m : height-field sample spacing along and across the trail
+        (coarser across: the camera looks along the trail, and triangles cost render time).
+    elevation_m : height range one tile can hold (slope over a tile plus bumps).
+    texture_variants : textures per class (tiles pick one by their seed).
+    texture_size_px, texture_tile_m : texture resolution and its size on the ground.
+    start_x_m : distance along the trail where the robot starts.
+    """
+
+    tile_length_m: float = 0.5
+    tiles: int = 32
+    tiles_behind: int = 6
+    width_m: float = 4.0
+    resolution_x_m: float = 0.05
+    resolution_y_m: float = 0.08
+    elevation_m: float = 0.6
+    texture_variants: int = 3
+    texture_size_px: int = 256
+    texture_tile_m: float = 1.0
+    start_x_m: float = 1.5
+
+    def __post_init__(self):
+        if self.tiles_behind >= self.tiles - 4:
+            raise ValueError(f"tiles_behind={self.tiles_behind} leaves no window ahead of {self.tiles} tiles")
+        if self.tile_length_m < 2 * self.resolution_x_m:
+            raise ValueError("tile_length_m must span at least two height samples")
+
+    @property
+    def ncol(self) -> int:
+        return round(self.tile_length_m / self.resolution_x_m) + 1
+
+    @property
+    def nrow(self) -> int:
+        return round(self.width_m / self.resolution_y_m) + 1
+
+
+class TerrainHeights:
+    """The trail's ground height as a continuous, seeded function of world (x, y)."""
+
+    def __init__(self, trail: TrailSpec, catalogue: dict[str, TerrainClass], seed: int):
+        rng = np.random.default_rng(seed)
+        n = len(trail.segments)
+        self.trail = trail
+        self.amplitude = np.empty(n)
+        self.stones = np.empty(n)
+        self.kx = np.empty((n, COMPONENTS))
+        self.ky = np.empty((n, COMPONENTS))
+        self.phase = np.empty((n, COMPONENTS))
+        for i, seg in enumerate(trail.segments):
+            cls = catalogue[seg.terrain]
+            k = 2 * np.pi / cls.roughness_wavelength_m * rng.uniform(0.6, 1.6, COMPONENTS)
+            angle = rng.uniform(0, np.pi, COMPONENTS)
+            self.kx[i], self.ky[i] = k * np.cos(angle), k * np.sin(angle)
+            self.phase[i] = rng.uniform(0, 2 * np.pi, COMPONENTS)
+            self.amplitude[i] = cls.roughness_m
+            self.stones[i] = cls.stones
+        self.bounds = np.array([trail.segment_start(i) for i in range(n)] + [trail.length_m])
+
+    def __call__(self, x: np.ndarray, y: np.ndarray) -> np.ndarray:
+        """Ground height at points (x, y) (any matching shapes)."""
+        x = np.asarray(x, float)
+        y = np.asarray(y, float)
+        i = self.trail.segment_index(x)
+        arg = self.kx[i] * x[..., None] + self.ky[i] * y[..., None] + self.phase[i]
+        noise = np.sin(arg).sum(axis=-1) / math.sqrt(COMPONENTS / 2)  # ~unit variance
+        s = self.stones[i]
+        # stony classes: sharp-topped bumps; smooth classes: rolling ones
+        shaped = (1 - s) * noise + s * (2.0 * np.maximum(noise, 0.0) ** 1.5 - 0.5)
+        to_edge = np.minimum(x - self.bounds[i], self.bounds[i + 1] - x)
+        first, last = i == 0, i == len(self.bounds) - 2
+        to_edge = np.where(first & (x - self.bounds[i] < to_edge), self.bounds[i + 1] - x, to_edge)
+        to_edge = np.where(last, np.minimum(x - self.bounds[i], np.inf), to_edge)
+        blend = np.clip(to_edge / BLEND_M, 0.0, 1.0)
+        return self.trail.altitude(x) + 0.5 * self.amplitude[i] * shaped * blend
+
+
+@lru_cache(maxsize=128)
+def _texture(spec: TextureSpec, seed: int, size: int) -> bytes:
+    return make_texture(spec, seed, size).tobytes()
+
+
+class TerrainWorld:
+    """The A1 on a streamed trail: the MuJoCo model, tile bookkeeping and terrain physics.
+
+    Parameters
+    ----------
+    trail : the trail to lay out.
+    catalogue : terrain classes by name (must cover the trail).
+    seed : seeds bumps and texture variants (the same seed builds the same world).
+    config : window geometry.
+    model_path : A1 MJCF (default: the shipped one).
+    """
+
+    def __init__(
+        self,
+        trail: TrailSpec,
+        catalogue: dict[str, TerrainClass],
+        seed: int = 0,
+        config: WorldConfig | None = None,
+        model_path: Path | str | None = None,
+    ):
+        trail.validate(catalogue)
+        self.trail = trail
+        self.catalogue = catalogue
+        self.config = cfg = config or WorldConfig()
+        self.seed = seed
+        self.heights = TerrainHeights(trail, catalogue, seed)
+        self.classes = [catalogue[name] for name in trail.terrains()]
+        self._class_index = {c.name: i for i, c in enumerate(self.classes)}
+        self.model = self._build(model_path)
+        m = self.model
+        self._tile_geoms = np.array(
+            [mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_GEOM, f"tile{i}") for i in range(cfg.tiles)]
+        )
+        self._tile_bodies = np.array(
+            [mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_BODY, f"tile{i}") for i in range(cfg.tiles)]
+        )
+        self._tile_hfields = np.array(
+            [mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_HFIELD, f"tile{i}") for i in range(cfg.tiles)]
+        )
+        self._materials = np.array(
+            [
+                [
+                    mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_MATERIAL, f"{c.name}_{v}")
+                    for v in range(cfg.texture_variants)
+                ]
+                for c in self.classes
+            ]
+        )
+        self.tile_index = np.full(cfg.tiles, -1)  # trail tile number held by each slot
+        self.hfield_versions = np.zeros(m.nhfield, dtype=np.int64)  # bumped on every rewrite
+        # geom id → RUGD label, for segmentation images (robot: void, sky: background)
+        self.geom_labels = np.full(m.ngeom, RUGD_VOID, dtype=np.int32)
+        self.reset(cfg.start_x_m)
+
+    # --- model building -------------------------------------------------------------------
+    def _build(self, model_path) -> mujoco.MjModel:
+        cfg = self.config
+        spec = load_robot_spec(model_path)
+        spec.modelname = f"a1_{self.trail.name}"
+        spec.visual.quality.shadowsize = 0
+        spec.visual.headlight.ambient = [0.35, 0.35, 0.35]
+        spec.visual.headlight.diffuse = [0.4, 0.4, 0.4]
+        # parked tiles sit far away; keep the model's extent robot-sized, else the near clip
+        # plane (a fraction of the extent) would cut the ground just in front of the camera
+        spec.stat.extent = 1.0
+        spec.visual.map.znear = 0.02
+        spec.visual.map.zfar = 40.0
+        spec.visual.global_.offwidth = 1280
+        spec.visual.global_.offheight = 960
+        spec.add_texture(
+            name="sky",
+            type=mujoco.mjtTexture.mjTEXTURE_SKYBOX,
+            builtin=mujoco.mjtBuiltin.mjBUILTIN_GRADIENT,
+            rgb1=[0.55, 0.7, 0.9],
+            rgb2=[0.95, 0.97, 1.0],
+            width=64,
+            height=64,
+        )
+        world = spec.worldbody
+        world.add_light(
+            name="sun",
+            pos=[0, 0, 10],
+            dir=[0.3, 0.2, -1],
+            castshadow=0,
+            type=mujoco.mjtLightType.mjLIGHT_DIRECTIONAL,
+            diffuse=[0.7, 0.7, 0.7],
+        )
+        trunk = spec.body(a1.TRUNK_BODY)
+        trunk.add_camera(
+            name="chase",
+            mode=mujoco.mjtCamLight.mjCAMLIGHT_TRACKCOM,
+            pos=[-1.6, -1.0, 0.8],
+            xyaxes=[0.53, -0.85, 0.0, 0.25, 0.15, 0.96],
+            fovy=55,
+        )
+        size = cfg.texture_size_px
+        for ci, cls in enumerate(self.classes):
+            for v in range(cfg.texture_variants):
+                tex = spec.add_texture(
+                    name=f"{cls.name}_{v}",
+                    type=mujoco.mjtTexture.mjTEXTURE_2D,
+                    width=size,
+                    height=size,
+                    nchannel=3,
+                )
+                tex.data = _texture(cls.texture, self.seed * 1000 + ci * 10 + v, size)
+                mat = spec.add_material(
+                    name=f"{cls.name}_{v}",
+                    texuniform=True,
+                    texrepeat=[1.0 / cfg.texture_tile_m] * 2,
+                    specular=0.05,
+                    shininess=0.1,
+                )
+                mat.textures[mujoco.mjtTextureRole.mjTEXROLE_RGB] = f"{cls.name}_{v}"
+        half_l, half_w = cfg.tile_length_m / 2, cfg.width_m / 2
+        for i in range(cfg.tiles):
+            spec.add_hfield(
+                name=f"tile{i}",
+                size=[half_l, half_w, cfg.elevation_m, 0.1],
+                nrow=cfg.nrow,
+                ncol=cfg.ncol,
+                userdata=[0.0] * (cfg.nrow * cfg.ncol),
+            )
+            # one static body per tile, moved through body_pos: MuJoCo precomputes each body's
+            # bounding-volume hierarchy in body coordinates, so geoms of one body must not move
+            tile = world.add_body(name=f"tile{i}", pos=[-100.0 - i, 0, 0])
+            tile.add_geom(
+                name=f"tile{i}",
+                type=mujoco.mjtGeom.mjGEOM_HFIELD,
+                hfieldname=f"tile{i}",
+                material=f"{self.classes[0].name}_0",
+            )
+        return spec.compile()
+
+    # --- streaming ----------------------------------------------------------------------------
+    @property
+    def num_trail_tiles(self) -> int:
+        return math.ceil(self.trail.length_m / self.config.tile_length_m)
+
+    def _window_start(self, x_m: float) -> int:
+        first = math.floor(x_m / self.config.tile_length_m) - self.config.tiles_behind
+        return int(min(max(first, 0), max(self.num_trail_tiles - self.config.tiles, 0)))
+
+    def reset(self, x_m: float) -> None:
+        """Lay out the window of tiles around trail position ``x_m``."""
+        self.tile_index[:] = -1
+        self._place_window(self._window_start(x_m))
+
+    def update(self, x_m: float) -> bool:
+        """Recycle tiles so the window stays around ``x_m``; True when any tile changed."""
+        first = self._window_start(x_m)
+        if first == self._first:
+            return False
+        self._place_window(first)
+        return True
+
+    def _place_window(self, first: int) -> None:
+        wanted = range(first, min(first + self.config.tiles, self.num_trail_tiles))
+        held = {t: s for s, t in enumerate(self.tile_index) if t >= 0}
+        free = [s for s, t in enumerate(self.tile_index) if t not in wanted or t < 0]
+        for tile in wanted:
+            if tile not in held:
+                self._write_tile(free.pop(), tile)
+        for slot in free:  # beyond the trail's end: park out of the way
+            self.tile_index[slot] = -1
+            self.model.body_pos[self._tile_bodies[slot]] = [-100.0 - slot, 0.0, -50.0]
+        self._first = first
+
+    def _write_tile(self, slot: int, tile: int) -> None:
+        cfg, m = self.config, self.model
+        x0 = tile * cfg.tile_length_m
+        xs = x0 + np.linspace(0.0, cfg.tile_length_m, cfg.ncol)
+        ys = np.linspace(-cfg.width_m / 2, cfg.width_m / 2, cfg.nrow)
+        X, Y = np.meshgrid(xs, ys)  # (nrow, ncol): rows along y, columns along x
+        Z = self.heights(X, Y)
+        base = float(Z.min()) - 0.01
+        span = cfg.elevation_m
+        hf = self._tile_hfields[slot]
+        adr = m.hfield_adr[hf]
+        m.hfield_data[adr : adr + Z.size] = np.clip((Z - base) / span, 0.0, 1.0).ravel()
+        g = self._tile_geoms[slot]
+        m.body_pos[self._tile_bodies[slot]] = [x0 + cfg.tile_length_m / 2, 0.0, base]
+        cls = self.catalogue[self.trail.terrain_at(x0 + cfg.tile_length_m / 2)]
+        m.geom_friction[g] = [cls.friction, 0.02, 0.01]
+        m.geom_solref[g] = [cls.contact_timeconst_s, 1.0]
+        m.geom_solimp[g] = [0.9, 0.95, max(cls.sinkage_m, 1e-4), 0.5, 2.0]
+        # one texture variant per segment: a stretch looks uniform, two stretches differ
+        segment = int(self.trail.segment_index(x0 + cfg.tile_length_m / 2))
+        variant = (segment * 7919 + self.seed) % cfg.texture_variants
+        m.geom_matid[g] = self._materials[self._class_index[cls.name], variant]
+        self.geom_labels[g] = cls.rugd_id
+        self.tile_index[slot] = tile
+        self.hfield_versions[hf] += 1
+
+    # --- queries ---------------------------------------------------------------------------
+    def terrain_at(self, x_m: float) -> TerrainClass:
+        """The class at trail position ``x_m``."""
+        return self.catalogue[self.trail.terrain_at(x_m)]
+
+    def ground_height(self, x_m, y_m) -> np.ndarray:
+        return self.heights(x_m, y_m)
+
+    def background_label(self) -> int:
+        return RUGD_SKY
+
+
+class LayerDrag:
+    """Vegetation / mud resistance on the feet, applied before each physics substep.
+
+    For a foot whose sphere dips into a class's layer (``layer_height_m`` above the ground),
+    ``F = −c · depth · v_foot`` (``c`` = ``layer_drag_nspm2``, ``depth`` clipped to the layer),
+    with ``v_foot`` from the foot's displacement since the previous substep.
+    """
+
+    def __init__(self, world: TerrainWorld, model: mujoco.MjModel):
+        self.world = world
+        self.feet = np.array([mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, n) for n in a1.FOOT_BODIES])
+        names = world.trail.terrains()
+        layer = {n: world.catalogue[n] for n in names}
+        seg_terrain = [s.terrain for s in world.trail.segments]
+        self._height = np.array([layer[t].layer_height_m for t in seg_terrain])
+        self._drag = np.array([layer[t].layer_drag_nspm2 for t in seg_terrain])
+        self._any_layer = bool((self._drag > 0).any())
+        self._prev = None
+        self.last_force_n = np.zeros((a1.NUM_LEGS, 3))
+
+    def reset(self) -> None:
+        self._prev = None
+        self.last_force_n[:] = 0.0
+
+    def __call__(self, model: mujoco.MjModel, data: mujoco.MjData) -> None:
+        if not self._any_layer:
+            return
+        pos = data.xpos[self.feet]
+        prev, self._prev = self._prev, pos.copy()
+        if prev is None:
+            return
+        seg = self.world.trail.segment_index(pos[:, 0])
+        drag = self._drag[seg]
+        if not drag.any():
+            if self.last_force_n.any():
+                data.xfrc_applied[self.feet, :3] = 0.0
+                self.last_force_n[:] = 0.0
+            return
+        ground = self.world.heights(pos[:, 0], pos[:, 1])
+        bottom = pos[:, 2] - 0.02  # foot sphere radius
+        depth = np.clip(ground + self._height[seg] - bottom, 0.0, self._height[seg])
+        vel = (pos - prev) / model.opt.timestep
+        force = -(drag * depth)[:, None] * vel
+        data.xfrc_applied[self.feet, :3] = force
+        self.last_force_n = force
