@@ -123,6 +123,41 @@ def _add_bench(sub) -> None:
     scen.add_argument("--json", action="store_true", help="print one JSON object")
     scen.add_argument("--out", type=Path, default=None, help="also write the JSON report here")
     scen.set_defaults(run=_run_scenarios)
+    _add_sweep(bench)
+
+
+def _add_sweep(bench) -> None:
+    sw = bench.add_parser("sweep", help="safe-speed sweep: every class's course at fixed speeds")
+    sw.add_argument("--terrains", nargs="+", default=None, help="classes (default: the whole catalogue)")
+    sw.add_argument("--speeds", type=_finite("--speeds"), nargs="+", default=[0.5, 0.75, 1.0, 1.25, 1.5])
+    sw.add_argument("--trials", type=int, default=5)
+    sw.add_argument("--workers", type=int, default=1)
+    sw.add_argument("--catalogue", type=Path, default=None, help="catalogue TOML (default: the shipped one)")
+    sw.add_argument(
+        "--write", action="store_true", help="store each class's max_safe_speed_mps in the catalogue"
+    )
+    sw.add_argument("--json", action="store_true")
+    sw.add_argument("--out", type=Path, default=None, help="also write the JSON report here")
+    sw.set_defaults(run=_run_sweep)
+
+
+def _run_sweep(args) -> int:
+    from semloco.bench.sweep import format_sweep, run_sweep, write_max_safe_speeds
+    from semloco.resources import data_path
+
+    def progress(r):
+        verdict = "ok" if r["success"] else r["failure"]
+        print(f"  {r['terrain']} {r['speed_mps']} m/s trial {r['trial']}: {verdict}", file=sys.stderr)
+
+    catalogue = str(args.catalogue) if args.catalogue else None
+    report = run_sweep(args.terrains, args.speeds, args.trials, args.workers, catalogue, progress)
+    if args.write:
+        write_max_safe_speeds(report, args.catalogue or data_path("envs") / "terrains.toml")
+    if args.out is not None:
+        args.out.parent.mkdir(parents=True, exist_ok=True)
+        args.out.write_text(json.dumps(report, indent=2))
+    print(json.dumps(report) if args.json else format_sweep(report))
+    return 0
 
 
 def _run_scenarios(args) -> int:

@@ -39,6 +39,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 from pathlib import Path
+from typing import ClassVar
 
 import gymnasium as gym
 import numpy as np
@@ -93,9 +94,10 @@ class A1TerrainEnv(gym.Env):
     catalogue_path : another terrain catalogue TOML.
     failure_penalty : reward subtracted on a failure.
     max_episode_s : time limit (default: trail length at 0.25 m/s + 30 s).
+    camera : render the front camera (False leaves ``image`` black: physics-only benchmarks).
     """
 
-    metadata = {"render_modes": ["rgb_array", "human"], "render_fps": 3}
+    metadata: ClassVar[dict] = {"render_modes": ["rgb_array", "human"], "render_fps": 3}
 
     def __init__(
         self,
@@ -114,6 +116,7 @@ class A1TerrainEnv(gym.Env):
         controller_config: ControllerConfig | None = None,
         robot_config: MujocoRobotConfig | None = None,
         model_path: str | Path | None = None,
+        camera: bool = True,
     ):
         if action_mode not in ACTION_MODES:
             raise ValueError(f"action_mode must be one of {ACTION_MODES}, got {action_mode!r}")
@@ -139,7 +142,7 @@ class A1TerrainEnv(gym.Env):
                 f"robot control_dt_s={rc.control_dt_s} differs from the env's {self.timing.control_dt_s}"
             )
         self.robot = MujocoRobot(self.world.model, rc)
-        self.drag = LayerDrag(self.world, self.world.model)
+        self.drag = LayerDrag(self.world, self.world.model, refresh_every=rc.substeps)
         self.robot.before_substep.append(self.drag)
         cc = controller_config or ControllerConfig(control_dt_s=self.timing.control_dt_s)
         self.controller = LocomotionController(cc, model_path=model_path)
@@ -188,6 +191,7 @@ class A1TerrainEnv(gym.Env):
                 }
             )
         self._image = np.zeros((height, width, 3), np.uint8)
+        self._camera_on = bool(camera)
         self._ticks_since_render = 0
         self._start_x = self.world.config.start_x_m
 
@@ -322,7 +326,7 @@ class A1TerrainEnv(gym.Env):
         return None
 
     def _observation(self, render: bool) -> dict:
-        if render:
+        if render and self._camera_on:
             self._image = self.camera.read().rgb
             self._ticks_since_render = 0
         s = self.robot.read_state()

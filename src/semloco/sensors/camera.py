@@ -107,7 +107,7 @@ class MujocoCamera:
 
         if not (16 <= width <= model.vis.global_.offwidth and 16 <= height <= model.vis.global_.offheight):
             raise ValueError(
-                f"camera size {width}×{height} outside 16…{model.vis.global_.offwidth}×"
+                f"camera size {width}x{height} outside 16...{model.vis.global_.offwidth}x"
                 f"{model.vis.global_.offheight} (the model's offscreen buffer)"
             )
         if mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_CAMERA, camera) < 0:

@@ -42,7 +42,7 @@ class TerrainClass:
             return ValueError(f"terrain {self.name!r}: {msg}")
 
         if not 0 <= self.rugd_id < len(RUGD_CLASSES):
-            raise bad(f"rugd_id {self.rugd_id} is not a RUGD id (0–{len(RUGD_CLASSES) - 1})")
+            raise bad(f"rugd_id {self.rugd_id} is not a RUGD id (0 to {len(RUGD_CLASSES) - 1})")
         if tuple(self.rugd_color) != RUGD_CLASSES[self.rugd_id][1]:
             raise bad(
                 f"rugd_color {list(self.rugd_color)} is not RUGD's colour for id {self.rugd_id} "

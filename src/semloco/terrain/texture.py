@@ -24,7 +24,7 @@ class TextureSpec:
         if len(self.colors) != 3 or any(
             len(c) != 3 or not all(0 <= v <= 255 for v in c) for c in self.colors
         ):
-            raise ValueError(f"texture colors must be three RGB triples in 0–255, got {self.colors!r}")
+            raise ValueError(f"texture colors must be three RGB triples in 0..255, got {self.colors!r}")
         if not 0.1 <= self.scale <= 64:
             raise ValueError(f"texture scale must be within [0.1, 64], got {self.scale}")
 
@@ -126,7 +126,7 @@ def _chips(rng, size, palette, scale):
 
 
 def _ripples(rng, size, palette, scale):
-    yy, xx = np.mgrid[0:size, 0:size] / size
+    yy = np.mgrid[0:size, 0:size][0] / size
     warp = _smooth_noise(rng, size, 2)
     t = 0.5 + 0.35 * np.sin(2 * np.pi * (scale * yy + 0.6 * warp)) + 0.15 * (rng.random((size, size)) - 0.5)
     return _blend(palette, np.clip(t, 0, 1))

@@ -12,7 +12,7 @@ Terrain feel (see `semloco.terrain.catalogue.TerrainClass`):
   sinusoids at the class's wavelength, peaked for stony classes, blended to zero over
   `BLEND_M` at class boundaries so neighbouring tiles always meet;
 - `LayerDrag`: vegetation and mud resist a foot moving through their layer, in proportion to
-  its depth in the layer and its speed, applied before every physics substep; a foot swung
+  the square of its depth in the layer and its speed, applied before every physics substep; a foot swung
   above the layer escapes it, which is what makes swing height matter.
 """
 
@@ -337,45 +337,54 @@ class TerrainWorld:
 class LayerDrag:
     """Vegetation / mud resistance on the feet, applied before each physics substep.
 
-    For a foot whose sphere dips into a class's layer (``layer_height_m`` above the ground),
-    ``F = −c · depth · v_foot`` (``c`` = ``layer_drag_nspm2``, ``depth`` clipped to the layer),
-    with ``v_foot`` from the foot's displacement since the previous substep.
+    For a foot whose sphere dips into a class's layer (``h`` = ``layer_height_m`` above the
+    ground), ``F = −c · depth²/h · v_foot`` (``c`` = ``layer_drag_nspm2``, ``depth`` clipped to
+    the layer): stems and mud get denser lower down, so a foot swung high escapes most of it,
+    with ``v_foot`` from the foot's displacement since the previous substep. The ground
+    height and class under each foot are refreshed every ``refresh_every`` substeps (once per
+    control tick): they change over centimetres, the force over milliseconds.
     """
 
-    def __init__(self, world: TerrainWorld, model: mujoco.MjModel):
+    def __init__(self, world: TerrainWorld, model: mujoco.MjModel, refresh_every: int = 2):
         self.world = world
+        self.refresh_every = max(int(refresh_every), 1)
         self.feet = np.array([mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, n) for n in a1.FOOT_BODIES])
-        names = world.trail.terrains()
-        layer = {n: world.catalogue[n] for n in names}
-        seg_terrain = [s.terrain for s in world.trail.segments]
-        self._height = np.array([layer[t].layer_height_m for t in seg_terrain])
-        self._drag = np.array([layer[t].layer_drag_nspm2 for t in seg_terrain])
-        self._any_layer = bool((self._drag > 0).any())
-        self._prev = None
-        self.last_force_n = np.zeros((a1.NUM_LEGS, 3))
+        seg_terrain = [world.catalogue[s.terrain] for s in world.trail.segments]
+        self._layer = np.array([t.layer_height_m for t in seg_terrain])
+        self._coef = np.array([t.layer_drag_nspm2 for t in seg_terrain])
+        self._any_layer = bool((self._coef > 0).any())
+        self.reset()
 
     def reset(self) -> None:
         self._prev = None
-        self.last_force_n[:] = 0.0
+        self._calls = 0
+        self._coef_now = np.zeros(a1.NUM_LEGS)
+        self._top_now = np.zeros(a1.NUM_LEGS)
+        self._layer_now = np.zeros(a1.NUM_LEGS)
+        self.last_force_n = np.zeros((a1.NUM_LEGS, 3))
 
     def __call__(self, model: mujoco.MjModel, data: mujoco.MjData) -> None:
         if not self._any_layer:
             return
         pos = data.xpos[self.feet]
+        if self._calls % self.refresh_every == 0:
+            seg = self.world.trail.segment_index(pos[:, 0])
+            self._coef_now = self._coef[seg]
+            self._layer_now = self._layer[seg]
+            if self._coef_now.any():
+                # the layer follows the slope profile; its bumps (≤ 1.5 cm on layered classes)
+                # are small against the layer and cost 40 µs a query, so they are left out
+                self._top_now = self.world.trail.altitude(pos[:, 0]) + self._layer_now
+        self._calls += 1
         prev, self._prev = self._prev, pos.copy()
-        if prev is None:
-            return
-        seg = self.world.trail.segment_index(pos[:, 0])
-        drag = self._drag[seg]
-        if not drag.any():
+        if prev is None or not self._coef_now.any():
             if self.last_force_n.any():
                 data.xfrc_applied[self.feet, :3] = 0.0
                 self.last_force_n[:] = 0.0
             return
-        ground = self.world.heights(pos[:, 0], pos[:, 1])
-        bottom = pos[:, 2] - 0.02  # foot sphere radius
-        depth = np.clip(ground + self._height[seg] - bottom, 0.0, self._height[seg])
-        vel = (pos - prev) / model.opt.timestep
-        force = -(drag * depth)[:, None] * vel
+        depth = np.clip(self._top_now - (pos[:, 2] - 0.02), 0.0, self._layer_now)  # 0.02: foot radius
+        # denser lower down: the resistance grows with the square of the depth in the layer
+        scale = self._coef_now * depth * depth / np.maximum(self._layer_now, 1e-6)
+        force = -scale[:, None] * ((pos - prev) / model.opt.timestep)
         data.xfrc_applied[self.feet, :3] = force
         self.last_force_n = force

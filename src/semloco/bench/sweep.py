@@ -1,0 +1,175 @@
+"""``semloco bench sweep``: which speeds each terrain class tolerates (the safety sweep).
+
+For every class, its course (``envs/trails/courses/course_<class>.toml``: a lead-in, 15 m of
+the class, a run-out) is walked at each fixed speed with the selector's gait, several
+trials each with a different terrain instance (bumps, textures) and sensor-noise seed. A
+trial succeeds when the robot reaches the end of the class stretch without a failure.
+A class's ``max_safe_speed_mps`` is the highest speed whose trials *and all slower
+speeds' trials* all succeed; ``--write`` stores it in the catalogue.
+"""
+
+from __future__ import annotations
+
+import re
+import time
+from concurrent.futures import ProcessPoolExecutor
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+DEFAULT_SPEEDS = (0.5, 0.75, 1.0, 1.25, 1.5)
+
+
+@dataclass(frozen=True)
+class SweepRun:
+    """One trial: a class's course at one speed with one seed."""
+
+    terrain: str
+    speed_mps: float
+    trial: int
+
+
+def run_trial(run: SweepRun, catalogue_path: str | None = None) -> dict:
+    """Walk one course at a fixed speed; returns success, failure kind and time."""
+    from semloco.envs import A1TerrainEnv
+    from semloco.terrain import load_trail
+
+    trail = load_trail(run.terrain)
+    # the class stretch is the second segment of every course
+    goal = trail.segment_start(2)
+    env = A1TerrainEnv(
+        trail=trail,
+        terrain_seed=1000 + run.trial,
+        camera=False,
+        catalogue_path=catalogue_path,
+        max_episode_s=goal / run.speed_mps * 2.0 + 10.0,
+    )
+    try:
+        env.reset(seed=run.trial)
+        action = np.array([run.speed_mps, 0.0], np.float32)
+        failure, info = None, {}
+        while True:
+            _, _, terminated, truncated, info = env.step(action)
+            if terminated:
+                failure = info["failure"]
+                break
+            if info["x_m"] >= goal or truncated:
+                break
+        success = failure is None and info["x_m"] >= goal
+        # not reaching the end in twice the nominal time counts as trapped
+        kind = failure["kind"] if failure is not None else (None if success else "too_slow")
+        return {
+            "terrain": run.terrain,
+            "speed_mps": run.speed_mps,
+            "trial": run.trial,
+            "success": success,
+            "failure": kind,
+            "x_m": info["x_m"],
+            "time_s": info["time_s"],
+        }
+    finally:
+        env.close()
+
+
+def max_safe_speed(results: list[dict], speeds) -> float:
+    """Highest speed such that it and every slower speed succeeded in all trials (0 if none)."""
+    safe = 0.0
+    for speed in sorted(speeds):
+        trials = [r for r in results if r["speed_mps"] == speed]
+        if not trials or not all(r["success"] for r in trials):
+            break
+        safe = speed
+    return safe
+
+
+def run_sweep(
+    terrains: list[str] | None = None,
+    speeds=DEFAULT_SPEEDS,
+    trials: int = 5,
+    workers: int = 1,
+    catalogue_path: str | None = None,
+    progress=None,
+) -> dict:
+    """Run the sweep; returns per-class success rates and ``max_safe_speed_mps``."""
+    from semloco.terrain import load_catalogue
+
+    catalogue = load_catalogue(catalogue_path)
+    terrains = list(terrains or catalogue)
+    unknown = sorted(set(terrains) - set(catalogue))
+    if unknown:
+        raise ValueError(f"unknown terrain(s) {unknown}; known: {', '.join(sorted(catalogue))}")
+    if trials < 1 or not speeds:
+        raise ValueError("need at least one trial and one speed")
+    runs = [SweepRun(t, float(s), k) for t in terrains for s in speeds for k in range(trials)]
+    started = time.perf_counter()
+    results = []
+    if workers > 1:
+        with ProcessPoolExecutor(max_workers=workers) as pool:
+            for result in pool.map(run_trial, runs, [catalogue_path] * len(runs)):
+                results.append(result)
+                if progress:
+                    progress(result)
+    else:
+        for run in runs:
+            results.append(run_trial(run, catalogue_path))
+            if progress:
+                progress(results[-1])
+    table = {}
+    for t in terrains:
+        rows = [r for r in results if r["terrain"] == t]
+        table[t] = {
+            "success_rate": {
+                str(s): float(np.mean([r["success"] for r in rows if r["speed_mps"] == s])) for s in speeds
+            },
+            "failures": sorted({r["failure"] for r in rows if r["failure"]}),
+            "max_safe_speed_mps": max_safe_speed(rows, speeds),
+            "catalogue_max_safe_speed_mps": catalogue[t].max_safe_speed_mps,
+        }
+    return {
+        "speeds_mps": list(speeds),
+        "trials": trials,
+        "terrains": table,
+        "runs": results,
+        "wall_s": time.perf_counter() - started,
+    }
+
+
+def set_catalogue_value(text: str, terrain: str, key: str, value: float) -> str:
+    """``text`` of a catalogue TOML with ``key = value`` set in ``[terrain.<terrain>]`` (the
+    rest of the file, comments included, unchanged)."""
+    header = re.search(rf"^\[terrain\.{re.escape(terrain)}\]\s*$", text, re.M)
+    if header is None:
+        raise ValueError(f"catalogue has no [terrain.{terrain}] table")
+    following = re.search(r"^\[", text[header.end() :], re.M)
+    end = header.end() + (following.start() if following else len(text) - header.end())
+    section, n = re.subn(
+        rf"^({re.escape(key)}\s*=\s*)\S+",
+        lambda m: f"{m.group(1)}{value}",
+        text[header.end() : end],
+        count=1,
+        flags=re.M,
+    )
+    if n != 1:
+        raise ValueError(f"[terrain.{terrain}] has no {key} line")
+    return text[: header.end()] + section + text[end:]
+
+
+def write_max_safe_speeds(report: dict, catalogue_path: Path) -> None:
+    """Store the measured ``max_safe_speed_mps`` of each class in the catalogue TOML (in place)."""
+    text = catalogue_path.read_text()
+    for name, row in report["terrains"].items():
+        text = set_catalogue_value(text, name, "max_safe_speed_mps", row["max_safe_speed_mps"])
+    catalogue_path.write_text(text)
+
+
+def format_sweep(report: dict) -> str:
+    speeds = report["speeds_mps"]
+    head = "| terrain | " + " | ".join(f"{s:g} m/s" for s in speeds) + " | max safe (m/s) | failures |"
+    lines = [head, "|" + "---|" * (len(speeds) + 3)]
+    for name, row in report["terrains"].items():
+        rates = " | ".join(f"{row['success_rate'][str(s)]:.0%}" for s in speeds)
+        lines.append(
+            f"| {name} | {rates} | {row['max_safe_speed_mps']:g} | {', '.join(row['failures']) or '-'} |"
+        )
+    return "\n".join(lines)
