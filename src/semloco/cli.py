@@ -5,6 +5,9 @@ semloco walk [--speed M/S] [--yaw-rate RAD/S] [--duration S] [--push-n N --push-
              [--seed K] [--json]
              [--controller TOML]
 semloco bench perf [--duration S] [--speeds ...] [--json] [--out FILE]
+semloco bench sweep [--terrains ...] [--speeds ...] [--trials N] [--workers N] [--write] [--json]
+semloco terrains [--json]
+semloco render --trail NAME --out FILE.png [--x M] [--seed K] [--labels]
 semloco bench scenarios [--file TOML] [--duration S] [--only NAME ...] [--seed K] [--json] [--out FILE]
 """
 
@@ -124,6 +127,8 @@ def _add_bench(sub) -> None:
     scen.add_argument("--out", type=Path, default=None, help="also write the JSON report here")
     scen.set_defaults(run=_run_scenarios)
     _add_sweep(bench)
+    _add_looks(bench)
+    _add_env_perf(bench)
 
 
 def _add_sweep(bench) -> None:
@@ -160,6 +165,56 @@ def _run_sweep(args) -> int:
     return 0
 
 
+def _add_looks(bench) -> None:
+    lk = bench.add_parser("looks", help="terrain classifier on camera crops, tested on unseen terrain seeds")
+    lk.add_argument("--renders", type=int, default=200, help="renders per class (train + test)")
+    lk.add_argument("--train-seeds", type=int, default=4)
+    lk.add_argument("--test-seeds", type=int, default=2)
+    lk.add_argument("--json", action="store_true")
+    lk.set_defaults(run=_run_looks)
+
+
+def _run_looks(args) -> int:
+    from semloco.bench.looks import run_looks
+
+    if args.renders < args.train_seeds + args.test_seeds:
+        raise ValueError("--renders must be at least one per seed")
+    report = run_looks(args.renders, args.train_seeds, args.test_seeds)
+    if args.json:
+        print(json.dumps(report))
+    else:
+        print(
+            f"accuracy on unseen seeds: {report['accuracy']:.1%} "
+            f"({report['train_renders']} train / {report['test_renders']} test renders)"
+        )
+        for name, acc in report["per_class_accuracy"].items():
+            print(f"  {name:>12s}: {acc:.1%}")
+    return 0
+
+
+def _add_env_perf(bench) -> None:
+    ep = bench.add_parser("env", help="env cost: skill-level step (control + camera), reset, build")
+    ep.add_argument("--trail", default="paper_test_trail")
+    ep.add_argument("--steps", type=int, default=30)
+    ep.add_argument("--json", action="store_true")
+    ep.set_defaults(run=_run_env_perf)
+
+
+def _run_env_perf(args) -> int:
+    from semloco.bench.env_perf import run_env_perf
+
+    r = run_env_perf(args.trail, args.steps)
+    if args.json:
+        print(json.dumps(r))
+    else:
+        print(
+            f"{r['trail']} ({r['trail_length_m']:.0f} m): step median {r['step_ms_median']:.1f} ms "
+            f"(p90 {r['step_ms_p90']:.1f}), {r['realtime_factor']:.2f}x real time; reset max "
+            f"{r['reset_s_max']:.3f} s; build {r['build_s']:.2f} s"
+        )
+    return 0
+
+
 def _run_scenarios(args) -> int:
     from semloco.bench.scenarios import format_scenarios, load_scenarios, run_scenarios
 
@@ -187,12 +242,87 @@ def _run_perf(args) -> int:
     return 0
 
 
+def _add_terrains(sub) -> None:
+    p = sub.add_parser("terrains", help="list the terrain catalogue")
+    p.add_argument("--catalogue", type=Path, default=None, help="catalogue TOML (default: the shipped one)")
+    p.add_argument("--json", action="store_true", help="print one JSON object")
+    p.set_defaults(run=_run_terrains)
+
+
+def _run_terrains(args) -> int:
+    import dataclasses
+
+    from semloco.terrain import RUGD_CLASSES, load_catalogue
+
+    catalogue = load_catalogue(args.catalogue)
+    if args.json:
+        print(json.dumps({name: dataclasses.asdict(c) for name, c in catalogue.items()}))
+        return 0
+    print(
+        "| terrain | RUGD | friction | softness (s) | sinkage (m) | bumps (m) | layer (m) | max safe (m/s) |"
+    )
+    print("|---|---|---|---|---|---|---|---|")
+    for name, c in catalogue.items():
+        rugd = f"{c.rugd_id} {RUGD_CLASSES[c.rugd_id][0]}"
+        print(
+            f"| {name} | {rugd} | {c.friction:g} | {c.contact_timeconst_s:g} | {c.sinkage_m:g} | "
+            f"{c.roughness_m:g} | {c.layer_height_m:g} | {c.max_safe_speed_mps:g} |"
+        )
+    return 0
+
+
+def _add_render(sub) -> None:
+    p = sub.add_parser("render", help="render a chase view and the robot camera view side by side")
+    p.add_argument("--trail", default="paper_test_trail", help="trail name, terrain name or TOML path")
+    p.add_argument("--out", type=Path, required=True, help="PNG file to write")
+    p.add_argument("--x", type=_finite("--x"), default=None, help="position along the trail (m)")
+    p.add_argument("--seed", type=int, default=0, help="terrain seed")
+    p.add_argument("--labels", action="store_true", help="add the RUGD label image of the robot camera")
+    p.set_defaults(run=_run_render)
+
+
+def _run_render(args) -> int:
+    import numpy as np
+
+    from semloco.envs import A1TerrainEnv
+    from semloco.imageio import write_png
+    from semloco.sensors import MujocoCamera
+    from semloco.terrain import colorize_labels
+
+    if args.out.suffix.lower() != ".png":
+        raise ValueError(f"--out must be a .png file, got {args.out}")
+    env = A1TerrainEnv(trail=args.trail, terrain_seed=args.seed)
+    try:
+        options = {"x_m": args.x} if args.x is not None else None
+        env.reset(seed=args.seed, options=options)
+        front = env.camera.read(labels=args.labels)
+        chase = MujocoCamera(
+            env.world.model,
+            env.robot.data,
+            "chase",
+            front.rgb.shape[1],
+            front.rgb.shape[0],
+            hfield_versions=env.world.hfield_versions,
+        )
+        panels = [chase.read().rgb, front.rgb]
+        if args.labels:
+            panels.append(colorize_labels(front.labels))
+        chase.close()
+    finally:
+        env.close()
+    path = write_png(args.out, np.concatenate(panels, axis=1))
+    print(f"wrote {path}")
+    return 0
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="semloco", description=__doc__.split("\n")[0])
     parser.add_argument("--version", action="version", version=_version())
     sub = parser.add_subparsers(dest="command", required=True)
     _add_walk(sub)
     _add_bench(sub)
+    _add_terrains(sub)
+    _add_render(sub)
     return parser
 
 

@@ -188,6 +188,8 @@ class LocomotionController:
         self.ground.reset(feet)
         self.velocity.reset()
         self.scheduler.reset(phase_rad)
+        self.mpc.reset()
+        self._lost_since[:] = 0.0
         self._lift_off[:] = feet
         self._landing[:] = feet
         self._p_ref[:] = feet

@@ -214,6 +214,12 @@ class ConvexMpc:
         self._warm_dual = np.zeros(n * NUM_LEGS * len(self._h_block))
         self.last_solution: MpcSolution | None = None
 
+    def reset(self) -> None:
+        """Forget the warm start (a new episode must not depend on the last one)."""
+        self._warm[:] = 0.0
+        self._warm_dual[:] = 0.0
+        self.last_solution = None
+
     def _gamma_index(self, active: np.ndarray) -> np.ndarray:
         """Flat indices into the stacked blocks that assemble Γ for one pattern of stance
         variables; a trot repeats a handful of patterns, so they are built once each."""

@@ -339,7 +339,9 @@ class LayerDrag:
 
     For a foot whose sphere dips into a class's layer (``h`` = ``layer_height_m`` above the
     ground), ``F = −c · depth²/h · v_foot`` (``c`` = ``layer_drag_nspm2``, ``depth`` clipped to
-    the layer): stems and mud get denser lower down, so a foot swung high escapes most of it,
+    the layer), horizontal only: stems and mud get denser lower down and resist a foot
+    sweeping through them rather than one moving up or down along them, so a foot swung high
+    escapes most of it,
     with ``v_foot`` from the foot's displacement since the previous substep. The ground
     height and class under each foot are refreshed every ``refresh_every`` substeps (once per
     control tick): they change over centimetres, the force over milliseconds.
@@ -386,5 +388,6 @@ class LayerDrag:
         # denser lower down: the resistance grows with the square of the depth in the layer
         scale = self._coef_now * depth * depth / np.maximum(self._layer_now, 1e-6)
         force = -scale[:, None] * ((pos - prev) / model.opt.timestep)
+        force[:, 2] = 0.0  # stems resist a foot sweeping through them, not one sliding along them
         data.xfrc_applied[self.feet, :3] = force
         self.last_force_n = force

@@ -1,0 +1,135 @@
+import gymnasium as gym
+import numpy as np
+import pytest
+from gymnasium.utils.env_checker import check_env
+
+import semloco
+from semloco.envs import A1TerrainEnv, RecoverFromFailures
+from semloco.terrain.rugd import RUGD_SKY
+
+SHORT = "mixed_short"
+
+
+@pytest.fixture(scope="module")
+def env():
+    e = A1TerrainEnv(trail=SHORT, image_size=(160, 96))
+    yield e
+    e.close()
+
+
+@pytest.mark.parametrize("env_id", semloco.envs.ENV_IDS)
+def test_env_checker_passes_for_both_ids(env_id):
+    e = gym.make(env_id, trail=SHORT, image_size=(96, 64))
+    check_env(e.unwrapped, skip_render_check=True)
+    e.close()
+
+
+def test_gym_make_works_after_import_and_steps_walk_forward():
+    e = gym.make("semloco/A1Terrain-v0", trail=SHORT, image_size=(96, 64))
+    obs, info = e.reset(seed=0)
+    assert obs["image"].shape == (64, 96, 3) and obs["image"].dtype == np.uint8
+    assert obs["proprio"].shape == (38,)
+    assert info["terrain"] == "asphalt"
+    for _ in range(6):
+        obs, reward, terminated, truncated, info = e.step(np.array([1.0, 0.0], np.float32))
+    assert not terminated and info["distance_m"] > 1.0
+    assert reward == pytest.approx(info["reward_terms"]["progress"] + info["reward_terms"]["failure"])
+    assert obs["image"].mean() > 10  # a real render
+    e.close()
+
+
+def test_same_seed_gives_the_same_trajectory(env):
+    def rollout():
+        env.reset(seed=7)
+        xs = []
+        for _ in range(3):
+            obs, *_, info = env.step(np.array([0.8, 0.1], np.float32))
+            xs.append((info["x_m"], info["y_m"], obs["proprio"].copy(), obs["image"].copy()))
+        return xs
+
+    a, b = rollout(), rollout()
+    for (xa, ya, pa, ia), (xb, yb, pb, ib) in zip(a, b, strict=True):
+        assert xa == xb and ya == yb
+        np.testing.assert_array_equal(pa, pb)
+        np.testing.assert_array_equal(ia, ib)
+
+
+def test_async_vector_env_steps():
+    # "spawn": a forked child would inherit this process's OpenGL (EGL) state and hang
+    vec = gym.vector.AsyncVectorEnv(
+        [lambda: gym.make("semloco/A1Terrain-v0", trail=SHORT, image_size=(64, 48)) for _ in range(2)],
+        context="spawn",
+    )
+    try:
+        obs, _ = vec.reset(seed=[0, 1])
+        for _ in range(2):
+            obs, rewards, terminated, truncated, _ = vec.step(np.array([[1.0, 0.0], [0.5, 0.0]], np.float32))
+        assert obs["image"].shape == (2, 48, 64, 3) and rewards.shape == (2,)
+    finally:
+        vec.close()
+
+
+@pytest.mark.parametrize(
+    "action, message",
+    [
+        (np.array([2.5, 0.0]), "outside the action space at index \\[0\\]"),
+        (np.array([1.0, np.nan]), "not finite"),
+        (np.array([1.0]), "shape"),
+    ],
+)
+def test_bad_actions_are_rejected_by_name(env, action, message):
+    env.reset(seed=0)
+    with pytest.raises(ValueError, match=message):
+        env.step(action)
+
+
+def test_bad_constructor_arguments_are_rejected():
+    with pytest.raises(ValueError, match="unknown trail"):
+        A1TerrainEnv(trail="atlantis")
+    with pytest.raises(ValueError, match="action_mode"):
+        A1TerrainEnv(trail=SHORT, action_mode="teleport")
+    with pytest.raises(ValueError, match="render_mode"):
+        A1TerrainEnv(trail=SHORT, render_mode="3d")
+
+
+def test_camera_labels_see_the_ground_class_and_the_sky(env):
+    env.reset(seed=0)
+    frame = env.camera.read(labels=True, depth=True)
+    h = frame.labels.shape[0]
+    assert np.all(frame.labels[int(0.9 * h) :] == env.catalogue["asphalt"].rugd_id)
+    assert (frame.labels[: h // 4] == RUGD_SKY).mean() > 0.9
+    assert np.isfinite(frame.depth).all() and frame.depth[-1].mean() < frame.depth[h // 2].mean()
+
+
+def test_recover_wrapper_puts_the_robot_back_and_counts_failures():
+    e = RecoverFromFailures(A1TerrainEnv(trail=SHORT, action_mode="motor", image_size=(64, 48)))
+    e.reset(seed=0)
+    limp = {k: np.zeros(12, np.float32) for k in ("q_des", "dq_des", "kp", "kd", "tau_ff")}
+    limp["q_des"] = np.clip(limp["q_des"], e.action_space["q_des"].low, e.action_space["q_des"].high)
+    info = {}
+    for _ in range(1200):  # a limp robot collapses within a second or two
+        _, reward, terminated, _, info = e.step(limp)
+        if info["failures"]:
+            break
+    assert info["failures"] == 1 and not terminated
+    assert info["failure_log"][0]["kind"] == "fall" and reward < 0
+    assert e.unwrapped.robot.privileged_state().base_pos_m[2] > 0.2  # standing again
+    e.close()
+
+
+def test_human_render_without_display_is_a_clear_error(monkeypatch):
+    monkeypatch.delenv("DISPLAY", raising=False)
+    monkeypatch.delenv("WAYLAND_DISPLAY", raising=False)
+    e = A1TerrainEnv(trail=SHORT, render_mode="human", image_size=(64, 48))
+    e.reset(seed=0)
+    with pytest.raises(RuntimeError, match="display"):
+        e.render()
+    e.close()
+
+
+def test_rgb_array_render_is_the_chase_view():
+    e = A1TerrainEnv(trail=SHORT, render_mode="rgb_array", image_size=(64, 48))
+    e.reset(seed=0)
+    frame = e.render()
+    assert frame.shape == (480, 640, 3) and frame.std() > 5
+    e.close()

@@ -1,0 +1,157 @@
+import numpy as np
+import pytest
+
+from semloco.bench.sweep import max_safe_speed, set_catalogue_value
+from semloco.resources import data_path
+from semloco.terrain import (
+    RUGD_CLASSES,
+    Segment,
+    TrailSpec,
+    generate_trail,
+    list_trails,
+    load_catalogue,
+    load_trail,
+    make_texture,
+)
+from semloco.terrain.world import TerrainWorld, WorldConfig
+
+REQUIRED = {
+    "asphalt",
+    "concrete",
+    "gravel",
+    "rock",
+    "dirt",
+    "mud",
+    "mulch",
+    "moss",
+    "sand",
+    "grass",
+    "deep_grass",
+}
+
+
+@pytest.fixture(scope="module")
+def catalogue():
+    return load_catalogue()
+
+
+def test_catalogue_has_every_required_class_with_its_rugd_colour(catalogue):
+    assert set(catalogue) >= REQUIRED
+    for c in catalogue.values():
+        assert tuple(c.rugd_color) == RUGD_CLASSES[c.rugd_id][1]
+    # the classes that resist legs moving through them
+    for name in ("grass", "deep_grass", "mud", "sand"):
+        assert catalogue[name].layer_height_m > 0 and catalogue[name].layer_drag_nspm2 > 0
+    assert catalogue["deep_grass"].layer_height_m > catalogue["grass"].layer_height_m
+
+
+def test_malformed_catalogue_entries_are_named(tmp_path):
+    good = (data_path("envs") / "terrains.toml").read_text()
+    bad = tmp_path / "t.toml"
+    bad.write_text(good.replace("friction = 0.9", "fricton = 0.9", 1))
+    with pytest.raises(ValueError, match="asphalt.*fricton"):
+        load_catalogue(bad)
+    bad.write_text(set_catalogue_value(good, "rock", "friction", -1.0))
+    with pytest.raises(ValueError, match="rock.*friction"):
+        load_catalogue(bad)
+    bad.write_text(good.replace("rugd_color = [64, 64, 64]", "rugd_color = [1, 2, 3]"))
+    with pytest.raises(ValueError, match="rugd_color"):
+        load_catalogue(bad)
+    bad.write_text("[terrain.x\n")
+    with pytest.raises(ValueError, match="cannot read"):
+        load_catalogue(bad)
+
+
+def test_shipped_trails_load_and_the_paper_trail_is_450m(catalogue):
+    names = list_trails()
+    for name in names:
+        load_trail(name, catalogue)
+    assert {f"course_{c}" for c in REQUIRED} <= set(names)
+    paper = load_trail("paper_test_trail", catalogue)
+    assert paper.length_m == pytest.approx(450.0)
+    assert set(paper.terrains()) == {"deep_grass", "grass", "gravel", "asphalt"}
+    assert sum(1 for s in paper.segments if s.terrain == "deep_grass") >= 3  # several alternations
+    assert load_trail("rock").name == "course_rock"  # a class name gives its course
+
+
+def test_unknown_trail_or_terrain_is_a_clear_error(tmp_path, catalogue):
+    with pytest.raises(ValueError, match="unknown trail 'nowhere'.*paper_test_trail"):
+        load_trail("nowhere")
+    f = tmp_path / "t.toml"
+    f.write_text('[[segment]]\nterrain = "lava"\nlength_m = 5.0\n')
+    with pytest.raises(ValueError, match="lava"):
+        load_trail(f, catalogue)
+    f.write_text('[[segment]]\nterrain = "rock"\nlenght_m = 5.0\n')
+    with pytest.raises(ValueError, match="length_m"):
+        load_trail(f)
+
+
+def test_generated_trails_are_seeded(catalogue):
+    a = generate_trail(3, ["grass", "rock", "asphalt"], 100.0)
+    assert a == generate_trail(3, ["grass", "rock", "asphalt"], 100.0)
+    assert a != generate_trail(4, ["grass", "rock", "asphalt"], 100.0)
+    assert a.length_m >= 100.0
+    assert all(x.terrain != y.terrain for x, y in zip(a.segments, a.segments[1:], strict=False))
+
+
+def test_trail_geometry_altitude_follows_slopes():
+    t = TrailSpec("ramp", (Segment("asphalt", 10.0), Segment("asphalt", 10.0, slope_deg=10.0)))
+    assert t.altitude(10.0) == pytest.approx(0.0)
+    assert t.altitude(20.0) == pytest.approx(10.0 * np.tan(np.radians(10.0)))
+    assert t.terrain_at(15.0) == "asphalt" and int(t.segment_index(15.0)) == 1
+
+
+def test_textures_are_seeded_and_classes_look_different(catalogue):
+    a = make_texture(catalogue["grass"].texture, 1, 64)
+    assert a.shape == (64, 64, 3) and a.dtype == np.uint8
+    np.testing.assert_array_equal(a, make_texture(catalogue["grass"].texture, 1, 64))
+    assert not np.array_equal(a, make_texture(catalogue["grass"].texture, 2, 64))
+    means = {n: make_texture(c.texture, 0, 64).reshape(-1, 3).mean(0) for n, c in catalogue.items()}
+    assert np.linalg.norm(means["asphalt"] - means["sand"]) > 100
+
+
+def test_streamed_world_keeps_a_window_of_tiles_around_the_robot(catalogue):
+    trail = load_trail("paper_test_trail", catalogue)
+    world = TerrainWorld(trail, catalogue, seed=0, config=WorldConfig(tiles=16, tiles_behind=4))
+    cfg = world.config
+    for x in (1.5, 120.0, 300.25, 449.0):
+        world.update(x)
+        held = np.sort(world.tile_index[world.tile_index >= 0]) * cfg.tile_length_m
+        assert held.min() <= max(x - 1.5, 0.0) and held.max() + cfg.tile_length_m >= min(
+            x + 5.0, trail.length_m
+        )
+        assert len(set(world.tile_index.tolist())) == len(world.tile_index)  # no tile twice
+    # the height field is continuous across tiles: sample the shared edge from both sides
+    m = world.model
+    slots = np.argsort(world.tile_index)
+    a, b = slots[-2], slots[-1]
+    ha = m.hfield_data[m.hfield_adr[world._tile_hfields[a]] :][: cfg.nrow * cfg.ncol].reshape(
+        cfg.nrow, cfg.ncol
+    )
+    hb = m.hfield_data[m.hfield_adr[world._tile_hfields[b]] :][: cfg.nrow * cfg.ncol].reshape(
+        cfg.nrow, cfg.ncol
+    )
+    za = m.body_pos[world._tile_bodies[a], 2] + ha[:, -1] * cfg.elevation_m
+    zb = m.body_pos[world._tile_bodies[b], 2] + hb[:, 0] * cfg.elevation_m
+    np.testing.assert_allclose(za, zb, atol=1e-4)
+
+
+def test_a_tile_gets_its_class_physics_and_label(catalogue):
+    trail = TrailSpec("two", (Segment("asphalt", 3.0), Segment("mud", 3.0)))
+    world = TerrainWorld(trail, catalogue, seed=0, config=WorldConfig(tiles=12, tiles_behind=2))
+    m = world.model
+    for slot, tile in enumerate(world.tile_index):
+        if tile < 0:
+            continue
+        cls = catalogue["asphalt" if tile * world.config.tile_length_m < 3.0 else "mud"]
+        g = world._tile_geoms[slot]
+        assert m.geom_friction[g, 0] == pytest.approx(cls.friction)
+        assert m.geom_solref[g, 0] == pytest.approx(cls.contact_timeconst_s)
+        assert world.geom_labels[g] == cls.rugd_id
+
+
+def test_max_safe_speed_needs_every_slower_speed_to_pass():
+    rows = [
+        {"speed_mps": s, "success": ok} for s, ok in [(0.5, True), (0.75, True), (1.0, False), (1.25, True)]
+    ]
+    assert max_safe_speed(rows, [0.5, 0.75, 1.0, 1.25]) == 0.75
