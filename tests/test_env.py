@@ -31,7 +31,7 @@ def test_gym_make_works_after_import_and_steps_walk_forward():
     assert obs["proprio"].shape == (38,)
     assert info["terrain"] == "asphalt"
     for _ in range(6):
-        obs, reward, terminated, truncated, info = e.step(np.array([1.0, 0.0], np.float32))
+        obs, reward, terminated, _, info = e.step(np.array([1.0, 0.0], np.float32))
     assert not terminated and info["distance_m"] > 1.0
     assert reward == pytest.approx(info["reward_terms"]["progress"] + info["reward_terms"]["failure"])
     assert obs["image"].mean() > 10  # a real render
@@ -63,7 +63,7 @@ def test_async_vector_env_steps():
     try:
         obs, _ = vec.reset(seed=[0, 1])
         for _ in range(2):
-            obs, rewards, terminated, truncated, _ = vec.step(np.array([[1.0, 0.0], [0.5, 0.0]], np.float32))
+            obs, rewards, *_ = vec.step(np.array([[1.0, 0.0], [0.5, 0.0]], np.float32))
         assert obs["image"].shape == (2, 48, 64, 3) and rewards.shape == (2,)
     finally:
         vec.close()

@@ -49,10 +49,10 @@ def test_malformed_catalogue_entries_are_named(tmp_path):
     good = (data_path("envs") / "terrains.toml").read_text()
     bad = tmp_path / "t.toml"
     bad.write_text(good.replace("friction = 0.9", "fricton = 0.9", 1))
-    with pytest.raises(ValueError, match="asphalt.*fricton"):
+    with pytest.raises(ValueError, match=r"asphalt.*fricton"):
         load_catalogue(bad)
     bad.write_text(set_catalogue_value(good, "rock", "friction", -1.0))
-    with pytest.raises(ValueError, match="rock.*friction"):
+    with pytest.raises(ValueError, match=r"rock.*friction"):
         load_catalogue(bad)
     bad.write_text(good.replace("rugd_color = [64, 64, 64]", "rugd_color = [1, 2, 3]"))
     with pytest.raises(ValueError, match="rugd_color"):
@@ -75,7 +75,7 @@ def test_shipped_trails_load_and_the_paper_trail_is_450m(catalogue):
 
 
 def test_unknown_trail_or_terrain_is_a_clear_error(tmp_path, catalogue):
-    with pytest.raises(ValueError, match="unknown trail 'nowhere'.*paper_test_trail"):
+    with pytest.raises(ValueError, match=r"unknown trail 'nowhere'.*paper_test_trail"):
         load_trail("nowhere")
     f = tmp_path / "t.toml"
     f.write_text('[[segment]]\nterrain = "lava"\nlength_m = 5.0\n')
