@@ -155,7 +155,11 @@ def _run_sweep(args) -> int:
         print(f"  {r['terrain']} {r['speed_mps']} m/s trial {r['trial']}: {verdict}", file=sys.stderr)
 
     catalogue = str(args.catalogue) if args.catalogue else None
-    report = run_sweep(args.terrains, args.speeds, args.trials, args.workers, catalogue, progress)
+    report = run_sweep(
+        args.terrains, args.speeds, args.trials, args.workers, catalogue, progress, args.swing_height
+    )
+    if args.write and args.swing_height is not None:
+        raise ValueError("--write stores the selector's safe speeds; drop --swing-height to use it")
     if args.write:
         write_max_safe_speeds(report, args.catalogue or data_path("envs") / "terrains.toml")
     if args.out is not None:

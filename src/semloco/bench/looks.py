@@ -34,7 +34,13 @@ def crop_features(rgb: np.ndarray) -> np.ndarray:
     return np.concatenate([hist, crop.mean((0, 1)), crop.std((0, 1)), energy])
 
 
-def render_crops(seeds: list[int], per_class: int, names: list[str] | None = None, progress=None):
+def render_crops(
+    seeds: list[int],
+    per_class: int,
+    names: list[str] | None = None,
+    progress=None,
+    image_size: tuple[int, int] = (424, 240),
+):
     """Front-camera features at ``per_class`` positions per class, for each terrain seed."""
     from semloco.envs import A1TerrainEnv
 
@@ -42,7 +48,7 @@ def render_crops(seeds: list[int], per_class: int, names: list[str] | None = Non
     trail = class_trail(names)
     X, y = [], []
     for seed in seeds:
-        env = A1TerrainEnv(trail=trail, terrain_seed=seed)
+        env = A1TerrainEnv(trail=trail, terrain_seed=seed, image_size=image_size)
         rng = np.random.default_rng(seed)
         try:
             for ci, _name in enumerate(names):
@@ -95,13 +101,19 @@ def train_softmax(
     return predict
 
 
-def run_looks(renders_per_class: int = 200, train_seeds: int = 4, test_seeds: int = 2, progress=None) -> dict:
+def run_looks(
+    renders_per_class: int = 200,
+    train_seeds: int = 4,
+    test_seeds: int = 2,
+    progress=None,
+    image_size: tuple[int, int] = (424, 240),
+) -> dict:
     """Train on ``train_seeds`` terrain seeds, test on ``test_seeds`` others; returns accuracy."""
     names = list(load_catalogue())
     started = time.perf_counter()
     per_seed = max(1, renders_per_class // (train_seeds + test_seeds))
-    Xtr, ytr = render_crops(list(range(train_seeds)), per_seed, names, progress)
-    Xte, yte = render_crops(list(range(100, 100 + test_seeds)), per_seed, names, progress)
+    Xtr, ytr = render_crops(list(range(train_seeds)), per_seed, names, progress, image_size)
+    Xte, yte = render_crops(list(range(100, 100 + test_seeds)), per_seed, names, progress, image_size)
     predict = train_softmax(Xtr, ytr, len(names))
     pred = predict(Xte)
     confusion = np.zeros((len(names), len(names)), int)

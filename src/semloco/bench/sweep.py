@@ -18,6 +18,8 @@ from pathlib import Path
 
 import numpy as np
 
+from semloco.control import GaitSelector
+
 DEFAULT_SPEEDS = (0.5, 0.75, 1.0, 1.25, 1.5)
 
 
@@ -28,6 +30,7 @@ class SweepRun:
     terrain: str
     speed_mps: float
     trial: int
+    swing_height_m: float | None = None  # override the selector's SH (other gait values kept)
 
 
 def run_trial(run: SweepRun, catalogue_path: str | None = None) -> dict:
@@ -101,7 +104,7 @@ def run_sweep(
         raise ValueError(f"unknown terrain(s) {unknown}; known: {', '.join(sorted(catalogue))}")
     if trials < 1 or not speeds:
         raise ValueError("need at least one trial and one speed")
-    runs = [SweepRun(t, float(s), k) for t in terrains for s in speeds for k in range(trials)]
+    runs = [SweepRun(t, float(s), k, swing_height_m) for t in terrains for s in speeds for k in range(trials)]
     started = time.perf_counter()
     results = []
     if workers > 1:
