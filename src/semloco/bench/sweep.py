@@ -41,16 +41,23 @@ def run_trial(run: SweepRun, catalogue_path: str | None = None) -> dict:
     trail = load_trail(run.terrain)
     # the class stretch is the second segment of every course
     goal = trail.segment_start(2)
+    skill_mode = run.swing_height_m is not None
     env = A1TerrainEnv(
         trail=trail,
         terrain_seed=1000 + run.trial,
         camera=False,
         catalogue_path=catalogue_path,
         max_episode_s=goal / run.speed_mps * 2.0 + 10.0,
+        action_mode="skill" if skill_mode else "speed",
     )
     try:
         env.reset(seed=run.trial)
-        action = np.array([run.speed_mps, 0.0], np.float32)
+        if skill_mode:
+            g = GaitSelector().gait(run.speed_mps)
+            gait = [g.stepping_frequency_hz, run.swing_height_m, g.base_height_m]
+            action = np.array([run.speed_mps, 0.0, *gait], np.float32)
+        else:
+            action = np.array([run.speed_mps, 0.0], np.float32)
         failure, info = None, {}
         while True:
             _, _, terminated, truncated, info = env.step(action)
@@ -93,8 +100,12 @@ def run_sweep(
     workers: int = 1,
     catalogue_path: str | None = None,
     progress=None,
+    swing_height_m: float | None = None,
 ) -> dict:
-    """Run the sweep; returns per-class success rates and ``max_safe_speed_mps``."""
+    """Run the sweep; returns per-class success rates and ``max_safe_speed_mps``.
+
+    ``swing_height_m`` replaces the selector's swing height in every run (to isolate SH).
+    """
     from semloco.terrain import load_catalogue
 
     catalogue = load_catalogue(catalogue_path)
@@ -132,6 +143,7 @@ def run_sweep(
     return {
         "speeds_mps": list(speeds),
         "trials": trials,
+        "swing_height_m": swing_height_m,
         "terrains": table,
         "runs": results,
         "wall_s": time.perf_counter() - started,
