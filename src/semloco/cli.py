@@ -141,6 +141,12 @@ def _add_sweep(bench) -> None:
     sw.add_argument(
         "--write", action="store_true", help="store each class's max_safe_speed_mps in the catalogue"
     )
+    sw.add_argument(
+        "--swing-height",
+        type=_finite("--swing-height"),
+        default=None,
+        help="override the selector's swing height (m) in every run (does SH matter?)",
+    )
     sw.add_argument("--json", action="store_true")
     sw.add_argument("--out", type=Path, default=None, help="also write the JSON report here")
     sw.set_defaults(run=_run_sweep)
@@ -155,11 +161,11 @@ def _run_sweep(args) -> int:
         print(f"  {r['terrain']} {r['speed_mps']} m/s trial {r['trial']}: {verdict}", file=sys.stderr)
 
     catalogue = str(args.catalogue) if args.catalogue else None
+    if args.write and args.swing_height is not None:
+        raise ValueError("--write stores the selector's safe speeds; drop --swing-height to use it")
     report = run_sweep(
         args.terrains, args.speeds, args.trials, args.workers, catalogue, progress, args.swing_height
     )
-    if args.write and args.swing_height is not None:
-        raise ValueError("--write stores the selector's safe speeds; drop --swing-height to use it")
     if args.write:
         write_max_safe_speeds(report, args.catalogue or data_path("envs") / "terrains.toml")
     if args.out is not None:
