@@ -55,9 +55,13 @@ def test_same_seed_gives_the_same_trajectory(env):
 
 
 def test_async_vector_env_steps():
-    # "spawn": a forked child would inherit this process's OpenGL (EGL) state and hang
+    # "spawn": a forked child would inherit this process's OpenGL (EGL) state and hang;
+    # "semloco:" makes each fresh child import semloco (which registers the ids)
     vec = gym.vector.AsyncVectorEnv(
-        [lambda: gym.make("semloco/A1Terrain-v0", trail=SHORT, image_size=(64, 48)) for _ in range(2)],
+        [
+            lambda: gym.make("semloco:semloco/A1Terrain-v0", trail=SHORT, image_size=(64, 48))
+            for _ in range(2)
+        ],
         context="spawn",
     )
     try:

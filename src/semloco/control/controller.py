@@ -145,7 +145,7 @@ class LocomotionController:
         self.config = cfg = config or ControllerConfig()
         if cfg.limit_blas_threads:
             # tiny dense matrices: BLAS threads only add synchronisation (~20× slower here)
-            threadpool_limits(limits=1, user_api="blas")
+            threadpool_limits(limits=1)  # BLAS and OpenMP (ProxQP): also makes runs bit-reproducible
         self.kin = A1Kinematics(model_path)
         self.mpc = ConvexMpc(cfg.mpc)
         self.scheduler = TrotScheduler(cfg.scheduler)

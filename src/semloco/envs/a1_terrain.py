@@ -233,7 +233,9 @@ class A1TerrainEnv(gym.Env):
         self._last_x = x
         failure = self._failure or self._check_failure(action)
         self._failure = failure
-        terms = {"progress": progress, "failure": -self.failure_penalty if failure else 0.0}
+        # rounded to 1 nm: SIMD reductions may differ in the last bit between runs (memory
+        # alignment), and a replayed episode should report the very same reward
+        terms = {"progress": round(progress, 9), "failure": -self.failure_penalty if failure else 0.0}
         terminated = failure is not None
         truncated = (not terminated) and (
             x >= self.trail.length_m - 1.0 or self._time_s >= self.max_episode_s
@@ -334,13 +336,14 @@ class A1TerrainEnv(gym.Env):
         return {"image": self._image.copy(), "proprio": proprio.astype(np.float32)}
 
     def _info(self, speed: float, terms: dict) -> dict:
-        x, y = float(self.robot.data.qpos[0]), float(self.robot.data.qpos[1])
+        # positions rounded to 1 nm, like the reward: replayed episodes report identical info
+        x, y = round(float(self.robot.data.qpos[0]), 9), round(float(self.robot.data.qpos[1]), 9)
         here, ahead = self.world.terrain_at(x), self.world.terrain_at(x + LOOK_AHEAD_M)
         return {
             "x_m": x,
             "y_m": y,
-            "distance_m": x - self._start_x,
-            "speed_mps": speed,
+            "distance_m": round(x - self._start_x, 9),
+            "speed_mps": round(speed, 9),
             "time_s": self._time_s,
             "terrain": here.name,
             "terrain_ahead": ahead.name,
