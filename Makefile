@@ -17,8 +17,9 @@ $(STAMP): pyproject.toml constraints.txt
 	$(BIN)/python -m pip install --quiet -e ".[dev]" "$(TORCH)"
 	touch $@
 
-demo: setup  ## the main job: a headless closed-loop walk at 1 m/s, then the acceptance summary
+demo: setup  ## the main job: a headless walk at 1 m/s, a rendered view of the paper trail, the acceptance walks
 	$(BIN)/semloco walk --speed 1.0 --duration 10
+	$(BIN)/semloco render --trail paper_test_trail --x 28 --labels --out reports/demo_view.png
 	$(BIN)/semloco bench scenarios --duration 10
 
 test: setup  ## the default test run (fast; no slow-marked tests)
