@@ -7,8 +7,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from semloco.control.geometry import cross, cross_rows, matrix_to_rpy, normalized, quat_to_matrix
-from semloco.robot.a1 import NUM_LEGS
+from semloco.control.geometry import cross, cross_rows, normalized
 
 GRAVITY_WORLD = np.array([0.0, 0.0, -9.81])
 
@@ -172,22 +171,3 @@ def stance_trust(progress: np.ndarray, settle: float = 0.25, release: float = 0.
     back to 0 over the last ``release`` (it starts to push off).
     """
     return np.clip(np.minimum(progress / settle, (1.0 - progress) / release), 0.0, 1.0)
-
-
-def contact_mask(foot_force_n: np.ndarray, threshold_n: float) -> np.ndarray:
-    """Feet whose force sensor reads above ``threshold_n``."""
-    return np.asarray(foot_force_n) > threshold_n
-
-
-__all__ = [
-    "NUM_LEGS",
-    "GroundEstimator",
-    "GroundEstimatorConfig",
-    "VelocityEstimator",
-    "VelocityEstimatorConfig",
-    "contact_mask",
-    "fit_ground_normal",
-    "matrix_to_rpy",
-    "quat_to_matrix",
-    "stance_trust",
-]
