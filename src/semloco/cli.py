@@ -61,11 +61,18 @@ def _add_walk(sub) -> None:
         default=None,
         help="controller gains TOML (see train/controller_gains.toml)",
     )
+    p.add_argument(
+        "--robot",
+        default=None,
+        help="udp://HOST:PORT: walk a robot behind UDP (the A1, or `semloco emulate`)",
+    )
     p.add_argument("--json", action="store_true", help="print one JSON object")
     p.set_defaults(run=_run_walk)
 
 
 def _run_walk(args) -> int:
+    if args.robot is not None:
+        return _run_udp_walk(args)
     from semloco.config import load_toml
     from semloco.control import ControllerConfig
     from semloco.sim.scene import WalkSceneSpec
@@ -94,6 +101,48 @@ def _run_walk(args) -> int:
     else:
         for key, value in result.items():
             print(f"{key:>22s}: {value:.4g}" if isinstance(value, float) else f"{key:>22s}: {value}")
+    return 0
+
+
+def _run_udp_walk(args) -> int:
+    from semloco.robot.udp.client import parse_robot_url
+    from semloco.sim.udp_walk import UdpWalkConfig, run_udp_walk
+
+    parse_robot_url(args.robot)  # a malformed URL fails before any socket is opened
+    if args.push_n or args.payload_kg or args.slope_deg or args.model:
+        raise ValueError("--push-n/--payload-kg/--slope-deg/--model act on a simulator; not with --robot")
+    result = run_udp_walk(UdpWalkConfig(args.robot, args.speed, args.yaw_rate, args.duration))
+    print(json.dumps(result) if args.json else json.dumps(result, indent=2))
+    return 0 if result["error"] is None else 1
+
+
+def _add_emulate(sub) -> None:
+    p = sub.add_parser("emulate", help="serve a MuJoCo A1 on UDP, speaking the A1's low-level protocol")
+    p.add_argument("--port", type=int, required=True)
+    p.add_argument("--host", default="127.0.0.1")
+    p.add_argument("--latency-ms", type=_finite("--latency-ms"), default=0.0)
+    p.add_argument("--drop", type=_finite("--drop"), default=0.0, help="probability of losing a state packet")
+    p.add_argument("--duplicate", type=_finite("--duplicate"), default=0.0)
+    p.add_argument("--reorder", type=_finite("--reorder"), default=0.0)
+    p.add_argument("--corrupt", type=_finite("--corrupt"), default=0.0)
+    p.add_argument(
+        "--duration", type=_finite("--duration"), default=None, help="stop after this many seconds"
+    )
+    p.add_argument("--seed", type=int, default=0)
+    p.set_defaults(run=_run_emulate)
+
+
+def _run_emulate(args) -> int:
+    from semloco.robot.udp.emulator import A1Emulator, Faults
+
+    faults = Faults(args.latency_ms / 1e3, args.drop, args.duplicate, args.reorder, args.corrupt)
+    emu = A1Emulator(args.port, host=args.host, faults=faults, seed=args.seed)
+    print(f"emulating an A1 on {emu.address[0]}:{emu.address[1]}", file=sys.stderr, flush=True)
+    try:
+        emu.serve(args.duration)
+    finally:
+        emu.close()
+        print(f"received {emu.received}, rejected {emu.rejected}, sent {emu.sent}", file=sys.stderr)
     return 0
 
 
@@ -333,6 +382,7 @@ def build_parser() -> argparse.ArgumentParser:
     _add_bench(sub)
     _add_terrains(sub)
     _add_render(sub)
+    _add_emulate(sub)
     return parser
 
 

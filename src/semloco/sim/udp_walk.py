@@ -1,0 +1,79 @@
+"""Closed-loop walking against a robot behind UDP (the real A1 or `semloco emulate`).
+
+Without a simulator the run knows only what the robot reports: speeds come from the
+controller's own estimate, falls from the IMU and the estimated trunk height.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass
+
+import numpy as np
+
+from semloco.control import ControllerMode, GaitSelector, LocomotionController
+from semloco.robot.udp.client import A1UdpRobot, RobotLinkError
+
+
+@dataclass(frozen=True)
+class UdpWalkConfig:
+    url: str
+    speed_mps: float = 0.5
+    yaw_rate_radps: float = 0.0
+    duration_s: float = 10.0
+    stand_up_s: float = 1.5
+    settle_s: float = 1.0
+
+
+def run_udp_walk(cfg: UdpWalkConfig) -> dict:
+    """Stand up from the measured pose, balance, walk; returns estimated metrics and link stats."""
+    controller = LocomotionController()
+    selector = GaitSelector()
+    robot = A1UdpRobot.from_url(cfg.url)
+    tick_s, est_speed, heights = [], [], []
+    error = None
+    falls = 0
+    try:
+        state = robot.read_state()
+        controller.reset(state, standing=False)
+        controller.stand_up(state.q, duration_s=cfg.stand_up_s)
+        dt = robot.control_dt_s
+        for _ in range(round((cfg.stand_up_s + cfg.settle_s) / dt)):
+            robot.apply(controller.step(robot.read_state(), None))
+        if controller.mode is not ControllerMode.STAND:
+            raise RobotLinkError(f"stand-up did not finish (mode {controller.mode.value})")
+        ramp = round(1.0 / dt)
+        ticks = round(cfg.duration_s / dt)
+        robot.stats.period_s.clear()
+        for k in range(ticks):
+            scale = min(1.0, k / ramp)
+            skill = selector.skill(cfg.speed_mps * scale, cfg.yaw_rate_radps * scale)
+            state = robot.read_state()
+            t0 = time.perf_counter()
+            cmd = controller.step(state, skill)
+            tick_s.append(time.perf_counter() - t0)
+            robot.apply(cmd)
+            d = controller.diagnostics
+            if k > ramp + round(1.0 / dt):
+                est_speed.append(d.velocity_ground_mps[0])
+                heights.append(d.height_m)
+            if d.height_m < 0.15:
+                falls = 1
+                break
+    except RobotLinkError as err:
+        error = str(err)
+        falls = falls or int("tipped" in error)
+    finally:
+        robot.close()
+    stats = robot.stats.summary()
+    return {
+        "mean_speed_mps": float(np.mean(est_speed)) if est_speed else None,
+        "speed_source": "estimator",
+        "commanded_speed_mps": cfg.speed_mps,
+        "falls": falls,
+        "error": error,
+        "tick_ms_median": float(np.median(tick_s) * 1e3) if tick_s else None,
+        "tick_ms_p99": float(np.percentile(tick_s, 99) * 1e3) if tick_s else None,
+        "mean_height_m": float(np.mean(heights)) if heights else None,
+        "link": stats,
+    }

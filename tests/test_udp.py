@@ -1,0 +1,193 @@
+"""The UDP link against the emulator. Every socket here is on 127.0.0.1."""
+
+import socket
+import subprocess
+import sys
+import time
+
+import numpy as np
+import pytest
+
+from semloco.robot import MotorCommand, RobotState
+from semloco.robot.udp.client import A1UdpRobot, ClientSafety, RobotLinkError, parse_robot_url
+from semloco.robot.udp.emulator import A1Emulator
+from semloco.robot.udp.wire import decode_command, encode_command, encode_state
+from semloco.sim.udp_walk import UdpWalkConfig, run_udp_walk
+
+LOOPBACK = "127.0.0.1"
+
+
+def _free_port() -> int:
+    with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as s:
+        s.bind((LOOPBACK, 0))
+        return s.getsockname()[1]
+
+
+def _emulator(port: int, *args: str, duration: float = 20.0) -> subprocess.Popen:
+    proc = subprocess.Popen(
+        [
+            sys.executable,
+            "-m",
+            "semloco.cli",
+            "emulate",
+            "--port",
+            str(port),
+            "--duration",
+            str(duration),
+            *args,
+        ],
+        stderr=subprocess.PIPE,
+        text=True,
+    )
+    proc.stderr.readline()  # "emulating an A1 on ...": the socket is bound
+    return proc
+
+
+def test_robot_url_parsing():
+    assert parse_robot_url("udp://127.0.0.1:9000") == (("127.0.0.1", 9000), 0)
+    assert parse_robot_url("udp://127.0.0.1:9000?local_port=8080")[1] == 8080
+    with pytest.raises(ValueError, match="udp://HOST:PORT"):
+        parse_robot_url("tcp://127.0.0.1:9000")
+
+
+def test_closed_loop_walk_over_udp_against_the_emulator():
+    port = _free_port()
+    emu = _emulator(port)
+    try:
+        r = run_udp_walk(UdpWalkConfig(f"udp://{LOOPBACK}:{port}", speed_mps=0.8, duration_s=4.0))
+    finally:
+        emu.terminate()
+        emu.wait(5)
+    assert r["error"] is None and r["falls"] == 0
+    assert r["mean_speed_mps"] == pytest.approx(0.8, rel=0.15)
+    assert 380 <= r["link"]["loop_hz"] <= 520
+    assert r["link"]["states_per_command"] >= 0.99
+
+
+def test_walks_with_5pct_loss_and_2ms_latency():
+    port = _free_port()
+    emu = _emulator(port, "--drop", "0.05", "--latency-ms", "2")
+    try:
+        r = run_udp_walk(UdpWalkConfig(f"udp://{LOOPBACK}:{port}", speed_mps=0.5, duration_s=4.0))
+    finally:
+        emu.terminate()
+        emu.wait(5)
+    assert r["error"] is None and r["falls"] == 0
+    assert r["mean_speed_mps"] == pytest.approx(0.5, rel=0.2)
+
+
+def test_watchdog_damps_within_50ms_when_the_robot_goes_silent():
+    port = _free_port()
+    emu = _emulator(port, duration=3.0)
+    robot = A1UdpRobot((LOOPBACK, port), local_port=0)
+    try:
+        robot.read_state()
+        with pytest.raises(RobotLinkError, match="watchdog"):
+            for _ in range(4000):
+                robot.apply(MotorCommand.damping())
+        silent_for = time.monotonic() - robot._last_rx
+        assert silent_for < 0.05 + 2 * robot.control_dt_s + 0.01  # detected at the first period past 50 ms
+    finally:
+        robot.close()
+        emu.wait(5)
+    with pytest.raises(RobotLinkError, match="damping"):
+        robot.apply(MotorCommand.damping())
+
+
+def _fake_robot():
+    sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+    sock.bind((LOOPBACK, 0))
+    return sock
+
+
+def _state(t: float) -> bytes:
+    return encode_state(RobotState(t_s=t, foot_force_n=np.full(4, 30.0)))
+
+
+def test_client_rejects_fuzz_and_foreign_sources_and_keeps_valid_states():
+    robot_sock, stranger = _fake_robot(), _fake_robot()
+    client = A1UdpRobot(robot_sock.getsockname(), local_port=0, safety=ClientSafety(watchdog_s=5.0))
+    target = client.local_address
+    rng = np.random.default_rng(0)
+    good = _state(0.5)
+    sent = 0
+    for k in range(10_000):
+        kind = k % 4
+        if kind == 0:
+            data = rng.integers(0, 256, int(rng.integers(0, 1500)), dtype=np.uint8).tobytes()
+        elif kind == 1:
+            data = good[: int(rng.integers(0, len(good)))]
+        elif kind == 2:
+            data = good + bytes(int(rng.integers(1, 64)))
+        else:
+            flipped = bytearray(good)
+            flipped[int(rng.integers(len(flipped)))] ^= 1 << int(rng.integers(8))
+            data = bytes(flipped)
+        robot_sock.sendto(data, target)
+        sent += 1
+        if k % 20 == 0:  # drain as a control loop would; the kernel drops what overflows its buffer
+            client._receive(until=time.monotonic() + 0.0005)
+    stranger.sendto(_state(1.0), target)  # valid bytes, wrong source
+    robot_sock.sendto(_state(2.0), target)
+    client._receive(until=time.monotonic() + 0.2)
+    s = client.stats
+    # (almost) every packet seen; flips in the 3 bytes between the CRC-covered words and the
+    # CRC (764–766, not covered by the A1's CRC) pass as valid, stale copies of t = 0.5 s
+    assert s.rejected_decode + s.stale + s.received >= 0.99 * sent, s
+    assert s.rejected_decode >= 0.98 * sent
+    assert s.rejected_source == 1
+    assert client.read_state().t_s == pytest.approx(2.0)
+    client._sock.close()
+    robot_sock.close()
+    stranger.close()
+
+
+def test_emulator_rejects_fuzz_and_keeps_the_last_valid_command():
+    emu = A1Emulator(_free_port())
+    sender = _fake_robot()
+    try:
+        good = MotorCommand(q_des=np.full(12, 0.3), kp=np.full(12, 20.0), kd=np.ones(12))
+        sender.sendto(encode_command(good), emu.address)
+        time.sleep(0.01)
+        emu._drain_commands()
+        rng = np.random.default_rng(1)
+        for _ in range(10_000):
+            data = bytearray(encode_command(good))
+            data[int(rng.integers(len(data)))] ^= 1 << int(rng.integers(8))
+            sender.sendto(
+                bytes(data[: int(rng.integers(1, 700))]) if rng.random() < 0.5 else bytes(data), emu.address
+            )
+            if rng.random() < 0.05:
+                emu._drain_commands()
+        time.sleep(0.02)
+        emu._drain_commands()
+        assert emu.rejected > 9_000 and emu.received >= 1
+        np.testing.assert_allclose(emu.command.q_des, 0.3, atol=1e-6)
+        decode_command(encode_command(emu.command))  # still a sane command
+    finally:
+        emu.close()
+        sender.close()
+
+
+def test_client_safety_stops_a_position_jump():
+    robot_sock = _fake_robot()
+    client = A1UdpRobot(robot_sock.getsockname(), local_port=0, safety=ClientSafety(watchdog_s=5.0))
+    try:
+        robot_sock.sendto(_state(0.1), client.local_address)
+        client.read_state()
+        jump = MotorCommand(q_des=np.full(12, 0.0), kp=np.full(12, 50.0))
+        jump.q_des[2] = -2.5  # the fake state has q = 0
+        with pytest.raises(RobotLinkError, match="position jump"):
+            client.apply(jump)
+        # damping went out before the error reached us
+        data, _ = robot_sock.recvfrom(2048)
+        while True:
+            try:
+                robot_sock.settimeout(0.05)
+                data, _ = robot_sock.recvfrom(2048)
+            except TimeoutError:
+                break
+        assert np.all(decode_command(data).mode[:12] == 0)
+    finally:
+        client._sock.close()
+        robot_sock.close()
