@@ -135,6 +135,10 @@ def _add_emulate(sub) -> None:
 def _run_emulate(args) -> int:
     from semloco.robot.udp.emulator import A1Emulator, Faults
 
+    import signal
+
+    # a plain `kill` ends the emulator like Ctrl-C does: through the finally below
+    signal.signal(signal.SIGTERM, lambda *_: sys.exit(0))
     faults = Faults(args.latency_ms / 1e3, args.drop, args.duplicate, args.reorder, args.corrupt)
     emu = A1Emulator(args.port, host=args.host, faults=faults, seed=args.seed)
     print(f"emulating an A1 on {emu.address[0]}:{emu.address[1]}", file=sys.stderr, flush=True)
