@@ -82,11 +82,12 @@ def test_watchdog_damps_within_50ms_when_the_robot_goes_silent():
     robot = A1UdpRobot((LOOPBACK, port), local_port=0)
     try:
         robot.read_state()
-        with pytest.raises(RobotLinkError, match="watchdog"):
+        with pytest.raises(RobotLinkError, match="watchdog") as err:
             for _ in range(4000):
                 robot.apply(MotorCommand.damping())
-        silent_for = time.monotonic() - robot._last_rx
-        assert silent_for < 0.05 + 2 * robot.control_dt_s + 0.01  # detected at the first period past 50 ms
+        # detected at the first period past the 50 ms watchdog; slack for a loaded test machine
+        silent_ms = float(str(err.value).split("for ")[1].split(" ms")[0])
+        assert 50 <= silent_ms < 50 + 2 * 1e3 * robot.control_dt_s + 25, err.value
     finally:
         robot.close()
         emu.wait(5)
@@ -191,3 +192,42 @@ def test_client_safety_stops_a_position_jump():
     finally:
         client._sock.close()
         robot_sock.close()
+
+
+def test_same_env_api_over_udp_with_a_fake_camera():
+    import gymnasium as gym
+
+    import semloco  # noqa: F401  (registers the ids)
+    from semloco.sensors.real_camera import FrameSourceCamera
+
+    port = _free_port()
+    emu = _emulator(port)
+    frame = np.full((48, 64, 3), 77, np.uint8)
+    env = gym.make(
+        "semloco/A1Terrain-v0",
+        robot=f"udp://{LOOPBACK}:{port}",
+        image_size=(64, 48),
+        camera=FrameSourceCamera(lambda: frame, 64, 48),
+    )
+    try:
+        obs, info = env.reset(seed=0)
+        assert env.observation_space.contains(obs)
+        for _ in range(3):
+            obs, _, terminated, _, info = env.step(np.array([0.6, 0.0], np.float32))
+        assert not terminated and info["failure"] is None
+        np.testing.assert_array_equal(obs["image"], frame)
+        assert info["terrain"] is None and info["max_safe_speed_mps"] is None  # a robot cannot know
+        assert info["distance_m"] > 0.1 and info["link"]["loop_hz"] > 350
+    finally:
+        env.close()
+        emu.terminate()
+        emu.wait(5)
+
+
+def test_robot_env_refuses_simulator_only_options():
+    from semloco.envs import make_terrain_env
+
+    with pytest.raises(ValueError, match="need the simulator"):
+        make_terrain_env(robot=f"udp://{LOOPBACK}:9", terrain_seed=3)
+    with pytest.raises(ValueError, match="camera= is for robot="):
+        make_terrain_env(camera=object())

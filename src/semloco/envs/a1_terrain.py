@@ -43,17 +43,15 @@ from typing import ClassVar
 
 import gymnasium as gym
 import numpy as np
-from gymnasium import spaces
 
 from semloco.control import ControllerConfig, GaitParams, GaitSelector, LocomotionController, Skill
-from semloco.robot import MotorCommand, MujocoRobot, MujocoRobotConfig, a1
+from semloco.envs.spaces import ACTION_MODES, action_space, check_action, observation_space, proprio_of
+from semloco.robot import MotorCommand, MujocoRobot, MujocoRobotConfig
 from semloco.sensors import MujocoCamera
 from semloco.sim.walk import fell
 from semloco.terrain import TrailSpec, load_catalogue, load_trail
 from semloco.terrain.world import LayerDrag, TerrainWorld, WorldConfig
 
-PROPRIO_DIM = 38
-ACTION_MODES = ("speed", "skill", "motor")
 LOOK_AHEAD_M = 1.0
 
 
@@ -161,35 +159,8 @@ class A1TerrainEnv(gym.Env):
         self._chase: MujocoCamera | None = None
         self._viewer = None
 
-        self.observation_space = spaces.Dict(
-            {
-                "image": spaces.Box(0, 255, (height, width, 3), np.uint8),
-                "proprio": spaces.Box(-np.inf, np.inf, (PROPRIO_DIM,), np.float32),
-            }
-        )
-        if action_mode == "speed":
-            self.action_space = spaces.Box(
-                np.array([0.0, -1.0], np.float32), np.array([2.0, 1.0], np.float32)
-            )
-        elif action_mode == "skill":
-            self.action_space = spaces.Box(
-                np.array([0.0, -1.0, 0.5, 0.02, 0.18], np.float32),
-                np.array([2.0, 1.0, 6.0, 0.25, 0.34], np.float32),
-            )
-        else:
-            self.action_space = spaces.Dict(
-                {
-                    "q_des": spaces.Box(
-                        a1.JOINT_LOWER_RAD.astype(np.float32), a1.JOINT_UPPER_RAD.astype(np.float32)
-                    ),
-                    "dq_des": spaces.Box(
-                        -a1.VELOCITY_LIMIT_RADPS, a1.VELOCITY_LIMIT_RADPS, (12,), np.float32
-                    ),
-                    "kp": spaces.Box(0.0, 300.0, (12,), np.float32),
-                    "kd": spaces.Box(0.0, 20.0, (12,), np.float32),
-                    "tau_ff": spaces.Box(-a1.TORQUE_LIMIT_NM, a1.TORQUE_LIMIT_NM, (12,), np.float32),
-                }
-            )
+        self.observation_space = observation_space(width, height)
+        self.action_space = action_space(action_mode)
         self._image = np.zeros((height, width, 3), np.uint8)
         self._camera_on = bool(camera)
         self._ticks_since_render = 0
@@ -213,7 +184,7 @@ class A1TerrainEnv(gym.Env):
         return obs, self._info(speed=0.0, terms={"progress": 0.0, "failure": 0.0})
 
     def step(self, action):
-        self._check_action(action)
+        check_action(self.action_space, self.action_mode, action)
         if self._failure is not None:
             raise RuntimeError("step() after a failure: call reset() (or use RecoverFromFailures)")
         if self.action_mode == "motor":
@@ -331,9 +302,7 @@ class A1TerrainEnv(gym.Env):
         if render and self._camera_on:
             self._image = self.camera.read().rgb
             self._ticks_since_render = 0
-        s = self.robot.read_state()
-        proprio = np.concatenate([s.q, s.dq, s.quat_wxyz, s.gyro_radps, s.acc_mps2, s.foot_force_n])
-        return {"image": self._image.copy(), "proprio": proprio.astype(np.float32)}
+        return {"image": self._image.copy(), "proprio": proprio_of(self.robot.read_state())}
 
     def _info(self, speed: float, terms: dict) -> dict:
         # positions rounded to 1 nm, like the reward: replayed episodes report identical info
@@ -352,28 +321,6 @@ class A1TerrainEnv(gym.Env):
             "failure": self._failure,
             "reward_terms": dict(terms),
         }
-
-    def _check_action(self, action) -> None:
-        if self.action_mode == "motor":
-            if not isinstance(action, dict) or set(action) != set(self.action_space.spaces):
-                raise ValueError(f"motor action must be a dict with keys {sorted(self.action_space.spaces)}")
-            items = [
-                (k, np.asarray(action[k], float), self.action_space[k]) for k in self.action_space.spaces
-            ]
-        else:
-            items = [("action", np.asarray(action, float), self.action_space)]
-        for name, value, space in items:
-            if value.shape != space.shape:
-                raise ValueError(f"{name} must have shape {space.shape}, got {value.shape}")
-            if not np.isfinite(value).all():
-                raise ValueError(f"{name} is not finite: {value}")
-            low, high = space.low.astype(float), space.high.astype(float)
-            out = np.flatnonzero((value < low - 1e-6) | (value > high + 1e-6))
-            if out.size:
-                raise ValueError(
-                    f"{name} outside the action space at index {out.tolist()}: "
-                    f"{value[out].tolist()} not within [{low[out].tolist()}, {high[out].tolist()}]"
-                )
 
     def _render_human(self):
         import os

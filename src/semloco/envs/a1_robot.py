@@ -1,0 +1,155 @@
+"""`A1RobotEnv`: the same env API as `A1TerrainEnv`, for a robot with no simulator behind it.
+
+``gym.make("semloco/A1Terrain-v0", robot="udp://HOST:PORT")`` gives this env: the robot is an
+`A1UdpRobot` (or any `Robot` passed in), images come from a `Camera` (``camera=``; e.g.
+`OpenCvCamera`), and ``info`` carries only what a robot can know — odometry and speed from
+the controller's own estimate, no terrain labels (``terrain`` and ``max_safe_speed_*`` are
+None). Spaces, timing and reward are those of `A1TerrainEnv`.
+"""
+
+from __future__ import annotations
+
+from typing import ClassVar
+
+import gymnasium as gym
+import numpy as np
+
+from semloco.control import (
+    ControllerConfig,
+    ControllerMode,
+    GaitParams,
+    GaitSelector,
+    LocomotionController,
+    Skill,
+)
+from semloco.envs.spaces import action_space, check_action, observation_space, proprio_of
+from semloco.robot import MotorCommand
+from semloco.robot.udp.client import A1UdpRobot, RobotLinkError
+
+
+class A1RobotEnv(gym.Env):
+    """`A1TerrainEnv`'s API over a real (or emulated) robot; see the module docstring."""
+
+    metadata: ClassVar[dict] = {"render_modes": ["rgb_array"], "render_fps": 3}
+
+    def __init__(
+        self,
+        robot,
+        camera=None,
+        action_mode: str = "speed",
+        image_size: tuple[int, int] = (424, 240),
+        render_mode: str | None = None,
+        failure_penalty: float = 10.0,
+        max_episode_s: float = 600.0,
+        timing=None,
+        controller_config: ControllerConfig | None = None,
+        stand_up_s: float = 1.5,
+        **ignored,
+    ):
+        from semloco.envs.a1_terrain import EnvTiming
+
+        sim_only = sorted(k for k in ignored if k not in ("trail",))
+        if sim_only:
+            raise ValueError(f"options {sim_only} need the simulator; not with robot=")
+        self.robot = A1UdpRobot.from_url(robot) if isinstance(robot, str) else robot
+        self.camera = camera
+        self.action_mode = action_mode
+        self.render_mode = render_mode
+        self.timing = timing or EnvTiming(control_dt_s=self.robot.control_dt_s)
+        self.failure_penalty, self.max_episode_s, self.stand_up_s = failure_penalty, max_episode_s, stand_up_s
+        self.controller = LocomotionController(controller_config or ControllerConfig())
+        self.selector = GaitSelector()
+        width, height = image_size
+        self.observation_space = observation_space(width, height)
+        self.action_space = action_space(action_mode)
+        self._image = np.zeros((height, width, 3), np.uint8)
+
+    def reset(self, *, seed: int | None = None, options: dict | None = None):
+        """Stand up from the measured pose (blended), balance, and zero the odometry."""
+        super().reset(seed=seed)
+        state = self.robot.read_state()
+        self.controller.reset(state, standing=False)
+        self.controller.stand_up(state.q, duration_s=self.stand_up_s)
+        for _ in range(round((self.stand_up_s + self.timing.settle_s) / self.timing.control_dt_s)):
+            self.robot.apply(self.controller.step(self.robot.read_state(), None))
+        if self.controller.mode is not ControllerMode.STAND:
+            raise RobotLinkError("stand-up did not finish")
+        self._xy = np.zeros(2)
+        self._time_s = 0.0
+        self._failure = None
+        return self._observation(), self._info(0.0, {"progress": 0.0, "failure": 0.0})
+
+    def step(self, action):
+        check_action(self.action_space, self.action_mode, action)
+        if self._failure is not None:
+            raise RuntimeError("step() after a failure: call reset()")
+        ticks = 1 if self.action_mode == "motor" else self.timing.ticks_per_skill
+        skill = None if self.action_mode == "motor" else self._skill(action)
+        x0 = self._xy[0]
+        try:
+            for _ in range(ticks):
+                state = self.robot.read_state()
+                if skill is None:
+                    cmd = MotorCommand(**{k: np.asarray(action[k], float) for k in action})
+                else:
+                    cmd = self.controller.step(state, skill)
+                self.robot.apply(cmd)
+                self._xy += self.controller.diagnostics.velocity_world_mps[:2] * self.timing.control_dt_s
+                if self.controller.diagnostics.height_m < 0.15 and skill is not None:
+                    self._failure = {
+                        "kind": "fall",
+                        "reason": "estimated trunk height below 0.15 m",
+                        "x_m": self._xy[0],
+                    }
+                    break
+        except RobotLinkError as err:
+            self._failure = {"kind": "link", "reason": str(err), "x_m": float(self._xy[0])}
+        self._time_s += ticks * self.timing.control_dt_s
+        dt = ticks * self.timing.control_dt_s
+        progress = float(self._xy[0] - x0)
+        terms = {"progress": round(progress, 9), "failure": -self.failure_penalty if self._failure else 0.0}
+        terminated = self._failure is not None
+        truncated = not terminated and self._time_s >= self.max_episode_s
+        obs = (
+            self._observation()
+            if not terminated
+            else {"image": self._image.copy(), "proprio": np.zeros(38, np.float32)}
+        )
+        return obs, float(sum(terms.values())), terminated, truncated, self._info(progress / dt, terms)
+
+    def render(self):
+        return self._image.copy() if self.render_mode == "rgb_array" else None
+
+    def close(self):
+        self.robot.close()
+        if self.camera is not None:
+            self.camera.close()
+
+    def _skill(self, action) -> Skill:
+        a = np.asarray(action, float)
+        if self.action_mode == "speed":
+            return self.selector.skill(float(a[0]), float(a[1]))
+        return Skill(float(a[0]), float(a[1]), GaitParams(float(a[2]), float(a[3]), float(a[4])))
+
+    def _observation(self) -> dict:
+        if self.camera is not None:
+            self._image = self.camera.read().rgb
+        return {"image": self._image.copy(), "proprio": proprio_of(self.robot.read_state())}
+
+    def _info(self, speed: float, terms: dict) -> dict:
+        x, y = float(self._xy[0]), float(self._xy[1])
+        return {
+            "x_m": round(x, 9),
+            "y_m": round(y, 9),
+            "distance_m": round(x, 9),
+            "speed_mps": round(speed, 9),
+            "time_s": self._time_s,
+            "terrain": None,
+            "terrain_ahead": None,
+            "max_safe_speed_mps": None,
+            "max_safe_speed_ahead_mps": None,
+            "failure": self._failure,
+            "reward_terms": dict(terms),
+            "odometry": "estimated",
+            "link": getattr(self.robot, "stats", None) and self.robot.stats.summary(),
+        }
