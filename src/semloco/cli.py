@@ -120,6 +120,7 @@ def _add_emulate(sub) -> None:
     p = sub.add_parser("emulate", help="serve a MuJoCo A1 on UDP, speaking the A1's low-level protocol")
     p.add_argument("--port", type=int, required=True)
     p.add_argument("--host", default="127.0.0.1")
+    p.add_argument("--trail", default=None, help="put the robot on this trail (default: flat ground)")
     p.add_argument("--latency-ms", type=_finite("--latency-ms"), default=0.0)
     p.add_argument("--drop", type=_finite("--drop"), default=0.0, help="probability of losing a state packet")
     p.add_argument("--duplicate", type=_finite("--duplicate"), default=0.0)
@@ -140,7 +141,7 @@ def _run_emulate(args) -> int:
     # a plain `kill` ends the emulator like Ctrl-C does: through the finally below
     signal.signal(signal.SIGTERM, lambda *_: sys.exit(0))
     faults = Faults(args.latency_ms / 1e3, args.drop, args.duplicate, args.reorder, args.corrupt)
-    emu = A1Emulator(args.port, host=args.host, faults=faults, seed=args.seed)
+    emu = A1Emulator(args.port, host=args.host, faults=faults, seed=args.seed, trail=args.trail)
     print(f"emulating an A1 on {emu.address[0]}:{emu.address[1]}", file=sys.stderr, flush=True)
     try:
         emu.serve(args.duration)

@@ -40,7 +40,8 @@ class Faults:
 
 
 class A1Emulator:
-    """Serve a simulated A1 on ``host:port`` (loopback by default)."""
+    """Serve a simulated A1 on ``host:port`` (loopback by default), on flat ground (or
+    ``scene``) or on a semantic-terrain ``trail``."""
 
     def __init__(
         self,
@@ -50,11 +51,24 @@ class A1Emulator:
         faults: Faults | None = None,
         seed: int = 0,
         control_dt_s: float = 0.0025,
+        trail: str | None = None,
     ):
-        self.robot = MujocoRobot(
-            build_walk_scene(scene or WalkSceneSpec()), MujocoRobotConfig(control_dt_s=control_dt_s)
-        )
-        self.robot.reset(base_pos_m=(0.0, 0.0, 0.32))
+        config = MujocoRobotConfig(control_dt_s=control_dt_s)
+        self.world = None
+        if trail is None:
+            self.robot = MujocoRobot(build_walk_scene(scene or WalkSceneSpec()), config)
+            self.robot.reset(base_pos_m=(0.0, 0.0, 0.32))
+        else:  # the robot on a semantic-terrain trail, with the terrain's feel
+            from semloco.terrain import load_catalogue, load_trail
+            from semloco.terrain.world import LayerDrag, TerrainWorld
+
+            catalogue = load_catalogue()
+            self.world = TerrainWorld(load_trail(trail, catalogue), catalogue, seed=seed)
+            self.robot = MujocoRobot(self.world.model, config)
+            self.robot.before_substep.append(LayerDrag(self.world, self.world.model, config.substeps))
+            x = self.world.config.start_x_m
+            z = float(self.world.ground_height(np.array([x]), np.zeros(1))[0])
+            self.robot.reset(base_pos_m=(x, 0.0, z + 0.32))
         self.faults = faults or Faults()
         self.rng = np.random.default_rng(seed)
         self.sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
@@ -115,6 +129,10 @@ class A1Emulator:
         while duration_s is None or time.monotonic() - start < duration_s:
             self._drain_commands()
             self.robot.apply(self.command)
+            if self.world is not None:
+                self.world.update(float(self.robot.data.qpos[0]))
+            if self.world is not None:
+                self.world.update(float(self.robot.data.qpos[0]))
             now = time.monotonic()
             self._emit(encode_state(self.robot.read_state()), now)
             self._flush(now)
