@@ -3,8 +3,9 @@
 ``gym.make("semloco/A1Terrain-v0", robot="udp://HOST:PORT")`` gives this env: the robot is an
 `A1UdpRobot` (or any `Robot` passed in), images come from a `Camera` (``camera=``; e.g.
 `OpenCvCamera`), and ``info`` carries only what a robot can know — odometry and speed from
-the controller's own estimate, no terrain labels (``terrain`` and ``max_safe_speed_*`` are
-None). Spaces, timing and reward are those of `A1TerrainEnv`.
+the controller's own estimate (not updated in ``"motor"`` mode, where no estimator runs), no
+terrain labels (``terrain`` and ``max_safe_speed_*`` are None). Spaces, timing and reward are
+those of `A1TerrainEnv`.
 """
 
 from __future__ import annotations
@@ -85,7 +86,7 @@ class A1RobotEnv(gym.Env):
             raise RuntimeError("step() after a failure: call reset()")
         ticks = 1 if self.action_mode == "motor" else self.timing.ticks_per_skill
         skill = None if self.action_mode == "motor" else self._skill(action)
-        x0 = self._xy[0]
+        x0 = float(self._xy[0])
         try:
             for _ in range(ticks):
                 state = self.robot.read_state()
@@ -94,12 +95,14 @@ class A1RobotEnv(gym.Env):
                 else:
                     cmd = self.controller.step(state, skill)
                 self.robot.apply(cmd)
+                if skill is None:  # raw motor commands: no estimator runs, so no odometry
+                    continue
                 self._xy += self.controller.diagnostics.velocity_world_mps[:2] * self.timing.control_dt_s
-                if self.controller.diagnostics.height_m < 0.15 and skill is not None:
+                if self.controller.diagnostics.height_m < 0.15:
                     self._failure = {
                         "kind": "fall",
                         "reason": "estimated trunk height below 0.15 m",
-                        "x_m": self._xy[0],
+                        "x_m": float(self._xy[0]),
                     }
                     break
         except RobotLinkError as err:
