@@ -519,9 +519,15 @@ def _solve_legs(jac: np.ndarray, foot_vel: np.ndarray) -> np.ndarray:
 
 
 def _check_state(state: RobotState) -> None:
-    for name in ("q", "dq", "quat_wxyz", "gyro_radps", "acc_mps2", "foot_force_n"):
+    fields = ("q", "dq", "quat_wxyz", "gyro_radps", "acc_mps2", "foot_force_n")
+    # one finite sum is cheaper than six element-wise checks; a NaN or inf anywhere shows in it
+    total = sum(float(getattr(state, name).sum()) for name in fields) + state.t_s
+    if math.isfinite(total):
+        return
+    for name in fields:
         value = getattr(state, name)
         if not np.isfinite(value).all():
             raise ValueError(f"RobotState.{name} is not finite: {value}")
     if not math.isfinite(state.t_s):
         raise ValueError(f"RobotState.t_s is not finite: {state.t_s}")
+    # else: finite values whose sum overflowed — nothing wrong

@@ -93,6 +93,13 @@ _Q, _DQ, _TAU, _QUAT, _GYRO, _ACC, _FF = (
 _RECORD = 50
 
 
+def _as_slice(index: np.ndarray):
+    """``index`` as a slice when it is a contiguous increasing run, else unchanged."""
+    if len(index) and np.array_equal(index, np.arange(index[0], index[0] + len(index))):
+        return slice(int(index[0]), int(index[0]) + len(index))
+    return index
+
+
 class MujocoRobot:
     """The simulated A1.
 
@@ -136,6 +143,11 @@ class MujocoRobot:
         self._vadr = np.array([model.jnt_dofadr[j] for j in joint_ids])
         self._act = np.array(
             [next(i for i in range(model.nu) if model.actuator_trnid[i, 0] == j) for j in joint_ids]
+        )
+        # contiguous index runs (the usual layout) become slices: views instead of gathers in
+        # the per-substep motor law
+        self._qadr_ix, self._vadr_ix, self._act_ix = (
+            _as_slice(ix) for ix in (self._qadr, self._vadr, self._act)
         )
         self._trunk = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, a1.TRUNK_BODY)
         root = next(
@@ -195,7 +207,7 @@ class MujocoRobot:
         self._cmd = clamp_command(cmd, self.config.limits)
         q_des, dq_des, kp, kd = effective_targets(self._cmd)
         tau_ff = self._cmd.tau_ff
-        data, qadr, vadr, act = self.data, self._qadr, self._vadr, self._act
+        data, qadr, vadr, act = self.data, self._qadr_ix, self._vadr_ix, self._act_ix
         for _ in range(self.config.substeps):
             for callback in self.before_substep:
                 callback(self.model, data)
