@@ -5,6 +5,7 @@ from semloco.control.controller import (
     ControllerDiagnostics,
     ControllerMode,
     LocomotionController,
+    stand_up_on,
 )
 from semloco.control.estimation import GroundEstimator, VelocityEstimator, fit_ground_normal
 from semloco.control.gait import (
@@ -42,5 +43,6 @@ __all__ = [
     "leg_fk",
     "leg_ik",
     "raibert_landing",
+    "stand_up_on",
     "swing_point",
 ]

@@ -473,6 +473,19 @@ class LocomotionController:
         )
 
 
+def stand_up_on(
+    robot, controller: LocomotionController, stand_up_s: float = 1.5, settle_s: float = 1.0
+) -> bool:
+    """Blend ``robot`` (any `semloco.robot.Robot`) from its measured pose to standing, then
+    balance for ``settle_s``; True when the controller ended in `ControllerMode.STAND`."""
+    state = robot.read_state()
+    controller.reset(state, standing=False)
+    controller.stand_up(state.q, duration_s=stand_up_s)
+    for _ in range(round((stand_up_s + settle_s) / robot.control_dt_s)):
+        robot.apply(controller.step(robot.read_state(), None))
+    return controller.mode is ControllerMode.STAND
+
+
 _SWING, _STANCE, _EARLY, _LOST = (
     int(m) for m in (LegMode.SWING, LegMode.STANCE, LegMode.EARLY_CONTACT, LegMode.LOST_CONTACT)
 )

@@ -17,13 +17,11 @@ import numpy as np
 
 from semloco.control import (
     ControllerConfig,
-    ControllerMode,
-    GaitParams,
     GaitSelector,
     LocomotionController,
-    Skill,
+    stand_up_on,
 )
-from semloco.envs.spaces import action_space, check_action, observation_space, proprio_of
+from semloco.envs.spaces import action_space, check_action, observation_space, proprio_of, skill_from_action
 from semloco.robot import MotorCommand
 from semloco.robot.udp.client import A1UdpRobot, RobotLinkError
 
@@ -68,12 +66,7 @@ class A1RobotEnv(gym.Env):
     def reset(self, *, seed: int | None = None, options: dict | None = None):
         """Stand up from the measured pose (blended), balance, and zero the odometry."""
         super().reset(seed=seed)
-        state = self.robot.read_state()
-        self.controller.reset(state, standing=False)
-        self.controller.stand_up(state.q, duration_s=self.stand_up_s)
-        for _ in range(round((self.stand_up_s + self.timing.settle_s) / self.timing.control_dt_s)):
-            self.robot.apply(self.controller.step(self.robot.read_state(), None))
-        if self.controller.mode is not ControllerMode.STAND:
+        if not stand_up_on(self.robot, self.controller, self.stand_up_s, self.timing.settle_s):
             raise RobotLinkError("stand-up did not finish")
         self._xy = np.zeros(2)
         self._time_s = 0.0
@@ -85,7 +78,11 @@ class A1RobotEnv(gym.Env):
         if self._failure is not None:
             raise RuntimeError("step() after a failure: call reset()")
         ticks = 1 if self.action_mode == "motor" else self.timing.ticks_per_skill
-        skill = None if self.action_mode == "motor" else self._skill(action)
+        skill = (
+            None
+            if self.action_mode == "motor"
+            else skill_from_action(self.action_mode, action, self.selector)
+        )
         x0 = float(self._xy[0])
         try:
             for _ in range(ticks):
@@ -127,12 +124,6 @@ class A1RobotEnv(gym.Env):
         self.robot.close()
         if self.camera is not None:
             self.camera.close()
-
-    def _skill(self, action) -> Skill:
-        a = np.asarray(action, float)
-        if self.action_mode == "speed":
-            return self.selector.skill(float(a[0]), float(a[1]))
-        return Skill(float(a[0]), float(a[1]), GaitParams(float(a[2]), float(a[3]), float(a[4])))
 
     def _observation(self) -> dict:
         if self.camera is not None:

@@ -44,8 +44,15 @@ from typing import ClassVar
 import gymnasium as gym
 import numpy as np
 
-from semloco.control import ControllerConfig, GaitParams, GaitSelector, LocomotionController, Skill
-from semloco.envs.spaces import ACTION_MODES, action_space, check_action, observation_space, proprio_of
+from semloco.control import ControllerConfig, GaitSelector, LocomotionController, Skill
+from semloco.envs.spaces import (
+    ACTION_MODES,
+    action_space,
+    check_action,
+    observation_space,
+    proprio_of,
+    skill_from_action,
+)
 from semloco.robot import MotorCommand, MujocoRobot, MujocoRobotConfig
 from semloco.sensors import MujocoCamera
 from semloco.sim.walk import fell
@@ -195,7 +202,9 @@ class A1TerrainEnv(gym.Env):
             self._ticks_since_render += 1
             render = self._ticks_since_render >= self.timing.ticks_per_skill
         else:
-            self._run_ticks(self.timing.ticks_per_skill, skill=self._skill(action))
+            self._run_ticks(
+                self.timing.ticks_per_skill, skill=skill_from_action(self.action_mode, action, self.selector)
+            )
             render = True
         x = float(self.robot.data.qpos[0])
         progress = x - self._last_x
@@ -259,12 +268,6 @@ class A1TerrainEnv(gym.Env):
         for _ in range(round(self.timing.settle_s / self.timing.control_dt_s)):
             self.robot.apply(self.controller.step(self.robot.read_state(), None))
         self._ticks_since_render = self.timing.ticks_per_skill
-
-    def _skill(self, action) -> Skill:
-        a = np.asarray(action, float)
-        if self.action_mode == "speed":
-            return self.selector.skill(float(a[0]), float(a[1]))
-        return Skill(float(a[0]), float(a[1]), GaitParams(float(a[2]), float(a[3]), float(a[4])))
 
     def _run_ticks(self, ticks: int, skill: Skill | None = None, command: MotorCommand | None = None) -> None:
         robot, ctrl, world = self.robot, self.controller, self.world

@@ -5,6 +5,7 @@ from __future__ import annotations
 import numpy as np
 from gymnasium import spaces
 
+from semloco.control.gait import GaitParams, GaitSelector, Skill
 from semloco.robot import a1
 from semloco.robot.types import RobotState
 
@@ -51,6 +52,15 @@ def proprio_of(state: RobotState) -> np.ndarray:
     return np.concatenate(
         [state.q, state.dq, state.quat_wxyz, state.gyro_radps, state.acc_mps2, state.foot_force_n]
     ).astype(np.float32)
+
+
+def skill_from_action(action_mode: str, action, selector: GaitSelector) -> Skill:
+    """The `Skill` a ``"speed"`` (speed, yaw rate; gait from ``selector``) or ``"skill"``
+    (speed, yaw rate, SF, SH, BH) action asks for."""
+    a = np.asarray(action, float)
+    if action_mode == "speed":
+        return selector.skill(float(a[0]), float(a[1]))
+    return Skill(float(a[0]), float(a[1]), GaitParams(float(a[2]), float(a[3]), float(a[4])))
 
 
 def check_action(space: spaces.Space, action_mode: str, action) -> None:

@@ -11,7 +11,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from semloco.control import ControllerMode, GaitSelector, LocomotionController
+from semloco.control import GaitSelector, LocomotionController, stand_up_on
 from semloco.robot.udp.client import A1UdpRobot, RobotLinkError
 
 
@@ -34,14 +34,9 @@ def run_udp_walk(cfg: UdpWalkConfig) -> dict:
     error = None
     falls = 0
     try:
-        state = robot.read_state()
-        controller.reset(state, standing=False)
-        controller.stand_up(state.q, duration_s=cfg.stand_up_s)
-        dt = robot.control_dt_s
-        for _ in range(round((cfg.stand_up_s + cfg.settle_s) / dt)):
-            robot.apply(controller.step(robot.read_state(), None))
-        if controller.mode is not ControllerMode.STAND:
+        if not stand_up_on(robot, controller, cfg.stand_up_s, cfg.settle_s):
             raise RobotLinkError(f"stand-up did not finish (mode {controller.mode.value})")
+        dt = robot.control_dt_s
         ramp = round(1.0 / dt)
         ticks = round(cfg.duration_s / dt)
         robot.stats.period_s.clear()
