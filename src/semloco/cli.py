@@ -9,6 +9,8 @@ semloco bench sweep [--terrains ...] [--speeds ...] [--trials N] [--workers N] [
 semloco terrains [--json]
 semloco render --trail NAME --out FILE.png [--x M] [--seed K] [--labels]
 semloco bench scenarios [--file TOML] [--duration S] [--only NAME ...] [--seed K] [--json] [--out FILE]
+semloco collect | teleop | data | offroad-sim | pretrain | train | speedmap | bench ablation | bench policy
+        (the learning commands: see `semloco.cli_learn`)
 """
 
 from __future__ import annotations
@@ -183,6 +185,9 @@ def _add_bench(sub) -> None:
     _add_sweep(bench)
     _add_looks(bench)
     _add_env_perf(bench)
+    from semloco.cli_learn import add_learning_bench
+
+    add_learning_bench(bench)
 
 
 def _add_sweep(bench) -> None:
@@ -388,6 +393,9 @@ def build_parser() -> argparse.ArgumentParser:
     _add_terrains(sub)
     _add_render(sub)
     _add_emulate(sub)
+    from semloco.cli_learn import add_learning_commands
+
+    add_learning_commands(sub)
     return parser
 
 
@@ -402,7 +410,7 @@ def main(argv: list[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
     try:
         return args.run(args)
-    except (ValueError, FileNotFoundError) as err:  # bad input: say what, not where
+    except (ValueError, FileNotFoundError, FileExistsError) as err:  # bad input: say what, not where
         print(f"semloco {args.command}: error: {err}", file=sys.stderr)
         return 2
     except KeyboardInterrupt:

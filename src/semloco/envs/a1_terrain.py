@@ -31,7 +31,8 @@ leaving the trail sideways. ``truncated`` at the trail's end or after ``max_epis
 ``info``: ``x_m``, ``y_m``, ``distance_m`` (from the start), ``speed_mps`` (mean forward speed
 over the step), ``time_s``, ``terrain`` and ``terrain_ahead`` (class under the trunk and 1 m
 ahead, where the speed policy looks), ``max_safe_speed_mps`` / ``max_safe_speed_ahead_mps``,
-``failure`` (None or a dict with ``kind``, ``reason``, ``x_m``) and ``reward_terms``.
+``failure`` (None or a dict with ``kind``, ``reason``, ``x_m``) and ``reward_terms``; with
+``segmentation=True`` also ``labels``, the RUGD id image matching ``image``.
 """
 
 from __future__ import annotations
@@ -100,6 +101,8 @@ class A1TerrainEnv(gym.Env):
     failure_penalty : reward subtracted on a failure.
     max_episode_s : time limit (default: trail length at 0.25 m/s + 30 s).
     camera : render the front camera (False leaves ``image`` black: physics-only benchmarks).
+    segmentation : also render the front camera's RUGD label image, as ``info["labels"]``
+        ((H, W) uint8) — for recording demonstrations; costs a second render per skill period.
     """
 
     metadata: ClassVar[dict] = {"render_modes": ["rgb_array", "human"], "render_fps": 3}
@@ -122,6 +125,7 @@ class A1TerrainEnv(gym.Env):
         robot_config: MujocoRobotConfig | None = None,
         model_path: str | Path | None = None,
         camera: bool = True,
+        segmentation: bool = False,
     ):
         if action_mode not in ACTION_MODES:
             raise ValueError(f"action_mode must be one of {ACTION_MODES}, got {action_mode!r}")
@@ -170,6 +174,8 @@ class A1TerrainEnv(gym.Env):
         self.action_space = action_space(action_mode)
         self._image = np.zeros((height, width, 3), np.uint8)
         self._camera_on = bool(camera)
+        self._segmentation = bool(segmentation)
+        self._labels = np.zeros((height, width), np.uint8)
         self._ticks_since_render = 0
         self._start_x = self.world.config.start_x_m
 
@@ -303,7 +309,10 @@ class A1TerrainEnv(gym.Env):
 
     def _observation(self, render: bool) -> dict:
         if render and self._camera_on:
-            self._image = self.camera.read().rgb
+            frame = self.camera.read(labels=self._segmentation)
+            self._image = frame.rgb
+            if self._segmentation:
+                self._labels = frame.labels.astype(np.uint8)
             self._ticks_since_render = 0
         return {"image": self._image.copy(), "proprio": proprio_of(self.robot.read_state())}
 
@@ -323,6 +332,7 @@ class A1TerrainEnv(gym.Env):
             "max_safe_speed_ahead_mps": ahead.max_safe_speed_mps,
             "failure": self._failure,
             "reward_terms": dict(terms),
+            **({"labels": self._labels.copy()} if self._segmentation else {}),
         }
 
     def _render_human(self):

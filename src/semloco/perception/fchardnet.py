@@ -141,3 +141,17 @@ class FCHarDNet(nn.Module):
     def forward(self, x: torch.Tensor) -> torch.Tensor:
         logits = self.classifier(self.embed(x))
         return F.interpolate(logits, size=x.shape[2:], mode="bilinear", align_corners=True)
+
+
+PIXEL_MEAN, PIXEL_STD = 0.5, 0.25
+"""Input normalisation: (rgb / 255 - mean) / std."""
+
+
+def to_input(images: torch.Tensor) -> torch.Tensor:
+    """uint8 images (N, H, W, 3) or (H, W, 3) → normalised float (N, 3, H, W)."""
+    if images.dtype != torch.uint8 or images.shape[-1] != 3 or images.ndim not in (3, 4):
+        raise ValueError(
+            f"expected uint8 (N, H, W, 3) or (H, W, 3) images, got {images.dtype} {tuple(images.shape)}"
+        )
+    x = images[None] if images.ndim == 3 else images
+    return (x.permute(0, 3, 1, 2).float() / 255.0 - PIXEL_MEAN) / PIXEL_STD

@@ -1,0 +1,206 @@
+"""The perception ablation (paper Table "validation MSE, 5 seeds, final epoch").
+
+For each embedding kind (``hidden``, ``class-label``, ``scratch``) and seed, behaviour-clone a
+speed policy on the training demonstrations and read its final-epoch MSE on the validation
+demonstrations (another trail). Missing demonstration folders are recorded first (scripted
+demonstrator); every run is checkpointed, so an interrupted bench resumes where it stopped.
+
+CPU size by default: the frozen kinds train on every frame for 60 epochs (cheap, cached
+embeddings); ``scratch`` trains the whole network, which a 2-core CPU can only afford on a
+subset of frames, fewer epochs and the bottom half of the image at half resolution
+(``--scratch-*``; ``--paper-size`` lifts all of that, for a GPU).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+
+PAPER_VAL_MSE = {"hidden": (0.061, 0.002), "class-label": (0.075, 0.003), "scratch": (0.088, 0.013)}
+TRAIN_TRAILS = ("mixed_train_a", "mixed_train_b")
+VAL_TRAILS = ("mixed_val",)
+
+
+def run_ablation(
+    seeds: int = 5,
+    work: Path | str = "runs/ablation",
+    demos: Path | str | None = None,
+    val_demos: Path | str | None = None,
+    segmentation: Path | str | None = None,
+    embeddings: tuple[str, ...] = ("hidden", "class-label", "scratch"),
+    train_frames: int = 7239,
+    val_frames: int = 700,
+    epochs: int = 60,
+    scratch_epochs: int = 15,
+    scratch_frames: int | None = 1200,
+    scratch_input_scale: float = 0.5,
+    scratch_crop_top_frac: float = 0.5,
+    device: str = "auto",
+    progress: bool = True,
+) -> dict:
+    """Run (or resume) the ablation; return the table as a dict (see `format_ablation`)."""
+    from semloco.cli_learn import default_segmentation
+    from semloco.demos.collect import collect
+    from semloco.perception.bc import TrainConfig, segment_r2, train_speed_policy
+    from semloco.perception.checkpoint import load_checkpoint
+    from semloco.perception.policy import EMBEDDINGS, SpeedPolicy
+
+    bad = [e for e in embeddings if e not in EMBEDDINGS]
+    if bad or seeds < 1:
+        raise ValueError(f"unknown embeddings {bad} (known {EMBEDDINGS}) or seeds < 1 ({seeds})")
+    work = Path(work)
+    seg = Path(segmentation) if segmentation else default_segmentation()
+    load_checkpoint(seg, "segmentation")  # fail before any work
+    if demos is None:
+        demos = work / "demos_train"
+        collect(demos, list(TRAIN_TRAILS), train_frames, seed=0, progress=progress)
+    if val_demos is None:
+        val_demos = work / "demos_val"
+        collect(val_demos, list(VAL_TRAILS), val_frames, seed=1, progress=progress)
+    t0 = time.perf_counter()
+    runs = []
+    for emb in embeddings:
+        for seed in range(seeds):
+            scratch = emb == "scratch"
+            cfg = TrainConfig(
+                embedding=emb,
+                epochs=scratch_epochs if scratch else epochs,
+                seed=seed,
+                scratch_input_scale=scratch_input_scale,
+                scratch_crop_top_frac=scratch_crop_top_frac,
+                max_frames=scratch_frames if scratch else None,
+            )
+            ckpt = work / "policies" / f"{emb}-seed{seed}.pt"
+            if progress:
+                print(f"ablation: {emb} seed {seed}", file=sys.stderr, flush=True)
+            r = train_speed_policy(
+                demos, ckpt, cfg, val_demos, None if scratch else seg, device, resume=True, progress=progress
+            )
+            r2 = segment_r2(SpeedPolicy.from_checkpoint(ckpt), val_demos)["r2"]
+            runs.append(
+                {
+                    "embedding": emb,
+                    "seed": seed,
+                    "val_mse": r["val_mse"],
+                    "train_mse": r["train_mse"],
+                    "segment_r2": r2,
+                    "epochs": cfg.epochs,
+                    "frames": r["frames"],
+                    "checkpoint": str(ckpt),
+                }
+            )
+    table = {}
+    for emb in embeddings:
+        mse = np.array([r["val_mse"] for r in runs if r["embedding"] == emb])
+        r2 = np.array([r["segment_r2"] for r in runs if r["embedding"] == emb])
+        table[emb] = {
+            "val_mse_mean": round(float(mse.mean()), 4),
+            "val_mse_std": round(float(mse.std(ddof=1)) if len(mse) > 1 else 0.0, 4),
+            "segment_r2_mean": round(float(r2.mean()), 4),
+            "paper_val_mse_mean": PAPER_VAL_MSE[emb][0],
+            "paper_val_mse_std": PAPER_VAL_MSE[emb][1],
+        }
+    report = {
+        "seeds": seeds,
+        "demos": str(demos),
+        "val_demos": str(val_demos),
+        "segmentation": str(seg),
+        "settings": {
+            "epochs": epochs,
+            "scratch_epochs": scratch_epochs,
+            "scratch_frames": scratch_frames,
+            "scratch_input_scale": scratch_input_scale,
+            "scratch_crop_top_frac": scratch_crop_top_frac,
+        },
+        "table": table,
+        "runs": runs,
+        "seconds": round(time.perf_counter() - t0, 1),
+    }
+    work.mkdir(parents=True, exist_ok=True)
+    (work / "ablation.json").write_text(json.dumps(report, indent=2))
+    (work / "ablation.md").write_text(format_ablation(report))
+    return report
+
+
+def format_ablation(report: dict) -> str:
+    lines = [
+        f"Perception ablation: validation MSE ((m/s)², final epoch, {report['seeds']} seeds, mean ± std)",
+        "",
+        "| embedding | ours | paper | per-segment R² (ours) |",
+        "|---|---|---|---|",
+    ]
+    for emb, row in report["table"].items():
+        lines.append(
+            f"| {emb} | {row['val_mse_mean']:.3f} ± {row['val_mse_std']:.3f} | "
+            f"{row['paper_val_mse_mean']:.3f} ± {row['paper_val_mse_std']:.3f} | "
+            f"{row['segment_r2_mean']:.3f} |"
+        )
+    s = report["settings"]
+    lines += [
+        "",
+        f"frozen kinds: {s['epochs']} epochs on every frame; scratch: {s['scratch_epochs']} epochs on "
+        f"{s['scratch_frames'] or 'all'} frames, bottom {1 - s['scratch_crop_top_frac']:.0%} of the image "
+        f"at {s['scratch_input_scale']:g}x resolution.",
+    ]
+    return "\n".join(lines) + "\n"
+
+
+def add_ablation_parser(bench) -> None:
+    p = bench.add_parser("ablation", help="perception ablation: hidden vs class-label vs scratch embedding")
+    p.add_argument("--seeds", type=int, default=5)
+    p.add_argument(
+        "--work", type=Path, default=Path("runs/ablation"), help="folder for data, checkpoints, report"
+    )
+    p.add_argument(
+        "--demos", type=Path, default=None, help="training demonstrations (default: record into --work)"
+    )
+    p.add_argument("--val-demos", type=Path, default=None, help="validation demonstrations (another trail)")
+    p.add_argument(
+        "--segmentation", type=Path, default=None, help="segmentation checkpoint (default: shipped)"
+    )
+    p.add_argument("--embeddings", nargs="+", default=["hidden", "class-label", "scratch"])
+    p.add_argument("--train-frames", type=int, default=7239)
+    p.add_argument("--val-frames", type=int, default=700)
+    p.add_argument("--epochs", type=int, default=60)
+    p.add_argument("--scratch-epochs", type=int, default=15)
+    p.add_argument("--scratch-frames", type=int, default=1200)
+    p.add_argument("--scratch-input-scale", type=float, default=0.5)
+    p.add_argument("--scratch-crop-top", type=float, default=0.5)
+    p.add_argument(
+        "--paper-size",
+        action="store_true",
+        help="scratch as the paper: all frames, 60 epochs, the whole image at full size (GPU)",
+    )
+    p.add_argument("--device", default="auto")
+    p.add_argument("--json", action="store_true")
+    p.set_defaults(run=_run_cli)
+
+
+def _run_cli(args: argparse.Namespace) -> int:
+    if args.paper_size:
+        args.scratch_epochs, args.scratch_frames = args.epochs, None
+        args.scratch_input_scale, args.scratch_crop_top = 1.0, 0.0
+    report = run_ablation(
+        args.seeds,
+        args.work,
+        args.demos,
+        args.val_demos,
+        args.segmentation,
+        tuple(args.embeddings),
+        args.train_frames,
+        args.val_frames,
+        args.epochs,
+        args.scratch_epochs,
+        args.scratch_frames,
+        args.scratch_input_scale,
+        args.scratch_crop_top,
+        args.device,
+        progress=not args.json,
+    )
+    print(json.dumps(report) if args.json else format_ablation(report))
+    return 0

@@ -1,0 +1,197 @@
+import numpy as np
+import pytest
+import torch
+
+from semloco.cli import main
+from semloco.demos import DemoWriter, Frame
+from semloco.perception.bc import TrainConfig, segment_r2, train_speed_policy
+from semloco.perception.checkpoint import CheckpointError, save_checkpoint
+from semloco.perception.fchardnet import FCHarDNet
+from semloco.perception.pictures import contact_sheet, overlay_speed_map
+from semloco.perception.policy import SpeedPolicy, region_mask_for
+from semloco.perception.speed_head import trapezoid_mask
+
+W, H = 96, 64
+
+
+def _demos(root, n: int, seed: int):
+    """Frames whose ground is one of two looks, each with its own commanded speed."""
+    rng = np.random.default_rng(seed)
+    w = DemoWriter(root, (W, H), chunk_frames=16)
+    w.begin({"trail": "synthetic", "walk_id": 0})
+    for k in range(n):
+        slow = k % 2 == 0
+        img = np.empty((H, W, 3), np.uint8)
+        img[: H // 2] = (150, 180, 230)  # sky
+        base = np.array([120, 60, 40] if slow else [60, 140, 60])
+        img[H // 2 :] = np.clip(base + rng.normal(0, 12, (H - H // 2, W, 3)), 0, 255)
+        w.append(
+            Frame(
+                image=img,
+                speed_cmd_mps=0.6 if slow else 1.4,
+                yaw_cmd_rps=0.0,
+                proprio=np.zeros(38, np.float32),
+                time_s=k / 3,
+                x_m=float(k),
+                y_m=0.0,
+                terrain="mud" if slow else "grass",
+                terrain_ahead="mud" if slow else "grass",
+                max_safe_speed_ahead_mps=1.0,
+                segment=k % 2,
+            )
+        )
+    w.close()
+    return root
+
+
+@pytest.fixture(scope="module")
+def setup(tmp_path_factory):
+    d = tmp_path_factory.mktemp("bc")
+    torch.manual_seed(0)
+    net = FCHarDNet().train()
+    with torch.no_grad():  # settle the batch-norm statistics, as pre-training would
+        for _ in range(20):
+            net(torch.randn(4, 3, H, W))
+    seg = save_checkpoint(d / "seg.pt", "segmentation", {"num_classes": 25, "state_dict": net.state_dict()})
+    return _demos(d / "train", 32, 0), _demos(d / "val", 12, 1), seg, d
+
+
+def test_region_mask_on_the_feature_grid_is_the_trapezoid():
+    m = region_mask_for((240, 424), 0.0, (60, 106))
+    assert abs(int(m.sum()) - int(trapezoid_mask(60, 106).sum())) <= 0.1 * m.sum()
+    cropped = region_mask_for((240, 424), 0.5, (15, 53))
+    assert cropped.any() and not cropped[: 15 // 2].any()  # the region is in the bottom quarter
+
+
+@pytest.mark.parametrize("embedding", ["hidden", "class-label"])
+def test_frozen_embeddings_train_the_head_on_cached_region_features(setup, embedding):
+    train, val, seg, d = setup
+    out = d / f"{embedding}.pt"
+    r = train_speed_policy(
+        train, out, TrainConfig(embedding=embedding, epochs=2, batch_size=4), val, seg, "cpu", progress=False
+    )
+    assert r["epoch"] == 2 and r["val_mse"] is not None
+    assert list((train / "cache").glob(f"{embedding}-*.npz"))
+    r = train_speed_policy(
+        train,
+        out,
+        TrainConfig(embedding=embedding, epochs=40, batch_size=4),
+        val,
+        seg,
+        "cpu",
+        resume=True,
+        progress=False,
+    )  # resumed from epoch 2
+    if embedding == "hidden":
+        assert r["val_mse"] < 0.5 * 0.16  # the variance of the commands: the head learned the looks
+    policy = SpeedPolicy.from_checkpoint(out)
+    image = np.asarray(_frame_of(val, 0))
+    speed = policy(image)
+    assert isinstance(speed, float) and 0.5 <= speed <= 2.0
+    assert policy.speed_map(image).shape == (H // 4, W // 4)
+
+
+def _frame_of(root, k):
+    from semloco.demos import DemoDataset
+
+    return DemoDataset(root).load(images=True)["image"][k]
+
+
+def test_scratch_trains_the_whole_network_end_to_end(setup):
+    train, val, _, d = setup
+    cfg = TrainConfig(
+        embedding="scratch", epochs=1, batch_size=8, scratch_input_scale=0.5, scratch_crop_top_frac=0.5
+    )
+    before = FCHarDNet()
+    r = train_speed_policy(train, d / "scratch.pt", cfg, val, None, "cpu", progress=False)
+    assert r["frames"] == 32
+    policy = SpeedPolicy.from_checkpoint(d / "scratch.pt")
+    assert policy.crop_top_frac == 0.5 and policy.input_scale == 0.5
+    moved = [
+        not torch.equal(a, b)
+        for a, b in zip(policy.backbone.state_dict().values(), before.state_dict().values(), strict=True)
+    ]
+    assert any(moved)
+    assert 0.5 <= policy(_frame_of(val, 1)) <= 2.0
+
+
+def test_per_segment_r2_and_pictures(setup):
+    train, val, seg, d = setup
+    out = d / "r2.pt"
+    train_speed_policy(train, out, TrainConfig(epochs=40, batch_size=4), None, seg, "cpu", progress=False)
+    policy = SpeedPolicy.from_checkpoint(out)
+    report = segment_r2(policy, val)
+    assert report["r2"] > 0.8 and len(report["segments"]) == 2
+    img = _frame_of(val, 0)
+    pic = overlay_speed_map(img, policy.speed_map(img), policy(img))
+    assert pic.shape == img.shape and not np.array_equal(pic, img)
+    assert contact_sheet(np.stack([img, img]), np.array([0.5, 1.0]), columns=2).shape[1] == 2 * (W // 2 + 2)
+
+
+def test_bad_input_is_reported_before_work(setup, tmp_path, capsys):
+    train, val, seg, d = setup
+    policy_ck = d / "hidden.pt"
+    if not policy_ck.exists():
+        train_speed_policy(train, policy_ck, TrainConfig(epochs=1), None, seg, "cpu", progress=False)
+    policy = SpeedPolicy.from_checkpoint(policy_ck)
+    with pytest.raises(ValueError, match=r"uint8 images of shape \(64, 96, 3\)"):
+        policy(np.zeros((240, 424, 3), np.uint8))
+    with pytest.raises(CheckpointError, match="'segmentation' checkpoint, expected 'speed-policy'"):
+        SpeedPolicy.from_checkpoint(seg)
+    DemoWriter(tmp_path / "empty", (W, H))
+    assert main(["train", "--demos", str(tmp_path / "empty"), "--out", str(tmp_path / "p.pt")]) == 2
+    assert "holds no frames" in capsys.readouterr().err
+    assert (
+        main(
+            [
+                "train",
+                "--demos",
+                str(train),
+                "--segmentation",
+                str(policy_ck),
+                "--out",
+                str(tmp_path / "p.pt"),
+            ]
+        )
+        == 2
+    )
+    assert "expected 'segmentation'" in capsys.readouterr().err
+    assert (
+        main(
+            [
+                "train",
+                "--demos",
+                str(train),
+                "--segmentation",
+                str(seg),
+                "--epochs",
+                "2",
+                "--out",
+                str(tmp_path / "p.pt"),
+                "--no-progress",
+                "--device",
+                "cpu",
+                "--json",
+            ]
+        )
+        == 0
+    )
+    assert main(["bench", "policy", "--policy", str(tmp_path / "p.pt"), "--demos", str(val), "--json"]) == 0
+    assert '"r2"' in capsys.readouterr().out
+    assert (
+        main(
+            [
+                "speedmap",
+                "--policy",
+                str(tmp_path / "p.pt"),
+                "--demos",
+                str(val),
+                "--out",
+                str(tmp_path / "maps.png"),
+                "--count",
+                "2",
+            ]
+        )
+        == 0
+    )
+    assert (tmp_path / "maps.png").exists()

@@ -1,0 +1,177 @@
+import struct
+import zlib
+
+import numpy as np
+import pytest
+import torch
+
+from semloco.cli import main
+from semloco.imageio import ImageReadError, decode_png, encode_png, write_png
+from semloco.perception.checkpoint import CheckpointError, load_checkpoint
+from semloco.segmentation.offroad_sim import OffroadSimConfig, generate_offroad_dataset
+from semloco.segmentation.pretrain import PretrainConfig, export_segmentation, load_segmentation, pretrain
+from semloco.segmentation.rugd import RugdDataset, RugdFormatError, colors_to_ids
+from semloco.terrain.rugd import RUGD_CLASSES, colorize_labels, rugd_palette
+
+
+def _png_with_filter(img: np.ndarray, kind: int) -> bytes:
+    """A reference PNG encoder that applies one filter type to every row."""
+    h, w, c = img.shape
+    rows, prev, out = img.reshape(h, w * c).astype(int), np.zeros(w * c, int), []
+    for r in rows:
+        left = np.concatenate([np.zeros(c, int), r[:-c]])
+        up_left = np.concatenate([np.zeros(c, int), prev[:-c]])
+        if kind == 1:
+            f = r - left
+        elif kind == 2:
+            f = r - prev
+        elif kind == 3:
+            f = r - (left + prev) // 2
+        else:
+            p = left + prev - up_left
+            pa, pb, pc = abs(p - left), abs(p - prev), abs(p - up_left)
+            f = r - np.where((pa <= pb) & (pa <= pc), left, np.where(pb <= pc, prev, up_left))
+        out.append(bytes([kind]) + (f & 0xFF).astype(np.uint8).tobytes())
+        prev = r
+
+    def chunk(t, d):
+        return struct.pack(">I", len(d)) + t + d + struct.pack(">I", zlib.crc32(t + d) & 0xFFFFFFFF)
+
+    return (
+        b"\x89PNG\r\n\x1a\n"
+        + chunk(b"IHDR", struct.pack(">IIBBBBB", w, h, 8, 2, 0, 0, 0))
+        + chunk(b"IDAT", zlib.compress(b"".join(out)))
+        + chunk(b"IEND", b"")
+    )
+
+
+@pytest.mark.parametrize("kind", [1, 2, 3, 4])
+def test_png_decoder_undoes_every_filter(kind):
+    img = np.random.default_rng(kind).integers(0, 256, (6, 5, 3)).astype(np.uint8)
+    np.testing.assert_array_equal(decode_png(_png_with_filter(img, kind)), img)
+    np.testing.assert_array_equal(decode_png(encode_png(img)), img)
+    with pytest.raises(ImageReadError, match="not a PNG"):
+        decode_png(b"GIF89a")
+
+
+def _tiny_rugd(root, scenes=("trail", "trail-5", "creek")):
+    (root / "RUGD_annotation-colormap.txt").parent.mkdir(parents=True, exist_ok=True)
+    (root / "RUGD_annotation-colormap.txt").write_text(
+        "".join(f"{i} {n} {r} {g} {b}\n" for i, (n, (r, g, b)) in enumerate(RUGD_CLASSES))
+    )
+    for s, scene in enumerate(scenes):
+        for k in range(2):
+            ids = np.zeros((20, 24), np.uint8)
+            ids[:8] = 7  # sky
+            ids[8:, :12] = 3 + s  # grass / tree / pole
+            ids[8:, 12:] = 10  # asphalt
+            name = f"{scene}_{k:05d}.png"
+            write_png(root / "RUGD_frames-with-annotations" / scene / name, rugd_palette()[ids] // 2)
+            write_png(root / "RUGD_annotations" / scene / name, colorize_labels(ids))
+    return root
+
+
+def test_rugd_loader_reads_the_real_layout_and_split(tmp_path):
+    root = _tiny_rugd(tmp_path / "RUGD")
+    train, val, test = (RugdDataset(root, s) for s in ("train", "val", "test"))
+    assert (len(train), len(val), len(test)) == (2, 2, 2)
+    image, ids = val[0]
+    assert image.shape == (20, 24, 3) and ids.shape == (20, 24)
+    assert ids[0, 0] == 7 and ids[-1, 0] == 4 and ids[-1, -1] == 10
+    small_img, small_ids = RugdDataset(root, "all", scale=0.5)[0]
+    assert small_img.shape == (10, 12, 3) and set(np.unique(small_ids)) <= {3, 4, 5, 7, 10}
+    odd = colorize_labels(ids)
+    odd[0, 0] = (1, 2, 3)  # a colour not in the map → void
+    assert colors_to_ids(odd, rugd_palette())[0, 0] == 0
+
+
+def test_rugd_loader_names_layout_problems(tmp_path):
+    with pytest.raises(RugdFormatError, match="not a RUGD folder"):
+        RugdDataset(tmp_path)
+    root = _tiny_rugd(tmp_path / "R")
+    (root / "RUGD_annotations" / "trail" / "trail_00001.png").unlink()
+    with pytest.raises(RugdFormatError, match="no annotation"):
+        RugdDataset(root, "train")
+    cmap = root / "RUGD_annotation-colormap.txt"
+    cmap.write_text(cmap.read_text().replace("3 grass 0 102 0", "3 grass 1 2 3"))
+    with pytest.raises(RugdFormatError, match="grass"):
+        RugdDataset(root, "val")
+
+
+@pytest.fixture(scope="module")
+def offroad(tmp_path_factory):
+    out = tmp_path_factory.mktemp("offroad")
+    cfg = OffroadSimConfig(
+        scenes=5, views_per_scene=2, width=96, height=72, objects_per_scene=20, texture_px=32
+    )
+    report = generate_offroad_dataset(out, cfg, seed=0, progress=False)
+    return out, report
+
+
+def test_offroad_sim_renders_labelled_driving_views_in_rugd_layout(offroad):
+    out, report = offroad
+    assert report["frames_written"] == 10
+    assert report["class_share"]["sky"] > 0.05 and len(report["class_share"]) >= 6
+    ds = RugdDataset(out, "all")
+    image, ids = ds[0]
+    assert image.shape == (72, 96, 3) and image.std() > 10
+    assert ids[0].tolist().count(7) > 0 and (ids[-1] != 7).all()  # sky on top, ground at the bottom
+    assert len(RugdDataset(out, "val")) == 2  # scene sim-000-004
+
+
+def test_pretrain_writes_a_resumable_checkpoint_with_miou(offroad, tmp_path):
+    data, _ = offroad
+    ck = tmp_path / "seg.pt"
+    cfg = PretrainConfig(epochs=1, batch_size=4, crop_hw=(48, 48))
+    r = pretrain(data, ck, cfg, device="cpu", progress=False)
+    assert r["epochs"] == 1 and 0.0 <= r["miou"] <= 1.0 and "sky" in r["iou"]
+    with pytest.raises(FileExistsError, match="--resume"):
+        pretrain(data, ck, cfg, device="cpu", progress=False)
+    r2 = pretrain(
+        data,
+        ck,
+        PretrainConfig(epochs=2, batch_size=4, crop_hw=(48, 48)),
+        device="cpu",
+        progress=False,
+        resume=True,
+    )
+    assert load_checkpoint(ck, "segmentation")["epoch"] == 2 and r2["epoch"] == 2
+    with pytest.raises(CheckpointError, match="another recipe"):
+        pretrain(
+            data,
+            ck,
+            PretrainConfig(epochs=3, batch_size=2, crop_hw=(48, 48)),
+            device="cpu",
+            progress=False,
+            resume=True,
+        )
+    small = export_segmentation(ck, tmp_path / "small.pt")
+    assert small.stat().st_size < 0.6 * ck.stat().st_size
+    model = load_segmentation(small)
+    out = model(torch.zeros(1, 3, 32, 32))
+    assert out.shape == (1, 25, 32, 32) and out.dtype == torch.float32
+
+
+def test_pretrain_cli_and_its_bad_input(offroad, tmp_path, capsys):
+    data, _ = offroad
+    args = [
+        "pretrain",
+        "--data",
+        str(data),
+        "--out",
+        str(tmp_path / "s.pt"),
+        "--epochs",
+        "1",
+        "--batch-size",
+        "4",
+        "--device",
+        "cpu",
+        "--no-progress",
+    ]
+    assert main(args) == 0
+    assert "miou" in capsys.readouterr().out
+    assert main(["pretrain", "--data", str(tmp_path / "nothing"), "--out", str(tmp_path / "t.pt")]) == 2
+    assert "not a RUGD folder" in capsys.readouterr().err
+    (tmp_path / "junk.pt").write_bytes(b"not a checkpoint")
+    with pytest.raises(CheckpointError, match="not a readable checkpoint"):
+        load_checkpoint(tmp_path / "junk.pt", "segmentation")
