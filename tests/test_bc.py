@@ -71,7 +71,7 @@ def test_frozen_embeddings_train_the_head_on_cached_region_features(setup, embed
         train, out, TrainConfig(embedding=embedding, epochs=2, batch_size=4), val, seg, "cpu", progress=False
     )
     assert r["epoch"] == 2 and r["val_mse"] is not None
-    assert list((train / "cache").glob(f"{embedding}-*.npz"))
+    assert list((train / "cache").glob("hidden-*.npz"))
     r = train_speed_policy(
         train,
         out,
@@ -195,3 +195,34 @@ def test_bad_input_is_reported_before_work(setup, tmp_path, capsys):
         == 0
     )
     assert (tmp_path / "maps.png").exists()
+
+
+def test_policy_drives_the_env_from_its_camera(setup):
+    from semloco.envs import A1TerrainEnv
+
+    train, _, seg, d = setup
+    ck = d / "env.pt"
+    train_speed_policy(train, ck, TrainConfig(epochs=1), None, seg, "cpu", progress=False)
+    policy = SpeedPolicy.from_checkpoint(ck)
+    env = A1TerrainEnv(trail="grass", image_size=(W, H))
+    try:
+        obs, _ = env.reset(seed=0)
+        for _ in range(2):
+            speed = policy(obs["image"])
+            obs, _, terminated, _, _ = env.step(np.array([speed, 0.0], np.float32))
+            assert not terminated and 0.5 <= speed <= 2.0
+    finally:
+        env.close()
+
+
+def test_class_label_cache_matches_the_policy_features(setup):
+    from semloco.perception.bc import _policy_for, cache_region_features
+
+    train, _, seg, _ = setup
+    policy = _policy_for(TrainConfig(embedding="class-label"), seg, (W, H), torch.device("cpu"))
+    cached, _ = cache_region_features(train, policy, seg, progress=False)
+    image = torch.from_numpy(_frame_of(train, 3)[None])
+    with torch.no_grad():
+        f = policy.features(policy.prepare(image))
+    direct = f[:, :, policy.region_mask(tuple(f.shape[2:]))].permute(0, 2, 1)[0].numpy()
+    assert (cached[3].astype(np.float32).argmax(-1) == direct.argmax(-1)).mean() > 0.95

@@ -201,6 +201,7 @@ def add_pretrain(sub) -> None:
     p.add_argument("--device", default="auto", help="auto, cpu or cuda")
     p.add_argument("--resume", action="store_true", help="continue --out from its last epoch")
     p.add_argument("--export", type=Path, default=None, help="also write a weights-only float16 copy here")
+    p.add_argument("--tensorboard", type=Path, default=None, help="also log TensorBoard scalars here")
     p.add_argument("--no-progress", action="store_true")
     p.set_defaults(run=run_pretrain)
 
@@ -248,7 +249,13 @@ def run_pretrain(args) -> int:
         print(f"generating the simulated off-road dataset in {data}", file=sys.stderr)
         generate_offroad_dataset(data, sim, seed=cfg.seed, progress=not args.no_progress)
     result = pretrain(
-        data, args.out, cfg, device=args.device, resume=args.resume, progress=not args.no_progress
+        data,
+        args.out,
+        cfg,
+        device=args.device,
+        resume=args.resume,
+        progress=not args.no_progress,
+        tensorboard_dir=args.tensorboard,
     )
     if args.export:
         export_segmentation(args.out, args.export)
@@ -280,6 +287,7 @@ def add_train(sub) -> None:
         "--scratch-crop-top", type=float, default=0.0, help="scratch: drop this top fraction of rows"
     )
     p.add_argument("--cache-dir", type=Path, default=None, help="embedding cache (default DEMOS/cache)")
+    p.add_argument("--tensorboard", type=Path, default=None, help="also log TensorBoard scalars here")
     p.add_argument("--device", default="auto", help="auto, cpu or cuda")
     p.add_argument("--resume", action="store_true")
     p.add_argument("--json", action="store_true")
@@ -321,6 +329,7 @@ def run_train(args) -> int:
         args.resume,
         not args.no_progress,
         args.cache_dir,
+        args.tensorboard,
     )
     print(
         json.dumps(result)
@@ -378,6 +387,38 @@ def add_learning_bench(bench) -> None:
     from semloco.bench.ablation import add_ablation_parser
 
     add_ablation_parser(bench)
+    pp = bench.add_parser(
+        "perception", help="speed-policy frame rate; behaviour-cloning time and peak memory"
+    )
+    pp.add_argument("--segmentation", type=Path, default=None, help="checkpoint (default: shipped)")
+    pp.add_argument("--demos", type=Path, default=None, help="time behaviour cloning on this folder")
+    pp.add_argument("--epochs", type=_positive_int("--epochs"), default=60)
+    pp.add_argument("--frames", type=_positive_int("--frames"), default=30, help="frames timed")
+    pp.add_argument("--json", action="store_true")
+    pp.set_defaults(run=run_bench_perception)
+
+
+def run_bench_perception(args) -> int:
+    from semloco.bench.perception_perf import run_perception_perf
+
+    seg = args.segmentation or default_segmentation()
+    report = run_perception_perf(seg, args.demos, args.epochs, args.frames)
+    if args.json:
+        print(json.dumps(report))
+        return 0
+    p = report["policy"]
+    print(
+        f"speed policy at {p['image_size'][0]}x{p['image_size'][1]}: {p['frame_ms_median']} ms/frame "
+        f"({p['fps']} frames/s, {p['threads']} threads)"
+    )
+    if "bc" in report:
+        b = report["bc"]
+        print(
+            f"behaviour cloning, {b['frames']} frames x {b['epochs']} epochs: "
+            f"{b['train_s_with_cached_embeddings']} s with cached embeddings "
+            f"(cache built in {b['cache_build_s']} s), peak memory {b['peak_rss_gb']} GB"
+        )
+    return 0
 
 
 def run_bench_policy(args) -> int:

@@ -27,6 +27,7 @@ from semloco.demos.dataset import DatasetError, DemoDataset
 from semloco.perception.checkpoint import CheckpointError, load_checkpoint, resolve_device
 from semloco.perception.fchardnet import FCHarDNet
 from semloco.perception.policy import EMBEDDINGS, SpeedPolicy, feature_channels
+from semloco.perception.segload import load_backbone
 from semloco.perception.speed_head import SPEED_CLIP_MPS, SpeedHead
 from semloco.terrain.rugd import NUM_RUGD_CLASSES
 
@@ -73,9 +74,7 @@ def _policy_for(cfg: TrainConfig, segmentation: Path | None, image_size, device)
     else:
         if segmentation is None:
             raise ValueError(f"embedding {cfg.embedding!r} needs a pre-trained segmentation checkpoint")
-        ck = load_checkpoint(segmentation, "segmentation")
-        backbone = FCHarDNet(ck["num_classes"])
-        backbone.load_state_dict(ck["state_dict"])
+        backbone = load_backbone(segmentation)
         backbone.requires_grad_(False)
         scale, crop = 1.0, 0.0
     torch.manual_seed(cfg.seed + 1)
@@ -100,48 +99,64 @@ def cache_region_features(
 ) -> tuple[np.ndarray, np.ndarray]:
     """(N, P, C) float16 features of the P region pixels of every frame, and (N,) commands.
 
-    Cached in ``cache_dir`` (default ``DEMOS/cache``) under a name made of the embedding kind
-    and the checkpoint's digest; a cache with a different frame count is rebuilt.
+    The backbone's hidden features are cached in ``cache_dir`` (default ``DEMOS/cache``) as
+    ``hidden-<checkpoint digest>.npz``; a cache with another frame count is rebuilt. The
+    ``class-label`` features are derived from that cache (the classifier is a 1×1 convolution
+    on the same pixels), so both frozen kinds share one pass of the backbone.
     """
     from tqdm import tqdm
 
     ds = DemoDataset(demos)
     cache_dir = Path(cache_dir) if cache_dir else ds.root / "cache"
-    cache = cache_dir / f"{policy.embedding}-{_file_digest(Path(segmentation))}.npz"
+    cache = cache_dir / f"hidden-{_file_digest(Path(segmentation))}.npz"
     n = len(ds)
+    features = speed = None
     if cache.exists():
         with np.load(cache) as z:
             if len(z["speed"]) == n:
-                return z["features"], z["speed"]
-    policy.eval()
-    feats, speeds = [], []
-    bar = tqdm(total=n, desc=f"embed {policy.embedding}", unit="frame", disable=not progress)
-    dev = next(policy.head.parameters()).device
-    for chunk in ds.chunks(images=True):
-        images = chunk.arrays["image"]
-        for i in range(0, len(images), batch):
-            x = policy.prepare(torch.from_numpy(images[i : i + batch])).to(dev)
-            f = policy.features(x)
-            mask = policy.region_mask(tuple(f.shape[2:])).to(dev)
-            feats.append(f[:, :, mask].permute(0, 2, 1).half().cpu().numpy())
-            bar.update(len(x))
-        speeds.append(chunk.arrays["speed_cmd_mps"])
-    bar.close()
-    features, speed = np.concatenate(feats), np.concatenate(speeds).astype(np.float32)
-    cache_dir.mkdir(parents=True, exist_ok=True)
-    tmp = cache.with_name(cache.name + ".tmp.npz")
-    np.savez(tmp, features=features, speed=speed)
-    tmp.replace(cache)
+                features, speed = z["features"], z["speed"]
+    if features is None:
+        policy.eval()
+        feats, speeds = [], []
+        bar = tqdm(total=n, desc="embed", unit="frame", disable=not progress)
+        dev = next(policy.head.parameters()).device
+        for chunk in ds.chunks(images=True):
+            images = chunk.arrays["image"]
+            for i in range(0, len(images), batch):
+                x = policy.prepare(torch.from_numpy(images[i : i + batch])).to(dev)
+                f = policy.backbone.embed(x)
+                mask = policy.region_mask(tuple(f.shape[2:])).to(dev)
+                feats.append(f[:, :, mask].permute(0, 2, 1).half().cpu().numpy())
+                bar.update(len(x))
+            speeds.append(chunk.arrays["speed_cmd_mps"])
+        bar.close()
+        features, speed = np.concatenate(feats), np.concatenate(speeds).astype(np.float32)
+        cache_dir.mkdir(parents=True, exist_ok=True)
+        tmp = cache.with_name(cache.name + ".tmp.npz")
+        np.savez(tmp, features=features, speed=speed)
+        tmp.replace(cache)
+    if policy.embedding == "class-label":
+        conv = policy.backbone.classifier
+        w, b = conv.weight[:, :, 0, 0].detach().cpu().numpy(), conv.bias.detach().cpu().numpy()
+        labels = np.concatenate(
+            [(f.astype(np.float32) @ w.T + b).argmax(-1) for f in np.array_split(features, 64)]
+        )
+        features = np.eye(NUM_RUGD_CLASSES, dtype=np.float16)[labels]
     return features, speed
 
 
 def _load_images(demos: Path | str, keep: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
+    """Images and commands of the frames ``keep`` (all by default), read chunk by chunk so a
+    subset never costs the whole folder's memory."""
     ds = DemoDataset(demos)
-    data = ds.load(images=True)
-    images, speed = data["image"], data["speed_cmd_mps"].astype(np.float32)
-    if keep is not None:
-        images, speed = images[keep], speed[keep]
-    return images, speed
+    images, speeds, start = [], [], 0
+    for chunk in ds.chunks(images=True):
+        n = len(chunk)
+        sel = np.arange(n) if keep is None else keep[(keep >= start) & (keep < start + n)] - start
+        images.append(chunk.arrays["image"][sel])
+        speeds.append(chunk.arrays["speed_cmd_mps"][sel])
+        start += n
+    return np.concatenate(images), np.concatenate(speeds).astype(np.float32)
 
 
 def train_speed_policy(
@@ -154,6 +169,7 @@ def train_speed_policy(
     resume: bool = False,
     progress: bool = True,
     cache_dir: Path | str | None = None,
+    tensorboard_dir: Path | str | None = None,
 ) -> dict:
     """Train a speed policy by behaviour cloning; write it to ``out``; return its metrics.
 
@@ -240,6 +256,9 @@ def train_speed_policy(
             total += float(batch_loss(val_x[i : i + 64], val_y[i : i + 64])) * len(val_y[i : i + 64])
         return round(total / len(val_y), 6)
 
+    from semloco.perception.logs import MetricsLog
+
+    log = MetricsLog(out.with_suffix(".log.jsonl"), tensorboard_dir)
     t0 = time.perf_counter()
     n = len(train_y)
     steps = math.ceil(n / cfg.batch_size)
@@ -267,6 +286,7 @@ def train_speed_policy(
             losses.append(loss.item())
         metrics = {"epoch": epoch + 1, "train_mse": round(float(np.mean(losses)), 6), "val_mse": val_mse()}
         history.append(metrics)
+        log.write(epoch + 1, metrics)
         policy.save(
             out,
             optimizer=opt.state_dict(),

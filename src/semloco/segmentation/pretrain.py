@@ -121,6 +121,7 @@ def pretrain(
     resume: bool = False,
     progress: bool = True,
     val_data: Path | str | None = None,
+    tensorboard_dir: Path | str | None = None,
 ) -> dict:
     """Pre-train FCHarDNet on the RUGD-layout folder ``data``; write the checkpoint to ``out``.
 
@@ -155,7 +156,9 @@ def pretrain(
         )
     train_images, train_labels = train_set.load_all()
     val_images, val_labels = val_set.load_all()
-    log = out.with_suffix(".log.jsonl")
+    from semloco.perception.logs import MetricsLog
+
+    log = MetricsLog(out.with_suffix(".log.jsonl"), tensorboard_dir)
     t0 = time.perf_counter()
     metrics = history[-1] if history else {}
     steps = math.ceil(len(train_images) / cfg.batch_size)
@@ -196,12 +199,12 @@ def pretrain(
                 "metrics": metrics,
             },
         )
-        with open(log, "a") as f:
-            f.write(json.dumps(metrics) + "\n")
+        log.write(epoch + 1, {k: v for k, v in metrics.items() if k != "iou"})
         if progress:
             print(
                 f"epoch {epoch + 1}: loss {metrics['loss']:.3f}  val mIoU {metrics['miou']:.3f}", flush=True
             )
+    log.close()
     return {**metrics, "epochs": cfg.epochs, "seconds": round(time.perf_counter() - t0, 1), "out": str(out)}
 
 
@@ -211,10 +214,9 @@ def _jsonable(d: dict) -> dict:
 
 def load_segmentation(path: Path | str, map_location="cpu") -> FCHarDNet:
     """The `FCHarDNet` of a ``segmentation`` checkpoint, in eval mode."""
-    ck = load_checkpoint(path, "segmentation", map_location=map_location)
-    model = FCHarDNet(ck["num_classes"])
-    model.load_state_dict(ck["state_dict"])
-    return model.eval()
+    from semloco.perception.segload import load_backbone
+
+    return load_backbone(path, map_location)
 
 
 def load_recipe(path: Path | str):
