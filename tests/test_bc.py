@@ -226,3 +226,30 @@ def test_class_label_cache_matches_the_policy_features(setup):
         f = policy.features(policy.prepare(image))
     direct = f[:, :, policy.region_mask(tuple(f.shape[2:]))].permute(0, 2, 1)[0].numpy()
     assert (cached[3].astype(np.float32).argmax(-1) == direct.argmax(-1)).mean() > 0.95
+
+
+def test_closed_loop_walks_the_trail_with_the_policy(setup, capsys):
+    train, val, seg, d = setup
+    ck = d / "loop.pt"
+    train_speed_policy(train, ck, TrainConfig(epochs=1), None, seg, "cpu", progress=False)
+    assert (
+        main(
+            [
+                "bench",
+                "policy",
+                "--policy",
+                str(ck),
+                "--demos",
+                str(val),
+                "--closed-loop",
+                "--trail",
+                "grass",
+                "--json",
+            ]
+        )
+        == 0
+    )
+    import json
+
+    out = json.loads(capsys.readouterr().out)
+    assert out["trail"] == "course_grass" and out["segments"] and out["time_s"] > 5

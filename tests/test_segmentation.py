@@ -175,3 +175,16 @@ def test_pretrain_cli_and_its_bad_input(offroad, tmp_path, capsys):
     (tmp_path / "junk.pt").write_bytes(b"not a checkpoint")
     with pytest.raises(CheckpointError, match="not a readable checkpoint"):
         load_checkpoint(tmp_path / "junk.pt", "segmentation")
+
+
+def test_shipped_segmentation_checkpoint_is_small_and_carries_its_metrics():
+    from semloco.cli_learn import default_segmentation
+
+    path = default_segmentation()
+    assert path.stat().st_size <= 20 * 2**20
+    ck = load_checkpoint(path, "segmentation")
+    assert ck["metrics"]["miou"] > 0.3 and ck["config"]["batch_size"] == 10
+    model = load_segmentation(path)
+    with torch.no_grad():
+        emb = model.embed(torch.zeros(1, 3, 240, 424))
+    assert emb.shape == (1, 48, 60, 106) and emb.dtype == torch.float32

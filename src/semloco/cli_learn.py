@@ -382,6 +382,13 @@ def add_learning_bench(bench) -> None:
     p = bench.add_parser("policy", help="a speed policy on a demonstration folder: per-segment R², MSE")
     p.add_argument("--policy", type=Path, required=True)
     p.add_argument("--demos", type=Path, required=True)
+    p.add_argument(
+        "--closed-loop",
+        action="store_true",
+        help="walk the demonstrations' trail with the policy in the loop instead of replaying frames",
+    )
+    p.add_argument("--trail", default=None, help="closed loop: another trail than the demonstrations'")
+    p.add_argument("--seed", type=int, default=0)
     p.add_argument("--json", action="store_true")
     p.set_defaults(run=run_bench_policy)
     from semloco.bench.ablation import add_ablation_parser
@@ -422,13 +429,29 @@ def run_bench_perception(args) -> int:
 
 
 def run_bench_policy(args) -> int:
-    from semloco.perception.bc import segment_r2
+    from semloco.demos import DemoDataset
+    from semloco.perception.bc import closed_loop_r2, segment_r2
     from semloco.perception.policy import SpeedPolicy
 
     policy = SpeedPolicy.from_checkpoint(args.policy)
-    result = segment_r2(policy, args.demos, progress=not args.json)
+    DemoDataset(args.demos)
+    if args.closed_loop:
+        result = closed_loop_r2(policy, args.demos, args.trail, args.seed, progress=not args.json)
+    else:
+        result = segment_r2(policy, args.demos, progress=not args.json)
     if args.json:
         print(json.dumps(result))
+        return 0
+    if args.closed_loop:
+        print(
+            f"closed loop on {result['trail']}: per-segment R² = {result['r2']:.3f}, "
+            f"{result['failures']} failures, {result['time_s']} s"
+        )
+        for s in result["segments"]:
+            print(
+                f"  {s['segment']:3d} {s['terrain']:<14s} demonstrator {s['demonstrator_mps']:.3f}  "
+                f"policy {s['policy_mps']:.3f} m/s"
+            )
         return 0
     print(f"per-segment R² = {result['r2']:.3f}")
     print("walk seg terrain        frames  demonstrator  policy (m/s)")
