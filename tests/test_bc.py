@@ -253,3 +253,43 @@ def test_closed_loop_walks_the_trail_with_the_policy(setup, capsys):
 
     out = json.loads(capsys.readouterr().out)
     assert out["trail"] == "course_grass" and out["segments"] and out["time_s"] > 5
+
+
+def test_ablation_bench_runs_every_embedding_and_resumes(setup, tmp_path, capsys):
+    train, val, seg, _ = setup
+    args = [
+        "bench",
+        "ablation",
+        "--seeds",
+        "2",
+        "--json",
+        "--demos",
+        str(train),
+        "--val-demos",
+        str(val),
+        "--segmentation",
+        str(seg),
+        "--work",
+        str(tmp_path / "abl"),
+        "--epochs",
+        "2",
+        "--scratch-epochs",
+        "1",
+        "--scratch-frames",
+        "8",
+        "--device",
+        "cpu",
+    ]
+    assert main(args) == 0
+    import json
+
+    report = json.loads(capsys.readouterr().out)
+    assert set(report["table"]) == {"hidden", "class-label", "scratch"} and len(report["runs"]) == 6
+    assert report["table"]["hidden"]["paper_val_mse_mean"] == 0.061
+    assert (tmp_path / "abl" / "ablation.md").read_text().count("|") > 12
+    stamp = (tmp_path / "abl" / "policies" / "scratch-seed1.pt").stat().st_mtime_ns
+    assert main(args) == 0  # a finished bench resumes to the same table without retraining
+    assert json.loads(capsys.readouterr().out)["table"] == report["table"]
+    assert (tmp_path / "abl" / "policies" / "scratch-seed1.pt").stat().st_mtime_ns == stamp
+    assert main([*args[:2], "--seeds", "1", "--embeddings", "pixels", *args[4:]]) == 2
+    assert "unknown embeddings" in capsys.readouterr().err

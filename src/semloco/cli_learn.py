@@ -346,6 +346,7 @@ def add_speedmap(sub) -> None:
     p.add_argument("--demos", type=Path, required=True)
     p.add_argument("--out", type=Path, required=True)
     p.add_argument("--count", type=_positive_int("--count"), default=4, help="frames (rows), evenly spread")
+    p.add_argument("--downscale", type=_positive_int("--downscale"), default=1, help="keep every k-th pixel")
     p.set_defaults(run=run_speedmap)
 
 
@@ -371,7 +372,8 @@ def run_speedmap(args) -> int:
                 overlay_speed_map(img, pol.speed_map(img), pol(img), crop_top_frac=pol.crop_top_frac)
             )
         rows.append(np.concatenate(cells, axis=1))
-    path = write_png(args.out, np.concatenate(rows, axis=0))
+    sheet = np.concatenate(rows, axis=0)[:: args.downscale, :: args.downscale]
+    path = write_png(args.out, np.ascontiguousarray(sheet))
     print(
         f"wrote {path}: columns = frame (demonstrator's command), " + ", ".join(p.embedding for p in policies)
     )
@@ -403,6 +405,47 @@ def add_learning_bench(bench) -> None:
     pp.add_argument("--frames", type=_positive_int("--frames"), default=30, help="frames timed")
     pp.add_argument("--json", action="store_true")
     pp.set_defaults(run=run_bench_perception)
+    add_trail_bench(bench)
+
+
+def add_trail_bench(bench) -> None:
+    p = bench.add_parser("trail", help="skill policies on a trail: time, failures, speed per terrain, energy")
+    p.add_argument(
+        "--policies",
+        default="fixed-slow,fixed-fast,oracle",
+        help="comma-separated: fixed-slow|fixed-mean|fixed-medium|fixed-fast|fixed:SPEED|oracle|"
+        "demonstrator|learned:CKPT|speed-only:CKPT|gait-only:CKPT",
+    )
+    p.add_argument(
+        "--trail", default="paper_test_trail", help="trail name, terrain name (its course) or TOML"
+    )
+    p.add_argument("--repeats", type=_positive_int("--repeats"), default=1, help="seeds per policy")
+    p.add_argument("--workers", type=_positive_int("--workers"), default=1, help="local processes")
+    p.add_argument(
+        "--out", type=Path, default=Path("runs/trail"), help="report folder (runs/ inside: resume)"
+    )
+    p.add_argument("--max-failures", type=_positive_int("--max-failures"), default=50)
+    p.add_argument("--json", action="store_true")
+    p.set_defaults(run=run_bench_trail)
+
+
+def run_bench_trail(args) -> int:
+    from semloco.bench.trail import format_trail, progress_line, run_trail_bench
+
+    policies = [p.strip() for p in args.policies.split(",") if p.strip()]
+    if not policies:
+        raise ValueError("--policies is empty")
+    report = run_trail_bench(
+        policies,
+        args.trail,
+        args.repeats,
+        args.workers,
+        args.out,
+        None if args.json else progress_line,
+        args.max_failures,
+    )
+    print(json.dumps(report) if args.json else format_trail(report) + f"\nreport: {args.out}/trail.md")
+    return 0
 
 
 def run_bench_perception(args) -> int:

@@ -31,7 +31,8 @@ leaving the trail sideways. ``truncated`` at the trail's end or after ``max_epis
 ``info``: ``x_m``, ``y_m``, ``distance_m`` (from the start), ``speed_mps`` (mean forward speed
 over the step), ``time_s``, ``terrain`` and ``terrain_ahead`` (class under the trunk and 1 m
 ahead, where the speed policy looks), ``max_safe_speed_mps`` / ``max_safe_speed_ahead_mps``,
-``failure`` (None or a dict with ``kind``, ``reason``, ``x_m``) and ``reward_terms``; with
+``failure`` (None or a dict with ``kind``, ``reason``, ``x_m``), ``energy_j`` (motor work
+Σ|τ·q̇|·dt over the step) and ``reward_terms``; with
 ``segmentation=True`` also ``labels``, the RUGD id image matching ``image``.
 """
 
@@ -178,6 +179,7 @@ class A1TerrainEnv(gym.Env):
         self._labels = np.zeros((height, width), np.uint8)
         self._ticks_since_render = 0
         self._start_x = self.world.config.start_x_m
+        self._step_energy_j = 0.0
 
     # --- gym API -------------------------------------------------------------------------------
     def reset(self, *, seed: int | None = None, options: dict | None = None):
@@ -190,6 +192,7 @@ class A1TerrainEnv(gym.Env):
         self._place_robot(x, yaw=0.0)
         self._start_x = x
         self._time_s = 0.0
+        self._step_energy_j = 0.0
         self._progress_log = [(0.0, x)]
         self._last_x = x
         self._failure = None
@@ -277,6 +280,7 @@ class A1TerrainEnv(gym.Env):
 
     def _run_ticks(self, ticks: int, skill: Skill | None = None, command: MotorCommand | None = None) -> None:
         robot, ctrl, world = self.robot, self.controller, self.world
+        energy0 = robot.energy_j
         for k in range(ticks):
             cmd = command if command is not None else ctrl.step(robot.read_state(), skill)
             robot.apply(cmd)
@@ -290,6 +294,7 @@ class A1TerrainEnv(gym.Env):
                     }
                     break
         self._time_s += ticks * self.timing.control_dt_s
+        self._step_energy_j = robot.energy_j - energy0
 
     def _check_failure(self, action) -> dict | None:
         x, y = float(self.robot.data.qpos[0]), float(self.robot.data.qpos[1])
@@ -331,6 +336,7 @@ class A1TerrainEnv(gym.Env):
             "max_safe_speed_mps": here.max_safe_speed_mps,
             "max_safe_speed_ahead_mps": ahead.max_safe_speed_mps,
             "failure": self._failure,
+            "energy_j": round(self._step_energy_j, 6),
             "reward_terms": dict(terms),
             **({"labels": self._labels.copy()} if self._segmentation else {}),
         }

@@ -175,6 +175,9 @@ class MujocoRobot:
         self._cmd = MotorCommand.damping(kd=0.0)
         self._targets = effective_targets(self._cmd)
         self._tau = np.zeros(a1.NUM_JOINTS)
+        self._dt = float(self.config.sim_dt_s)
+        self.energy_j = 0.0
+        """Motor work Σ|τ·q̇|·dt (J) since the last `reset`."""
         self._history = np.zeros((self.config.latency_steps + 1, _RECORD))
         self._head = 0
         self.reset()
@@ -198,6 +201,7 @@ class MujocoRobot:
         self._cmd = MotorCommand.damping(kd=0.0)
         self._targets = effective_targets(self._cmd)
         self._tau[:] = 0.0
+        self.energy_j = 0.0
         self._record()
         self._history[:] = self._history[self._head]
         return self.read_state()
@@ -215,6 +219,8 @@ class MujocoRobot:
             np.clip(tau, -a1.TORQUE_LIMIT_NM, a1.TORQUE_LIMIT_NM, out=self._tau)
             data.ctrl[act] = self._tau
             mujoco.mj_step(self.model, data)
+            # motor work, Σ|τ·q̇|·dt (what the paper-style energy figure sums)
+            self.energy_j += float(np.abs(self._tau * data.qvel[vadr]).sum()) * self._dt
             if self.config.latency_steps:
                 self._record()
         if not self.config.latency_steps:

@@ -1,0 +1,323 @@
+"""``semloco bench trail``: skill policies walk a trail; traversal time, failures, speeds, energy.
+
+Each run is one policy on one trail instance (``seed`` picks the terrain instance, sensor noise
+and the demonstrator's draws). As in the paper's experiments, a failed robot is put back on
+its feet where it failed and goes on (`RecoverFromFailures`); a run reports its traversal
+time, its failures (with where and why), its mean speed over each terrain class, and the motor
+work Σ|τ·q̇|·dt. Runs are independent: ``workers`` runs them in local processes, and a
+finished run's JSON in ``out/runs/`` is reused, so an interrupted benchmark resumes; results
+do not depend on the number of workers.
+"""
+
+from __future__ import annotations
+
+import csv
+import io
+import json
+import re
+import sys
+import time
+from concurrent.futures import ProcessPoolExecutor, as_completed
+from dataclasses import asdict, dataclass
+from pathlib import Path
+
+import numpy as np
+
+# the paper's Table 1 (test trail, 450 m): time (min) and failures; None = not finished ("∞")
+PAPER_TRAIL = {
+    "fixed-slow": (15.0, 0),
+    "fixed-mean": (None, 3),
+    "fixed-medium": (None, 4),
+    "fixed-fast": (None, "10+"),
+    "speed-only": (None, 9),
+    "gait-only": (None, 2),
+    "learned": (9.6, 0),
+    "demonstrator": (10.0, 0),
+}
+
+
+@dataclass(frozen=True)
+class TrailRun:
+    policy: str
+    trail: str
+    seed: int
+
+    @property
+    def slug(self) -> str:
+        name = re.sub(r"[^A-Za-z0-9_.-]+", "_", self.policy.replace("/", "_"))[-80:]
+        return f"{name}-{Path(self.trail).stem}-seed{self.seed}"
+
+
+def paper_key(policy: str) -> str:
+    kind = policy.split(":", 1)[0]
+    return {"fully-adaptive": "learned"}.get(kind, kind)
+
+
+def run_one(run: TrailRun, max_failures: int = 50, max_episode_s: float | None = None) -> dict:
+    """Walk ``run.trail`` with ``run.policy``; the run's result dict (see the module docstring)."""
+    from semloco.envs import A1TerrainEnv
+    from semloco.envs.wrappers import RecoverFromFailures
+    from semloco.policies import LearnedSpeed, make_policy
+
+    policy = make_policy(run.policy, seed=run.seed)
+    needs_camera = isinstance(policy, LearnedSpeed)
+    size = (
+        policy.speed_fn.image_size if needs_camera and hasattr(policy.speed_fn, "image_size") else (424, 240)
+    )
+    base = A1TerrainEnv(
+        trail=run.trail,
+        action_mode="skill",
+        terrain_seed=run.seed,
+        camera=needs_camera,
+        image_size=size,
+        max_episode_s=max_episode_s,
+    )
+    env = RecoverFromFailures(base, max_failures=max_failures)
+    t0 = time.perf_counter()
+    try:
+        obs, info = env.reset(seed=run.seed)
+        policy.reset(env)
+        xs, ys, terrains, speeds, energy = [info["x_m"]], [info["y_m"]], [], [], 0.0
+        commands = []
+        done = False
+        while not done:
+            action = policy(obs, info)
+            commands.append(float(action[0]))
+            obs, _, terminated, truncated, info = env.step(action)
+            xs.append(info["x_m"])
+            ys.append(info["y_m"])
+            terrains.append(info["terrain"])
+            speeds.append(info["speed_mps"])
+            energy += info["energy_j"]
+            done = terminated or truncated
+        end_x = info["x_m"]
+        reached = end_x >= base.trail.length_m - 1.0  # where the env truncates at the trail's end
+        failures = info["failure_log"]
+        time_s = info["time_s"]
+    finally:
+        env.close()
+    dt = base.timing.skill_dt_s
+    per_terrain = {}
+    terr = np.array(terrains)
+    for name in dict.fromkeys(terrains):
+        sel = terr == name
+        per_terrain[name] = round(float(np.mean(np.array(speeds)[sel])), 4)
+    keep = np.unique(np.linspace(0, len(xs) - 1, min(len(xs), 600)).round().astype(int))
+    return {
+        **asdict(run),
+        "trail_length_m": base.trail.length_m,
+        "completed": bool(reached),
+        "traversal_time_s": round(float(time_s), 2),
+        "failures": len(failures),
+        "failure_log": [{k: f[k] for k in ("kind", "reason", "x_m")} for f in failures],
+        "mean_speed_mps": round(float((end_x - xs[0]) / max(time_s, dt)), 4),
+        "mean_command_mps": round(float(np.mean(commands)), 4),
+        "speed_by_terrain_mps": per_terrain,
+        "energy_j": round(energy, 1),
+        "path": {"x_m": [round(xs[i], 3) for i in keep], "y_m": [round(ys[i], 3) for i in keep]},
+        "wall_s": round(time.perf_counter() - t0, 1),
+    }
+
+
+def run_trail_bench(
+    policies: list[str],
+    trail: str = "paper_test_trail",
+    repeats: int = 1,
+    workers: int = 1,
+    out: Path | str | None = None,
+    progress=None,
+    max_failures: int = 50,
+    max_episode_s: float | None = None,
+) -> dict:
+    """Every policy × ``repeats`` seeds on ``trail``; returns the report (runs + summary table).
+
+    Policies and the trail are checked before any walking. With ``out``, each run's JSON is
+    stored in ``out/runs/`` and reused when present (resume).
+    """
+    from semloco.policies import make_policy
+    from semloco.terrain import load_trail
+
+    if repeats < 1 or workers < 1:
+        raise ValueError(f"repeats and workers must be ≥ 1, got {repeats}, {workers}")
+    load_trail(trail)  # an unknown trail fails here
+    for spec in policies:
+        make_policy(spec)  # an unknown name or a bad checkpoint fails here
+    runs = [TrailRun(p, trail, seed) for p in policies for seed in range(repeats)]
+    run_dir = Path(out) / "runs" if out is not None else None
+    results: dict[TrailRun, dict] = {}
+    todo = []
+    for r in runs:
+        f = run_dir / f"{r.slug}.json" if run_dir else None
+        if f is not None and f.exists():
+            results[r] = json.loads(f.read_text())
+        else:
+            todo.append(r)
+
+    def done(r: TrailRun, res: dict) -> None:
+        results[r] = res
+        if run_dir is not None:
+            run_dir.mkdir(parents=True, exist_ok=True)
+            tmp = run_dir / f"{r.slug}.json.tmp"
+            tmp.write_text(json.dumps(res))
+            tmp.replace(run_dir / f"{r.slug}.json")
+        if progress:
+            progress(res)
+
+    t0 = time.perf_counter()
+    if workers == 1:
+        for r in todo:
+            done(r, run_one(r, max_failures, max_episode_s))
+    else:
+        import multiprocessing as mp
+
+        with ProcessPoolExecutor(workers, mp_context=mp.get_context("spawn")) as pool:
+            futures = {pool.submit(run_one, r, max_failures, max_episode_s): r for r in todo}
+            for fut in as_completed(futures):
+                done(futures[fut], fut.result())
+    ordered = [results[r] for r in runs]
+    report = {
+        "trail": trail,
+        "repeats": repeats,
+        "workers": workers,
+        "wall_s": round(time.perf_counter() - t0, 1),
+        "summary": summarize(ordered),
+        "runs": ordered,
+    }
+    if out is not None:
+        write_trail_report(report, Path(out))
+    return report
+
+
+def summarize(results: list[dict]) -> list[dict]:
+    rows = []
+    for policy in dict.fromkeys(r["policy"] for r in results):
+        rs = [r for r in results if r["policy"] == policy]
+        t = np.array([r["traversal_time_s"] for r in rs]) / 60.0
+        fails = np.array([r["failures"] for r in rs])
+        terr = {}
+        for r in rs:
+            for k, v in r["speed_by_terrain_mps"].items():
+                terr.setdefault(k, []).append(v)
+        paper = PAPER_TRAIL.get(paper_key(policy))
+        rows.append(
+            {
+                "policy": policy,
+                "runs": len(rs),
+                "time_min_mean": round(float(t.mean()), 2),
+                "time_min_std": round(float(t.std()), 2),
+                "failures_mean": round(float(fails.mean()), 2),
+                "failures_total": int(fails.sum()),
+                "completed_without_failure": int(sum(1 for r in rs if r["completed"] and r["failures"] == 0)),
+                "mean_speed_mps": round(float(np.mean([r["mean_speed_mps"] for r in rs])), 4),
+                "energy_kj_mean": round(float(np.mean([r["energy_j"] for r in rs])) / 1e3, 2),
+                "speed_by_terrain_mps": {k: round(float(np.mean(v)), 4) for k, v in terr.items()},
+                "paper_time_min": None if paper is None else paper[0],
+                "paper_failures": None if paper is None else paper[1],
+            }
+        )
+    return rows
+
+
+def format_trail(report: dict) -> str:
+    lines = [
+        f"Trail benchmark: {report['trail']}, {report['repeats']} repeat(s) per policy. Time is the "
+        "traversal time with failed robots put back on their feet; the paper writes ∞ for any run "
+        "with a failure.",
+        "",
+        "| policy | time (min) | failures | mean speed (m/s) | energy (kJ) | paper time (min) "
+        "| paper failures |",
+        "|---|---|---|---|---|---|---|",
+    ]
+    for r in report["summary"]:
+        pt = (
+            "—"
+            if r["paper_failures"] is None
+            else ("∞" if r["paper_time_min"] is None else f"{r['paper_time_min']}")
+        )
+        pf = "—" if r["paper_failures"] is None else str(r["paper_failures"])
+        lines.append(
+            f"| {r['policy']} | {r['time_min_mean']:.2f} ± {r['time_min_std']:.2f} | "
+            f"{r['failures_mean']:g} | "
+            f"{r['mean_speed_mps']:.3f} | {r['energy_kj_mean']:.1f} | {pt} | {pf} |"
+        )
+    terrains = list(dict.fromkeys(k for r in report["summary"] for k in r["speed_by_terrain_mps"]))
+    lines += [
+        "",
+        "Mean speed by terrain (m/s):",
+        "",
+        "| policy | " + " | ".join(terrains) + " |",
+        "|---|" + "---|" * len(terrains),
+    ]
+    for r in report["summary"]:
+        vals = [f"{r['speed_by_terrain_mps'].get(t, float('nan')):.2f}" for t in terrains]
+        lines.append(f"| {r['policy']} | " + " | ".join(vals) + " |")
+    return "\n".join(lines) + "\n"
+
+
+def trail_csv(report: dict) -> str:
+    buf = io.StringIO()
+    w = csv.writer(buf)
+    w.writerow(["policy", "seed", "completed", "traversal_time_s", "failures", "mean_speed_mps", "energy_j"])
+    for r in report["runs"]:
+        w.writerow(
+            [
+                r["policy"],
+                r["seed"],
+                r["completed"],
+                r["traversal_time_s"],
+                r["failures"],
+                r["mean_speed_mps"],
+                r["energy_j"],
+            ]
+        )
+    return buf.getvalue()
+
+
+def path_plot(report: dict, width_px: int = 1200, row_px: int = 48) -> np.ndarray:
+    """GPS-like picture: one band per run along the trail (terrain colours), the walked path
+    (black) and failures (red crosses)."""
+    from semloco.terrain import load_catalogue, load_trail
+
+    trail = load_trail(report["trail"])
+    cat = load_catalogue()
+    L = trail.length_m
+    xs = (np.arange(width_px) + 0.5) * L / width_px
+    band = np.array([cat[trail.terrain_at(float(x))].rugd_color for x in xs], np.uint8)
+    rows = []
+    for r in report["runs"]:
+        img = np.repeat(band[None], row_px, axis=0).astype(np.uint8)
+        img = (img.astype(int) * 0.6 + 255 * 0.4).astype(np.uint8)
+        px = np.clip((np.array(r["path"]["x_m"]) / L * width_px).astype(int), 0, width_px - 1)
+        py = np.clip(
+            (row_px / 2 - np.array(r["path"]["y_m"]) / 2.0 * (row_px / 2)).astype(int), 0, row_px - 1
+        )
+        for a in range(len(px) - 1):
+            n = max(abs(px[a + 1] - px[a]), 1)
+            for t in np.linspace(0, 1, n + 1):
+                img[int(py[a] + t * (py[a + 1] - py[a])), int(px[a] + t * (px[a + 1] - px[a]))] = 0
+        for f in r["failure_log"]:
+            cx = int(np.clip(f["x_m"] / L * width_px, 3, width_px - 4))
+            for d in range(-3, 4):
+                img[np.clip(row_px // 2 + d, 0, row_px - 1), cx + d] = (230, 0, 0)
+                img[np.clip(row_px // 2 - d, 0, row_px - 1), cx + d] = (230, 0, 0)
+        rows.append(np.concatenate([img, np.full((2, width_px, 3), 255, np.uint8)]))
+    return np.concatenate(rows)
+
+
+def write_trail_report(report: dict, out: Path) -> None:
+    from semloco.imageio import write_png
+
+    out.mkdir(parents=True, exist_ok=True)
+    (out / "trail.json").write_text(json.dumps(report, indent=2))
+    (out / "trail.csv").write_text(trail_csv(report))
+    (out / "trail.md").write_text(format_trail(report))
+    write_png(out / "trail_paths.png", path_plot(report))
+
+
+def progress_line(res: dict) -> None:
+    print(
+        f"  {res['policy']} seed {res['seed']}: {res['traversal_time_s'] / 60:.2f} min, "
+        f"{res['failures']} failures ({res['wall_s']} s)",
+        file=sys.stderr,
+        flush=True,
+    )

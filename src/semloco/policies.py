@@ -1,0 +1,203 @@
+"""Skill policies: what chooses the robot's (speed, yaw rate, gait) once per skill period.
+
+A policy is called as ``policy(obs, info) -> action`` with the env's observation and last
+``info`` and returns a ``"skill"``-mode action ``[speed_mps, yaw_rate_rps, SF_hz, SH_m, BH_m]``
+for `A1TerrainEnv(action_mode="skill")`. Every policy steers back to the trail's centre line
+the same way (as the paper's operator did); only the speed and gait choices differ:
+
+==================  ===============================  =====================================
+name                speed                            gait (SF, SH, BH)
+==================  ===============================  =====================================
+fixed-slow/-mean/   0.5 / 0.8 / 1.0 / 1.5 m/s         `GaitSelector` at that speed
+-medium/-fast
+speed-only:CKPT     learned from the camera          fixed: the selector's 1.0 m/s gait
+gait-only:CKPT      0.8 m/s                          selector at the learned speed
+learned:CKPT        learned (Fully-Adaptive)         selector at the learned speed
+oracle              privileged class ahead's         selector
+                    ``max_safe_speed_mps``
+demonstrator        the scripted demonstrator        selector
+==================  ===============================  =====================================
+
+`make_policy` builds one from such a name; `from_callable` wraps a user's ``image -> speed``
+or ``obs -> Skill`` function.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from semloco.control.gait import GaitParams, GaitSelector, Skill
+from semloco.demos.demonstrator import DemonstratorConfig, ScriptedDemonstrator, heading_of
+
+FIXED_SPEEDS_MPS = {"fixed-slow": 0.5, "fixed-mean": 0.8, "fixed-medium": 1.0, "fixed-fast": 1.5}
+LEARNED_KINDS = ("learned", "fully-adaptive", "speed-only", "gait-only")
+NAMED = (*FIXED_SPEEDS_MPS, "oracle", "demonstrator")
+
+
+def steer(obs: dict, info: dict, gain_y: float = 0.8, gain_yaw: float = 1.5, limit: float = 0.5) -> float:
+    """Yaw rate (rad/s) back to the trail's centre line (y = 0, heading 0)."""
+    yaw = -gain_y * float(info.get("y_m", 0.0)) - gain_yaw * heading_of(obs["proprio"])
+    return float(np.clip(yaw, -limit, limit))
+
+
+def skill_action(skill: Skill) -> np.ndarray:
+    g = skill.gait
+    return np.array(
+        [
+            skill.forward_speed_mps,
+            skill.yaw_rate_radps,
+            g.stepping_frequency_hz,
+            g.swing_height_m,
+            g.base_height_m,
+        ],
+        np.float32,
+    )
+
+
+@dataclass
+class SkillPolicy:
+    """Base: ``speed_of`` and ``gait_of`` decide; steering is shared. Subclasses override."""
+
+    name: str
+    selector: GaitSelector
+
+    def reset(self, env) -> None:
+        """Called after each ``env.reset``."""
+
+    def speed_of(self, obs: dict, info: dict) -> float:
+        raise NotImplementedError
+
+    def gait_of(self, speed_mps: float, obs: dict, info: dict) -> GaitParams:
+        return self.selector.gait(speed_mps)
+
+    def __call__(self, obs: dict, info: dict) -> np.ndarray:
+        speed = float(np.clip(self.speed_of(obs, info), 0.0, 2.0))
+        return skill_action(Skill(speed, steer(obs, info), self.gait_of(speed, obs, info)))
+
+
+class FixedSpeed(SkillPolicy):
+    def __init__(self, name: str, speed_mps: float, selector: GaitSelector | None = None):
+        super().__init__(name, selector or GaitSelector())
+        self.speed_mps = float(speed_mps)
+
+    def speed_of(self, obs, info):
+        return self.speed_mps
+
+
+class LearnedSpeed(SkillPolicy):
+    """A camera speed policy (``image -> speed_mps``) used as Fully-Adaptive, Speed-Only or Gait-Only."""
+
+    def __init__(
+        self,
+        name: str,
+        speed_fn: Callable[[np.ndarray], float],
+        mode: str = "learned",
+        selector: GaitSelector | None = None,
+    ):
+        if mode not in LEARNED_KINDS:
+            raise ValueError(f"mode must be one of {LEARNED_KINDS}, got {mode!r}")
+        super().__init__(name, selector or GaitSelector())
+        self.speed_fn, self.mode = speed_fn, mode
+        self.last_learned_mps = float("nan")
+
+    def __call__(self, obs, info):
+        learned = float(self.speed_fn(obs["image"]))
+        self.last_learned_mps = learned
+        speed = 0.8 if self.mode == "gait-only" else learned
+        gait = self.selector.gait(1.0 if self.mode == "speed-only" else learned)
+        return skill_action(Skill(float(np.clip(speed, 0.0, 2.0)), steer(obs, info), gait))
+
+
+class Oracle(SkillPolicy):
+    """Privileged: the ``max_safe_speed_mps`` of the class 1 m ahead (from ``info``)."""
+
+    def speed_of(self, obs, info):
+        return float(info.get("max_safe_speed_ahead_mps", 0.5))
+
+
+class Demonstrator(SkillPolicy):
+    """The scripted demonstrator that recorded the training data."""
+
+    def __init__(
+        self,
+        name: str = "demonstrator",
+        config: DemonstratorConfig | None = None,
+        seed: int = 0,
+        selector: GaitSelector | None = None,
+    ):
+        super().__init__(name, selector or GaitSelector())
+        self.config, self.seed, self._demo = config, seed, None
+
+    def reset(self, env) -> None:
+        base = env.unwrapped
+        self._demo = ScriptedDemonstrator(
+            lambda x: base.world.terrain_at(x).max_safe_speed_mps,
+            base.timing.skill_dt_s,
+            self.config,
+            seed=self.seed,
+        )
+
+    def speed_of(self, obs, info):
+        if self._demo is None:
+            raise RuntimeError("Demonstrator.reset(env) must be called after env.reset")
+        return self._demo(info["x_m"], info["y_m"], heading_of(obs["proprio"]))[0]
+
+
+class CallableSkill(SkillPolicy):
+    """A user's ``obs -> Skill`` function (its yaw rate is kept; no added steering)."""
+
+    def __init__(self, name: str, fn: Callable[[dict], Skill]):
+        super().__init__(name, GaitSelector())
+        self.fn = fn
+
+    def __call__(self, obs, info):
+        skill = self.fn(obs)
+        if not isinstance(skill, Skill):
+            raise TypeError(f"policy {self.name!r} returned {type(skill).__name__}, expected a Skill")
+        return skill_action(skill)
+
+
+def from_callable(fn: Callable, name: str = "user", returns: str = "speed") -> SkillPolicy:
+    """Wrap ``image -> speed_mps`` (``returns="speed"``, used as Fully-Adaptive) or ``obs -> Skill``."""
+    if returns == "speed":
+        return LearnedSpeed(name, fn, "learned")
+    if returns == "skill":
+        return CallableSkill(name, fn)
+    raise ValueError(f"returns must be 'speed' or 'skill', got {returns!r}")
+
+
+def make_policy(spec: str, seed: int = 0, device: str = "cpu") -> SkillPolicy:
+    """A policy from its name: ``fixed-slow``…``fixed-fast``, ``fixed:SPEED``, ``oracle``,
+    ``demonstrator``, or ``learned:CKPT`` / ``fully-adaptive:CKPT`` / ``speed-only:CKPT`` /
+    ``gait-only:CKPT`` (a speed-policy checkpoint). Checkpoints are loaded here, so a bad one
+    fails before any walking."""
+    if spec in FIXED_SPEEDS_MPS:
+        return FixedSpeed(spec, FIXED_SPEEDS_MPS[spec])
+    if spec == "oracle":
+        return Oracle("oracle", GaitSelector())
+    if spec == "demonstrator":
+        return Demonstrator(seed=seed)
+    kind, sep, arg = spec.partition(":")
+    if sep and kind == "fixed":
+        try:
+            speed = float(arg)
+        except ValueError:
+            raise ValueError(f"policy {spec!r}: fixed:SPEED needs a number, got {arg!r}") from None
+        if not 0.0 < speed <= 2.0:
+            raise ValueError(f"policy {spec!r}: speed must be within (0, 2] m/s")
+        return FixedSpeed(spec, speed)
+    if sep and kind in LEARNED_KINDS:
+        from semloco.perception.policy import SpeedPolicy
+
+        if not arg:
+            raise ValueError(f"policy {spec!r}: give the checkpoint path after ':'")
+        speed_policy = SpeedPolicy.from_checkpoint(Path(arg), device=device)
+        return LearnedSpeed(spec, speed_policy, "learned" if kind == "fully-adaptive" else kind)
+    raise ValueError(
+        f"unknown policy {spec!r}; known: {', '.join(NAMED)}, fixed:SPEED, "
+        + ", ".join(f"{k}:CKPT" for k in LEARNED_KINDS)
+    )
