@@ -221,6 +221,8 @@ class A1TerrainEnv(gym.Env):
         speed = progress / dt
         self._last_x = x
         failure = self._failure or self._check_failure(action)
+        if failure is not None:  # 1 µm: last-bit differences between identical runs stay hidden
+            failure = {**failure, "x_m": round(float(failure["x_m"]), 6)}
         self._failure = failure
         # rounded to 1 nm: SIMD reductions may differ in the last bit between runs (memory
         # alignment), and a replayed episode should report the very same reward

@@ -1,0 +1,75 @@
+import json
+
+import numpy as np
+import pytest
+
+from semloco.bench.trail import path_plot, run_trail_bench
+from semloco.cli import main
+from semloco.control import GaitSelector, Skill
+from semloco.control.gait import GaitParams
+from semloco.policies import FixedSpeed, LearnedSpeed, from_callable, make_policy
+
+OBS = {
+    "image": np.zeros((240, 424, 3), np.uint8),
+    "proprio": np.r_[np.zeros(24), 1.0, np.zeros(13)].astype(np.float32),
+}
+INFO = {"x_m": 3.0, "y_m": 0.2, "max_safe_speed_ahead_mps": 1.25}
+
+
+def test_named_policies_choose_the_papers_speeds_and_gaits():
+    sel = GaitSelector()
+    slow = make_policy("fixed-slow")(OBS, INFO)
+    assert slow[0] == 0.5 and slow[2] == pytest.approx(sel.gait(0.5).stepping_frequency_hz)
+    assert slow[1] < 0  # steers back towards y = 0
+    assert make_policy("fixed-fast")(OBS, INFO)[0] == 1.5
+    assert make_policy("fixed:1.2")(OBS, INFO)[0] == pytest.approx(1.2)
+    assert make_policy("oracle")(OBS, INFO)[0] == 1.25
+    learned = lambda image: 1.3  # noqa: E731
+    speed_only = LearnedSpeed("s", learned, "speed-only")(OBS, INFO)
+    assert speed_only[0] == pytest.approx(1.3) and speed_only[2] == pytest.approx(
+        sel.gait(1.0).stepping_frequency_hz
+    )
+    gait_only = LearnedSpeed("g", learned, "gait-only")(OBS, INFO)
+    assert gait_only[0] == pytest.approx(0.8) and gait_only[2] == pytest.approx(
+        sel.gait(1.3).stepping_frequency_hz
+    )
+    full = from_callable(learned)(OBS, INFO)
+    assert full[0] == pytest.approx(1.3) and full[3] == pytest.approx(sel.gait(1.3).swing_height_m)
+    skill = from_callable(lambda obs: Skill(0.7, 0.1, GaitParams(3.0, 0.15, 0.28)), returns="skill")(
+        OBS, INFO
+    )
+    np.testing.assert_allclose(skill, [0.7, 0.1, 3.0, 0.15, 0.28], rtol=1e-6)
+    assert isinstance(make_policy("fixed-mean"), FixedSpeed)
+
+
+def test_bad_policy_names_and_checkpoints_fail_clearly(tmp_path):
+    with pytest.raises(ValueError, match="unknown policy 'fast'"):
+        make_policy("fast")
+    with pytest.raises(ValueError, match="fixed:SPEED needs a number"):
+        make_policy("fixed:quick")
+    (tmp_path / "x.pt").write_bytes(b"junk")
+    with pytest.raises(ValueError, match="not a readable checkpoint"):
+        make_policy(f"learned:{tmp_path / 'x.pt'}")
+
+
+def test_trail_bench_gives_the_same_numbers_with_two_workers_and_resumes(tmp_path):
+    kw = {"trail": "grass", "repeats": 1, "max_episode_s": 3.0}
+    serial = run_trail_bench(["fixed-fast", "oracle"], workers=1, out=tmp_path / "a", **kw)
+    parallel = run_trail_bench(["fixed-fast", "oracle"], workers=2, out=tmp_path / "b", **kw)
+    strip = lambda rep: [{k: v for k, v in r.items() if k != "wall_s"} for r in rep["runs"]]  # noqa: E731
+    assert strip(serial) == strip(parallel)
+    assert serial["runs"][0]["energy_j"] > 0 and serial["runs"][0]["traversal_time_s"] >= 2.9
+    for name in ("trail.json", "trail.csv", "trail.md", "trail_paths.png"):
+        assert (tmp_path / "a" / name).exists()
+    again = run_trail_bench(["fixed-fast", "oracle"], workers=1, out=tmp_path / "a", **kw)  # resumed
+    assert strip(again) == strip(serial) and again["wall_s"] < 1.0
+    assert path_plot(serial).shape[1] == 1200
+
+
+def test_trail_bench_cli_rejects_bad_input_before_work(tmp_path, capsys):
+    assert main(["bench", "trail", "--policies", "fixed-slow,warp", "--out", str(tmp_path)]) == 2
+    assert "unknown policy 'warp'" in capsys.readouterr().err
+    assert main(["bench", "trail", "--trail", "moon", "--out", str(tmp_path)]) == 2
+    assert "unknown trail 'moon'" in capsys.readouterr().err
+    assert not (tmp_path / "runs").exists()
+    assert json  # results are JSON files
