@@ -14,13 +14,11 @@ $(STAMP): pyproject.toml constraints.txt
 	$(BIN)/python -m pip install --quiet --upgrade pip
 	# torch first, pinned: an unpinned torch would pull a multi-GB CUDA build
 	$(BIN)/python -m pip install --quiet "$(TORCH)"
-	$(BIN)/python -m pip install --quiet -e ".[dev]" "$(TORCH)"
+	$(BIN)/python -m pip install --quiet -e ".[dev,video]" "$(TORCH)"
 	touch $@
 
-demo: setup  ## the main job: a headless walk at 1 m/s, a rendered view of the paper trail, the acceptance walks
-	$(BIN)/semloco walk --speed 1.0 --duration 10
-	$(BIN)/semloco render --trail paper_test_trail --x 28 --labels --out reports/demo_view.png
-	$(BIN)/semloco bench scenarios --duration 10
+demo: setup  ## the main job: record demonstrations, train the speed policy, walk a trail, write reports/demo/
+	$(BIN)/semloco demo --out reports/demo
 
 test: setup  ## the default test run (fast; no slow-marked tests)
 	$(BIN)/python -m pytest

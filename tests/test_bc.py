@@ -293,3 +293,16 @@ def test_ablation_bench_runs_every_embedding_and_resumes(setup, tmp_path, capsys
     assert (tmp_path / "abl" / "policies" / "scratch-seed1.pt").stat().st_mtime_ns == stamp
     assert main([*args[:2], "--seeds", "1", "--embeddings", "pixels", *args[4:]]) == 2
     assert "unknown embeddings" in capsys.readouterr().err
+
+
+def test_video_of_the_learned_policy_walking(setup, tmp_path):
+    pytest.importorskip("imageio_ffmpeg")
+    from semloco.demo import record_video
+
+    train, _, seg, d = setup
+    ck = d / "video.pt"
+    if not ck.exists():
+        train_speed_policy(train, ck, TrainConfig(epochs=1), None, seg, "cpu", progress=False)
+    path = record_video(ck, "grass", tmp_path / "walk.mp4", max_steps=3)
+    data = path.read_bytes()
+    assert data[4:8] == b"ftyp" and len(data) > 1000  # an MP4 container with frames in it

@@ -507,7 +507,31 @@ def run_bench_policy(args) -> int:
     return 0
 
 
+def add_demo(sub) -> None:
+    p = sub.add_parser(
+        "demo", help="the whole pipeline at laptop size: record, train, walk, report (≈ 10 min)"
+    )
+    p.add_argument(
+        "--out", type=Path, default=Path("reports/demo"), help="report folder (resumed if present)"
+    )
+    p.add_argument("--frames", type=_positive_int("--frames"), default=600, help="demonstration frames")
+    p.add_argument("--val-frames", type=_positive_int("--val-frames"), default=150)
+    p.add_argument("--trail", default="mixed_short", help="trail the three policies walk")
+    p.add_argument("--epochs", type=_positive_int("--epochs"), default=60)
+    p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--no-video", action="store_true", help="skip the MP4")
+    p.set_defaults(run=run_demo_cli)
+
+
+def run_demo_cli(args) -> int:
+    from semloco.demo import run_demo
+
+    run_demo(args.out, args.frames, args.val_frames, args.trail, args.seed, args.epochs, not args.no_video)
+    return 0
+
+
 def add_learning_commands(sub) -> None:
+    add_demo(sub)
     add_collect(sub)
     add_data(sub)
     add_pretrain(sub)

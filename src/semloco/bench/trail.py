@@ -48,6 +48,12 @@ class TrailRun:
         return f"{name}-{Path(self.trail).stem}-seed{self.seed}"
 
 
+def display_name(policy: str) -> str:
+    """``learned:/long/path/policy.pt`` → ``learned:policy.pt`` for tables."""
+    kind, sep, arg = policy.partition(":")
+    return f"{kind}:{Path(arg).name}" if sep and kind != "fixed" else policy
+
+
 def paper_key(policy: str) -> str:
     kind = policy.split(":", 1)[0]
     return {"fully-adaptive": "learned"}.get(kind, kind)
@@ -236,7 +242,7 @@ def format_trail(report: dict) -> str:
         )
         pf = "—" if r["paper_failures"] is None else str(r["paper_failures"])
         lines.append(
-            f"| {r['policy']} | {r['time_min_mean']:.2f} ± {r['time_min_std']:.2f} | "
+            f"| {display_name(r['policy'])} | {r['time_min_mean']:.2f} ± {r['time_min_std']:.2f} | "
             f"{r['failures_mean']:g} | "
             f"{r['mean_speed_mps']:.3f} | {r['energy_kj_mean']:.1f} | {pt} | {pf} |"
         )
@@ -250,7 +256,7 @@ def format_trail(report: dict) -> str:
     ]
     for r in report["summary"]:
         vals = [f"{r['speed_by_terrain_mps'].get(t, float('nan')):.2f}" for t in terrains]
-        lines.append(f"| {r['policy']} | " + " | ".join(vals) + " |")
+        lines.append(f"| {display_name(r['policy'])} | " + " | ".join(vals) + " |")
     return "\n".join(lines) + "\n"
 
 

@@ -389,7 +389,7 @@ def closed_loop_r2(
             bar.n = round(info["distance_m"])
             bar.refresh()
         bar.close()
-        failures, time_s = info["failures"], info["time_s"]
+        failures, time_s, failure_log = info["failures"], info["time_s"], info["failure_log"]
     finally:
         env.close()
     demo_seg = {}
@@ -405,6 +405,7 @@ def closed_loop_r2(
         "trail": spec.name,
         "r2": round(1 - float(np.sum((p - d) ** 2)) / ss_tot, 4) if ss_tot > 0 else float("nan"),
         "failures": int(failures),
+        "failure_log": [{k: f[k] for k in ("kind", "reason", "x_m")} for f in failure_log],
         "time_s": round(float(time_s), 1),
         "segments": [
             {

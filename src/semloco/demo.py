@@ -1,0 +1,176 @@
+"""``semloco demo``: the whole pipeline at laptop size, on the shipped defaults.
+
+1. record a short scripted demonstration on the training trails, and a validation one on
+   another trail;
+2. behaviour-clone the speed policy on the shipped pre-trained FCHarDNet-70 (``hidden``);
+3. walk a short mixed trail with Fixed-Slow, Fixed-Fast and the learned policy;
+4. write a report folder: the table (Markdown/JSON/CSV), the path plot, speed maps over
+   camera frames, a contact sheet of the demonstrations and an MP4 of the learned policy
+   walking (chase view | camera view with the speed map).
+
+Every stage reuses what an earlier, interrupted run left in the folder.
+"""
+
+from __future__ import annotations
+
+import json
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+
+
+def _say(msg: str) -> None:
+    print(f"[demo] {msg}", file=sys.stderr, flush=True)
+
+
+def record_video(
+    policy_ckpt: Path, trail: str, out: Path, seed: int = 0, max_steps: int | None = None
+) -> Path | None:
+    """The learned policy walking ``trail``: chase camera beside the front camera with its speed map."""
+    from semloco.envs import A1TerrainEnv
+    from semloco.envs.wrappers import RecoverFromFailures
+    from semloco.perception.pictures import draw_text, overlay_speed_map
+    from semloco.perception.policy import SpeedPolicy
+    from semloco.policies import LearnedSpeed
+    from semloco.sensors import MujocoCamera
+    from semloco.video import Mp4Writer, VideoUnavailableError
+
+    speed_policy = SpeedPolicy.from_checkpoint(policy_ckpt)
+    policy = LearnedSpeed("learned", speed_policy)
+    w, h = speed_policy.image_size
+    base = A1TerrainEnv(trail=trail, action_mode="skill", terrain_seed=seed, image_size=(w, h))
+    env = RecoverFromFailures(base)
+    chase = MujocoCamera(
+        base.world.model, base.robot.data, "chase", w, h, hfield_versions=base.world.hfield_versions
+    )
+    try:
+        writer = Mp4Writer(out, fps=1.0 / base.timing.skill_dt_s)
+    except VideoUnavailableError as err:
+        _say(f"no video: {err}")
+        return None
+    try:
+        with writer:
+            obs, info = env.reset(seed=seed)
+            done, k = False, 0
+            while not done and (max_steps is None or k < max_steps):
+                action = policy(obs, info)
+                view = overlay_speed_map(obs["image"], speed_policy.speed_map(obs["image"]), float(action[0]))
+                side = chase.read().rgb.copy()
+                draw_text(side, f"{info['x_m']:.1f} m", 6, 6)
+                writer.write(np.concatenate([side, view], axis=1))
+                obs, _, terminated, truncated, info = env.step(action)
+                done, k = terminated or truncated, k + 1
+    finally:
+        chase.close()
+        env.close()
+    return out
+
+
+def run_demo(
+    out: Path | str = "reports/demo",
+    frames: int = 600,
+    val_frames: int = 150,
+    trail: str = "mixed_short",
+    seed: int = 0,
+    epochs: int = 60,
+    video: bool = True,
+) -> dict:
+    """Run the demo pipeline into ``out``; returns the summary (also ``out/summary.json``)."""
+    from semloco.bench.trail import format_trail, progress_line, run_trail_bench
+    from semloco.cli_learn import default_segmentation
+    from semloco.demos import DemoDataset, dataset_info
+    from semloco.demos.collect import collect
+    from semloco.imageio import write_png
+    from semloco.perception.bc import TrainConfig, segment_r2, train_speed_policy
+    from semloco.perception.pictures import contact_sheet, overlay_speed_map
+    from semloco.perception.policy import SpeedPolicy
+    from semloco.terrain import load_trail
+
+    load_trail(trail)
+    out = Path(out)
+    out.mkdir(parents=True, exist_ok=True)
+    t0 = time.perf_counter()
+    stages = {}
+
+    _say(f"1/4 recording {frames} demonstration frames (scripted demonstrator) …")
+    t = time.perf_counter()
+    collect(
+        out / "demos_train",
+        ["mixed_train_a", "mixed_train_b"],
+        frames,
+        seed=seed,
+        max_walk_frames=frames // 4,
+    )
+    collect(out / "demos_val", ["mixed_val"], val_frames, seed=seed + 1)
+    stages["record_s"] = round(time.perf_counter() - t, 1)
+    data = DemoDataset(out / "demos_train").load(images=False)
+    idx = np.unique(np.linspace(0, len(data["speed_cmd_mps"]) - 1, 12).round().astype(int))
+    all_frames = DemoDataset(out / "demos_train").load(images=True)
+    write_png(
+        out / "demonstrations.png", contact_sheet(all_frames["image"][idx], all_frames["speed_cmd_mps"][idx])
+    )
+    del all_frames
+
+    _say("2/4 behaviour cloning the speed policy on the shipped FCHarDNet-70 …")
+    t = time.perf_counter()
+    ckpt = out / "speed_policy.pt"
+    train = train_speed_policy(
+        out / "demos_train",
+        ckpt,
+        TrainConfig(epochs=epochs, seed=seed),
+        out / "demos_val",
+        default_segmentation(),
+        "auto",
+        resume=True,
+        progress=True,
+    )
+    policy = SpeedPolicy.from_checkpoint(ckpt)
+    r2 = segment_r2(policy, out / "demos_val")
+    stages["train_s"] = round(time.perf_counter() - t, 1)
+    val = DemoDataset(out / "demos_val").load(images=True)
+    pick = np.unique(np.linspace(0, len(val["image"]) - 1, 4).round().astype(int))
+    rows = [
+        overlay_speed_map(val["image"][i], policy.speed_map(val["image"][i]), policy(val["image"][i]))
+        for i in pick
+    ]
+    write_png(out / "speed_maps.png", np.concatenate(rows, axis=0))
+    del val
+
+    _say(f"3/4 walking {trail} with fixed-slow, fixed-fast and the learned policy …")
+    t = time.perf_counter()
+    report = run_trail_bench(
+        ["fixed-slow", "fixed-fast", f"learned:{ckpt}"], trail, 1, 1, out / "trail", progress_line
+    )
+    stages["walk_s"] = round(time.perf_counter() - t, 1)
+
+    mp4 = None
+    if video:
+        _say("4/4 recording the learned policy's walk (MP4) …")
+        t = time.perf_counter()
+        mp4 = record_video(ckpt, trail, out / "learned_walk.mp4", seed=seed)
+        stages["video_s"] = round(time.perf_counter() - t, 1)
+    summary = {
+        "out": str(out),
+        "demonstrations": dataset_info(out / "demos_train"),
+        "training": train,
+        "validation_segment_r2": r2["r2"],
+        "trail": report["summary"],
+        "video": str(mp4) if mp4 else None,
+        "stages_s": stages,
+        "total_s": round(time.perf_counter() - t0, 1),
+    }
+    (out / "summary.json").write_text(json.dumps(summary, indent=2))
+    table = format_trail(report)
+    (out / "README.md").write_text(
+        "# semloco demo report\n\n"
+        f"Demonstrations: {summary['demonstrations']['frames']} frames; speed policy validation MSE "
+        f"{train['val_mse']:.4f} (m/s)², per-segment R² {r2['r2']:.3f} on the validation trail.\n\n"
+        + table
+        + "\nFiles: `demonstrations.png`, `speed_maps.png`, `trail/trail_paths.png`, `learned_walk.mp4`, "
+        "`summary.json`.\n"
+    )
+    print(table)
+    print(f"report: {out}/README.md  ({summary['total_s']} s)")
+    return summary
