@@ -206,6 +206,15 @@ def _add_sweep(bench) -> None:
         default=None,
         help="override the selector's swing height (m) in every run (does SH matter?)",
     )
+    sw.add_argument(
+        "--learned",
+        type=Path,
+        default=None,
+        help="speed-policy checkpoint: also walk each course with it and draw its mean speed",
+    )
+    sw.add_argument(
+        "--report", type=Path, default=None, help="write sweep.json/.csv/.md/.png into this folder"
+    )
     sw.add_argument("--json", action="store_true")
     sw.add_argument("--out", type=Path, default=None, help="also write the JSON report here")
     sw.set_defaults(run=_run_sweep)
@@ -222,9 +231,23 @@ def _run_sweep(args) -> int:
     catalogue = str(args.catalogue) if args.catalogue else None
     if args.write and args.swing_height is not None:
         raise ValueError("--write stores the selector's safe speeds; drop --swing-height to use it")
+    if args.learned is not None:
+        from semloco.perception.policy import SpeedPolicy
+
+        SpeedPolicy.from_checkpoint(args.learned)  # a bad checkpoint fails before the sweep
     report = run_sweep(
         args.terrains, args.speeds, args.trials, args.workers, catalogue, progress, args.swing_height
     )
+    if args.learned is not None:
+        from semloco.bench.sweep import learned_speeds
+
+        report["learned"] = learned_speeds(
+            str(args.learned), list(report["terrains"]), args.trials, args.workers
+        )
+    if args.report is not None:
+        from semloco.bench.sweep import write_sweep_report
+
+        write_sweep_report(report, args.report)
     if args.write:
         write_max_safe_speeds(report, args.catalogue or data_path("envs") / "terrains.toml")
     if args.out is not None:

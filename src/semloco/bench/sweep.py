@@ -188,3 +188,103 @@ def format_sweep(report: dict) -> str:
             f"| {name} | {rates} | {row['max_safe_speed_mps']:g} | {', '.join(row['failures']) or '-'} |"
         )
     return "\n".join(lines)
+
+
+# the paper's per-terrain safety facts (Fig. 5): the fastest fixed skill that never failed
+PAPER_MAX_SAFE_SPEED_MPS = {"asphalt": 1.25, "rock": 0.5}
+
+
+def learned_speeds(policy_ckpt: str, terrains: list[str], trials: int, workers: int = 1) -> dict:
+    """Mean walking speed of a learned policy over each class's stretch of its course."""
+    from semloco.bench.trail import TrailRun, run_one
+
+    runs = [TrailRun(f"learned:{policy_ckpt}", t, k) for t in terrains for k in range(trials)]
+    if workers > 1:
+        import multiprocessing as mp
+
+        with ProcessPoolExecutor(workers, mp_context=mp.get_context("spawn")) as pool:
+            results = list(pool.map(run_one, runs))
+    else:
+        results = [run_one(r) for r in runs]
+    out = {}
+    for t in terrains:
+        rs = [r for r in results if r["trail"] == t]
+        out[t] = {
+            "mean_speed_mps": round(
+                float(np.mean([r["speed_by_terrain_mps"].get(t, np.nan) for r in rs])), 4
+            ),
+            "failures": int(sum(r["failures"] for r in rs)),
+        }
+    return out
+
+
+def sweep_csv(report: dict) -> str:
+    lines = ["terrain,speed_mps,trial,success,failure,x_m,time_s"]
+    for r in report["runs"]:
+        lines.append(
+            f"{r['terrain']},{r['speed_mps']},{r['trial']},{r['success']},{r['failure'] or ''},"
+            f"{r['x_m']:.3f},{r['time_s']:.2f}"
+        )
+    return "\n".join(lines) + "\n"
+
+
+def sweep_markdown(report: dict) -> str:
+    learned = report.get("learned") or {}
+    lines = [
+        f"Safe-speed sweep: success rate over {report['trials']} trials per cell (a trial succeeds "
+        "when the robot crosses the class's stretch without a failure).",
+        "",
+        format_sweep(report),
+        "",
+        "| terrain | max safe, ours (m/s) | max safe, paper (m/s) | learned policy's mean speed (m/s) |",
+        "|---|---|---|---|",
+    ]
+    for name, row in report["terrains"].items():
+        paper = PAPER_MAX_SAFE_SPEED_MPS.get(name)
+        lv = learned.get(name, {}).get("mean_speed_mps")
+        lines.append(
+            f"| {name} | {row['max_safe_speed_mps']:g} | {'—' if paper is None else paper} | "
+            f"{'—' if lv is None else f'{lv:.2f}'} |"
+        )
+    return "\n".join(lines) + "\n"
+
+
+def sweep_figure(report: dict, cell_px: tuple[int, int] = (80, 36)) -> np.ndarray:
+    """Success-rate grid (rows: terrains, columns: speeds; green = always safe, red = always
+    failed) with the learned policy's mean speed per terrain as a black bar."""
+    from semloco.perception.pictures import draw_text
+    from semloco.terrain import load_catalogue
+
+    catalogue = load_catalogue()
+    speeds = report["speeds_mps"]
+    cw, ch = cell_px
+    label_w = 8
+    img = np.full((ch * len(report["terrains"]), label_w + cw * len(speeds), 3), 255, np.uint8)
+    learned = report.get("learned") or {}
+    for i, (name, row) in enumerate(report["terrains"].items()):
+        for j, s in enumerate(speeds):
+            rate = row["success_rate"][str(s)]
+            color = np.array([220 * (1 - rate) + 30 * rate, 60 + 140 * rate, 50])
+            img[i * ch + 1 : (i + 1) * ch - 1, label_w + j * cw + 1 : label_w + (j + 1) * cw - 1] = color
+            draw_text(img, f"{s:.2f}", label_w + j * cw + 6, i * ch + 6, scale=2)
+        lv = learned.get(name, {}).get("mean_speed_mps")
+        if lv is not None and np.isfinite(lv):
+            # place the speed between the column centres it lies between
+            pos = np.interp(lv, speeds, np.arange(len(speeds)) + 0.5, left=0.0, right=len(speeds))
+            x = int(label_w + pos * cw)
+            img[i * ch + 2 : (i + 1) * ch - 2, max(0, x - 2) : x + 2] = 0
+        if name in catalogue:  # a strip in the class's RUGD colour, as in the label images
+            img[i * ch : (i + 1) * ch, :label_w] = catalogue[name].rugd_color
+    return img
+
+
+def write_sweep_report(report: dict, out: Path) -> None:
+    import json
+
+    from semloco.imageio import write_png
+
+    out.mkdir(parents=True, exist_ok=True)
+    (out / "sweep.json").write_text(json.dumps(report, indent=2))
+    (out / "sweep.csv").write_text(sweep_csv(report))
+    (out / "sweep.md").write_text(sweep_markdown(report))
+    write_png(out / "sweep.png", sweep_figure(report))
