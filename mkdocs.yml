@@ -1,0 +1,21 @@
+site_name: semloco
+site_description: Semantics-aware legged locomotion for the Unitree A1 (a reproduction of Yang et al., CoRL 2022)
+docs_dir: docs
+nav:
+  - Home: index.md
+  - Quick start: quickstart.md
+  - The env: env.md
+  - Controller: controller.md
+  - Learning from demonstration: learning.md
+  - Benchmarks: benchmarks.md
+  - The real A1: real_robot.md
+  - API reference: api.md
+plugins:
+  - search
+  - mkdocstrings:
+      handlers:
+        python:
+          paths: [src]
+          options:
+            docstring_style: numpy
+            show_source: false
