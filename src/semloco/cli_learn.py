@@ -530,8 +530,39 @@ def run_demo_cli(args) -> int:
     return 0
 
 
+def add_reproduce(sub) -> None:
+    p = sub.add_parser("reproduce", help="the paper-size pipeline: pre-train, record, ablation, trail, sweep")
+    p.add_argument("--out", type=Path, default=Path("runs/reproduce"), help="folder (every stage resumes)")
+    p.add_argument("--rugd", type=Path, default=None, help="RUGD on disk (default: the simulated dataset)")
+    p.add_argument("--segmentation", type=Path, default=None, help="skip pre-training: use this checkpoint")
+    p.add_argument("--device", default="auto")
+    p.add_argument("--workers", type=_positive_int("--workers"), default=1)
+    p.add_argument("--repeats", type=_positive_int("--repeats"), default=3, help="trail runs per policy")
+    p.add_argument("--seeds", type=_positive_int("--seeds"), default=5, help="ablation seeds")
+    p.set_defaults(run=run_reproduce_cli)
+
+
+def run_reproduce_cli(args) -> int:
+    from semloco.reproduce import run_reproduce
+
+    if args.rugd is not None:
+        from semloco.segmentation.rugd import RugdDataset
+
+        RugdDataset(args.rugd, "train")  # a wrong folder fails before hours of work
+    if args.segmentation is not None:
+        from semloco.perception.checkpoint import load_checkpoint
+
+        load_checkpoint(args.segmentation, "segmentation")
+    summary = run_reproduce(
+        args.out, args.rugd, args.device, args.workers, args.repeats, args.seeds, args.segmentation
+    )
+    print(json.dumps(summary, indent=2))
+    return 0
+
+
 def add_learning_commands(sub) -> None:
     add_demo(sub)
+    add_reproduce(sub)
     add_collect(sub)
     add_data(sub)
     add_pretrain(sub)

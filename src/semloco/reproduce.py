@@ -1,0 +1,110 @@
+"""``semloco reproduce``: the paper-size pipeline, every stage resumable, into one folder.
+
+Stages (each skipped or continued when its output exists):
+
+1. segmentation pre-training — ``train/pretrain_paper.toml`` on RUGD (``--rugd DIR``) or on the
+   paper-sized simulated off-road dataset; exported to ``segmentation.pt``;
+2. demonstrations — 7239 training frames on the training trails, 700 validation frames on
+   ``mixed_val`` (scripted demonstrator);
+3. the perception ablation — hidden / class-label / scratch × 5 seeds, 60 epochs each, the
+   scratch network at full size (`semloco.bench.ablation`, ``paper_size``);
+4. the test-trail benchmark — every skill policy of the paper on ``paper_test_trail``
+   (`semloco.bench.trail`);
+5. the per-terrain safety sweep — rock, gravel (pebbles), grass, asphalt × 0.5…1.5 m/s × 5
+   trials, with the learned policy's mean speed (`semloco.bench.sweep`).
+"""
+
+from __future__ import annotations
+
+import json
+import sys
+import time
+from pathlib import Path
+
+PAPER_POLICIES = (
+    "fixed-slow",
+    "fixed-mean",
+    "fixed-medium",
+    "fixed-fast",
+    "speed-only",
+    "gait-only",
+    "learned",
+    "demonstrator",
+    "oracle",
+)
+SWEEP_TERRAINS = ("rock", "gravel", "grass", "asphalt")
+
+
+def _say(msg: str) -> None:
+    print(f"[reproduce] {msg}", file=sys.stderr, flush=True)
+
+
+def run_reproduce(
+    out: Path | str = "runs/reproduce",
+    rugd: Path | str | None = None,
+    device: str = "auto",
+    workers: int = 1,
+    repeats: int = 3,
+    seeds: int = 5,
+    segmentation: Path | str | None = None,
+) -> dict:
+    """Run (or resume) the whole pipeline; returns the paths of every report."""
+    from semloco.bench.ablation import run_ablation
+    from semloco.bench.sweep import learned_speeds, run_sweep, write_sweep_report
+    from semloco.bench.trail import run_trail_bench
+    from semloco.demos.collect import collect
+    from semloco.resources import data_path
+    from semloco.segmentation.offroad_sim import generate_offroad_dataset
+    from semloco.segmentation.pretrain import export_segmentation, load_recipe, pretrain
+
+    out = Path(out)
+    out.mkdir(parents=True, exist_ok=True)
+    t0 = time.perf_counter()
+    seg = Path(segmentation) if segmentation else out / "segmentation.pt"
+    if not seg.exists():
+        _say("1/5 segmentation pre-training (paper recipe)")
+        sim, cfg = load_recipe(data_path("train") / "pretrain_paper.toml")
+        data = Path(rugd) if rugd else out / "offroad_sim"
+        if rugd is None:
+            generate_offroad_dataset(data, sim, seed=cfg.seed)
+        pretrain(data, out / "segmentation_full.pt", cfg, device=device, resume=True)
+        export_segmentation(out / "segmentation_full.pt", seg)
+    _say("2/5 demonstrations")
+    collect(out / "demos_train", ["mixed_train_a", "mixed_train_b"], 7239, seed=0)
+    collect(out / "demos_val", ["mixed_val"], 700, seed=1)
+    _say("3/5 perception ablation (paper size)")
+    ablation = run_ablation(
+        seeds,
+        out / "ablation",
+        out / "demos_train",
+        out / "demos_val",
+        seg,
+        epochs=60,
+        scratch_epochs=60,
+        scratch_frames=None,
+        scratch_input_scale=1.0,
+        scratch_crop_top_frac=0.0,
+        device=device,
+    )
+    ckpt = out / "ablation" / "policies" / "hidden-seed0.pt"
+    _say("4/5 test-trail benchmark")
+    policies = [
+        p if p not in ("speed-only", "gait-only", "learned") else f"{p}:{ckpt}" for p in PAPER_POLICIES
+    ]
+    trail = run_trail_bench(policies, "paper_test_trail", repeats, workers, out / "trail")
+    _say("5/5 per-terrain safety sweep")
+    sweep = run_sweep(list(SWEEP_TERRAINS), trials=5, workers=workers)
+    sweep["learned"] = learned_speeds(str(ckpt), list(SWEEP_TERRAINS), 5, workers)
+    write_sweep_report(sweep, out / "sweep")
+    summary = {
+        "ablation": ablation["table"],
+        "trail": trail["summary"],
+        "sweep": {
+            t: dataclasses.asdict(r) if dataclasses.is_dataclass(r) else r
+            for t, r in sweep["terrains"].items()
+        },
+        "reports": {k: str(out / k) for k in ("ablation", "trail", "sweep")},
+        "total_s": round(time.perf_counter() - t0, 1),
+    }
+    (out / "summary.json").write_text(json.dumps(summary, indent=2))
+    return summary
