@@ -99,10 +99,7 @@ def run_reproduce(
     summary = {
         "ablation": ablation["table"],
         "trail": trail["summary"],
-        "sweep": {
-            t: dataclasses.asdict(r) if dataclasses.is_dataclass(r) else r
-            for t, r in sweep["terrains"].items()
-        },
+        "sweep": sweep["terrains"],
         "reports": {k: str(out / k) for k in ("ablation", "trail", "sweep")},
         "total_s": round(time.perf_counter() - t0, 1),
     }
