@@ -73,3 +73,30 @@ def test_trail_bench_cli_rejects_bad_input_before_work(tmp_path, capsys):
     assert "unknown trail 'moon'" in capsys.readouterr().err
     assert not (tmp_path / "runs").exists()
     assert json  # results are JSON files
+
+
+def test_ray_without_ray_installed_is_a_clear_error(tmp_path, capsys):
+    pytest.importorskip("semloco")
+    try:
+        import ray  # noqa: F401
+
+        pytest.skip("ray is installed here")
+    except ImportError:
+        pass
+    assert (
+        main(
+            [
+                "bench",
+                "trail",
+                "--policies",
+                "fixed-slow",
+                "--trail",
+                "grass",
+                "--ray",
+                "--out",
+                str(tmp_path),
+            ]
+        )
+        == 2
+    )
+    assert "pip install 'semloco[ray]'" in capsys.readouterr().err

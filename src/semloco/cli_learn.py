@@ -425,6 +425,14 @@ def add_trail_bench(bench) -> None:
         "--out", type=Path, default=Path("runs/trail"), help="report folder (runs/ inside: resume)"
     )
     p.add_argument("--max-failures", type=_positive_int("--max-failures"), default=50)
+    p.add_argument(
+        "--ray",
+        nargs="?",
+        const="auto",
+        default=None,
+        metavar="ADDRESS",
+        help="run on a Ray cluster (default address: auto; 'local' starts one here)",
+    )
     p.add_argument("--json", action="store_true")
     p.set_defaults(run=run_bench_trail)
 
@@ -443,6 +451,7 @@ def run_bench_trail(args) -> int:
         args.out,
         None if args.json else progress_line,
         args.max_failures,
+        ray_address=args.ray,
     )
     print(json.dumps(report) if args.json else format_trail(report) + f"\nreport: {args.out}/trail.md")
     return 0

@@ -134,8 +134,13 @@ def run_trail_bench(
     progress=None,
     max_failures: int = 50,
     max_episode_s: float | None = None,
+    ray_address: str | None = None,
 ) -> dict:
     """Every policy × ``repeats`` seeds on ``trail``; returns the report (runs + summary table).
+
+    ``ray_address`` (``"auto"``, ``"local"`` or ``"ray://HOST:PORT"``) runs the runs as Ray tasks
+    instead of local processes (``pip install 'semloco[ray]'``); each run is the same function
+    with the same seed, so the numbers do not depend on where it ran.
 
     Policies and the trail are checked before any walking. With ``out``, each run's JSON is
     stored in ``out/runs/`` and reused when present (resume).
@@ -170,7 +175,9 @@ def run_trail_bench(
             progress(res)
 
     t0 = time.perf_counter()
-    if workers == 1:
+    if ray_address is not None:
+        _run_on_ray(todo, ray_address, max_failures, max_episode_s, done)
+    elif workers == 1:
         for r in todo:
             done(r, run_one(r, max_failures, max_episode_s))
     else:
@@ -192,6 +199,20 @@ def run_trail_bench(
     if out is not None:
         write_trail_report(report, Path(out))
     return report
+
+
+def _run_on_ray(todo, address: str, max_failures, max_episode_s, done) -> None:
+    try:
+        import ray
+    except ImportError as err:
+        raise ValueError("--ray needs Ray: pip install 'semloco[ray]'") from err
+    ray.init(address=None if address == "local" else address, ignore_reinit_error=True)
+    remote = ray.remote(run_one)
+    pending = {remote.remote(r, max_failures, max_episode_s): r for r in todo}
+    while pending:
+        ready, _ = ray.wait(list(pending), num_returns=1)
+        for ref in ready:
+            done(pending.pop(ref), ray.get(ref))
 
 
 def summarize(results: list[dict]) -> list[dict]:
