@@ -76,7 +76,6 @@ def test_trail_bench_cli_rejects_bad_input_before_work(tmp_path, capsys):
 
 
 def test_ray_without_ray_installed_is_a_clear_error(tmp_path, capsys):
-    pytest.importorskip("semloco")
     try:
         import ray  # noqa: F401
 
