@@ -235,6 +235,8 @@ def summarize(results: list[dict]) -> list[dict]:
                 "failures_mean": round(float(fails.mean()), 2),
                 "failures_total": int(fails.sum()),
                 "completed_without_failure": int(sum(1 for r in rs if r["completed"] and r["failures"] == 0)),
+                "completed": int(sum(1 for r in rs if r["completed"])),
+                "reached_m_min": round(float(min(r["path"]["x_m"][-1] for r in rs)), 1),
                 "mean_speed_mps": round(float(np.mean([r["mean_speed_mps"] for r in rs])), 4),
                 "energy_kj_mean": round(float(np.mean([r["energy_j"] for r in rs])) / 1e3, 2),
                 "speed_by_terrain_mps": {k: round(float(np.mean(v)), 4) for k, v in terr.items()},
@@ -262,8 +264,13 @@ def format_trail(report: dict) -> str:
             else ("∞" if r["paper_time_min"] is None else f"{r['paper_time_min']}")
         )
         pf = "—" if r["paper_failures"] is None else str(r["paper_failures"])
+        time_txt = f"{r['time_min_mean']:.2f} ± {r['time_min_std']:.2f}"
+        if r.get("completed", r["runs"]) < r["runs"]:  # gave up after max_failures
+            time_txt = (
+                f"∞ ({r['runs'] - r['completed']}/{r['runs']} stopped, at ≥ {r['reached_m_min']:.0f} m)"
+            )
         lines.append(
-            f"| {display_name(r['policy'])} | {r['time_min_mean']:.2f} ± {r['time_min_std']:.2f} | "
+            f"| {display_name(r['policy'])} | {time_txt} | "
             f"{r['failures_mean']:g} | "
             f"{r['mean_speed_mps']:.3f} | {r['energy_kj_mean']:.1f} | {pt} | {pf} |"
         )
