@@ -17,7 +17,7 @@ import json
 import re
 import sys
 import time
-from concurrent.futures import ProcessPoolExecutor, as_completed
+from concurrent.futures import as_completed
 from dataclasses import asdict, dataclass
 from pathlib import Path
 
@@ -177,13 +177,12 @@ def run_trail_bench(
     t0 = time.perf_counter()
     if ray_address is not None:
         _run_on_ray(todo, ray_address, max_failures, max_episode_s, done)
-    elif workers == 1:
-        for r in todo:
-            done(r, run_one(r, max_failures, max_episode_s))
-    else:
-        import multiprocessing as mp
+    elif todo:
+        from semloco.bench.procs import reproducible_pool
 
-        with ProcessPoolExecutor(workers, mp_context=mp.get_context("spawn")) as pool:
+        # every run in a fresh, reproducible process whatever the worker count (see
+        # `semloco.bench.procs`): serial and parallel runs give the same numbers
+        with reproducible_pool(workers) as pool:
             futures = {pool.submit(run_one, r, max_failures, max_episode_s): r for r in todo}
             for fut in as_completed(futures):
                 done(futures[fut], fut.result())
