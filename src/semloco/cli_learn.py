@@ -524,7 +524,7 @@ def add_demo(sub) -> None:
         "--out", type=Path, default=Path("reports/demo"), help="report folder (resumed if present)"
     )
     p.add_argument("--frames", type=_positive_int("--frames"), default=600, help="demonstration frames")
-    p.add_argument("--val-frames", type=_positive_int("--val-frames"), default=150)
+    p.add_argument("--val-frames", type=_positive_int("--val-frames"), default=300)
     p.add_argument("--trail", default="mixed_short", help="trail the three policies walk")
     p.add_argument("--epochs", type=_positive_int("--epochs"), default=60)
     p.add_argument("--seed", type=int, default=0)

@@ -71,7 +71,7 @@ def record_video(
 def run_demo(
     out: Path | str = "reports/demo",
     frames: int = 600,
-    val_frames: int = 150,
+    val_frames: int = 300,
     trail: str = "mixed_short",
     seed: int = 0,
     epochs: int = 60,
@@ -96,13 +96,8 @@ def run_demo(
 
     _say(f"1/4 recording {frames} demonstration frames (scripted demonstrator) …")
     t = time.perf_counter()
-    collect(
-        out / "demos_train",
-        ["mixed_train_a", "mixed_train_b"],
-        frames,
-        seed=seed,
-        max_walk_frames=frames // 4,
-    )
+    # whole walks, so that every class of the training trails is seen
+    collect(out / "demos_train", ["mixed_train_a", "mixed_train_b"], frames, seed=seed)
     collect(out / "demos_val", ["mixed_val"], val_frames, seed=seed + 1)
     stages["record_s"] = round(time.perf_counter() - t, 1)
     data = DemoDataset(out / "demos_train").load(images=False)

@@ -1,12 +1,11 @@
-"""Fresh, reproducible benchmark worker processes.
+"""Fresh benchmark worker processes with the known sources of run-to-run variation removed.
 
-A walking robot amplifies last-bit differences, and numpy's and Eigen's SIMD reductions round
-the last bit by the memory alignment of their operands, which address-space randomisation
-changes from process to process. Benchmark runs therefore each start in a fresh process with
-randomisation off (Linux ``personality(ADDR_NO_RANDOMIZE)``, inherited by the children only),
-a fixed ``PYTHONHASHSEED`` and single-threaded BLAS/OpenMP. That makes runs without falls
-repeat exactly serially and in parallel; runs with falls can still differ (a residual
-nondeterminism we have not traced), in their counts as in any physical repeat.
+A walking robot amplifies last-bit floating-point differences. Each benchmark run therefore
+starts in a fresh process (one run per process) with address-space randomisation off (Linux
+``personality(ADDR_NO_RANDOMIZE)``, inherited by the children only; SIMD reductions round by
+operand alignment), a fixed ``PYTHONHASHSEED`` and single-threaded BLAS/OpenMP. Runs without
+falls then agree between serial and parallel execution in our checks; runs with falls can
+still differ (a residual nondeterminism not yet traced), so compare those by their statistics.
 """
 
 from __future__ import annotations

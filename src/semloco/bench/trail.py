@@ -256,7 +256,10 @@ def format_trail(report: dict) -> str:
         "| paper failures |",
         "|---|---|---|---|---|---|---|",
     ]
+    paper_trail = Path(str(report["trail"])).stem == "paper_test_trail"  # the paper's numbers are for it
     for r in report["summary"]:
+        if not paper_trail:
+            r = {**r, "paper_failures": None}
         pt = (
             "—"
             if r["paper_failures"] is None
