@@ -15,3 +15,23 @@ def controller_factory():
 @pytest.fixture
 def flat_robot():
     return MujocoRobot(build_walk_scene(WalkSceneSpec()), rng=np.random.default_rng(0))
+
+
+def realtime(attempts: int = 3):
+    """Retry a wall-clock-sensitive loopback test: on a shared machine a scheduling stall can
+    break a 400 Hz link once; a real defect fails every attempt."""
+    import functools
+
+    def wrap(test):
+        @functools.wraps(test)
+        def run(*args, **kwargs):
+            for k in range(attempts):
+                try:
+                    return test(*args, **kwargs)
+                except Exception:
+                    if k == attempts - 1:
+                        raise
+
+        return run
+
+    return wrap

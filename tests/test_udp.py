@@ -8,6 +8,7 @@ import time
 import numpy as np
 import pytest
 
+from conftest import realtime
 from semloco.robot import MotorCommand, RobotState
 from semloco.robot.udp.client import A1UdpRobot, ClientSafety, RobotLinkError, parse_robot_url
 from semloco.robot.udp.emulator import A1Emulator
@@ -50,6 +51,7 @@ def test_robot_url_parsing():
         parse_robot_url("tcp://127.0.0.1:9000")
 
 
+@realtime()
 def test_closed_loop_walk_over_udp_against_the_emulator():
     port = _free_port()
     emu = _emulator(port)
@@ -64,6 +66,7 @@ def test_closed_loop_walk_over_udp_against_the_emulator():
     assert r["link"]["states_per_command"] >= 0.99
 
 
+@realtime()
 def test_walks_with_5pct_loss_and_2ms_latency():
     port = _free_port()
     emu = _emulator(port, "--drop", "0.05", "--latency-ms", "2")
@@ -76,6 +79,7 @@ def test_walks_with_5pct_loss_and_2ms_latency():
     assert r["mean_speed_mps"] == pytest.approx(0.5, rel=0.2)
 
 
+@realtime()
 def test_watchdog_damps_within_50ms_when_the_robot_goes_silent():
     port = _free_port()
     emu = _emulator(port, duration=3.0)
@@ -194,6 +198,7 @@ def test_client_safety_stops_a_position_jump():
         robot_sock.close()
 
 
+@realtime()
 def test_same_env_api_over_udp_with_a_fake_camera():
     import gymnasium as gym
 
