@@ -24,6 +24,7 @@ or ``obs -> Skill`` function.
 
 from __future__ import annotations
 
+from abc import ABC, abstractmethod
 from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
@@ -59,17 +60,18 @@ def skill_action(skill: Skill) -> np.ndarray:
 
 
 @dataclass
-class SkillPolicy:
+class SkillPolicy(ABC):
     """Base: ``speed_of`` and ``gait_of`` decide; steering is shared. Subclasses override."""
 
     name: str
     selector: GaitSelector
 
-    def reset(self, env) -> None:
+    def reset(self, env) -> None:  # noqa: B027  (an optional hook: most policies keep no state)
         """Called after each ``env.reset``."""
 
+    @abstractmethod
     def speed_of(self, obs: dict, info: dict) -> float:
-        raise NotImplementedError
+        """Forward speed (m/s) for this skill period."""
 
     def gait_of(self, speed_mps: float, obs: dict, info: dict) -> GaitParams:
         return self.selector.gait(speed_mps)
@@ -90,6 +92,9 @@ class FixedSpeed(SkillPolicy):
 
 class LearnedSpeed(SkillPolicy):
     """A camera speed policy (``image -> speed_mps``) used as Fully-Adaptive, Speed-Only or Gait-Only."""
+
+    def speed_of(self, obs, info):
+        return float(self.speed_fn(obs["image"]))
 
     def __init__(
         self,
@@ -149,6 +154,9 @@ class Demonstrator(SkillPolicy):
 
 class CallableSkill(SkillPolicy):
     """A user's ``obs -> Skill`` function (its yaw rate is kept; no added steering)."""
+
+    def speed_of(self, obs, info):
+        return float(self.fn(obs).forward_speed_mps)
 
     def __init__(self, name: str, fn: Callable[[dict], Skill]):
         super().__init__(name, GaitSelector())
