@@ -152,6 +152,7 @@ class A1TerrainEnv(gym.Env):
                 f"robot control_dt_s={rc.control_dt_s} differs from the env's {self.timing.control_dt_s}"
             )
         self.robot = MujocoRobot(self.world.model, rc)
+        self.robot.track_energy = True  # info["energy_j"]
         self.drag = LayerDrag(self.world, self.world.model, refresh_every=rc.substeps)
         self.robot.before_substep.append(self.drag)
         cc = controller_config or ControllerConfig(control_dt_s=self.timing.control_dt_s)

@@ -177,7 +177,8 @@ class MujocoRobot:
         self._tau = np.zeros(a1.NUM_JOINTS)
         self._dt = float(self.config.sim_dt_s)
         self.energy_j = 0.0
-        """Motor work Σ|τ·q̇|·dt (J) since the last `reset`."""
+        """Motor work Σ|τ·q̇|·dt (J) since the last `reset`, summed while ``track_energy``."""
+        self.track_energy = False
         self._history = np.zeros((self.config.latency_steps + 1, _RECORD))
         self._head = 0
         self.reset()
@@ -219,8 +220,8 @@ class MujocoRobot:
             np.clip(tau, -a1.TORQUE_LIMIT_NM, a1.TORQUE_LIMIT_NM, out=self._tau)
             data.ctrl[act] = self._tau
             mujoco.mj_step(self.model, data)
-            # motor work, Σ|τ·q̇|·dt (what the paper-style energy figure sums)
-            self.energy_j += float(np.abs(self._tau * data.qvel[vadr]).sum()) * self._dt
+            if self.track_energy:  # motor work Σ|τ·q̇|·dt, for benchmarks (off in the plain walk)
+                self.energy_j += float(np.abs(self._tau * data.qvel[vadr]).sum()) * self._dt
             if self.config.latency_steps:
                 self._record()
         if not self.config.latency_steps:
