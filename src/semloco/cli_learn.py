@@ -46,12 +46,13 @@ def _positive_int(name: str):
 
 
 def _positive_float(name: str):
+    from semloco.cli import _finite
+
+    finite = _finite(name)
+
     def parse(text: str) -> float:
-        try:
-            v = float(text)
-        except ValueError:
-            raise argparse.ArgumentTypeError(f"{name} must be a number, got {text!r}") from None
-        if not v > 0 or v == float("inf"):
+        v = finite(text)
+        if not v > 0:
             raise argparse.ArgumentTypeError(f"{name} must be a positive finite number, got {text!r}")
         return v
 
@@ -153,7 +154,6 @@ def run_data_info(args) -> int:
 
 
 def run_data_show(args) -> int:
-    import numpy as np
 
     from semloco.demos import DemoDataset
     from semloco.imageio import write_png
@@ -161,17 +161,9 @@ def run_data_show(args) -> int:
 
     if args.out.suffix.lower() != ".png":
         raise ValueError(f"--out must be a .png file, got {args.out}")
-    ds = DemoDataset(args.dir)
-    n = len(ds)
-    want = set(np.unique(np.linspace(0, n - 1, min(args.count, n)).round().astype(int)).tolist())
-    images, speeds, k = [], [], 0
-    for chunk in ds.chunks(images=True):
-        for i in range(len(chunk)):
-            if k in want:
-                images.append(chunk.arrays["image"][i])
-                speeds.append(chunk.arrays["speed_cmd_mps"][i])
-            k += 1
-    path = write_png(args.out, contact_sheet(np.stack(images), np.array(speeds)))
+    frames = DemoDataset(args.dir).sample(args.count)
+    images = frames["image"]
+    path = write_png(args.out, contact_sheet(images, frames["speed_cmd_mps"]))
     print(f"wrote {path} ({len(images)} frames)")
     return 0
 
@@ -361,12 +353,10 @@ def run_speedmap(args) -> int:
     if args.out.suffix.lower() != ".png":
         raise ValueError(f"--out must be a .png file, got {args.out}")
     policies = [SpeedPolicy.from_checkpoint(p) for p in args.policy]
-    data = DemoDataset(args.demos).load(images=True)
-    idx = np.unique(np.linspace(0, len(data["image"]) - 1, args.count).round().astype(int))
+    data = DemoDataset(args.demos).sample(args.count)
     rows = []
-    for i in idx:
-        img = data["image"][i]
-        cells = [draw_text(img.copy(), f"{float(data['speed_cmd_mps'][i]):.2f}", 6, 6)]
+    for img, cmd in zip(data["image"], data["speed_cmd_mps"], strict=True):
+        cells = [draw_text(img.copy(), f"{float(cmd):.2f}", 6, 6)]
         for pol in policies:
             cells.append(
                 overlay_speed_map(img, pol.speed_map(img), pol(img), crop_top_frac=pol.crop_top_frac)

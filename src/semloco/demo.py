@@ -100,13 +100,8 @@ def run_demo(
     collect(out / "demos_train", ["mixed_train_a", "mixed_train_b"], frames, seed=seed)
     collect(out / "demos_val", ["mixed_val"], val_frames, seed=seed + 1)
     stages["record_s"] = round(time.perf_counter() - t, 1)
-    data = DemoDataset(out / "demos_train").load(images=False)
-    idx = np.unique(np.linspace(0, len(data["speed_cmd_mps"]) - 1, 12).round().astype(int))
-    all_frames = DemoDataset(out / "demos_train").load(images=True)
-    write_png(
-        out / "demonstrations.png", contact_sheet(all_frames["image"][idx], all_frames["speed_cmd_mps"][idx])
-    )
-    del all_frames
+    sheet = DemoDataset(out / "demos_train").sample(12)
+    write_png(out / "demonstrations.png", contact_sheet(sheet["image"], sheet["speed_cmd_mps"]))
 
     _say("2/4 behaviour cloning the speed policy on the shipped FCHarDNet-70 …")
     t = time.perf_counter()
@@ -124,14 +119,9 @@ def run_demo(
     policy = SpeedPolicy.from_checkpoint(ckpt)
     r2 = segment_r2(policy, out / "demos_val")
     stages["train_s"] = round(time.perf_counter() - t, 1)
-    val = DemoDataset(out / "demos_val").load(images=True)
-    pick = np.unique(np.linspace(0, len(val["image"]) - 1, 4).round().astype(int))
-    rows = [
-        overlay_speed_map(val["image"][i], policy.speed_map(val["image"][i]), policy(val["image"][i]))
-        for i in pick
-    ]
+    val = DemoDataset(out / "demos_val").sample(4)["image"]
+    rows = [overlay_speed_map(img, policy.speed_map(img), policy(img)) for img in val]
     write_png(out / "speed_maps.png", np.concatenate(rows, axis=0))
-    del val
 
     _say(f"3/4 walking {trail} with fixed-slow, fixed-fast and the learned policy …")
     t = time.perf_counter()

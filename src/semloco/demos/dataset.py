@@ -304,6 +304,27 @@ class DemoDataset:
             self._lengths = [len(c) for c in self.chunks(images=False)]
         return sum(self._lengths)
 
+    def select(
+        self, indices: np.ndarray | None = None, keys=("image", "speed_cmd_mps")
+    ) -> dict[str, np.ndarray]:
+        """``keys`` of the frames at ``indices`` (all when None), read chunk by chunk so a few
+        frames never cost the whole folder's memory."""
+        keep = None if indices is None else np.asarray(indices)
+        parts: dict[str, list] = {k: [] for k in keys}
+        start = 0
+        for chunk in self.chunks(images=any(k in ("image", "labels") for k in keys)):
+            n = len(chunk)
+            sel = np.arange(n) if keep is None else keep[(keep >= start) & (keep < start + n)] - start
+            for k in keys:
+                parts[k].append(chunk.arrays[k][sel])
+            start += n
+        return {k: np.concatenate(v) for k, v in parts.items()}
+
+    def sample(self, count: int, keys=("image", "speed_cmd_mps")) -> dict[str, np.ndarray]:
+        """``count`` frames spread evenly over the folder (see `select`)."""
+        n = len(self)
+        return self.select(np.unique(np.linspace(0, n - 1, min(count, n)).round().astype(int)), keys)
+
     def load(self, images: bool = False) -> dict[str, np.ndarray]:
         """Every frame's fields concatenated; terrain fields as names; plus ``walk``/``trail``."""
         parts: dict[str, list] = {}

@@ -12,7 +12,6 @@ A checkpoint is rewritten (atomically) after every epoch with the optimiser and 
 
 from __future__ import annotations
 
-import copy
 import hashlib
 import json
 import math
@@ -146,17 +145,15 @@ def cache_region_features(
 
 
 def _load_images(demos: Path | str, keep: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
-    """Images and commands of the frames ``keep`` (all by default), read chunk by chunk so a
-    subset never costs the whole folder's memory."""
-    ds = DemoDataset(demos)
-    images, speeds, start = [], [], 0
-    for chunk in ds.chunks(images=True):
-        n = len(chunk)
-        sel = np.arange(n) if keep is None else keep[(keep >= start) & (keep < start + n)] - start
-        images.append(chunk.arrays["image"][sel])
-        speeds.append(chunk.arrays["speed_cmd_mps"][sel])
-        start += n
-    return np.concatenate(images), np.concatenate(speeds).astype(np.float32)
+    """Images and commands of the frames ``keep`` (all by default)."""
+    data = DemoDataset(demos).select(keep)
+    return data["image"], data["speed_cmd_mps"].astype(np.float32)
+
+
+def r_squared(predicted: np.ndarray, reference: np.ndarray) -> float:
+    """Coefficient of determination of ``predicted`` against ``reference`` (NaN if constant)."""
+    ss_tot = float(np.sum((reference - reference.mean()) ** 2))
+    return 1.0 - float(np.sum((predicted - reference) ** 2)) / ss_tot if ss_tot > 0 else float("nan")
 
 
 def train_speed_policy(
@@ -331,8 +328,7 @@ def segment_r2(policy: SpeedPolicy, demos: Path | str, progress: bool = False) -
             r[2].append(float(pred[k]))
     demo = np.array([np.mean(np.clip(r[1], *SPEED_CLIP_MPS)) for r in rows.values()])
     pol = np.array([np.mean(r[2]) for r in rows.values()])
-    ss_tot = float(np.sum((demo - demo.mean()) ** 2))
-    r2 = 1.0 - float(np.sum((pol - demo) ** 2)) / ss_tot if ss_tot > 0 else float("nan")
+    r2 = r_squared(pol, demo)
     return {
         "r2": round(r2, 4),
         "segments": [
@@ -347,14 +343,6 @@ def segment_r2(policy: SpeedPolicy, demos: Path | str, progress: bool = False) -
             for (k, r), d, p in zip(rows.items(), demo, pol, strict=True)
         ],
     }
-
-
-def copy_config(cfg: TrainConfig, **changes) -> TrainConfig:
-    return (
-        copy.replace(cfg, **changes)
-        if hasattr(copy, "replace")
-        else TrainConfig(**{**asdict(cfg), **changes})
-    )
 
 
 def closed_loop_r2(
@@ -400,10 +388,9 @@ def closed_loop_r2(
     segs = sorted(set(by_seg) & set(demo_seg))
     d = np.array([demo_seg[s] for s in segs])
     p = np.array([np.mean(by_seg[s]) for s in segs])
-    ss_tot = float(np.sum((d - d.mean()) ** 2))
     return {
         "trail": spec.name,
-        "r2": round(1 - float(np.sum((p - d) ** 2)) / ss_tot, 4) if ss_tot > 0 else float("nan"),
+        "r2": round(r_squared(p, d), 4),
         "failures": int(failures),
         "failure_log": [{k: f[k] for k in ("kind", "reason", "x_m")} for f in failure_log],
         "time_s": round(float(time_s), 1),
