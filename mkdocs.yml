@@ -5,8 +5,10 @@ nav:
   - Home: index.md
   - Quick start: quickstart.md
   - The env: env.md
+  - Terrains and trails: terrains.md
   - Controller: controller.md
-  - Learning from demonstration: learning.md
+  - Datasets: datasets.md
+  - Training: learning.md
   - Benchmarks: benchmarks.md
   - The real A1: real_robot.md
   - API reference: api.md

@@ -96,3 +96,50 @@ def test_config_rejects_inconsistent_values():
         MpcConfig(fz_min_n=50.0, fz_max_n=10.0)
     with pytest.raises(ValueError, match="friction_coef"):
         MpcConfig(friction_coef=-1.0)
+
+
+_WALK_WITH_SHIFTED_HEAP = """
+import sys
+import numpy as np
+junk = [np.ones(n) for n in map(int, sys.argv[1:])]  # a few allocations move the heap layout
+from semloco.control.mpc import PROXSUITE_BUILD
+from semloco.sim.walk import WalkConfig, run_walk
+r = run_walk(WalkConfig(speed_mps=1.5, duration_s=1.5, settle_s=0.3))
+print(PROXSUITE_BUILD, repr(r.distance_m), repr(r.mean_speed_mps))
+"""
+
+
+def test_walk_repeats_bit_for_bit_whatever_the_heap_layout():
+    # ProxSuite's vector builds round by work-array alignment; with them these four processes
+    # gave 4 different last bits (SEMLOCO_PROXSUITE_SIMD=1), which a fall later amplifies
+    import os
+    import subprocess
+    import sys
+
+    env = {k: v for k, v in os.environ.items() if k != "SEMLOCO_PROXSUITE_SIMD"}
+    outs = {
+        subprocess.run(
+            [sys.executable, "-c", _WALK_WITH_SHIFTED_HEAP, *shift],
+            capture_output=True,
+            text=True,
+            check=True,
+            env=env,
+        ).stdout
+        for shift in ([], ["3"], ["3", "5", "7"], ["17"])
+    }
+    assert len(outs) == 1, outs
+    assert outs.pop().startswith("proxsuite_pywrap ")
+
+
+def test_proxsuite_imported_before_semloco_keeps_its_vector_build_with_a_warning():
+    import subprocess
+    import sys
+
+    def run(code: str) -> subprocess.CompletedProcess:
+        return subprocess.run([sys.executable, "-c", code], capture_output=True, text=True)
+
+    native = run("import proxsuite; print(proxsuite._submodule.__name__)").stdout.strip()
+    if native.endswith("proxsuite_pywrap"):
+        pytest.skip("this CPU has no AVX2: ProxSuite loads its baseline build anyway")
+    proc = run("import proxsuite, warnings; warnings.simplefilter('error'); import semloco.control.mpc")
+    assert proc.returncode != 0 and "imported before semloco" in proc.stderr

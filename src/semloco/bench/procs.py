@@ -1,11 +1,12 @@
-"""Fresh benchmark worker processes with the known sources of run-to-run variation removed.
+"""Fresh benchmark worker processes, each with the same start.
 
-A walking robot amplifies last-bit floating-point differences. Each benchmark run therefore
-starts in a fresh process (one run per process) with address-space randomisation off (Linux
-``personality(ADDR_NO_RANDOMIZE)``, inherited by the children only; SIMD reductions round by
-operand alignment), a fixed ``PYTHONHASHSEED`` and single-threaded BLAS/OpenMP. Runs without
-falls then agree between serial and parallel execution in our checks; runs with falls can
-still differ (a residual nondeterminism not yet traced), so compare those by their statistics.
+A walking robot amplifies last-bit floating-point differences into a different fall, so a
+benchmark run must compute the same bits wherever it runs. The main source of differences
+between processes was the stance QP (ProxSuite's vector builds round by heap alignment; see
+`semloco.control.qp_backend`, which removes it). On top of that, each run starts in a fresh
+process (one run per process, ``spawn``) with a fixed ``PYTHONHASHSEED``, single-threaded
+BLAS/OpenMP and, on Linux, address-space randomisation off for the children, so that a run
+does not depend on what ran before it in the same worker or on how many workers there are.
 """
 
 from __future__ import annotations

@@ -24,10 +24,16 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 
 import numpy as np
-import qpsolvers
 
-from semloco.control.geometry import skew
-from semloco.robot.a1 import NUM_LEGS
+from semloco.control.qp_backend import load_reproducible_proxsuite
+
+# before qpsolvers, which imports proxsuite: the baseline build solves bit-reproducibly
+PROXSUITE_BUILD = load_reproducible_proxsuite()
+
+import qpsolvers  # noqa: E402
+
+from semloco.control.geometry import skew  # noqa: E402
+from semloco.robot.a1 import NUM_LEGS  # noqa: E402
 
 STATE_DIM = 13
 GRAVITY_MPS2 = 9.81

@@ -222,11 +222,12 @@ class A1TerrainEnv(gym.Env):
         speed = progress / dt
         self._last_x = x
         failure = self._failure or self._check_failure(action)
-        if failure is not None:  # 1 µm: last-bit differences between identical runs stay hidden
+        if failure is not None:  # reported to 1 µm (no one needs the last bits of a fall's place)
             failure = {**failure, "x_m": round(float(failure["x_m"]), 6)}
         self._failure = failure
-        # rounded to 1 nm: SIMD reductions may differ in the last bit between runs (memory
-        # alignment), and a replayed episode should report the very same reward
+        # rounded to 1 nm, so that a replay on another machine (other BLAS kernels, other last
+        # bits) still reports the same reward; on one machine runs repeat bit for bit
+        # (`semloco.control.qp_backend`)
         terms = {"progress": round(progress, 9), "failure": -self.failure_penalty if failure else 0.0}
         terminated = failure is not None
         truncated = (not terminated) and (
