@@ -5,7 +5,7 @@ TORCH ?= torch==2.13.0
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.semloco-installed
 
-.PHONY: setup demo test test-all lint bench wheel-check clean
+.PHONY: setup demo test test-all lint bench docs wheel-check clean
 
 setup: $(STAMP)
 
@@ -32,6 +32,10 @@ lint: setup
 
 bench: setup
 	$(BIN)/semloco bench perf
+
+docs: setup  ## the MkDocs site, every page and docstring checked, into build/docs
+	$(BIN)/python -m pip install --quiet -e ".[docs]" "$(TORCH)"
+	$(BIN)/mkdocs build --strict -d build/docs
 
 # A non-editable install from the built wheel, imported from another folder.
 wheel-check: setup

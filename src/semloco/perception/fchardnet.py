@@ -83,8 +83,11 @@ class FCHarDNet(nn.Module):
 
     Parameters
     ----------
-    num_classes : output classes (RUGD: 25, ids 0–24 with void).
+    num_classes : int
+        Output classes (RUGD: 25, ids 0–24 with void).
 
+    Notes
+    -----
     ``forward(x)`` takes (N, 3, H, W) images normalised to about unit range and returns
     (N, num_classes, H, W) logits; `embed` returns the (N, 48, H/4, W/4) last hidden layer.
     """
