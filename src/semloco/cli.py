@@ -5,7 +5,8 @@ semloco walk [--speed M/S] [--yaw-rate RAD/S] [--duration S] [--push-n N --push-
              [--seed K] [--json]
              [--controller TOML]
 semloco bench perf [--duration S] [--speeds ...] [--json] [--out FILE]
-semloco bench sweep [--terrains ...] [--speeds ...] [--trials N] [--workers N] [--write] [--json]
+semloco bench sweep [--terrains ...] [--speeds ...] [--trials N] [--workers N | --ray [ADDRESS]]
+                    [--learned CKPT] [--report DIR] [--write] [--json]
 semloco terrains [--json]
 semloco render --trail NAME --out FILE.png [--x M] [--seed K] [--labels]
 semloco bench scenarios [--file TOML] [--duration S] [--only NAME ...] [--seed K] [--json] [--out FILE]
@@ -20,6 +21,19 @@ import json
 import math
 import sys
 from pathlib import Path
+
+
+def _positive_int(name: str):
+    def parse(text: str) -> int:
+        try:
+            v = int(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"{name} must be an integer, got {text!r}") from None
+        if v < 1:
+            raise argparse.ArgumentTypeError(f"{name} must be ≥ 1, got {v}")
+        return v
+
+    return parse
 
 
 def _finite(kind: str):
@@ -195,7 +209,15 @@ def _add_sweep(bench) -> None:
     sw.add_argument("--terrains", nargs="+", default=None, help="classes (default: the whole catalogue)")
     sw.add_argument("--speeds", type=_finite("--speeds"), nargs="+", default=[0.5, 0.75, 1.0, 1.25, 1.5])
     sw.add_argument("--trials", type=int, default=5)
-    sw.add_argument("--workers", type=int, default=1)
+    sw.add_argument("--workers", type=_positive_int("--workers"), default=1, help="local processes")
+    sw.add_argument(
+        "--ray",
+        nargs="?",
+        const="auto",
+        default=None,
+        metavar="ADDRESS",
+        help="run the trials on a Ray cluster (default address: auto; 'local' starts one)",
+    )
     sw.add_argument("--catalogue", type=Path, default=None, help="catalogue TOML (default: the shipped one)")
     sw.add_argument(
         "--write", action="store_true", help="store each class's max_safe_speed_mps in the catalogue"
@@ -213,7 +235,10 @@ def _add_sweep(bench) -> None:
         help="speed-policy checkpoint: also walk each course with it and draw its mean speed",
     )
     sw.add_argument(
-        "--report", type=Path, default=None, help="write sweep.json/.csv/.md/.png into this folder"
+        "--report",
+        type=Path,
+        default=None,
+        help="write sweep.json/.csv/.md/.png into this folder (runs/ inside: resume)",
     )
     sw.add_argument("--json", action="store_true")
     sw.add_argument("--out", type=Path, default=None, help="also write the JSON report here")
@@ -236,13 +261,28 @@ def _run_sweep(args) -> int:
 
         SpeedPolicy.from_checkpoint(args.learned)  # a bad checkpoint fails before the sweep
     report = run_sweep(
-        args.terrains, args.speeds, args.trials, args.workers, catalogue, progress, args.swing_height
+        args.terrains,
+        args.speeds,
+        args.trials,
+        args.workers,
+        catalogue,
+        progress,
+        args.swing_height,
+        run_dir=args.report / "runs" if args.report is not None else None,
+        ray_address=args.ray,
     )
     if args.learned is not None:
         from semloco.bench.sweep import learned_speeds
+        from semloco.bench.trail import progress_line
 
         report["learned"] = learned_speeds(
-            str(args.learned), list(report["terrains"]), args.trials, args.workers
+            str(args.learned),
+            list(report["terrains"]),
+            args.trials,
+            args.workers,
+            run_dir=args.report / "learned_runs" if args.report is not None else None,
+            ray_address=args.ray,
+            progress=progress_line,
         )
     if args.report is not None:
         from semloco.bench.sweep import write_sweep_report

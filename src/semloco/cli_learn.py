@@ -21,6 +21,8 @@ import json
 import sys
 from pathlib import Path
 
+from semloco.cli import _positive_int
+
 
 def _image_size(text: str) -> tuple[int, int]:
     try:
@@ -30,19 +32,6 @@ def _image_size(text: str) -> tuple[int, int]:
     if not (16 <= w <= 1280 and 16 <= h <= 960):
         raise argparse.ArgumentTypeError(f"image size {w}x{h} outside 16x16 … 1280x960")
     return w, h
-
-
-def _positive_int(name: str):
-    def parse(text: str) -> int:
-        try:
-            v = int(text)
-        except ValueError:
-            raise argparse.ArgumentTypeError(f"{name} must be an integer, got {text!r}") from None
-        if v < 1:
-            raise argparse.ArgumentTypeError(f"{name} must be ≥ 1, got {v}")
-        return v
-
-    return parse
 
 
 def _positive_float(name: str):

@@ -93,8 +93,10 @@ def run_reproduce(
     ]
     trail = run_trail_bench(policies, "paper_test_trail", repeats, workers, out / "trail")
     _say("5/5 per-terrain safety sweep")
-    sweep = run_sweep(list(SWEEP_TERRAINS), trials=5, workers=workers)
-    sweep["learned"] = learned_speeds(str(ckpt), list(SWEEP_TERRAINS), 5, workers)
+    sweep = run_sweep(list(SWEEP_TERRAINS), trials=5, workers=workers, run_dir=out / "sweep" / "runs")
+    sweep["learned"] = learned_speeds(
+        str(ckpt), list(SWEEP_TERRAINS), 5, workers, run_dir=out / "sweep" / "learned_runs"
+    )
     write_sweep_report(sweep, out / "sweep")
     summary = {
         "ablation": ablation["table"],

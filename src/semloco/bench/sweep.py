@@ -6,18 +6,21 @@ trials each with a different terrain instance (bumps, textures) and sensor-noise
 trial succeeds when the robot reaches the end of the class stretch without a failure.
 A class's ``max_safe_speed_mps`` is the highest speed whose trials *and all slower
 speeds' trials* all succeed; ``--write`` stores it in the catalogue.
+
+Trials run through `semloco.bench.runner.run_all`: in local processes or on Ray with the
+same numbers as a serial run, and, with a ``run_dir``, resumable.
 """
 
 from __future__ import annotations
 
 import re
 import time
-from concurrent.futures import ProcessPoolExecutor
 from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 
+from semloco.bench.runner import run_all
 from semloco.control import GaitSelector
 
 DEFAULT_SPEEDS = (0.5, 0.75, 1.0, 1.25, 1.5)
@@ -31,6 +34,11 @@ class SweepRun:
     speed_mps: float
     trial: int
     swing_height_m: float | None = None  # override the selector's SH (other gait values kept)
+
+    @property
+    def slug(self) -> str:
+        sh = "" if self.swing_height_m is None else f"-sh{self.swing_height_m:g}"
+        return f"{self.terrain}-{self.speed_mps:g}mps{sh}-trial{self.trial}"
 
 
 def run_trial(run: SweepRun, catalogue_path: str | None = None) -> dict:
@@ -101,10 +109,14 @@ def run_sweep(
     catalogue_path: str | None = None,
     progress=None,
     swing_height_m: float | None = None,
+    run_dir: Path | str | None = None,
+    ray_address: str | None = None,
 ) -> dict:
     """Run the sweep; returns per-class success rates and ``max_safe_speed_mps``.
 
     ``swing_height_m`` replaces the selector's swing height in every run (to isolate SH).
+    With ``run_dir`` every trial's result is stored there and reused (resume);
+    ``ray_address`` runs the trials on Ray (see `semloco.bench.runner.run_all`).
     """
     from semloco.terrain import load_catalogue
 
@@ -115,20 +127,20 @@ def run_sweep(
         raise ValueError(f"unknown terrain(s) {unknown}; known: {', '.join(sorted(catalogue))}")
     if trials < 1 or not speeds:
         raise ValueError("need at least one trial and one speed")
+    if workers < 1:
+        raise ValueError(f"workers must be ≥ 1, got {workers}")
     runs = [SweepRun(t, float(s), k, swing_height_m) for t in terrains for s in speeds for k in range(trials)]
     started = time.perf_counter()
-    results = []
-    if workers > 1:
-        with ProcessPoolExecutor(max_workers=workers) as pool:
-            for result in pool.map(run_trial, runs, [catalogue_path] * len(runs)):
-                results.append(result)
-                if progress:
-                    progress(result)
-    else:
-        for run in runs:
-            results.append(run_trial(run, catalogue_path))
-            if progress:
-                progress(results[-1])
+    results = run_all(
+        run_trial,
+        runs,
+        slug=lambda r: r.slug,
+        args=(catalogue_path,),
+        workers=workers,
+        run_dir=run_dir,
+        ray_address=ray_address,
+        progress=progress,
+    )
     table = {}
     for t in terrains:
         rows = [r for r in results if r["terrain"] == t]
@@ -194,18 +206,28 @@ def format_sweep(report: dict) -> str:
 PAPER_MAX_SAFE_SPEED_MPS = {"asphalt": 1.25, "rock": 0.5}
 
 
-def learned_speeds(policy_ckpt: str, terrains: list[str], trials: int, workers: int = 1) -> dict:
+def learned_speeds(
+    policy_ckpt: str,
+    terrains: list[str],
+    trials: int,
+    workers: int = 1,
+    run_dir: Path | str | None = None,
+    ray_address: str | None = None,
+    progress=None,
+) -> dict:
     """Mean walking speed of a learned policy over each class's stretch of its course."""
     from semloco.bench.trail import TrailRun, run_one
 
     runs = [TrailRun(f"learned:{policy_ckpt}", t, k) for t in terrains for k in range(trials)]
-    if workers > 1:
-        import multiprocessing as mp
-
-        with ProcessPoolExecutor(workers, mp_context=mp.get_context("spawn")) as pool:
-            results = list(pool.map(run_one, runs))
-    else:
-        results = [run_one(r) for r in runs]
+    results = run_all(
+        run_one,
+        runs,
+        slug=lambda r: r.slug,
+        workers=workers,
+        run_dir=run_dir,
+        ray_address=ray_address,
+        progress=progress,
+    )
     out = {}
     for t in terrains:
         rs = [r for r in results if r["trail"] == t]

@@ -17,11 +17,12 @@ import json
 import re
 import sys
 import time
-from concurrent.futures import as_completed
 from dataclasses import asdict, dataclass
 from pathlib import Path
 
 import numpy as np
+
+from semloco.bench.runner import run_all
 
 # the paper's Table 1 (test trail, 450 m): time (min) and failures; None = not finished ("∞")
 PAPER_TRAIL = {
@@ -154,39 +155,17 @@ def run_trail_bench(
     for spec in policies:
         make_policy(spec)  # an unknown name or a bad checkpoint fails here
     runs = [TrailRun(p, trail, seed) for p in policies for seed in range(repeats)]
-    run_dir = Path(out) / "runs" if out is not None else None
-    results: dict[TrailRun, dict] = {}
-    todo = []
-    for r in runs:
-        f = run_dir / f"{r.slug}.json" if run_dir else None
-        if f is not None and f.exists():
-            results[r] = json.loads(f.read_text())
-        else:
-            todo.append(r)
-
-    def done(r: TrailRun, res: dict) -> None:
-        results[r] = res
-        if run_dir is not None:
-            run_dir.mkdir(parents=True, exist_ok=True)
-            tmp = run_dir / f"{r.slug}.json.tmp"
-            tmp.write_text(json.dumps(res))
-            tmp.replace(run_dir / f"{r.slug}.json")
-        if progress:
-            progress(res)
-
     t0 = time.perf_counter()
-    if ray_address is not None:
-        _run_on_ray(todo, ray_address, max_failures, max_episode_s, done)
-    elif todo:
-        from semloco.bench.procs import reproducible_pool
-
-        # every run in a fresh, reproducible process whatever the worker count (see
-        # `semloco.bench.procs`): serial and parallel runs give the same numbers
-        with reproducible_pool(workers) as pool:
-            futures = {pool.submit(run_one, r, max_failures, max_episode_s): r for r in todo}
-            for fut in as_completed(futures):
-                done(futures[fut], fut.result())
-    ordered = [results[r] for r in runs]
+    ordered = run_all(
+        run_one,
+        runs,
+        slug=lambda r: r.slug,
+        args=(max_failures, max_episode_s),
+        workers=workers,
+        run_dir=Path(out) / "runs" if out is not None else None,
+        ray_address=ray_address,
+        progress=progress,
+    )
     report = {
         "trail": trail,
         "repeats": repeats,
@@ -198,20 +177,6 @@ def run_trail_bench(
     if out is not None:
         write_trail_report(report, Path(out))
     return report
-
-
-def _run_on_ray(todo, address: str, max_failures, max_episode_s, done) -> None:
-    try:
-        import ray
-    except ImportError as err:
-        raise ValueError("--ray needs Ray: pip install 'semloco[ray]'") from err
-    ray.init(address=None if address == "local" else address, ignore_reinit_error=True)
-    remote = ray.remote(run_one)
-    pending = {remote.remote(r, max_failures, max_episode_s): r for r in todo}
-    while pending:
-        ready, _ = ray.wait(list(pending), num_returns=1)
-        for ref in ready:
-            done(pending.pop(ref), ray.get(ref))
 
 
 def summarize(results: list[dict]) -> list[dict]:

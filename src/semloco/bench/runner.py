@@ -1,0 +1,128 @@
+"""Run a benchmark's independent runs: serially or in parallel, locally or on Ray, resumably.
+
+Every benchmark run is a picklable spec (a frozen dataclass) handed to a module-level function
+that returns a JSON-able dict. `run_all` runs the specs that have no stored result yet, each
+in a fresh reproducible process (`semloco.bench.procs`) or as a Ray task, stores every result
+as soon as it arrives (``run_dir/<slug>.json``, written atomically), and returns the results
+in the order of the specs. An interrupted benchmark therefore loses at most the runs that were
+in flight, and the numbers do not depend on the worker count or on where a run ran.
+
+A stored result is reused only if it was produced for the same spec and extra arguments
+(kept beside it as its ``key``); anything else in ``run_dir`` is run again.
+"""
+
+from __future__ import annotations
+
+import json
+from collections.abc import Callable, Sequence
+from concurrent.futures import as_completed
+from dataclasses import asdict, is_dataclass
+from pathlib import Path
+from typing import Any
+
+FORMAT = "semloco-run-v1"
+
+
+def run_key(spec: Any, args: Sequence[Any]) -> dict:
+    """What a stored result must have been computed from to be reused."""
+    fields = asdict(spec) if is_dataclass(spec) else repr(spec)
+    return {"format": FORMAT, "spec": fields, "args": json.loads(json.dumps(list(args), default=str))}
+
+
+def load_stored(path: Path, key: dict) -> dict | None:
+    """The result stored at ``path`` if it was computed for ``key``, else None."""
+    try:
+        stored = json.loads(path.read_text())
+    except (OSError, ValueError):
+        return None  # missing, or cut short by a crash: run it again
+    if not isinstance(stored, dict) or stored.get("key") != key:
+        return None
+    return stored.get("result")
+
+
+def store(path: Path, key: dict, result: dict) -> None:
+    path.parent.mkdir(parents=True, exist_ok=True)
+    tmp = path.with_name(path.name + ".tmp")
+    tmp.write_text(json.dumps({"key": key, "result": result}))
+    tmp.replace(path)
+
+
+def run_all(
+    fn: Callable[..., dict],
+    specs: Sequence[Any],
+    slug: Callable[[Any], str],
+    args: Sequence[Any] = (),
+    workers: int = 1,
+    run_dir: Path | str | None = None,
+    ray_address: str | None = None,
+    progress: Callable[[dict], None] | None = None,
+) -> list[dict]:
+    """``[fn(spec, *args) for spec in specs]``, run as described in the module docstring.
+
+    Parameters
+    ----------
+    fn : callable
+        A module-level function (it is pickled to the workers).
+    specs : sequence
+        One spec per run; ``slug(spec)`` names its stored result and must be unique.
+    args : sequence
+        Extra arguments, the same for every run (part of each stored result's key).
+    workers : int
+        Local processes (≥ 1); ignored with ``ray_address``.
+    run_dir : path, optional
+        Where results are stored and reused; without it nothing is stored.
+    ray_address : str, optional
+        ``"local"``, ``"auto"`` or ``"ray://HOST:PORT"``: run the runs as Ray tasks
+        (``pip install 'semloco[ray]'``).
+    progress : callable, optional
+        Called with each new result as it arrives (not for reused ones).
+    """
+    if workers < 1:
+        raise ValueError(f"workers must be ≥ 1, got {workers}")
+    slugs = [slug(s) for s in specs]
+    if len(set(slugs)) != len(slugs):
+        raise ValueError("two runs share a name; their stored results would overwrite each other")
+    run_dir = Path(run_dir) if run_dir is not None else None
+    key_of = {i: run_key(s, args) for i, s in enumerate(specs)}
+    results: dict[int, dict] = {}
+    todo = []
+    for i, name in enumerate(slugs):
+        stored = load_stored(run_dir / f"{name}.json", key_of[i]) if run_dir else None
+        if stored is not None:
+            results[i] = stored
+        else:
+            todo.append(i)
+
+    def done(i: int, result: dict) -> None:
+        results[i] = result
+        if run_dir is not None:
+            store(run_dir / f"{slugs[i]}.json", key_of[i], result)
+        if progress:
+            progress(result)
+
+    if ray_address is not None:
+        _run_on_ray(fn, specs, todo, args, ray_address, done)
+    elif todo:
+        from semloco.bench.procs import reproducible_pool
+
+        # every run in a fresh, reproducible process whatever the worker count: serial and
+        # parallel runs give the same numbers
+        with reproducible_pool(workers) as pool:
+            futures = {pool.submit(fn, specs[i], *args): i for i in todo}
+            for fut in as_completed(futures):
+                done(futures[fut], fut.result())
+    return [results[i] for i in range(len(specs))]
+
+
+def _run_on_ray(fn, specs, todo, args, address: str, done) -> None:
+    try:
+        import ray
+    except ImportError as err:
+        raise ValueError("--ray needs Ray: pip install 'semloco[ray]'") from err
+    ray.init(address=None if address == "local" else address, ignore_reinit_error=True)
+    remote = ray.remote(fn)
+    pending = {remote.remote(specs[i], *args): i for i in todo}
+    while pending:
+        ready, _ = ray.wait(list(pending), num_returns=1)
+        for ref in ready:
+            done(pending.pop(ref), ray.get(ref))
