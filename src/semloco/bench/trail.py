@@ -318,7 +318,7 @@ def write_trail_report(report: dict, out: Path) -> None:
 def progress_line(res: dict) -> None:
     print(
         f"  {res['policy']} seed {res['seed']}: {res['traversal_time_s'] / 60:.2f} min, "
-        f"{res['failures']} failures ({res['wall_s']} s)",
+        f"{res['failures']} failure{'' if res['failures'] == 1 else 's'} ({res['wall_s']} s)",
         file=sys.stderr,
         flush=True,
     )
