@@ -1,5 +1,3 @@
-import json
-
 import numpy as np
 import pytest
 
@@ -72,7 +70,6 @@ def test_trail_bench_cli_rejects_bad_input_before_work(tmp_path, capsys):
     assert main(["bench", "trail", "--trail", "moon", "--out", str(tmp_path)]) == 2
     assert "unknown trail 'moon'" in capsys.readouterr().err
     assert not (tmp_path / "runs").exists()
-    assert json  # results are JSON files
 
 
 def test_ray_without_ray_installed_is_a_clear_error(tmp_path, capsys):
@@ -99,3 +96,15 @@ def test_ray_without_ray_installed_is_a_clear_error(tmp_path, capsys):
         == 2
     )
     assert "pip install 'semloco[ray]'" in capsys.readouterr().err
+
+
+def test_reproduce_rejects_bad_checkpoints_and_data_folders_before_work(tmp_path, capsys):
+    out = tmp_path / "reproduce"
+    assert main(["reproduce", "--segmentation", str(tmp_path / "nope.pt"), "--out", str(out)]) == 2
+    assert "no such checkpoint file" in capsys.readouterr().err
+    (tmp_path / "bad.pt").write_text("garbage")
+    assert main(["reproduce", "--segmentation", str(tmp_path / "bad.pt"), "--out", str(out)]) == 2
+    assert "not a readable checkpoint" in capsys.readouterr().err
+    assert main(["reproduce", "--rugd", str(tmp_path), "--out", str(out)]) == 2
+    assert "not a RUGD folder" in capsys.readouterr().err
+    assert not out.exists()

@@ -527,6 +527,12 @@ def add_reproduce(sub) -> None:
     p.add_argument("--workers", type=_positive_int("--workers"), default=1)
     p.add_argument("--repeats", type=_positive_int("--repeats"), default=3, help="trail runs per policy")
     p.add_argument("--seeds", type=_positive_int("--seeds"), default=5, help="ablation seeds")
+    p.add_argument(
+        "--scratch-size",
+        choices=("paper", "cpu"),
+        default="paper",
+        help="the ablation's from-scratch network: the paper's size (a GPU job) or the CPU size",
+    )
     p.set_defaults(run=run_reproduce_cli)
 
 
@@ -542,7 +548,14 @@ def run_reproduce_cli(args) -> int:
 
         load_checkpoint(args.segmentation, "segmentation")
     summary = run_reproduce(
-        args.out, args.rugd, args.device, args.workers, args.repeats, args.seeds, args.segmentation
+        args.out,
+        args.rugd,
+        args.device,
+        args.workers,
+        args.repeats,
+        args.seeds,
+        args.segmentation,
+        args.scratch_size,
     )
     print(json.dumps(summary, indent=2))
     return 0

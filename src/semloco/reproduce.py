@@ -47,8 +47,14 @@ def run_reproduce(
     repeats: int = 3,
     seeds: int = 5,
     segmentation: Path | str | None = None,
+    scratch_size: str = "paper",
 ) -> dict:
-    """Run (or resume) the whole pipeline; returns the paths of every report."""
+    """Run (or resume) the whole pipeline; returns the paths of every report.
+
+    ``scratch_size="cpu"`` trains the ablation's from-scratch network at the CPU size of
+    `semloco.bench.ablation` (15 epochs, 1200 frames, bottom half at half resolution) instead
+    of the paper's (60 epochs on every full frame, about 60 h on a 2-core CPU).
+    """
     from semloco.bench.ablation import run_ablation
     from semloco.bench.sweep import learned_speeds, run_sweep, write_sweep_report
     from semloco.bench.trail import run_trail_bench
@@ -72,7 +78,19 @@ def run_reproduce(
     _say("2/5 demonstrations")
     collect(out / "demos_train", ["mixed_train_a", "mixed_train_b"], 7239, seed=0)
     collect(out / "demos_val", ["mixed_val"], 700, seed=1)
-    _say("3/5 perception ablation (paper size)")
+    if scratch_size not in ("paper", "cpu"):
+        raise ValueError(f"scratch_size must be 'paper' or 'cpu', got {scratch_size!r}")
+    _say(f"3/5 perception ablation (scratch network at {scratch_size} size)")
+    scratch = (
+        {
+            "scratch_epochs": 60,
+            "scratch_frames": None,
+            "scratch_input_scale": 1.0,
+            "scratch_crop_top_frac": 0.0,
+        }
+        if scratch_size == "paper"
+        else {}  # run_ablation's defaults are the CPU size
+    )
     ablation = run_ablation(
         seeds,
         out / "ablation",
@@ -80,11 +98,8 @@ def run_reproduce(
         out / "demos_val",
         seg,
         epochs=60,
-        scratch_epochs=60,
-        scratch_frames=None,
-        scratch_input_scale=1.0,
-        scratch_crop_top_frac=0.0,
         device=device,
+        **scratch,
     )
     ckpt = out / "ablation" / "policies" / "hidden-seed0.pt"
     _say("4/5 test-trail benchmark")
