@@ -20,6 +20,7 @@ from torch.nn import functional as F  # noqa: N812
 
 from semloco.perception.checkpoint import CheckpointError, load_checkpoint, save_checkpoint
 from semloco.perception.fchardnet import FCHarDNet, to_input
+from semloco.perception.heap import HeapTrimmer
 from semloco.perception.speed_head import SPEED_CLIP_MPS, SpeedHead, trapezoid_mask
 from semloco.terrain.rugd import NUM_RUGD_CLASSES
 
@@ -76,6 +77,8 @@ class SpeedPolicy(nn.Module):
         self.image_size = tuple(int(v) for v in image_size)
         self.input_scale, self.crop_top_frac = float(input_scale), float(crop_top_frac)
         self._mask: torch.Tensor | None = None
+        # one frame per skill period inside a simulation loop grows glibc's heap (see heap.py)
+        self._heap = HeapTrimmer(every=25)
 
     # --- features -------------------------------------------------------------------------------
     def prepare(self, images: torch.Tensor) -> torch.Tensor:
@@ -136,7 +139,9 @@ class SpeedPolicy(nn.Module):
     def __call__(self, image: np.ndarray):  # type: ignore[override]
         if isinstance(image, torch.Tensor):
             return super().__call__(image)
-        return float(self.predict(np.asarray(image)[None])[0])
+        speed = float(self.predict(np.asarray(image)[None])[0])
+        self._heap.tick()
+        return speed
 
     # --- files ----------------------------------------------------------------------------------
     def save(self, path: Path | str, **extra) -> Path:
