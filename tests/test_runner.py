@@ -16,18 +16,18 @@ from semloco.bench.sweep import run_sweep
 class Square:
     x: int
 
+    @property
+    def slug(self) -> str:
+        return f"x{self.x}"
+
 
 def square(spec: Square, scale: int) -> dict:
     return {"x": spec.x, "value": spec.x * spec.x * scale, "pid": os.getpid()}
 
 
-def slug(spec: Square) -> str:
-    return f"x{spec.x}"
-
-
 def test_runs_each_spec_in_its_own_process_and_keeps_spec_order(tmp_path):
     specs = [Square(i) for i in range(4)]
-    results = run_all(square, specs, slug, args=(3,), workers=2, run_dir=tmp_path)
+    results = run_all(square, specs, args=(3,), workers=2, run_dir=tmp_path)
     assert [r["value"] for r in results] == [0, 3, 12, 27]
     assert len({r["pid"] for r in results} | {os.getpid()}) == 5  # one fresh process per run
     assert sorted(p.name for p in tmp_path.iterdir()) == ["x0.json", "x1.json", "x2.json", "x3.json"]
@@ -35,12 +35,12 @@ def test_runs_each_spec_in_its_own_process_and_keeps_spec_order(tmp_path):
 
 def test_stored_results_are_reused_only_for_the_same_spec_and_arguments(tmp_path):
     specs = [Square(1), Square(2)]
-    first = run_all(square, specs, slug, args=(1,), run_dir=tmp_path)
+    first = run_all(square, specs, args=(1,), run_dir=tmp_path)
     seen = []
-    again = run_all(square, specs, slug, args=(1,), run_dir=tmp_path, progress=seen.append)
+    again = run_all(square, specs, args=(1,), run_dir=tmp_path, progress=seen.append)
     assert again == first and seen == []  # nothing re-run
     (tmp_path / "x2.json").write_text('{"key": {"form')  # a write cut short by a crash
-    rescaled = run_all(square, specs, slug, args=(10,), run_dir=tmp_path, progress=seen.append)
+    rescaled = run_all(square, specs, args=(10,), run_dir=tmp_path, progress=seen.append)
     assert [r["value"] for r in rescaled] == [10, 40] and len(seen) == 2
     stored = json.loads((tmp_path / "x1.json").read_text())
     assert stored["key"]["args"] == [10] and stored["result"]["value"] == 10
@@ -48,9 +48,9 @@ def test_stored_results_are_reused_only_for_the_same_spec_and_arguments(tmp_path
 
 def test_bad_runner_input_is_named():
     with pytest.raises(ValueError, match="workers must be ≥ 1"):
-        run_all(square, [Square(1)], slug, args=(1,), workers=0)
+        run_all(square, [Square(1)], args=(1,), workers=0)
     with pytest.raises(ValueError, match="share a name"):
-        run_all(square, [Square(1), Square(1)], slug, args=(1,))
+        run_all(square, [Square(1), Square(1)], args=(1,))
 
 
 def test_sweep_stores_its_trials_and_resumes(tmp_path):

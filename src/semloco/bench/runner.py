@@ -1,11 +1,12 @@
 """Run a benchmark's independent runs: serially or in parallel, locally or on Ray, resumably.
 
-Every benchmark run is a picklable spec (a frozen dataclass) handed to a module-level function
-that returns a JSON-able dict. `run_all` runs the specs that have no stored result yet, each
-in a fresh reproducible process (`semloco.bench.procs`) or as a Ray task, stores every result
-as soon as it arrives (``run_dir/<slug>.json``, written atomically), and returns the results
-in the order of the specs. An interrupted benchmark therefore loses at most the runs that were
-in flight, and the numbers do not depend on the worker count or on where a run ran.
+Every benchmark run is a picklable spec (a frozen dataclass whose ``slug`` names the run) handed
+to a module-level function that returns a JSON-able dict. `run_all` runs the specs that have
+no stored result yet, each in a fresh reproducible process (`semloco.bench.procs`) or as a
+Ray task, stores every result as soon as it arrives (``run_dir/<slug>.json``, written
+atomically), and returns the results in the order of the specs. An interrupted benchmark
+therefore loses at most the runs that were in flight, and the numbers do not depend on the
+worker count or on where a run ran.
 
 A stored result is reused only if it was produced for the same spec and extra arguments
 (kept beside it as its ``key``); anything else in ``run_dir`` is run again.
@@ -50,7 +51,6 @@ def store(path: Path, key: dict, result: dict) -> None:
 def run_all(
     fn: Callable[..., dict],
     specs: Sequence[Any],
-    slug: Callable[[Any], str],
     args: Sequence[Any] = (),
     workers: int = 1,
     run_dir: Path | str | None = None,
@@ -64,7 +64,7 @@ def run_all(
     fn : callable
         A module-level function (it is pickled to the workers).
     specs : sequence
-        One spec per run; ``slug(spec)`` names its stored result and must be unique.
+        One spec per run; its ``slug`` attribute names its stored result and must be unique.
     args : sequence
         Extra arguments, the same for every run (part of each stored result's key).
     workers : int
@@ -79,7 +79,7 @@ def run_all(
     """
     if workers < 1:
         raise ValueError(f"workers must be ≥ 1, got {workers}")
-    slugs = [slug(s) for s in specs]
+    slugs = [s.slug for s in specs]
     if len(set(slugs)) != len(slugs):
         raise ValueError("two runs share a name; their stored results would overwrite each other")
     run_dir = Path(run_dir) if run_dir is not None else None

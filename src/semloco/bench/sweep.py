@@ -134,7 +134,6 @@ def run_sweep(
     results = run_all(
         run_trial,
         runs,
-        slug=lambda r: r.slug,
         args=(catalogue_path,),
         workers=workers,
         run_dir=run_dir,
@@ -222,7 +221,6 @@ def learned_speeds(
     results = run_all(
         run_one,
         runs,
-        slug=lambda r: r.slug,
         workers=workers,
         run_dir=run_dir,
         ray_address=ray_address,

@@ -159,7 +159,6 @@ def run_trail_bench(
     ordered = run_all(
         run_one,
         runs,
-        slug=lambda r: r.slug,
         args=(max_failures, max_episode_s),
         workers=workers,
         run_dir=Path(out) / "runs" if out is not None else None,

@@ -28,9 +28,10 @@ def load_reproducible_proxsuite() -> str:
     ProxSuite is already loaded with a vector build, that build stays and a warning says
     that results may then differ in the last bit between processes.
     """
+    simd_wanted = os.environ.get(SIMD_ENV, "0") not in ("", "0")
     loaded = sys.modules.get("proxsuite")
     if loaded is None:
-        if os.environ.get(SIMD_ENV, "0") not in ("", "0"):
+        if simd_wanted:
             import proxsuite
 
             return _build_name(proxsuite)
@@ -52,7 +53,7 @@ def load_reproducible_proxsuite() -> str:
                 del sys.modules["proxsuite"].instructionset
         return _build_name(proxsuite)
     name = _build_name(loaded)
-    if name.endswith(("_avx2", "_avx512")) and os.environ.get(SIMD_ENV, "0") in ("", "0"):
+    if name.endswith(("_avx2", "_avx512")) and not simd_wanted:
         warnings.warn(
             f"proxsuite was imported before semloco and runs its {name} build: stance-QP results "
             "may differ in the last bit between processes (import semloco first for "
