@@ -1,8 +1,12 @@
+import dataclasses
+
+import mujoco
 import numpy as np
 import pytest
 
 from semloco.bench.sweep import max_safe_speed, set_catalogue_value
 from semloco.resources import data_path
+from semloco.robot import a1
 from semloco.terrain import (
     RUGD_CLASSES,
     Segment,
@@ -146,8 +150,44 @@ def test_a_tile_gets_its_class_physics_and_label(catalogue):
         cls = catalogue["asphalt" if tile * world.config.tile_length_m < 3.0 else "mud"]
         g = world._tile_geoms[slot]
         assert m.geom_friction[g, 0] == pytest.approx(cls.friction)
-        assert m.geom_solref[g, 0] == pytest.approx(cls.contact_timeconst_s)
         assert world.geom_labels[g] == cls.rugd_id
+
+
+def test_a_foot_contact_takes_the_terrain_friction_not_the_foots(catalogue):
+    # the A1 foot geoms have contact priority 1; were the tiles below it, every contact would
+    # take the foot's 0.8 and moss would grip like asphalt
+    trail = TrailSpec("moss", (Segment("moss", 4.0),))
+    world = TerrainWorld(trail, catalogue, seed=0, config=WorldConfig(tiles=12, tiles_behind=2))
+    m = world.model
+    d = mujoco.MjData(m)
+    d.qpos[:3] = [2.0, 0.0, world.ground_height(2.0, 0.0) + 0.30]
+    d.qpos[3:7] = [1, 0, 0, 0]
+    d.qpos[7:] = a1.STAND_POSE_RAD
+    mujoco.mj_forward(m, d)
+    feet = {mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_GEOM, f"{leg}_foot_collision") for leg in a1.LEG_NAMES}
+    lowest = min(d.geom_xpos[g][2] for g in feet)  # a foot centre 1.5 cm above the ground: touching
+    d.qpos[2] -= lowest - (float(world.ground_height(2.0, 0.0)) + 0.015)
+    mujoco.mj_forward(m, d)
+    frictions = [
+        d.contact[i].friction[0] for i in range(d.ncon) if {d.contact[i].geom1, d.contact[i].geom2} & feet
+    ]
+    assert frictions, "no foot touched the ground"
+    assert frictions == pytest.approx([catalogue["moss"].friction] * len(frictions))
+
+
+def test_bumps_finer_than_the_height_field_are_refused(catalogue):
+    fine = dataclasses.replace(catalogue["gravel"], roughness_wavelength_m=0.12)
+    trail = TrailSpec("fine", (Segment("gravel", 3.0),))
+    with pytest.raises(ValueError, match=r"gravel.*roughness_wavelength_m.*finer than the height field"):
+        TerrainWorld(trail, {**catalogue, "gravel": fine}, seed=0)
+
+
+def test_a_catalogue_with_retired_softness_keys_is_refused(tmp_path):
+    good = (data_path("envs") / "terrains.toml").read_text()
+    bad = tmp_path / "old.toml"
+    bad.write_text(good.replace("friction = 0.9", "friction = 0.9\nsinkage_m = 0.001", 1))
+    with pytest.raises(ValueError, match=r"asphalt.*sinkage_m.*no longer"):
+        load_catalogue(bad)
 
 
 def test_max_safe_speed_needs_every_slower_speed_to_pass():
@@ -155,3 +195,26 @@ def test_max_safe_speed_needs_every_slower_speed_to_pass():
         {"speed_mps": s, "success": ok} for s, ok in [(0.5, True), (0.75, True), (1.0, False), (1.25, True)]
     ]
     assert max_safe_speed(rows, [0.5, 0.75, 1.0, 1.25]) == 0.75
+
+
+def test_catalogue_digest_follows_the_physics_but_not_the_measured_safe_speed(catalogue):
+    from semloco.terrain.catalogue import catalogue_digest
+
+    gravel = catalogue["gravel"]
+    base = catalogue_digest([gravel], exclude=("max_safe_speed_mps",))
+    slippery = dataclasses.replace(gravel, friction=0.3)
+    remeasured = dataclasses.replace(gravel, max_safe_speed_mps=0.5)
+    assert catalogue_digest([slippery], exclude=("max_safe_speed_mps",)) != base
+    assert catalogue_digest([remeasured], exclude=("max_safe_speed_mps",)) == base
+
+
+def test_a_stored_trail_run_is_keyed_by_the_checkpoint_contents(tmp_path):
+    from semloco.bench.trail import fingerprints
+
+    ckpt = tmp_path / "policy.pt"
+    ckpt.write_bytes(b"first")
+    physics, first = fingerprints(f"learned:{ckpt}", "course_gravel")
+    ckpt.write_bytes(b"retrained")  # same file name, another policy
+    physics_again, second = fingerprints(f"learned:{ckpt}", "course_gravel")
+    assert physics_again == physics and second != first
+    assert fingerprints("fixed-slow", "course_gravel") == (physics, "")

@@ -7,6 +7,7 @@ semloco walk [--speed M/S] [--yaw-rate RAD/S] [--duration S] [--push-n N --push-
 semloco bench perf [--duration S] [--speeds ...] [--json] [--out FILE]
 semloco bench sweep [--terrains ...] [--speeds ...] [--trials N] [--workers N | --ray [ADDRESS]]
                     [--learned CKPT] [--report DIR] [--write] [--json]
+semloco bench wedges [--trail NAME] [--speeds ...] [--seeds N] [--workers N] [--report DIR] [--json]
 semloco terrains [--json]
 semloco render --trail NAME --out FILE.png [--x M] [--seed K] [--labels]
 semloco bench scenarios [--file TOML] [--duration S] [--only NAME ...] [--seed K] [--json] [--out FILE]
@@ -197,6 +198,7 @@ def _add_bench(sub) -> None:
     scen.add_argument("--out", type=Path, default=None, help="also write the JSON report here")
     scen.set_defaults(run=_run_scenarios)
     _add_sweep(bench)
+    _add_wedges(bench)
     _add_looks(bench)
     _add_env_perf(bench)
     from semloco.cli_learn import add_learning_bench
@@ -297,6 +299,36 @@ def _run_sweep(args) -> int:
     return 0
 
 
+def _add_wedges(bench) -> None:
+    wd = bench.add_parser(
+        "wedges", help="feet trapped by the height field, and failures, per 100 m at fixed speeds"
+    )
+    wd.add_argument("--trail", default="course_gravel", help="trail name, class name or TOML path")
+    wd.add_argument("--speeds", type=_finite("--speeds"), nargs="+", default=[0.95])
+    wd.add_argument("--seeds", type=_positive_int("--seeds"), default=3, help="terrain instances per speed")
+    wd.add_argument("--workers", type=_positive_int("--workers"), default=1, help="local processes")
+    wd.add_argument(
+        "--report", type=Path, default=None, help="write wedges.json/.md here (runs/ inside: resume)"
+    )
+    wd.add_argument("--json", action="store_true")
+    wd.set_defaults(run=_run_wedges)
+
+
+def _run_wedges(args) -> int:
+    from semloco.bench.wedges import format_wedges, run_wedge_bench
+
+    def progress(r):
+        print(
+            f"  {r['speed_mps']:g} m/s seed {r['seed']}: {r['distance_m']:.0f} m, {r['wedges']} wedges, "
+            f"{r['failures']} failures",
+            file=sys.stderr,
+        )
+
+    report = run_wedge_bench(args.trail, args.speeds, args.seeds, args.workers, args.report, progress)
+    print(json.dumps(report) if args.json else format_wedges(report))
+    return 0
+
+
 def _add_looks(bench) -> None:
     lk = bench.add_parser("looks", help="terrain classifier on camera crops, tested on unseen terrain seeds")
     lk.add_argument("--renders", type=int, default=200, help="renders per class (train + test)")
@@ -390,15 +422,13 @@ def _run_terrains(args) -> int:
     if args.json:
         print(json.dumps({name: dataclasses.asdict(c) for name, c in catalogue.items()}))
         return 0
-    print(
-        "| terrain | RUGD | friction | softness (s) | sinkage (m) | bumps (m) | layer (m) | max safe (m/s) |"
-    )
-    print("|---|---|---|---|---|---|---|---|")
+    print("| terrain | RUGD | friction | bumps (m) | bump wavelength (m) | layer (m) | max safe (m/s) |")
+    print("|---|---|---|---|---|---|---|")
     for name, c in catalogue.items():
         rugd = f"{c.rugd_id} {RUGD_CLASSES[c.rugd_id][0]}"
         print(
-            f"| {name} | {rugd} | {c.friction:g} | {c.contact_timeconst_s:g} | {c.sinkage_m:g} | "
-            f"{c.roughness_m:g} | {c.layer_height_m:g} | {c.max_safe_speed_mps:g} |"
+            f"| {name} | {rugd} | {c.friction:g} | {c.roughness_m:g} | {c.roughness_wavelength_m:g} | "
+            f"{c.layer_height_m:g} | {c.max_safe_speed_mps:g} |"
         )
     return 0
 

@@ -34,6 +34,7 @@ class SweepRun:
     speed_mps: float
     trial: int
     swing_height_m: float | None = None  # override the selector's SH (other gait values kept)
+    physics: str = ""  # digest of the class's entry: a stored trial of other physics is re-run
 
     @property
     def slug(self) -> str:
@@ -119,6 +120,7 @@ def run_sweep(
     ``ray_address`` runs the trials on Ray (see `semloco.bench.runner.run_all`).
     """
     from semloco.terrain import load_catalogue
+    from semloco.terrain.catalogue import catalogue_digest
 
     catalogue = load_catalogue(catalogue_path)
     terrains = list(terrains or catalogue)
@@ -129,7 +131,14 @@ def run_sweep(
         raise ValueError("need at least one trial and one speed")
     if workers < 1:
         raise ValueError(f"workers must be ≥ 1, got {workers}")
-    runs = [SweepRun(t, float(s), k, swing_height_m) for t in terrains for s in speeds for k in range(trials)]
+    # max_safe_speed_mps is what the sweep measures: leave it out, or --write would void every run
+    digest = {t: catalogue_digest([catalogue[t]], exclude=("max_safe_speed_mps",)) for t in terrains}
+    runs = [
+        SweepRun(t, float(s), k, swing_height_m, digest[t])
+        for t in terrains
+        for s in speeds
+        for k in range(trials)
+    ]
     started = time.perf_counter()
     results = run_all(
         run_trial,
@@ -215,9 +224,11 @@ def learned_speeds(
     progress=None,
 ) -> dict:
     """Mean walking speed of a learned policy over each class's stretch of its course."""
-    from semloco.bench.trail import TrailRun, run_one
+    from semloco.bench.trail import TrailRun, fingerprints, run_one
 
-    runs = [TrailRun(f"learned:{policy_ckpt}", t, k) for t in terrains for k in range(trials)]
+    policy = f"learned:{policy_ckpt}"
+    prints = {t: fingerprints(policy, t) for t in terrains}
+    runs = [TrailRun(policy, t, k, *prints[t]) for t in terrains for k in range(trials)]
     results = run_all(
         run_one,
         runs,

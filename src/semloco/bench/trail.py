@@ -42,11 +42,31 @@ class TrailRun:
     policy: str
     trail: str
     seed: int
+    physics: str = ""  # digest of the trail's terrain classes (incl. their safe speeds)
+    checkpoint: str = ""  # digest of the policy's checkpoint file, if it has one
 
     @property
     def slug(self) -> str:
         name = re.sub(r"[^A-Za-z0-9_.-]+", "_", self.policy.replace("/", "_"))[-80:]
         return f"{name}-{Path(self.trail).stem}-seed{self.seed}"
+
+
+def fingerprints(policy: str, trail: str) -> tuple[str, str]:
+    """(physics, checkpoint) digests for a run's stored key: a run walked with other terrain
+    physics or another checkpoint under the same file name is walked again, not reused."""
+    import hashlib
+
+    from semloco.terrain import load_catalogue, load_trail
+    from semloco.terrain.catalogue import catalogue_digest
+
+    catalogue = load_catalogue()
+    spec = load_trail(trail, catalogue)
+    physics = catalogue_digest([catalogue[name] for name in spec.terrains()])
+    kind, sep, arg = policy.partition(":")
+    checkpoint = ""
+    if sep and kind != "fixed" and Path(arg).is_file():
+        checkpoint = hashlib.sha256(Path(arg).read_bytes()).hexdigest()[:16]
+    return physics, checkpoint
 
 
 def display_name(policy: str) -> str:
@@ -154,7 +174,8 @@ def run_trail_bench(
     load_trail(trail)  # an unknown trail fails here
     for spec in policies:
         make_policy(spec)  # an unknown name or a bad checkpoint fails here
-    runs = [TrailRun(p, trail, seed) for p in policies for seed in range(repeats)]
+    prints = {p: fingerprints(p, trail) for p in policies}
+    runs = [TrailRun(p, trail, seed, *prints[p]) for p in policies for seed in range(repeats)]
     t0 = time.perf_counter()
     ordered = run_all(
         run_one,

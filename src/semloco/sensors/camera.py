@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import ctypes.util
 import os
+import sys
 from dataclasses import dataclass
 from typing import Protocol, runtime_checkable
 
@@ -42,6 +43,20 @@ _INSTALL_HINT = (
     "`apt-get install libegl1 libgl1-mesa-dri` (EGL) or `apt-get install libosmesa6` (OSMesa), "
     "or set MUJOCO_GL=egl|osmesa|glfw explicitly. MUJOCO_GL is now {gl!r}."
 )
+_IMPORT_ORDER_HINT = (
+    "mujoco was imported before semloco, so it chose its GL back end before semloco could pick "
+    "{gl!r} for this headless machine: import semloco before mujoco, or set MUJOCO_GL={gl} in "
+    "the environment before Python starts."
+)
+
+
+def _render_hint() -> str:
+    gl = os.environ.get("MUJOCO_GL")
+    gl_module = sys.modules.get("mujoco.rendering.classic.gl_context")
+    chosen = getattr(gl_module, "_MUJOCO_GL", None) if gl_module is not None else None
+    if gl and chosen is not None and chosen != gl.lower().strip():
+        return _IMPORT_ORDER_HINT.format(gl=gl)
+    return _INSTALL_HINT.format(gl=gl)
 
 
 @dataclass
@@ -118,9 +133,7 @@ class MujocoCamera:
         try:
             self._renderer = mujoco.Renderer(model, height=height, width=width)
         except Exception as err:  # GL back ends fail with many exception types
-            raise RenderBackendError(
-                _INSTALL_HINT.format(gl=os.environ.get("MUJOCO_GL")) + f" ({type(err).__name__}: {err})"
-            ) from err
+            raise RenderBackendError(f"{_render_hint()} ({type(err).__name__}: {err})") from err
         flags = self._renderer.scene.flags
         flags[mujoco.mjtRndFlag.mjRND_SHADOW] = False
         flags[mujoco.mjtRndFlag.mjRND_REFLECTION] = False

@@ -17,6 +17,10 @@ from semloco.resources import a1_model_path
 from semloco.robot import a1
 from semloco.robot.model_check import RobotModelError, check_model
 
+GROUND_PRIORITY = 2
+"""Contact priority of the floor and ramps: above the A1 foot's (1), so a foot contact uses
+the scene's ``friction`` rather than the foot's own."""
+
 
 @dataclass(frozen=True)
 class WalkSceneSpec:
@@ -88,6 +92,7 @@ def _add_ramp(spec: mujoco.MjSpec, ws: WalkSceneSpec) -> None:
             pos=centre,
             quat=q,
             friction=[ws.friction, 0.02, 0.01],
+            priority=GROUND_PRIORITY,
             rgba=[0.55, 0.5, 0.45, 1],
         )
 
@@ -99,6 +104,7 @@ def _add_ramp(spec: mujoco.MjSpec, ws: WalkSceneSpec) -> None:
         size=[0.5 * ws.plateau_length_m, 2.0, half_t],
         pos=plateau_c,
         friction=[ws.friction, 0.02, 0.01],
+        priority=GROUND_PRIORITY,
         rgba=[0.5, 0.5, 0.45, 1],
     )
     ramp_box("ramp_down", x0 + run + ws.plateau_length_m, rise, theta)
@@ -117,6 +123,7 @@ def build_walk_scene(ws: WalkSceneSpec) -> mujoco.MjModel:
         type=mujoco.mjtGeom.mjGEOM_PLANE,
         size=[0, 0, 0.05],
         friction=[ws.friction, 0.02, 0.01],
+        priority=GROUND_PRIORITY,
         rgba=[0.6, 0.6, 0.6, 1],
     )
     if ws.slope_deg != 0.0:

@@ -2,9 +2,11 @@
 
 from __future__ import annotations
 
+import hashlib
+import json
 import math
 import tomllib
-from dataclasses import dataclass, fields
+from dataclasses import asdict, dataclass, fields
 from pathlib import Path
 
 from semloco.resources import data_path
@@ -16,19 +18,18 @@ from semloco.terrain.texture import PATTERNS, TextureSpec
 class TerrainClass:
     """One terrain class (see the header of ``envs/terrains.toml`` for every key).
 
-    Physics map onto MuJoCo as: ``friction`` → geom friction; ``contact_timeconst_s`` →
-    solref time constant (damping ratio 1); ``sinkage_m`` → solimp width (how far a
-    loaded foot sinks); ``roughness_m`` / ``roughness_wavelength_m`` / ``stones`` → the
-    height field; ``layer_height_m`` / ``layer_drag_nspm2`` → the drag on feet moving
-    through vegetation or mud (`semloco.terrain.world.LayerDrag`).
+    Physics map onto MuJoCo as: ``friction`` → the friction of every foot contact with the
+    class's ground; ``roughness_m`` / ``roughness_wavelength_m`` / ``stones`` → the height
+    field; ``layer_height_m`` / ``layer_drag_nspm2`` → the drag on feet moving through
+    vegetation or mud (`semloco.terrain.world.LayerDrag`), which is how soft ground is felt.
+    Contact softness is the same stiff one on every class (`semloco.terrain.world.HFIELD_SOLIMP`
+    says why).
     """
 
     name: str
     rugd_id: int
     rugd_color: tuple[int, int, int]
     friction: float
-    contact_timeconst_s: float
-    sinkage_m: float
     roughness_m: float
     roughness_wavelength_m: float
     stones: float
@@ -50,8 +51,6 @@ class TerrainClass:
             )
         ranges = {
             "friction": (0.05, 2.0),
-            "contact_timeconst_s": (0.004, 0.2),
-            "sinkage_m": (0.0, 0.1),
             "roughness_m": (0.0, 0.2),
             "roughness_wavelength_m": (0.05, 5.0),
             "stones": (0.0, 1.0),
@@ -65,7 +64,20 @@ class TerrainClass:
                 raise bad(f"{key} = {value!r} outside [{lo}, {hi}]")
 
 
+RETIRED_KEYS = ("contact_timeconst_s", "sinkage_m")
+"""Catalogue keys of earlier versions. They never reached the simulation (the foot's contact
+parameters won every contact), and soft height-field contacts are not usable (see
+`semloco.terrain.world.HFIELD_SOLIMP`), so a catalogue that sets them is refused."""
+
+
 def _terrain_from_table(name: str, table: dict, source: str) -> TerrainClass:
+    retired = [k for k in RETIRED_KEYS if k in table]
+    if retired:
+        raise ValueError(
+            f"{source}: terrain {name!r}: {retired} are no longer catalogue keys: every class has the "
+            "same stiff contact (soft height-field contacts trap the feet); model soft ground with "
+            "layer_height_m and layer_drag_nspm2, and remove these keys"
+        )
     known = {f.name for f in fields(TerrainClass)} - {"name"}
     unknown = sorted(set(table) - known)
     missing = sorted(known - set(table))
@@ -106,6 +118,17 @@ def load_catalogue(path: Path | str | None = None) -> dict[str, TerrainClass]:
     if not isinstance(tables, dict) or not tables:
         raise ValueError(f"{path}: no [terrain.NAME] tables")
     return {name: _terrain_from_table(name, table, str(path)) for name, table in tables.items()}
+
+
+def catalogue_digest(classes: list[TerrainClass], exclude: tuple[str, ...] = ()) -> str:
+    """A short hash of the classes' entries (less the ``exclude`` keys).
+
+    Benchmarks put it into each stored run's key, so a run measured with other terrain
+    physics is walked again instead of reused.
+    """
+    entries = [{k: v for k, v in asdict(c).items() if k not in exclude} for c in classes]
+    text = json.dumps(entries, sort_keys=True, default=str)
+    return hashlib.sha256(text.encode()).hexdigest()[:16]
 
 
 def get_terrain(name: str, catalogue: dict[str, TerrainClass] | None = None) -> TerrainClass:

@@ -2,15 +2,18 @@
 
 The trail is laid out as a window of height-field *tiles* that moves with the robot: when it
 crosses a tile boundary, the tile furthest behind is rewritten as the next one ahead
-(heights, friction, softness, texture, label). A step therefore costs the same on a 20 m
+(heights, friction, texture, label). A step therefore costs the same on a 20 m
 course and on the 450 m test trail, and a reset only rewrites the window.
 
 Terrain feel (see `semloco.terrain.catalogue.TerrainClass`):
 
-- grip and softness per tile geom (friction, solref, solimp);
+- grip per tile geom (friction; the tiles' contact priority is above the foot's, so the class's
+  friction is the one a foot contact uses); one stiff contact softness for all classes
+  (`HFIELD_SOLIMP` says why);
 - bumps from a continuous height function of world (x, y): a sum of seeded random
   sinusoids at the class's wavelength, peaked for stony classes, blended to zero over
-  `BLEND_M` at class boundaries so neighbouring tiles always meet;
+  `BLEND_M` at class boundaries so neighbouring tiles always meet; bumps must be coarse
+  enough for the height field's samples (`check_resolved`);
 - `LayerDrag`: vegetation and mud resist a foot moving through their layer, in proportion to
   the square of its depth in the layer and its speed, applied before every physics substep; a foot swung
   above the layer escapes it, which is what makes swing height matter.
@@ -37,6 +40,18 @@ BLEND_M = 0.3
 """Bumps fade out over this distance on both sides of a class boundary (m)."""
 COMPONENTS = 16
 """Random sinusoids per segment in the height function."""
+WAVELENGTH_SPREAD = (0.6, 1.6)
+"""Each sinusoid's wavenumber is the class's ``2π / roughness_wavelength_m`` times a factor
+drawn uniformly from this range, so the shortest wavelength is the class's / 1.6."""
+TILE_PRIORITY = 2
+"""Contact priority of the terrain tiles: above the A1 foot's (1), so that a foot-ground
+contact takes the terrain class's friction rather than the foot's."""
+HFIELD_SOLREF = (0.02, 1.0)
+HFIELD_SOLIMP = (0.9, 0.95, 0.001, 0.5, 2.0)
+"""Contact softness of every tile: MuJoCo's stiff default. Softer height-field contacts pull
+the 2 cm foot sphere into the field's prisms, where their vertical walls squeeze it with
+hundreds of newtons (horizontal normals) and hold it at lift-off; on gravel at 0.95 m/s that
+took falls from 1 to 10 per 80 m. Soft ground is felt through `LayerDrag` instead."""
 
 
 @dataclass(frozen=True)
@@ -83,6 +98,26 @@ class WorldConfig:
         return round(self.width_m / self.resolution_y_m) + 1
 
 
+def check_resolved(cls: TerrainClass, config: WorldConfig) -> None:
+    """Raise `ValueError` if the class's bumps are finer than the height field can hold.
+
+    The shortest bump component (``roughness_wavelength_m / 1.6``) needs at least two samples
+    per wavelength along both axes. Finer bumps alias into one-sample spikes and crevices
+    narrower than the foot, where it wedges between the height field's prisms.
+    """
+    if cls.roughness_m == 0.0:
+        return
+    shortest = cls.roughness_wavelength_m / WAVELENGTH_SPREAD[1]
+    spacing = max(config.resolution_x_m, config.resolution_y_m)
+    if shortest < 2.0 * spacing - 1e-12:
+        raise ValueError(
+            f"terrain {cls.name!r}: roughness_wavelength_m = {cls.roughness_wavelength_m} gives bumps "
+            f"down to {shortest:.3f} m, finer than the height field resolves (2 samples of {spacing} m); "
+            f"use roughness_wavelength_m ≥ {2.0 * spacing * WAVELENGTH_SPREAD[1]:.3f} or a finer "
+            "WorldConfig resolution"
+        )
+
+
 class TerrainHeights:
     """The trail's ground height as a continuous, seeded function of world (x, y)."""
 
@@ -97,7 +132,7 @@ class TerrainHeights:
         self.phase = np.empty((n, COMPONENTS))
         for i, seg in enumerate(trail.segments):
             cls = catalogue[seg.terrain]
-            k = 2 * np.pi / cls.roughness_wavelength_m * rng.uniform(0.6, 1.6, COMPONENTS)
+            k = 2 * np.pi / cls.roughness_wavelength_m * rng.uniform(*WAVELENGTH_SPREAD, COMPONENTS)
             angle = rng.uniform(0, np.pi, COMPONENTS)
             self.kx[i], self.ky[i] = k * np.cos(angle), k * np.sin(angle)
             self.phase[i] = rng.uniform(0, 2 * np.pi, COMPONENTS)
@@ -153,6 +188,8 @@ class TerrainWorld:
         self.catalogue = catalogue
         self.config = cfg = config or WorldConfig()
         self.seed = seed
+        for name in trail.terrains():
+            check_resolved(catalogue[name], cfg)
         self.heights = TerrainHeights(trail, catalogue, seed)
         self.classes = [catalogue[name] for name in trail.terrains()]
         self._class_index = {c.name: i for i, c in enumerate(self.classes)}
@@ -259,6 +296,9 @@ class TerrainWorld:
                 type=mujoco.mjtGeom.mjGEOM_HFIELD,
                 hfieldname=f"tile{i}",
                 material=f"{self.classes[0].name}_0",
+                priority=TILE_PRIORITY,
+                solref=HFIELD_SOLREF,
+                solimp=HFIELD_SOLIMP,
             )
         return spec.compile()
 
@@ -312,8 +352,6 @@ class TerrainWorld:
         m.body_pos[self._tile_bodies[slot]] = [x0 + cfg.tile_length_m / 2, 0.0, base]
         cls = self.catalogue[self.trail.terrain_at(x0 + cfg.tile_length_m / 2)]
         m.geom_friction[g] = [cls.friction, 0.02, 0.01]
-        m.geom_solref[g] = [cls.contact_timeconst_s, 1.0]
-        m.geom_solimp[g] = [0.9, 0.95, max(cls.sinkage_m, 1e-4), 0.5, 2.0]
         # one texture variant per segment: a stretch looks uniform, two stretches differ
         segment = int(self.trail.segment_index(x0 + cfg.tile_length_m / 2))
         variant = (segment * 7919 + self.seed) % cfg.texture_variants
