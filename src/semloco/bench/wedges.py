@@ -37,6 +37,7 @@ class WedgeRun:
     trail: str
     speed_mps: float
     seed: int
+    physics: str = ""  # digest of the trail's terrain classes: a stored run of other physics is re-run
 
     @property
     def slug(self) -> str:
@@ -119,6 +120,7 @@ def run_wedge_bench(
     hold_s: float = WEDGE_HOLD_S,
 ) -> dict:
     """Every speed × ``seeds`` terrain instances on ``trail``; the report (runs + summary)."""
+    from semloco.bench.trail import fingerprints
     from semloco.terrain import load_trail
 
     if seeds < 1 or workers < 1:
@@ -127,7 +129,8 @@ def run_wedge_bench(
         if not 0.0 < v <= 2.0:
             raise ValueError(f"speed {v} m/s outside (0, 2]")
     load_trail(trail)  # an unknown trail fails before any walking
-    runs = [WedgeRun(trail, float(v), s) for v in speeds for s in range(seeds)]
+    physics, _ = fingerprints("fixed-slow", trail)
+    runs = [WedgeRun(trail, float(v), s, physics) for v in speeds for s in range(seeds)]
     t0 = time.perf_counter()
     results = run_all(
         run_one,
