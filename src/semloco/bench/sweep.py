@@ -224,11 +224,12 @@ def learned_speeds(
     progress=None,
 ) -> dict:
     """Mean walking speed of a learned policy over each class's stretch of its course."""
-    from semloco.bench.trail import TrailRun, fingerprints, run_one
+    from semloco.bench.trail import TrailRun, checkpoint_digest, physics_digest, run_one
 
     policy = f"learned:{policy_ckpt}"
-    prints = {t: fingerprints(policy, t) for t in terrains}
-    runs = [TrailRun(policy, t, k, *prints[t]) for t in terrains for k in range(trials)]
+    checkpoint = checkpoint_digest(policy)
+    physics = {t: physics_digest(t) for t in terrains}
+    runs = [TrailRun(policy, t, k, physics[t], checkpoint) for t in terrains for k in range(trials)]
     results = run_all(
         run_one,
         runs,

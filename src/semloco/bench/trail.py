@@ -51,22 +51,29 @@ class TrailRun:
         return f"{name}-{Path(self.trail).stem}-seed{self.seed}"
 
 
-def fingerprints(policy: str, trail: str) -> tuple[str, str]:
-    """(physics, checkpoint) digests for a run's stored key: a run walked with other terrain
-    physics or another checkpoint under the same file name is walked again, not reused."""
-    import hashlib
-
+def physics_digest(trail: str) -> str:
+    """Digest of the trail's terrain classes (safe speeds included) for stored-run keys."""
     from semloco.terrain import load_catalogue, load_trail
     from semloco.terrain.catalogue import catalogue_digest
 
     catalogue = load_catalogue()
-    spec = load_trail(trail, catalogue)
-    physics = catalogue_digest([catalogue[name] for name in spec.terrains()])
+    return catalogue_digest([catalogue[name] for name in load_trail(trail, catalogue).terrains()])
+
+
+def checkpoint_digest(policy: str) -> str:
+    """Digest of the policy's checkpoint file ("" for policies without one)."""
+    import hashlib
+
     kind, sep, arg = policy.partition(":")
-    checkpoint = ""
     if sep and kind != "fixed" and Path(arg).is_file():
-        checkpoint = hashlib.sha256(Path(arg).read_bytes()).hexdigest()[:16]
-    return physics, checkpoint
+        return hashlib.sha256(Path(arg).read_bytes()).hexdigest()[:16]
+    return ""
+
+
+def fingerprints(policy: str, trail: str) -> tuple[str, str]:
+    """(physics, checkpoint) digests for a run's stored key: a run walked with other terrain
+    physics or another checkpoint under the same file name is walked again, not reused."""
+    return physics_digest(trail), checkpoint_digest(policy)
 
 
 def display_name(policy: str) -> str:
@@ -174,8 +181,9 @@ def run_trail_bench(
     load_trail(trail)  # an unknown trail fails here
     for spec in policies:
         make_policy(spec)  # an unknown name or a bad checkpoint fails here
-    prints = {p: fingerprints(p, trail) for p in policies}
-    runs = [TrailRun(p, trail, seed, *prints[p]) for p in policies for seed in range(repeats)]
+    physics = physics_digest(trail)
+    checkpoints = {p: checkpoint_digest(p) for p in policies}
+    runs = [TrailRun(p, trail, seed, physics, checkpoints[p]) for p in policies for seed in range(repeats)]
     t0 = time.perf_counter()
     ordered = run_all(
         run_one,

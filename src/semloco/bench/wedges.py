@@ -120,7 +120,7 @@ def run_wedge_bench(
     hold_s: float = WEDGE_HOLD_S,
 ) -> dict:
     """Every speed × ``seeds`` terrain instances on ``trail``; the report (runs + summary)."""
-    from semloco.bench.trail import fingerprints
+    from semloco.bench.trail import physics_digest
     from semloco.terrain import load_trail
 
     if seeds < 1 or workers < 1:
@@ -129,7 +129,7 @@ def run_wedge_bench(
         if not 0.0 < v <= 2.0:
             raise ValueError(f"speed {v} m/s outside (0, 2]")
     load_trail(trail)  # an unknown trail fails before any walking
-    physics, _ = fingerprints("fixed-slow", trail)
+    physics = physics_digest(trail)
     runs = [WedgeRun(trail, float(v), s, physics) for v in speeds for s in range(seeds)]
     t0 = time.perf_counter()
     results = run_all(

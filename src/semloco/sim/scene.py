@@ -18,8 +18,8 @@ from semloco.robot import a1
 from semloco.robot.model_check import RobotModelError, check_model
 
 GROUND_PRIORITY = 2
-"""Contact priority of the floor and ramps: above the A1 foot's (1), so a foot contact uses
-the scene's ``friction`` rather than the foot's own."""
+"""Contact priority of every ground geom (floor, ramps, terrain tiles): above the A1 foot's
+(1), so a foot contact uses the ground's friction rather than the foot's own."""
 
 
 @dataclass(frozen=True)

@@ -30,7 +30,7 @@ import mujoco
 import numpy as np
 
 from semloco.robot import a1
-from semloco.sim.scene import load_robot_spec
+from semloco.sim.scene import GROUND_PRIORITY, load_robot_spec
 from semloco.terrain.catalogue import TerrainClass
 from semloco.terrain.rugd import RUGD_SKY, RUGD_VOID
 from semloco.terrain.texture import TextureSpec, make_texture
@@ -43,9 +43,6 @@ COMPONENTS = 16
 WAVELENGTH_SPREAD = (0.6, 1.6)
 """Each sinusoid's wavenumber is the class's ``2π / roughness_wavelength_m`` times a factor
 drawn uniformly from this range, so the shortest wavelength is the class's / 1.6."""
-TILE_PRIORITY = 2
-"""Contact priority of the terrain tiles: above the A1 foot's (1), so that a foot-ground
-contact takes the terrain class's friction rather than the foot's."""
 HFIELD_SOLREF = (0.02, 1.0)
 HFIELD_SOLIMP = (0.9, 0.95, 0.001, 0.5, 2.0)
 """Contact softness of every tile: MuJoCo's stiff default. Softer height-field contacts pull
@@ -296,7 +293,7 @@ class TerrainWorld:
                 type=mujoco.mjtGeom.mjGEOM_HFIELD,
                 hfieldname=f"tile{i}",
                 material=f"{self.classes[0].name}_0",
-                priority=TILE_PRIORITY,
+                priority=GROUND_PRIORITY,  # the class's friction, not the foot's
                 solref=HFIELD_SOLREF,
                 solimp=HFIELD_SOLIMP,
             )
