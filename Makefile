@@ -26,9 +26,11 @@ test: setup  ## the default test run (fast; no slow-marked tests)
 test-all: setup
 	$(BIN)/python -m pytest -m "slow or not slow"
 
-lint: setup
+lint: setup  ## ruff, the layer contract (import-linter) and the module/function size limits
 	$(BIN)/ruff check .
 	$(BIN)/ruff format --check .
+	$(BIN)/lint-imports
+	$(BIN)/python tools/check_sizes.py src
 
 bench: setup
 	$(BIN)/semloco bench perf

@@ -1,0 +1,1 @@
+"""Training: behaviour cloning of the speed policy and segmentation pre-training."""
