@@ -4,6 +4,7 @@ docs_dir: docs
 nav:
   - Home: index.md
   - Quick start: quickstart.md
+  - Architecture: architecture.md
   - The env: env.md
   - Terrains and trails: terrains.md
   - Controller: controller.md
