@@ -127,3 +127,53 @@ def test_controller_recipe_with_a_typo_names_the_key(tmp_path, capsys):
     f.write_text("[controller.mpc]\nhorizon_stesp = 12\n")
     assert main(["walk", "--duration", "0.1", "--controller", str(f)]) == 2
     assert "mpc.horizon_stesp" in capsys.readouterr().err
+
+
+def test_python_m_semloco_cli_prints_the_help():
+    import subprocess
+    import sys
+
+    run = subprocess.run(
+        [sys.executable, "-m", "semloco.cli", "--help"], capture_output=True, text=True, timeout=60
+    )
+    assert run.returncode == 0, run.stderr
+    assert run.stdout.startswith("usage: semloco ")
+    for command in ("walk", "bench", "terrains", "render", "emulate", "demo", "reproduce", "train"):
+        assert command in run.stdout
+
+
+def _imported_modules(path):
+    import ast
+
+    for node in ast.walk(ast.parse(path.read_text(), filename=str(path))):
+        if isinstance(node, ast.Import):
+            yield from (alias.name for alias in node.names)
+        elif isinstance(node, ast.ImportFrom) and node.module:
+            yield node.module
+            yield from (f"{node.module}.{alias.name}" for alias in node.names)
+
+
+def test_no_library_module_imports_the_cli_or_argparse():
+    from pathlib import Path
+
+    import semloco
+
+    root = Path(semloco.__file__).parent
+    offenders = [
+        f"{path.relative_to(root)}: {name}"
+        for path in sorted(root.rglob("*.py"))
+        if root / "cli" not in path.parents
+        for name in _imported_modules(path)
+        if name == "argparse" or name == "semloco.cli" or name.startswith("semloco.cli.")
+    ]
+    assert offenders == []
+
+
+def test_cli_learn_default_segmentation_is_a_deprecated_alias():
+    import semloco.cli_learn
+    from semloco.resources import default_segmentation_checkpoint
+
+    with pytest.warns(DeprecationWarning, match="default_segmentation_checkpoint"):
+        alias = semloco.cli_learn.default_segmentation
+    assert alias is default_segmentation_checkpoint
+    assert default_segmentation_checkpoint().is_file()

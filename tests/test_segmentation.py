@@ -178,9 +178,9 @@ def test_pretrain_cli_and_its_bad_input(offroad, tmp_path, capsys):
 
 
 def test_shipped_segmentation_checkpoint_is_small_and_carries_its_metrics():
-    from semloco.cli_learn import default_segmentation
+    from semloco.resources import default_segmentation_checkpoint
 
-    path = default_segmentation()
+    path = default_segmentation_checkpoint()
     assert path.stat().st_size <= 20 * 2**20
     ck = load_checkpoint(path, "segmentation")
     assert ck["metrics"]["miou"] > 0.3 and ck["config"]["batch_size"] == 10

@@ -68,31 +68,12 @@ def record_video(
     return out
 
 
-def run_demo(
-    out: Path | str = "reports/demo",
-    frames: int = 600,
-    val_frames: int = 300,
-    trail: str = "mixed_short",
-    seed: int = 0,
-    epochs: int = 60,
-    video: bool = True,
-) -> dict:
-    """Run the demo pipeline into ``out``; returns the summary (also ``out/summary.json``)."""
-    from semloco.bench.trail import format_trail, progress_line, run_trail_bench
-    from semloco.cli_learn import default_segmentation
-    from semloco.demos import DemoDataset, dataset_info
+def _record_demonstrations(out: Path, frames: int, val_frames: int, seed: int, stages: dict) -> None:
+    """Stage 1: training and validation demonstrations, and their contact sheet."""
+    from semloco.demos import DemoDataset
     from semloco.demos.collect import collect
     from semloco.imageio import write_png
-    from semloco.perception.bc import TrainConfig, segment_r2, train_speed_policy
-    from semloco.perception.pictures import contact_sheet, overlay_speed_map
-    from semloco.perception.policy import SpeedPolicy
-    from semloco.terrain import load_trail
-
-    load_trail(trail)
-    out = Path(out)
-    out.mkdir(parents=True, exist_ok=True)
-    t0 = time.perf_counter()
-    stages = {}
+    from semloco.perception.pictures import contact_sheet
 
     _say(f"1/4 recording {frames} demonstration frames (scripted demonstrator) …")
     t = time.perf_counter()
@@ -103,6 +84,16 @@ def run_demo(
     sheet = DemoDataset(out / "demos_train").sample(12)
     write_png(out / "demonstrations.png", contact_sheet(sheet["image"], sheet["speed_cmd_mps"]))
 
+
+def _train_policy(out: Path, epochs: int, seed: int, stages: dict) -> tuple[Path, dict, dict]:
+    """Stage 2: behaviour-clone the speed policy; returns its checkpoint, training result and R²."""
+    from semloco.demos import DemoDataset
+    from semloco.imageio import write_png
+    from semloco.perception.bc import TrainConfig, segment_r2, train_speed_policy
+    from semloco.perception.pictures import overlay_speed_map
+    from semloco.perception.policy import SpeedPolicy
+    from semloco.resources import default_segmentation_checkpoint
+
     _say("2/4 behaviour cloning the speed policy on the shipped FCHarDNet-70 …")
     t = time.perf_counter()
     ckpt = out / "speed_policy.pt"
@@ -111,7 +102,7 @@ def run_demo(
         ckpt,
         TrainConfig(epochs=epochs, seed=seed),
         out / "demos_val",
-        default_segmentation(),
+        default_segmentation_checkpoint(),
         "auto",
         resume=True,
         progress=True,
@@ -122,6 +113,12 @@ def run_demo(
     val = DemoDataset(out / "demos_val").sample(4)["image"]
     rows = [overlay_speed_map(img, policy.speed_map(img), policy(img)) for img in val]
     write_png(out / "speed_maps.png", np.concatenate(rows, axis=0))
+    return ckpt, train, r2
+
+
+def _walk_trail(out: Path, ckpt: Path, trail: str, stages: dict) -> dict:
+    """Stage 3: Fixed-Slow, Fixed-Fast and the learned policy on ``trail``; returns the trail report."""
+    from semloco.bench.trail import progress_line, run_trail_bench
 
     _say(f"3/4 walking {trail} with fixed-slow, fixed-fast and the learned policy …")
     t = time.perf_counter()
@@ -129,7 +126,43 @@ def run_demo(
         ["fixed-slow", "fixed-fast", f"learned:{ckpt}"], trail, 1, 1, out / "trail", progress_line
     )
     stages["walk_s"] = round(time.perf_counter() - t, 1)
+    return report
 
+
+def _write_readme(out: Path, summary: dict, train: dict, r2: dict, table: str) -> None:
+    """The report folder's ``README.md``: the headline numbers, the trail table, the file list."""
+    (out / "README.md").write_text(
+        "# semloco demo report\n\n"
+        f"Demonstrations: {summary['demonstrations']['frames']} frames; speed policy validation MSE "
+        f"{train['val_mse']:.4f} (m/s)², per-segment R² {r2['r2']:.3f} on the validation trail.\n\n"
+        + table
+        + "\nFiles: `demonstrations.png`, `speed_maps.png`, `trail/trail_paths.png`, `learned_walk.mp4`, "
+        "`summary.json`.\n"
+    )
+
+
+def run_demo(
+    out: Path | str = "reports/demo",
+    frames: int = 600,
+    val_frames: int = 300,
+    trail: str = "mixed_short",
+    seed: int = 0,
+    epochs: int = 60,
+    video: bool = True,
+) -> dict:
+    """Run the demo pipeline into ``out``; returns the summary (also ``out/summary.json``)."""
+    from semloco.bench.trail import format_trail
+    from semloco.demos import dataset_info
+    from semloco.terrain import load_trail
+
+    load_trail(trail)
+    out = Path(out)
+    out.mkdir(parents=True, exist_ok=True)
+    t0 = time.perf_counter()
+    stages = {}
+    _record_demonstrations(out, frames, val_frames, seed, stages)
+    ckpt, train, r2 = _train_policy(out, epochs, seed, stages)
+    report = _walk_trail(out, ckpt, trail, stages)
     mp4 = None
     if video:
         _say("4/4 recording the learned policy's walk (MP4) …")
@@ -148,14 +181,7 @@ def run_demo(
     }
     (out / "summary.json").write_text(json.dumps(summary, indent=2))
     table = format_trail(report)
-    (out / "README.md").write_text(
-        "# semloco demo report\n\n"
-        f"Demonstrations: {summary['demonstrations']['frames']} frames; speed policy validation MSE "
-        f"{train['val_mse']:.4f} (m/s)², per-segment R² {r2['r2']:.3f} on the validation trail.\n\n"
-        + table
-        + "\nFiles: `demonstrations.png`, `speed_maps.png`, `trail/trail_paths.png`, `learned_walk.mp4`, "
-        "`summary.json`.\n"
-    )
+    _write_readme(out, summary, train, r2, table)
     print(table)
     print(f"report: {out}/README.md  ({summary['total_s']} s)")
     return summary

@@ -39,6 +39,61 @@ def _say(msg: str) -> None:
     print(f"[reproduce] {msg}", file=sys.stderr, flush=True)
 
 
+def _pretrain_segmentation(out: Path, rugd: Path | str | None, device: str, seg: Path) -> None:
+    """Stage 1: pre-train on RUGD or the simulated dataset (paper recipe), export to ``seg``."""
+    from semloco.resources import data_path
+    from semloco.segmentation.offroad_sim import generate_offroad_dataset
+    from semloco.segmentation.pretrain import export_segmentation, load_recipe, pretrain
+
+    _say("1/5 segmentation pre-training (paper recipe)")
+    sim, cfg = load_recipe(data_path("train") / "pretrain_paper.toml")
+    data = Path(rugd) if rugd else out / "offroad_sim"
+    if rugd is None:
+        generate_offroad_dataset(data, sim, seed=cfg.seed)
+    pretrain(data, out / "segmentation_full.pt", cfg, device=device, resume=True)
+    export_segmentation(out / "segmentation_full.pt", seg)
+
+
+def _ablation(out: Path, seeds: int, seg: Path, device: str, scratch_size: str) -> dict:
+    """Stage 3: the perception ablation on the stage-2 demonstrations; returns its report."""
+    from semloco.bench.ablation import run_ablation
+
+    _say(f"3/5 perception ablation (scratch network at {scratch_size} size)")
+    scratch = (
+        {
+            "scratch_epochs": 60,
+            "scratch_frames": None,
+            "scratch_input_scale": 1.0,
+            "scratch_crop_top_frac": 0.0,
+        }
+        if scratch_size == "paper"
+        else {}  # run_ablation's defaults are the CPU size
+    )
+    return run_ablation(
+        seeds,
+        out / "ablation",
+        out / "demos_train",
+        out / "demos_val",
+        seg,
+        epochs=60,
+        device=device,
+        **scratch,
+    )
+
+
+def _sweep(out: Path, ckpt: Path, workers: int) -> dict:
+    """Stage 5: the per-terrain safety sweep with the learned policy's speeds; returns its report."""
+    from semloco.bench.sweep import learned_speeds, run_sweep, write_sweep_report
+
+    _say("5/5 per-terrain safety sweep")
+    sweep = run_sweep(list(SWEEP_TERRAINS), trials=5, workers=workers, run_dir=out / "sweep" / "runs")
+    sweep["learned"] = learned_speeds(
+        str(ckpt), list(SWEEP_TERRAINS), 5, workers, run_dir=out / "sweep" / "learned_runs"
+    )
+    write_sweep_report(sweep, out / "sweep")
+    return sweep
+
+
 def run_reproduce(
     out: Path | str = "runs/reproduce",
     rugd: Path | str | None = None,
@@ -55,64 +110,28 @@ def run_reproduce(
     `semloco.bench.ablation` (15 epochs, 1200 frames, bottom half at half resolution) instead
     of the paper's (60 epochs on every full frame, about 60 h on a 2-core CPU).
     """
-    from semloco.bench.ablation import run_ablation
-    from semloco.bench.sweep import learned_speeds, run_sweep, write_sweep_report
     from semloco.bench.trail import run_trail_bench
     from semloco.demos.collect import collect
-    from semloco.resources import data_path
-    from semloco.segmentation.offroad_sim import generate_offroad_dataset
-    from semloco.segmentation.pretrain import export_segmentation, load_recipe, pretrain
 
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     t0 = time.perf_counter()
     seg = Path(segmentation) if segmentation else out / "segmentation.pt"
     if not seg.exists():
-        _say("1/5 segmentation pre-training (paper recipe)")
-        sim, cfg = load_recipe(data_path("train") / "pretrain_paper.toml")
-        data = Path(rugd) if rugd else out / "offroad_sim"
-        if rugd is None:
-            generate_offroad_dataset(data, sim, seed=cfg.seed)
-        pretrain(data, out / "segmentation_full.pt", cfg, device=device, resume=True)
-        export_segmentation(out / "segmentation_full.pt", seg)
+        _pretrain_segmentation(out, rugd, device, seg)
     _say("2/5 demonstrations")
     collect(out / "demos_train", ["mixed_train_a", "mixed_train_b"], 7239, seed=0)
     collect(out / "demos_val", ["mixed_val"], 700, seed=1)
     if scratch_size not in ("paper", "cpu"):
         raise ValueError(f"scratch_size must be 'paper' or 'cpu', got {scratch_size!r}")
-    _say(f"3/5 perception ablation (scratch network at {scratch_size} size)")
-    scratch = (
-        {
-            "scratch_epochs": 60,
-            "scratch_frames": None,
-            "scratch_input_scale": 1.0,
-            "scratch_crop_top_frac": 0.0,
-        }
-        if scratch_size == "paper"
-        else {}  # run_ablation's defaults are the CPU size
-    )
-    ablation = run_ablation(
-        seeds,
-        out / "ablation",
-        out / "demos_train",
-        out / "demos_val",
-        seg,
-        epochs=60,
-        device=device,
-        **scratch,
-    )
+    ablation = _ablation(out, seeds, seg, device, scratch_size)
     ckpt = out / "ablation" / "policies" / "hidden-seed0.pt"
     _say("4/5 test-trail benchmark")
     policies = [
         p if p not in ("speed-only", "gait-only", "learned") else f"{p}:{ckpt}" for p in PAPER_POLICIES
     ]
     trail = run_trail_bench(policies, "paper_test_trail", repeats, workers, out / "trail")
-    _say("5/5 per-terrain safety sweep")
-    sweep = run_sweep(list(SWEEP_TERRAINS), trials=5, workers=workers, run_dir=out / "sweep" / "runs")
-    sweep["learned"] = learned_speeds(
-        str(ckpt), list(SWEEP_TERRAINS), 5, workers, run_dir=out / "sweep" / "learned_runs"
-    )
-    write_sweep_report(sweep, out / "sweep")
+    sweep = _sweep(out, ckpt, workers)
     summary = {
         "ablation": ablation["table"],
         "trail": trail["summary"],

@@ -44,3 +44,12 @@ def data_path(kind: str) -> Path:
 def a1_model_path() -> Path:
     """Path of the A1 MJCF that ships with semloco (``assets/a1/a1.xml``)."""
     return data_path("assets") / "a1" / "a1.xml"
+
+
+def default_segmentation_checkpoint() -> Path:
+    """Path of the small pre-trained FCHarDNet-70 segmentation checkpoint that ships with semloco.
+
+    The default ``--segmentation`` of ``semloco train`` and ``semloco bench ablation``
+    (``assets/weights/fchardnet70_offroad_sim.pt``; see ``assets/weights/README.md``).
+    """
+    return data_path("assets") / "weights" / "fchardnet70_offroad_sim.pt"

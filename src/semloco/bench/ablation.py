@@ -13,7 +13,6 @@ subset of frames, fewer epochs and the bottom half of the image at half resoluti
 
 from __future__ import annotations
 
-import argparse
 import json
 import sys
 import time
@@ -44,17 +43,17 @@ def run_ablation(
     progress: bool = True,
 ) -> dict:
     """Run (or resume) the ablation; return the table as a dict (see `format_ablation`)."""
-    from semloco.cli_learn import default_segmentation
     from semloco.demos.collect import collect
     from semloco.perception.bc import TrainConfig, segment_r2, train_speed_policy
     from semloco.perception.checkpoint import load_checkpoint
     from semloco.perception.policy import EMBEDDINGS, SpeedPolicy
+    from semloco.resources import default_segmentation_checkpoint
 
     bad = [e for e in embeddings if e not in EMBEDDINGS]
     if bad or seeds < 1:
         raise ValueError(f"unknown embeddings {bad} (known {EMBEDDINGS}) or seeds < 1 ({seeds})")
     work = Path(work)
-    seg = Path(segmentation) if segmentation else default_segmentation()
+    seg = Path(segmentation) if segmentation else default_segmentation_checkpoint()
     load_checkpoint(seg, "segmentation")  # fail before any work
     if demos is None:
         demos = work / "demos_train"
@@ -148,59 +147,3 @@ def format_ablation(report: dict) -> str:
         f"at {s['scratch_input_scale']:g}x resolution.",
     ]
     return "\n".join(lines) + "\n"
-
-
-def add_ablation_parser(bench) -> None:
-    p = bench.add_parser("ablation", help="perception ablation: hidden vs class-label vs scratch embedding")
-    p.add_argument("--seeds", type=int, default=5)
-    p.add_argument(
-        "--work", type=Path, default=Path("runs/ablation"), help="folder for data, checkpoints, report"
-    )
-    p.add_argument(
-        "--demos", type=Path, default=None, help="training demonstrations (default: record into --work)"
-    )
-    p.add_argument("--val-demos", type=Path, default=None, help="validation demonstrations (another trail)")
-    p.add_argument(
-        "--segmentation", type=Path, default=None, help="segmentation checkpoint (default: shipped)"
-    )
-    p.add_argument("--embeddings", nargs="+", default=["hidden", "class-label", "scratch"])
-    p.add_argument("--train-frames", type=int, default=7239)
-    p.add_argument("--val-frames", type=int, default=700)
-    p.add_argument("--epochs", type=int, default=60)
-    p.add_argument("--scratch-epochs", type=int, default=15)
-    p.add_argument("--scratch-frames", type=int, default=1200)
-    p.add_argument("--scratch-input-scale", type=float, default=0.5)
-    p.add_argument("--scratch-crop-top", type=float, default=0.5)
-    p.add_argument(
-        "--paper-size",
-        action="store_true",
-        help="scratch as the paper: all frames, 60 epochs, the whole image at full size (GPU)",
-    )
-    p.add_argument("--device", default="auto")
-    p.add_argument("--json", action="store_true")
-    p.set_defaults(run=_run_cli)
-
-
-def _run_cli(args: argparse.Namespace) -> int:
-    if args.paper_size:
-        args.scratch_epochs, args.scratch_frames = args.epochs, None
-        args.scratch_input_scale, args.scratch_crop_top = 1.0, 0.0
-    report = run_ablation(
-        args.seeds,
-        args.work,
-        args.demos,
-        args.val_demos,
-        args.segmentation,
-        tuple(args.embeddings),
-        args.train_frames,
-        args.val_frames,
-        args.epochs,
-        args.scratch_epochs,
-        args.scratch_frames,
-        args.scratch_input_scale,
-        args.scratch_crop_top,
-        args.device,
-        progress=not args.json,
-    )
-    print(json.dumps(report) if args.json else format_ablation(report))
-    return 0

@@ -1,0 +1,84 @@
+"""Argument types shared by the ``semloco`` commands.
+
+Each parser turns one command-line string into a checked value, or raises
+`argparse.ArgumentTypeError` with a message naming the option and the bad text, so argparse
+prints it as a usage error (exit status 2) before any work starts.
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+from collections.abc import Callable
+
+
+def positive_int(name: str) -> Callable[[str], int]:
+    """Return a parser of integers ≥ 1 for the option ``name``.
+
+    Parameters
+    ----------
+    name : str
+        The option as the user typed it (``"--workers"``), used in error messages.
+    """
+
+    def parse(text: str) -> int:
+        try:
+            v = int(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"{name} must be an integer, got {text!r}") from None
+        if v < 1:
+            raise argparse.ArgumentTypeError(f"{name} must be ≥ 1, got {v}")
+        return v
+
+    return parse
+
+
+def finite(kind: str) -> Callable[[str], float]:
+    """Return a parser of finite floats (no ``nan`` or ``inf``) for the option ``kind``.
+
+    Parameters
+    ----------
+    kind : str
+        The option as the user typed it (``"--speed"``), used in error messages.
+    """
+
+    def parse(text: str) -> float:
+        try:
+            value = float(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"{kind} must be a number, got {text!r}") from None
+        if not math.isfinite(value):
+            raise argparse.ArgumentTypeError(f"{kind} must be finite, got {text!r}")
+        return value
+
+    return parse
+
+
+def positive_float(name: str) -> Callable[[str], float]:
+    """Return a parser of finite floats > 0 for the option ``name``.
+
+    Parameters
+    ----------
+    name : str
+        The option as the user typed it (``"--lr"``), used in error messages.
+    """
+    parse_finite = finite(name)
+
+    def parse(text: str) -> float:
+        v = parse_finite(text)
+        if not v > 0:
+            raise argparse.ArgumentTypeError(f"{name} must be a positive finite number, got {text!r}")
+        return v
+
+    return parse
+
+
+def image_size(text: str) -> tuple[int, int]:
+    """Parse ``WxH`` (e.g. ``424x240``) into ``(width_px, height_px)``, within 16x16 … 1280x960."""
+    try:
+        w, h = (int(v) for v in text.lower().split("x"))
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"image size must look like 424x240, got {text!r}") from None
+    if not (16 <= w <= 1280 and 16 <= h <= 960):
+        raise argparse.ArgumentTypeError(f"image size {w}x{h} outside 16x16 … 1280x960")
+    return w, h

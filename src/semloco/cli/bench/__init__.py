@@ -1,0 +1,31 @@
+"""``semloco bench``: every benchmark subcommand, assembled here in their listed order.
+
+The walking benchmarks are in `semloco.cli.bench.walking`, the perception ones in
+`semloco.cli.bench.perception`.
+"""
+
+from __future__ import annotations
+
+from semloco.cli.bench import perception, walking
+
+# the order of `semloco bench --help`
+_SUBCOMMANDS = (
+    walking.add_perf,
+    walking.add_scenarios,
+    walking.add_sweep,
+    walking.add_wedges,
+    perception.add_looks,
+    walking.add_env,
+    perception.add_policy,
+    perception.add_ablation,
+    perception.add_perception,
+    walking.add_trail,
+)
+
+
+def add_bench(sub) -> None:
+    """Add ``semloco bench`` and all its subcommands."""
+    p = sub.add_parser("bench", help="benchmarks")
+    bench = p.add_subparsers(dest="bench", required=True)
+    for add in _SUBCOMMANDS:
+        add(bench)

@@ -1,0 +1,279 @@
+"""The walking benchmarks: controller cost, acceptance walks, safe speeds, wedges, env cost, trails.
+
+semloco bench perf [--duration S] [--speeds ...] [--sim-dts ...] [--json] [--out FILE]
+semloco bench scenarios [--file TOML] [--duration S] [--only NAME ...] [--seed K] [--json] [--out FILE]
+semloco bench sweep [--terrains ...] [--speeds ...] [--trials N] [--workers N | --ray [ADDRESS]]
+                    [--learned CKPT] [--report DIR] [--write] [--json]
+semloco bench wedges [--trail NAME] [--speeds ...] [--seeds N] [--workers N] [--report DIR] [--json]
+semloco bench env [--trail NAME] [--steps N] [--json]
+semloco bench trail [--policies P,P,...] [--trail NAME] [--repeats N] [--workers N | --ray [ADDRESS]]
+                    [--out DIR] [--max-failures N] [--json]
+"""
+
+from __future__ import annotations
+
+import json
+import sys
+from pathlib import Path
+
+from semloco.cli.args import finite, positive_int
+
+
+def add_perf(bench) -> None:
+    """Add ``semloco bench perf``."""
+    perf = bench.add_parser("perf", help="controller tick time, real-time factor, speed tracking")
+    perf.add_argument("--duration", type=finite("--duration"), default=10.0, help="walk per speed (s)")
+    perf.add_argument("--speeds", type=finite("--speeds"), nargs="+", default=[0.5, 0.8, 1.0, 1.25, 1.5])
+    perf.add_argument(
+        "--sim-dts",
+        type=finite("--sim-dts"),
+        nargs="*",
+        default=[0.0005, 0.00125],
+        help="physics steps (s) to compare at 1 m/s",
+    )
+    perf.add_argument("--json", action="store_true", help="print one JSON object")
+    perf.add_argument("--out", type=Path, default=None, help="also write the JSON report here")
+    perf.set_defaults(run=_run_perf)
+
+
+def _run_perf(args) -> int:
+    from semloco.bench.perf import format_perf_table, run_perf
+
+    report = run_perf(speeds_mps=args.speeds, duration_s=args.duration, sim_dts_s=args.sim_dts)
+    if args.out is not None:
+        args.out.parent.mkdir(parents=True, exist_ok=True)
+        args.out.write_text(json.dumps(report, indent=2))
+    print(json.dumps(report) if args.json else format_perf_table(report))
+    return 0
+
+
+def add_scenarios(bench) -> None:
+    """Add ``semloco bench scenarios``."""
+    scen = bench.add_parser("scenarios", help="acceptance walks: flat speeds, turning, push, payload, ramp")
+    scen.add_argument("--file", type=Path, default=None, help="scenarios TOML (default: the shipped one)")
+    scen.add_argument(
+        "--duration",
+        type=finite("--duration"),
+        default=None,
+        help="override every scenario's walking time (s)",
+    )
+    scen.add_argument("--only", nargs="+", default=None, help="run only these scenarios")
+    scen.add_argument("--seed", type=int, default=0)
+    scen.add_argument("--json", action="store_true", help="print one JSON object")
+    scen.add_argument("--out", type=Path, default=None, help="also write the JSON report here")
+    scen.set_defaults(run=_run_scenarios)
+
+
+def _run_scenarios(args) -> int:
+    from semloco.bench.scenarios import format_scenarios, load_scenarios, run_scenarios
+
+    def progress(row):
+        verdict = "pass" if row["passed"] else "FAIL " + "; ".join(row["failures"])
+        print(f"  {row['name']}: {verdict}", file=sys.stderr)
+
+    scenarios = load_scenarios(args.file, duration_s=args.duration)
+    report = run_scenarios(scenarios, seed=args.seed, only=args.only, progress=progress)
+    if args.out is not None:
+        args.out.parent.mkdir(parents=True, exist_ok=True)
+        args.out.write_text(json.dumps(report, indent=2))
+    print(json.dumps(report) if args.json else format_scenarios(report))
+    return 0 if report["passed"] else 1
+
+
+def add_sweep(bench) -> None:
+    """Add ``semloco bench sweep``."""
+    sw = bench.add_parser("sweep", help="safe-speed sweep: every class's course at fixed speeds")
+    sw.add_argument("--terrains", nargs="+", default=None, help="classes (default: the whole catalogue)")
+    sw.add_argument("--speeds", type=finite("--speeds"), nargs="+", default=[0.5, 0.75, 1.0, 1.25, 1.5])
+    sw.add_argument("--trials", type=int, default=5)
+    sw.add_argument("--workers", type=positive_int("--workers"), default=1, help="local processes")
+    sw.add_argument(
+        "--ray",
+        nargs="?",
+        const="auto",
+        default=None,
+        metavar="ADDRESS",
+        help="run the trials on a Ray cluster (default address: auto; 'local' starts one)",
+    )
+    sw.add_argument("--catalogue", type=Path, default=None, help="catalogue TOML (default: the shipped one)")
+    sw.add_argument(
+        "--write", action="store_true", help="store each class's max_safe_speed_mps in the catalogue"
+    )
+    sw.add_argument(
+        "--swing-height",
+        type=finite("--swing-height"),
+        default=None,
+        help="override the selector's swing height (m) in every run (does SH matter?)",
+    )
+    sw.add_argument(
+        "--learned",
+        type=Path,
+        default=None,
+        help="speed-policy checkpoint: also walk each course with it and draw its mean speed",
+    )
+    sw.add_argument(
+        "--report",
+        type=Path,
+        default=None,
+        help="write sweep.json/.csv/.md/.png into this folder (runs/ inside: resume)",
+    )
+    sw.add_argument("--json", action="store_true")
+    sw.add_argument("--out", type=Path, default=None, help="also write the JSON report here")
+    sw.set_defaults(run=_run_sweep)
+
+
+def _run_sweep(args) -> int:
+    from semloco.bench.sweep import format_sweep, run_sweep, write_max_safe_speeds
+    from semloco.resources import data_path
+
+    def progress(r):
+        verdict = "ok" if r["success"] else r["failure"]
+        print(f"  {r['terrain']} {r['speed_mps']} m/s trial {r['trial']}: {verdict}", file=sys.stderr)
+
+    catalogue = str(args.catalogue) if args.catalogue else None
+    if args.write and args.swing_height is not None:
+        raise ValueError("--write stores the selector's safe speeds; drop --swing-height to use it")
+    if args.learned is not None:
+        from semloco.perception.policy import SpeedPolicy
+
+        SpeedPolicy.from_checkpoint(args.learned)  # a bad checkpoint fails before the sweep
+    report = run_sweep(
+        args.terrains,
+        args.speeds,
+        args.trials,
+        args.workers,
+        catalogue,
+        progress,
+        args.swing_height,
+        run_dir=args.report / "runs" if args.report is not None else None,
+        ray_address=args.ray,
+    )
+    if args.learned is not None:
+        from semloco.bench.sweep import learned_speeds
+        from semloco.bench.trail import progress_line
+
+        report["learned"] = learned_speeds(
+            str(args.learned),
+            list(report["terrains"]),
+            args.trials,
+            args.workers,
+            run_dir=args.report / "learned_runs" if args.report is not None else None,
+            ray_address=args.ray,
+            progress=progress_line,
+        )
+    if args.report is not None:
+        from semloco.bench.sweep import write_sweep_report
+
+        write_sweep_report(report, args.report)
+    if args.write:
+        write_max_safe_speeds(report, args.catalogue or data_path("envs") / "terrains.toml")
+    if args.out is not None:
+        args.out.parent.mkdir(parents=True, exist_ok=True)
+        args.out.write_text(json.dumps(report, indent=2))
+    print(json.dumps(report) if args.json else format_sweep(report))
+    return 0
+
+
+def add_wedges(bench) -> None:
+    """Add ``semloco bench wedges``."""
+    wd = bench.add_parser(
+        "wedges", help="feet trapped by the height field, and failures, per 100 m at fixed speeds"
+    )
+    wd.add_argument("--trail", default="course_gravel", help="trail name, class name or TOML path")
+    wd.add_argument("--speeds", type=finite("--speeds"), nargs="+", default=[0.95])
+    wd.add_argument("--seeds", type=positive_int("--seeds"), default=3, help="terrain instances per speed")
+    wd.add_argument("--workers", type=positive_int("--workers"), default=1, help="local processes")
+    wd.add_argument(
+        "--report", type=Path, default=None, help="write wedges.json/.md here (runs/ inside: resume)"
+    )
+    wd.add_argument("--json", action="store_true")
+    wd.set_defaults(run=_run_wedges)
+
+
+def _run_wedges(args) -> int:
+    from semloco.bench.wedges import format_wedges, run_wedge_bench
+
+    def progress(r):
+        print(
+            f"  {r['speed_mps']:g} m/s seed {r['seed']}: {r['distance_m']:.0f} m, {r['wedges']} wedges, "
+            f"{r['failures']} failures",
+            file=sys.stderr,
+        )
+
+    report = run_wedge_bench(args.trail, args.speeds, args.seeds, args.workers, args.report, progress)
+    print(json.dumps(report) if args.json else format_wedges(report))
+    return 0
+
+
+def add_env(bench) -> None:
+    """Add ``semloco bench env``."""
+    ep = bench.add_parser("env", help="env cost: skill-level step (control + camera), reset, build")
+    ep.add_argument("--trail", default="paper_test_trail")
+    ep.add_argument("--steps", type=int, default=30)
+    ep.add_argument("--json", action="store_true")
+    ep.set_defaults(run=_run_env_perf)
+
+
+def _run_env_perf(args) -> int:
+    from semloco.bench.env_perf import run_env_perf
+
+    r = run_env_perf(args.trail, args.steps)
+    if args.json:
+        print(json.dumps(r))
+    else:
+        print(
+            f"{r['trail']} ({r['trail_length_m']:.0f} m): step median {r['step_ms_median']:.1f} ms "
+            f"(p90 {r['step_ms_p90']:.1f}), {r['realtime_factor']:.2f}x real time; reset max "
+            f"{r['reset_s_max']:.3f} s; build {r['build_s']:.2f} s"
+        )
+    return 0
+
+
+def add_trail(bench) -> None:
+    """Add ``semloco bench trail``."""
+    p = bench.add_parser("trail", help="skill policies on a trail: time, failures, speed per terrain, energy")
+    p.add_argument(
+        "--policies",
+        default="fixed-slow,fixed-fast,oracle",
+        help="comma-separated: fixed-slow|fixed-mean|fixed-medium|fixed-fast|fixed:SPEED|oracle|"
+        "demonstrator|learned:CKPT|speed-only:CKPT|gait-only:CKPT",
+    )
+    p.add_argument(
+        "--trail", default="paper_test_trail", help="trail name, terrain name (its course) or TOML"
+    )
+    p.add_argument("--repeats", type=positive_int("--repeats"), default=1, help="seeds per policy")
+    p.add_argument("--workers", type=positive_int("--workers"), default=1, help="local processes")
+    p.add_argument(
+        "--out", type=Path, default=Path("runs/trail"), help="report folder (runs/ inside: resume)"
+    )
+    p.add_argument("--max-failures", type=positive_int("--max-failures"), default=50)
+    p.add_argument(
+        "--ray",
+        nargs="?",
+        const="auto",
+        default=None,
+        metavar="ADDRESS",
+        help="run on a Ray cluster (default address: auto; 'local' starts one here)",
+    )
+    p.add_argument("--json", action="store_true")
+    p.set_defaults(run=_run_trail)
+
+
+def _run_trail(args) -> int:
+    from semloco.bench.trail import format_trail, progress_line, run_trail_bench
+
+    policies = [p.strip() for p in args.policies.split(",") if p.strip()]
+    if not policies:
+        raise ValueError("--policies is empty")
+    report = run_trail_bench(
+        policies,
+        args.trail,
+        args.repeats,
+        args.workers,
+        args.out,
+        None if args.json else progress_line,
+        args.max_failures,
+        ray_address=args.ray,
+    )
+    print(json.dumps(report) if args.json else format_trail(report) + f"\nreport: {args.out}/trail.md")
+    return 0

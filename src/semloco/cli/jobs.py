@@ -1,0 +1,82 @@
+"""The whole-pipeline jobs: ``semloco demo`` (laptop size) and ``semloco reproduce`` (paper size).
+
+semloco demo [--out DIR] [--frames N] [--val-frames N] [--trail NAME] [--epochs N] [--seed K]
+             [--no-video]
+semloco reproduce [--out DIR] [--rugd DIR] [--segmentation CKPT] [--device D] [--workers N]
+                  [--repeats N] [--seeds N] [--scratch-size paper|cpu]
+"""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+from semloco.cli.args import positive_int
+
+
+def add_demo(sub) -> None:
+    """Add ``semloco demo``."""
+    p = sub.add_parser(
+        "demo", help="the whole pipeline at laptop size: record, train, walk, report (≈ 10 min)"
+    )
+    p.add_argument(
+        "--out", type=Path, default=Path("reports/demo"), help="report folder (resumed if present)"
+    )
+    p.add_argument("--frames", type=positive_int("--frames"), default=600, help="demonstration frames")
+    p.add_argument("--val-frames", type=positive_int("--val-frames"), default=300)
+    p.add_argument("--trail", default="mixed_short", help="trail the three policies walk")
+    p.add_argument("--epochs", type=positive_int("--epochs"), default=60)
+    p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--no-video", action="store_true", help="skip the MP4")
+    p.set_defaults(run=_run_demo)
+
+
+def _run_demo(args) -> int:
+    from semloco.demo import run_demo
+
+    run_demo(args.out, args.frames, args.val_frames, args.trail, args.seed, args.epochs, not args.no_video)
+    return 0
+
+
+def add_reproduce(sub) -> None:
+    """Add ``semloco reproduce``."""
+    p = sub.add_parser("reproduce", help="the paper-size pipeline: pre-train, record, ablation, trail, sweep")
+    p.add_argument("--out", type=Path, default=Path("runs/reproduce"), help="folder (every stage resumes)")
+    p.add_argument("--rugd", type=Path, default=None, help="RUGD on disk (default: the simulated dataset)")
+    p.add_argument("--segmentation", type=Path, default=None, help="skip pre-training: use this checkpoint")
+    p.add_argument("--device", default="auto")
+    p.add_argument("--workers", type=positive_int("--workers"), default=1)
+    p.add_argument("--repeats", type=positive_int("--repeats"), default=3, help="trail runs per policy")
+    p.add_argument("--seeds", type=positive_int("--seeds"), default=5, help="ablation seeds")
+    p.add_argument(
+        "--scratch-size",
+        choices=("paper", "cpu"),
+        default="paper",
+        help="the ablation's from-scratch network: the paper's size (a GPU job) or the CPU size",
+    )
+    p.set_defaults(run=_run_reproduce)
+
+
+def _run_reproduce(args) -> int:
+    from semloco.reproduce import run_reproduce
+
+    if args.rugd is not None:
+        from semloco.segmentation.rugd import RugdDataset
+
+        RugdDataset(args.rugd, "train")  # a wrong folder fails before hours of work
+    if args.segmentation is not None:
+        from semloco.perception.checkpoint import load_checkpoint
+
+        load_checkpoint(args.segmentation, "segmentation")
+    summary = run_reproduce(
+        args.out,
+        args.rugd,
+        args.device,
+        args.workers,
+        args.repeats,
+        args.seeds,
+        args.segmentation,
+        args.scratch_size,
+    )
+    print(json.dumps(summary, indent=2))
+    return 0
