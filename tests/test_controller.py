@@ -76,3 +76,20 @@ def test_walk_command_is_finite_and_within_limits(flat_robot):
             assert np.isfinite(getattr(cmd, name)).all(), name
         robot.apply(cmd)
     assert ctrl.diagnostics.mpc.found
+
+
+def test_desired_heading_never_runs_further_than_max_heading_error_from_the_measured_one():
+    from semloco.control import ControllerConfig
+    from semloco.control.stages import MotionTarget, TickEstimate
+    from semloco.control.stance_qp import ReferenceIntegrators
+
+    cfg = ControllerConfig()
+    refs = ReferenceIntegrators(cfg)
+    refs.start_walking(np.eye(3))
+    est = TickEstimate(*(np.eye(3),) * 3, *(np.zeros(3),) * 3, 0.27, *(np.zeros(3),) * 3)
+    spin = MotionTarget(True, np.zeros(3), 2.0, 0.27, 2.0, 0.08)  # 2 rad/s asked, robot does not turn
+    for _ in range(400):
+        refs.update(0.0025, est, spin)
+    assert refs.yaw_des_rad == pytest.approx(cfg.max_heading_error_rad)
+    refs.update(0.0025, est, MotionTarget.balance(0.27))
+    assert refs.yaw_des_rad == 0.0

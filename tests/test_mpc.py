@@ -102,10 +102,10 @@ _WALK_WITH_SHIFTED_HEAP = """
 import sys
 import numpy as np
 junk = [np.ones(n) for n in map(int, sys.argv[1:])]  # a few allocations move the heap layout
-from semloco.control.mpc import PROXSUITE_BUILD
+from semloco.control.qp_backend import select_qp_backend
 from semloco.sim.walk import WalkConfig, run_walk
 r = run_walk(WalkConfig(speed_mps=1.5, duration_s=1.5, settle_s=0.3))
-print(PROXSUITE_BUILD, repr(r.distance_m), repr(r.mean_speed_mps))
+print(select_qp_backend(), repr(r.distance_m), repr(r.mean_speed_mps))
 """
 
 
@@ -141,5 +141,65 @@ def test_proxsuite_imported_before_semloco_keeps_its_vector_build_with_a_warning
     native = run("import proxsuite; print(proxsuite._submodule.__name__)").stdout.strip()
     if native.endswith("proxsuite_pywrap"):
         pytest.skip("this CPU has no AVX2: ProxSuite loads its baseline build anyway")
-    proc = run("import proxsuite, warnings; warnings.simplefilter('error'); import semloco.control.mpc")
+    proc = run(
+        "import proxsuite, warnings; warnings.simplefilter('error'); "
+        "from semloco.control.qp_backend import select_qp_backend; select_qp_backend()"
+    )
     assert proc.returncode != 0 and "imported before semloco" in proc.stderr
+
+
+def _run_python(code: str, **env: str) -> str:
+    """stdout of ``code`` run in a fresh interpreter (``SEMLOCO_PROXSUITE_SIMD`` from ``env`` only)."""
+    import os
+    import subprocess
+    import sys
+
+    base = {k: v for k, v in os.environ.items() if k != "SEMLOCO_PROXSUITE_SIMD"}
+    proc = subprocess.run(
+        [sys.executable, "-c", code], capture_output=True, text=True, check=True, env={**base, **env}
+    )
+    return proc.stdout.strip()
+
+
+_LOADED = "print('proxsuite' in sys.modules, 'qpsolvers' in sys.modules)"
+
+
+def test_importing_mpc_loads_no_qp_solver_until_the_first_solve():
+    out = _run_python(
+        "import sys\n"
+        "import numpy as np\n"
+        "import semloco.control, semloco.control.mpc\n"
+        f"{_LOADED}\n"
+        "from semloco.control import ConvexMpc, MpcProblem\n"
+        "x0, x_ref = np.zeros(13), np.zeros((10, 13))\n"
+        "x0[5] = x0[12] = x_ref[:, 12] = 9.81\n"
+        "feet = np.array([[0.2, -0.1, -0.3], [0.2, 0.1, -0.3], [-0.2, -0.1, -0.3], [-0.2, 0.1, -0.3]])\n"
+        "stance, down = np.ones((10, 4), bool), np.array([0.0, 0.0, -1.0])\n"
+        "mpc = ConvexMpc()\n"
+        f"{_LOADED}\n"
+        "sol = mpc.solve(MpcProblem(x0, x_ref, feet, stance, np.eye(3) * 0.3, 12.0, down))\n"
+        f"{_LOADED}\n"
+        "print(sol.found, sys.modules['proxsuite']._submodule.__name__)\n"
+    )
+    assert out.splitlines() == ["False False", "False False", "True True", "True proxsuite.proxsuite_pywrap"]
+
+
+def test_select_qp_backend_loads_the_baseline_build_unless_simd_is_asked_for():
+    choose = f"import sys\nfrom semloco.control.qp_backend import select_qp_backend\n{_LOADED}\n"
+    choose += "print(select_qp_backend(), select_qp_backend())\n" + _LOADED
+    assert _run_python(choose).splitlines() == [
+        "False False",
+        "proxsuite_pywrap proxsuite_pywrap",
+        "True True",
+    ]
+    native = _run_python("import proxsuite; print(proxsuite._submodule.__name__)").rpartition(".")[2]
+    assert _run_python(choose, SEMLOCO_PROXSUITE_SIMD="1").splitlines()[1] == f"{native} {native}"
+
+
+def test_mpc_proxsuite_build_is_a_deprecated_alias_of_select_qp_backend():
+    import semloco.control.mpc as mpc
+    from semloco.control.qp_backend import select_qp_backend
+
+    with pytest.warns(DeprecationWarning, match="select_qp_backend"):
+        build = mpc.PROXSUITE_BUILD
+    assert build == select_qp_backend()

@@ -18,6 +18,7 @@ from semloco.control.gait import (
 )
 from semloco.control.kinematics import A1Kinematics, leg_fk, leg_ik
 from semloco.control.mpc import ConvexMpc, MpcConfig, MpcProblem, MpcSolution, MpcWeights
+from semloco.control.qp_backend import select_qp_backend
 from semloco.control.swing import raibert_landing, swing_point
 
 __all__ = [
@@ -43,6 +44,7 @@ __all__ = [
     "leg_fk",
     "leg_ik",
     "raibert_landing",
+    "select_qp_backend",
     "stand_up_on",
     "swing_point",
 ]

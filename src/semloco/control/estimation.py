@@ -1,4 +1,8 @@
-"""State estimation from what the A1 measures: base velocity and ground orientation."""
+"""State estimation from what the A1 measures: base velocity and ground orientation.
+
+`GroundEstimator` and `VelocityEstimator` are the filters; `StateEstimator` is the estimate
+stage of a controller tick, which feeds them from the tick's measurement and schedule.
+"""
 
 from __future__ import annotations
 
@@ -7,7 +11,10 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from semloco.control.gait import LegMode
 from semloco.control.geometry import cross, cross_rows, normalized
+from semloco.control.stages import Schedule, Sensed, TickEstimate
+from semloco.robot.a1 import NUM_LEGS
 
 GRAVITY_WORLD = np.array([0.0, 0.0, -9.81])
 
@@ -171,3 +178,56 @@ def stance_trust(progress: np.ndarray, settle: float = 0.25, release: float = 0.
     back to 0 over the last ``release`` (it starts to push off).
     """
     return np.clip(np.minimum(progress / settle, (1.0 - progress) / release), 0.0, 1.0)
+
+
+class StateEstimator:
+    """The estimate stage of a tick: ground plane and velocity from measured contacts only.
+
+    Parameters
+    ----------
+    ground, velocity : the filters it feeds (their state is the estimator's state).
+    foot_radius_m : foot sphere radius, between the foot centre and the ground.
+    """
+
+    def __init__(self, ground: GroundEstimator, velocity: VelocityEstimator, foot_radius_m: float):
+        self.ground = ground
+        self.velocity = velocity
+        self.foot_radius_m = foot_radius_m
+
+    def update(self, dt_s: float, sensed: Sensed, schedule: Schedule, walking: bool) -> TickEstimate:
+        """Advance both filters by one tick; ``walking`` weighs stance feet by their progress."""
+        R_wb, feet = sensed.R_wb, sensed.feet_b_m
+        support = schedule.loaded & sensed.contact
+        up_world = self.ground.update(R_wb, feet, support)
+        R_wg = self.ground.ground_frame(R_wb)
+        R_bw = R_wb.T
+        up_b = R_bw @ up_world
+        if walking:
+            trust = np.where(support & (schedule.modes == _STANCE), stance_trust(schedule.progress), 0.0)
+        else:
+            trust = support.astype(float)
+        # a rolling foot sphere's centre moves although its contact point does not:
+        # v_contact = v_centre + ω_foot × (−r·up), so take the rolling part out
+        state = sensed.state
+        dq_legs = state.dq.reshape(NUM_LEGS, 3)
+        twist = np.einsum("lij,lj->li", sensed.foot_jacobians6_b, dq_legs)  # (v, ω) per foot
+        omega_foot = state.gyro_radps + twist[:, 3:]
+        contact_vel = twist[:, :3] - cross_rows(omega_foot, self.foot_radius_m * up_b)
+        v_world = self.velocity.update(dt_s, R_wb, state.acc_mps2, state.gyro_radps, feet, contact_vel, trust)
+        heights = feet @ up_b
+        height = self.foot_radius_m - float(heights[support].mean() if support.any() else heights.mean())
+        return TickEstimate(
+            R_wb=R_wb,
+            R_wg=R_wg,
+            R_gb=R_wg.T @ R_wb,
+            up_world=up_world,
+            up_b=up_b,
+            gravity_b=-R_wb[2],
+            height_m=height,
+            v_world_mps=v_world,
+            v_base_mps=R_bw @ v_world,
+            v_ground_mps=R_wg.T @ v_world,
+        )
+
+
+_STANCE = int(LegMode.STANCE)

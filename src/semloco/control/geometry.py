@@ -73,3 +73,13 @@ def matrix_to_rpy(R: np.ndarray) -> np.ndarray:
             math.atan2(R[1, 0], R[0, 0]),
         ]
     )
+
+
+def yaw_of(R_wb: np.ndarray) -> float:
+    """Heading (rad) of a rotation matrix: the angle of its x axis in the world's xy plane."""
+    return math.atan2(R_wb[1, 0], R_wb[0, 0])
+
+
+def wrap_angle(angle_rad: float) -> float:
+    """``angle_rad`` wrapped into ``[−π, π)``."""
+    return (angle_rad + math.pi) % (2.0 * math.pi) - math.pi

@@ -16,24 +16,21 @@ form), and the QP over the stance-foot forces ``U`` is
 
 Force variables of legs that are predicted to swing at a horizon step are removed, so the
 QP has 3 variables per (step, stance leg). It is solved through qpsolvers with the ProxQP
-backend, warm-started from the previous tick's solution.
+backend, warm-started from the previous tick's solution. Importing this module loads no
+solver: the first solve loads the ProxSuite build `semloco.control.qp_backend` chooses (or
+the one an earlier `select_qp_backend` call chose).
 """
 
 from __future__ import annotations
 
+import warnings
 from dataclasses import dataclass, field
 
 import numpy as np
 
-from semloco.control.qp_backend import load_reproducible_proxsuite
-
-# before qpsolvers, which imports proxsuite: the baseline build solves bit-reproducibly
-PROXSUITE_BUILD = load_reproducible_proxsuite()
-
-import qpsolvers  # noqa: E402
-
-from semloco.control.geometry import skew  # noqa: E402
-from semloco.robot.a1 import NUM_LEGS  # noqa: E402
+from semloco.control.geometry import skew
+from semloco.control.qp_backend import qpsolvers_module, select_qp_backend
+from semloco.robot.a1 import NUM_LEGS
 
 STATE_DIM = 13
 GRAVITY_MPS2 = 9.81
@@ -301,6 +298,7 @@ class ConvexMpc:
         warm[2::3][fresh[2::3]] = problem.mass_kg * GRAVITY_MPS2 / n_stance_now
         active_rows = np.repeat(active[2::3], len(self._h_block))
         warm_start = {"initvals": warm[active], "z": self._warm_dual[active_rows]} if cfg.warm_start else {}
+        qpsolvers = qpsolvers_module()  # the first call loads the chosen ProxSuite build
         result = qpsolvers.solve_problem(
             qpsolvers.Problem(H, g, G, h),
             solver="proxqp",
@@ -321,3 +319,15 @@ class ConvexMpc:
             forces = step0.reshape(NUM_LEGS, 3)
         self.last_solution = MpcSolution(found, forces, n_var, G.shape[0])
         return self.last_solution
+
+
+def __getattr__(name: str):
+    if name == "PROXSUITE_BUILD":  # the build used to be loaded, and named here, on import
+        warnings.warn(
+            "semloco.control.mpc.PROXSUITE_BUILD is deprecated: call "
+            "semloco.control.qp_backend.select_qp_backend(), which returns the build's name",
+            DeprecationWarning,
+            stacklevel=2,
+        )
+        return select_qp_backend()
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")

@@ -9,10 +9,15 @@ last-bit differences into a different fall a few hundred metres later, so a benc
 would not repeat from one process to the next. The baseline build uses 16-byte vectors, the
 alignment every allocation already has, and is only ~8 % slower on this QP
 (``semloco bench perf``), so semloco loads it unless ``SEMLOCO_PROXSUITE_SIMD=1``.
+
+Nothing is loaded on import: `select_qp_backend` makes the choice, once per process. A
+`LocomotionController` calls it when it is built and `ConvexMpc` before its first solve, so
+the chosen build is loaded before any QP is solved; call it yourself to choose earlier.
 """
 
 from __future__ import annotations
 
+import functools
 import os
 import sys
 import types
@@ -21,12 +26,39 @@ import warnings
 SIMD_ENV = "SEMLOCO_PROXSUITE_SIMD"
 
 
+@functools.cache
+def select_qp_backend() -> str:
+    """Load the ProxSuite build the stance QP runs on, then qpsolvers; returns the build's name.
+
+    The first call chooses (`load_reproducible_proxsuite`: the baseline build, or the widest
+    one the CPU runs under ``SEMLOCO_PROXSUITE_SIMD=1``); later calls return that choice.
+
+    Returns
+    -------
+    The loaded build's module name, e.g. ``"proxsuite_pywrap"`` (baseline) or
+    ``"proxsuite_pywrap_avx512"``.
+    """
+    build = load_reproducible_proxsuite()
+    import qpsolvers  # noqa: F401  (after ProxSuite: importing qpsolvers imports proxsuite)
+
+    return build
+
+
+def qpsolvers_module() -> types.ModuleType:
+    """The ``qpsolvers`` module, imported after the chosen ProxSuite build (`select_qp_backend`)."""
+    select_qp_backend()
+    import qpsolvers
+
+    return qpsolvers
+
+
 def load_reproducible_proxsuite() -> str:
     """Import ProxSuite, preferring its baseline build; returns the loaded build's name.
 
-    Must run before anything else imports ``proxsuite`` (``qpsolvers`` does, on import). If
-    ProxSuite is already loaded with a vector build, that build stays and a warning says
-    that results may then differ in the last bit between processes.
+    Must run before anything else imports ``proxsuite`` (``qpsolvers`` does, on import);
+    `select_qp_backend` calls it once. If ProxSuite is already loaded with a vector build,
+    that build stays and a warning says that results may then differ in the last bit between
+    processes.
     """
     simd_wanted = os.environ.get(SIMD_ENV, "0") not in ("", "0")
     loaded = sys.modules.get("proxsuite")
@@ -55,9 +87,10 @@ def load_reproducible_proxsuite() -> str:
     name = _build_name(loaded)
     if name.endswith(("_avx2", "_avx512")) and not simd_wanted:
         warnings.warn(
-            f"proxsuite was imported before semloco and runs its {name} build: stance-QP results "
-            "may differ in the last bit between processes (import semloco first for "
-            "bit-reproducible benchmark runs)",
+            f"proxsuite was imported before semloco chose its build and runs its {name} build: "
+            "stance-QP results may differ in the last bit between processes (call "
+            "semloco.control.qp_backend.select_qp_backend() before importing proxsuite or "
+            "qpsolvers for bit-reproducible benchmark runs)",
             RuntimeWarning,
             stacklevel=2,
         )

@@ -1,0 +1,152 @@
+"""The stance-QP stage of a tick: the MPC's references and its problem in the ground frame.
+
+`ReferenceIntegrators` holds the integral action on the references (base height, forward
+speed) and the desired heading; `StanceQp` sets up this tick's `MpcProblem` from the estimate
+and solves it with `ConvexMpc`.
+"""
+
+from __future__ import annotations
+
+from typing import NamedTuple
+
+import numpy as np
+
+from semloco.control.controller_config import ControllerConfig
+from semloco.control.geometry import matrix_to_rpy, wrap_angle, yaw_of
+from semloco.control.mpc import GRAVITY_MPS2, STATE_DIM, ConvexMpc, MpcProblem, MpcSolution
+from semloco.control.stages import MotionTarget, TickEstimate
+
+
+class LockedBody(NamedTuple):
+    """The single rigid body the MPC models: the robot with its joints locked at standing.
+
+    Attributes
+    ----------
+    mass_kg : total mass.
+    inertia_b_kgm2 : (3, 3) inertia about the COM, base frame.
+    com_b_m : (3,) COM position, base frame.
+    """
+
+    mass_kg: float
+    inertia_b_kgm2: np.ndarray
+    com_b_m: np.ndarray
+
+
+class StancePlan(NamedTuple):
+    """Which legs may push over the horizon, and from where.
+
+    Attributes
+    ----------
+    stance : (horizon, 4) bool, which legs may push at each step (row 0 = now).
+    feet_b_m : (4, 3) where each foot pushes: loaded feet where they are, swinging ones at
+        their planned landing (they push there once they touch down within the horizon).
+    gyro_radps : (3,) measured base angular velocity, base frame.
+    """
+
+    stance: np.ndarray
+    feet_b_m: np.ndarray
+    gyro_radps: np.ndarray
+
+
+def _clamp(value: float, limit: float) -> float:
+    return min(max(float(value), -limit), limit)
+
+
+class ReferenceIntegrators:
+    """Integral action on the MPC's references, and the desired heading.
+
+    The MPC's model has no touchdown impacts (which lift the trunk) nor joint friction and foot
+    scuffing (which drag it), so the height and forward-speed references are shifted by
+    clamped integrals of their errors (`ControllerConfig.height_integral_gain` and following).
+
+    Attributes
+    ----------
+    height_offset_m, speed_offset_mps : the integrals, added to the references.
+    yaw_des_rad : desired heading: the integral of the commanded yaw rate.
+    """
+
+    def __init__(self, config: ControllerConfig):
+        self.config = config
+        self.height_offset_m = 0.0
+        self.speed_offset_mps = 0.0
+        self.yaw_des_rad = 0.0
+
+    def reset(self) -> None:
+        """Forget both integrals (the heading is set when walking starts)."""
+        self.height_offset_m = 0.0
+        self.speed_offset_mps = 0.0
+
+    def start_walking(self, R_wb: np.ndarray) -> None:
+        """Forget the speed integral and aim at the present heading."""
+        self.speed_offset_mps = 0.0
+        self.yaw_des_rad = yaw_of(R_wb)
+
+    def update(self, dt_s: float, est: TickEstimate, target: MotionTarget) -> None:
+        """Integrate this tick's errors."""
+        cfg = self.config
+        height_err = target.base_height_m - est.height_m
+        height = self.height_offset_m + cfg.height_integral_gain * height_err * dt_s
+        self.height_offset_m = _clamp(height, cfg.height_integral_limit_m)
+        if target.walking:
+            speed_err = target.velocity_mps[0] - est.v_ground_mps[0]
+            speed = self.speed_offset_mps + cfg.speed_integral_gain * speed_err * dt_s
+            self.speed_offset_mps = _clamp(speed, cfg.speed_integral_limit_mps)
+            # desired heading: the integral of the commanded yaw rate, never further than
+            # `max_heading_error_rad` from the actual one (a push must not cause a spin back)
+            yaw = yaw_of(est.R_wb)
+            err = wrap_angle(self.yaw_des_rad + target.yaw_rate_radps * dt_s - yaw)
+            self.yaw_des_rad = yaw + _clamp(err, cfg.max_heading_error_rad)
+        else:
+            self.yaw_des_rad = yaw_of(est.R_wb)
+
+
+class StanceQp:
+    """Sets up each tick's MPC problem in the yaw-aligned ground frame and solves it.
+
+    Parameters
+    ----------
+    mpc : the solver (its horizon sets the reference trajectory's length).
+    body : the locked body the MPC models.
+    """
+
+    def __init__(self, mpc: ConvexMpc, body: LockedBody):
+        self.mpc = mpc
+        self.body = body
+        n = mpc.config.horizon_steps
+        self._t_horizon = mpc.config.dt_s * np.arange(1, n + 1)
+        self._x_ref = np.zeros((n, STATE_DIM))
+        self._x_ref[:, 12] = GRAVITY_MPS2
+
+    def solve(
+        self, est: TickEstimate, target: MotionTarget, refs: ReferenceIntegrators, plan: StancePlan
+    ) -> MpcSolution:
+        """Solve this tick's QP: track ``target`` (shifted by ``refs``) from the state ``est``."""
+        R_gb = est.R_gb
+        x0 = np.zeros(STATE_DIM)
+        x0[0:2] = matrix_to_rpy(R_gb)[0:2]
+        # heading error (the frame's yaw is the robot's)
+        x0[2] = wrap_angle(yaw_of(est.R_wb) - refs.yaw_des_rad)
+        x0[5] = est.height_m
+        x0[6:9] = R_gb @ plan.gyro_radps
+        x0[9:12] = est.v_ground_mps
+        x0[12] = GRAVITY_MPS2
+        yaw_rate = target.yaw_rate_radps
+        vx_ref = target.velocity_mps[0] + (refs.speed_offset_mps if target.walking else 0.0)
+        x_ref = self._x_ref
+        x_ref[:, 2] = yaw_rate * self._t_horizon
+        x_ref[:, 3] = vx_ref * self._t_horizon
+        x_ref[:, 5] = target.base_height_m + refs.height_offset_m
+        x_ref[:, 8] = yaw_rate
+        x_ref[:, 9] = vx_ref
+        body = self.body
+        return self.mpc.solve(
+            MpcProblem(
+                x0=x0,
+                x_ref=x_ref,
+                foot_pos_rel_com=(plan.feet_b_m - body.com_b_m) @ R_gb.T,
+                stance=plan.stance,
+                inertia=R_gb @ body.inertia_b_kgm2 @ R_gb.T,
+                mass_kg=body.mass_kg,
+                gravity_dir=-est.R_wg[2],
+            )
+        )
