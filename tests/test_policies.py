@@ -54,13 +54,13 @@ def test_trail_bench_gives_the_same_numbers_with_two_workers_and_resumes(tmp_pat
     kw = {"trail": "grass", "repeats": 1, "max_episode_s": 3.0}
     serial = run_trail_bench(["fixed-slow", "oracle"], workers=1, out=tmp_path / "a", **kw)
     parallel = run_trail_bench(["fixed-slow", "oracle"], workers=2, out=tmp_path / "b", **kw)
-    strip = lambda rep: [{k: v for k, v in r.items() if k != "wall_s"} for r in rep["runs"]]  # noqa: E731
+    strip = lambda rep: [{k: v for k, v in r.to_json().items() if k != "wall_s"} for r in rep.runs]  # noqa: E731
     assert strip(serial) == strip(parallel)
-    assert serial["runs"][0]["energy_j"] > 0 and serial["runs"][0]["traversal_time_s"] >= 2.9
+    assert serial.runs[0].energy_j > 0 and serial.runs[0].traversal_time_s >= 2.9
     for name in ("trail.json", "trail.csv", "trail.md", "trail_paths.png"):
         assert (tmp_path / "a" / name).exists()
     again = run_trail_bench(["fixed-slow", "oracle"], workers=1, out=tmp_path / "a", **kw)  # resumed
-    assert strip(again) == strip(serial) and again["wall_s"] < 1.0
+    assert strip(again) == strip(serial) and again.wall_s < 1.0
     assert path_plot(serial).shape[1] == 1200
 
 

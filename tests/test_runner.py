@@ -8,7 +8,8 @@ from dataclasses import dataclass
 
 import pytest
 
-from semloco.bench.runner import run_all
+from semloco.bench.results import JsonRecord
+from semloco.bench.runner import run_all, run_specs
 from semloco.bench.sweep import run_sweep
 
 
@@ -23,6 +24,20 @@ class Square:
 
 def square(spec: Square, scale: int) -> dict:
     return {"x": spec.x, "value": spec.x * spec.x * scale, "pid": os.getpid()}
+
+
+@dataclass(frozen=True, kw_only=True)
+class SquareResult(JsonRecord):
+    x: int
+    value: int
+
+    def __post_init__(self) -> None:
+        if self.value != self.x * self.x:
+            raise ValueError(f"{self.value} is not the square of {self.x}")
+
+
+def typed_square(spec: Square) -> SquareResult:
+    return SquareResult(x=spec.x, value=spec.x * spec.x)
 
 
 def test_runs_each_spec_in_its_own_process_and_keeps_spec_order(tmp_path):
@@ -46,6 +61,18 @@ def test_stored_results_are_reused_only_for_the_same_spec_and_arguments(tmp_path
     assert stored["key"]["args"] == [10] and stored["result"]["value"] == 10
 
 
+def test_typed_runs_come_back_as_records_and_a_stored_result_they_refuse_is_run_again(tmp_path):
+    specs = [Square(2), Square(3)]
+    first = run_specs(typed_square, specs, SquareResult, run_dir=tmp_path)
+    assert first.results == (SquareResult(x=2, value=4), SquareResult(x=3, value=9)) and first.wall_s > 0
+    stored = json.loads((tmp_path / "x3.json").read_text())
+    assert stored["result"] == {"x": 3, "value": 9}  # stored as the record's JSON
+    (tmp_path / "x3.json").write_text(json.dumps({**stored, "result": {"x": 3, "value": 10}}))
+    seen = []
+    again = run_specs(typed_square, specs, SquareResult, run_dir=tmp_path, progress=seen.append)
+    assert again.results == first.results and seen == [SquareResult(x=3, value=9)]
+
+
 def test_bad_runner_input_is_named():
     with pytest.raises(ValueError, match="workers must be ≥ 1"):
         run_all(square, [Square(1)], args=(1,), workers=0)
@@ -57,7 +84,7 @@ def test_sweep_stores_its_trials_and_resumes(tmp_path):
     kw = {"terrains": ["asphalt"], "speeds": [1.5], "trials": 1, "run_dir": tmp_path}
     seen = []
     first = run_sweep(progress=seen.append, **kw)
-    assert len(seen) == 1 and first["terrains"]["asphalt"]["success_rate"] == {"1.5": 1.0}
+    assert len(seen) == 1 and first.terrains["asphalt"].success_rate == {"1.5": 1.0}
     again = run_sweep(progress=seen.append, **kw)
-    assert len(seen) == 1 and again["runs"] == first["runs"]
+    assert len(seen) == 1 and again.runs == first.runs
     assert (tmp_path / "asphalt-1.5mps-trial0.json").exists()

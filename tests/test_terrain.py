@@ -4,6 +4,7 @@ import mujoco
 import numpy as np
 import pytest
 
+from semloco.bench.results import SweepTrial
 from semloco.bench.sweep import max_safe_speed, set_catalogue_value
 from semloco.resources import data_path
 from semloco.robot import a1
@@ -192,7 +193,16 @@ def test_a_catalogue_with_retired_softness_keys_is_refused(tmp_path):
 
 def test_max_safe_speed_needs_every_slower_speed_to_pass():
     rows = [
-        {"speed_mps": s, "success": ok} for s, ok in [(0.5, True), (0.75, True), (1.0, False), (1.25, True)]
+        SweepTrial(
+            terrain="gravel",
+            speed_mps=s,
+            trial=0,
+            success=ok,
+            failure=None if ok else "fall",
+            x_m=0.0,
+            time_s=0.0,
+        )
+        for s, ok in [(0.5, True), (0.75, True), (1.0, False), (1.25, True)]
     ]
     assert max_safe_speed(rows, [0.5, 0.75, 1.0, 1.25]) == 0.75
 

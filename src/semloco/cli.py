@@ -252,8 +252,8 @@ def _run_sweep(args) -> int:
     from semloco.resources import data_path
 
     def progress(r):
-        verdict = "ok" if r["success"] else r["failure"]
-        print(f"  {r['terrain']} {r['speed_mps']} m/s trial {r['trial']}: {verdict}", file=sys.stderr)
+        verdict = "ok" if r.success else r.failure
+        print(f"  {r.terrain} {r.speed_mps} m/s trial {r.trial}: {verdict}", file=sys.stderr)
 
     catalogue = str(args.catalogue) if args.catalogue else None
     if args.write and args.swing_height is not None:
@@ -274,18 +274,21 @@ def _run_sweep(args) -> int:
         ray_address=args.ray,
     )
     if args.learned is not None:
+        from dataclasses import replace
+
         from semloco.bench.sweep import learned_speeds
         from semloco.bench.trail import progress_line
 
-        report["learned"] = learned_speeds(
+        learned = learned_speeds(
             str(args.learned),
-            list(report["terrains"]),
+            list(report.terrains),
             args.trials,
             args.workers,
             run_dir=args.report / "learned_runs" if args.report is not None else None,
             ray_address=args.ray,
             progress=progress_line,
         )
+        report = replace(report, learned=learned)  # reports are frozen
     if args.report is not None:
         from semloco.bench.sweep import write_sweep_report
 
@@ -294,8 +297,8 @@ def _run_sweep(args) -> int:
         write_max_safe_speeds(report, args.catalogue or data_path("envs") / "terrains.toml")
     if args.out is not None:
         args.out.parent.mkdir(parents=True, exist_ok=True)
-        args.out.write_text(json.dumps(report, indent=2))
-    print(json.dumps(report) if args.json else format_sweep(report))
+        args.out.write_text(json.dumps(report.to_json(), indent=2))
+    print(json.dumps(report.to_json()) if args.json else format_sweep(report))
     return 0
 
 
@@ -319,13 +322,13 @@ def _run_wedges(args) -> int:
 
     def progress(r):
         print(
-            f"  {r['speed_mps']:g} m/s seed {r['seed']}: {r['distance_m']:.0f} m, {r['wedges']} wedges, "
-            f"{r['failures']} failures",
+            f"  {r.speed_mps:g} m/s seed {r.seed}: {r.distance_m:.0f} m, {r.wedges} wedges, "
+            f"{r.failures} failures",
             file=sys.stderr,
         )
 
     report = run_wedge_bench(args.trail, args.speeds, args.seeds, args.workers, args.report, progress)
-    print(json.dumps(report) if args.json else format_wedges(report))
+    print(json.dumps(report.to_json()) if args.json else format_wedges(report))
     return 0
 
 

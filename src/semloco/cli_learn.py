@@ -432,7 +432,9 @@ def run_bench_trail(args) -> int:
         args.max_failures,
         ray_address=args.ray,
     )
-    print(json.dumps(report) if args.json else format_trail(report) + f"\nreport: {args.out}/trail.md")
+    print(
+        json.dumps(report.to_json()) if args.json else format_trail(report) + f"\nreport: {args.out}/trail.md"
+    )
     return 0
 
 

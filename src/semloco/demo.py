@@ -141,7 +141,7 @@ def run_demo(
         "demonstrations": dataset_info(out / "demos_train"),
         "training": train,
         "validation_segment_r2": r2["r2"],
-        "trail": report["summary"],
+        "trail": [row.to_json() for row in report.summary],
         "video": str(mp4) if mp4 else None,
         "stages_s": stages,
         "total_s": round(time.perf_counter() - t0, 1),

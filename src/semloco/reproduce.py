@@ -19,6 +19,7 @@ from __future__ import annotations
 import json
 import sys
 import time
+from dataclasses import replace
 from pathlib import Path
 
 PAPER_POLICIES = (
@@ -108,15 +109,14 @@ def run_reproduce(
     ]
     trail = run_trail_bench(policies, "paper_test_trail", repeats, workers, out / "trail")
     _say("5/5 per-terrain safety sweep")
-    sweep = run_sweep(list(SWEEP_TERRAINS), trials=5, workers=workers, run_dir=out / "sweep" / "runs")
-    sweep["learned"] = learned_speeds(
-        str(ckpt), list(SWEEP_TERRAINS), 5, workers, run_dir=out / "sweep" / "learned_runs"
-    )
-    write_sweep_report(sweep, out / "sweep")
+    swept = out / "sweep"
+    sweep = run_sweep(list(SWEEP_TERRAINS), trials=5, workers=workers, run_dir=swept / "runs")
+    learned = learned_speeds(str(ckpt), list(SWEEP_TERRAINS), 5, workers, run_dir=swept / "learned_runs")
+    write_sweep_report(replace(sweep, learned=learned), swept)
     summary = {
         "ablation": ablation["table"],
-        "trail": trail["summary"],
-        "sweep": sweep["terrains"],
+        "trail": [row.to_json() for row in trail.summary],
+        "sweep": {name: cell.to_json() for name, cell in sweep.terrains.items()},
         "reports": {k: str(out / k) for k in ("ablation", "trail", "sweep")},
         "total_s": round(time.perf_counter() - t0, 1),
     }

@@ -21,6 +21,8 @@ from pathlib import Path
 
 import numpy as np
 
+from semloco.bench.report import markdown_table, write_report
+
 PAPER_VAL_MSE = {"hidden": (0.061, 0.002), "class-label": (0.075, 0.003), "scratch": (0.088, 0.013)}
 TRAIN_TRAILS = ("mixed_train_a", "mixed_train_b")
 VAL_TRAILS = ("mixed_val",)
@@ -121,25 +123,26 @@ def run_ablation(
         "runs": runs,
         "seconds": round(time.perf_counter() - t0, 1),
     }
-    work.mkdir(parents=True, exist_ok=True)
-    (work / "ablation.json").write_text(json.dumps(report, indent=2))
-    (work / "ablation.md").write_text(format_ablation(report))
+    write_report(work, "ablation", report, markdown=format_ablation(report))
     return report
 
 
 def format_ablation(report: dict) -> str:
+    """The report's Markdown: validation MSE per embedding, ours and the paper's."""
+    rows = [
+        [
+            emb,
+            f"{row['val_mse_mean']:.3f} ± {row['val_mse_std']:.3f}",
+            f"{row['paper_val_mse_mean']:.3f} ± {row['paper_val_mse_std']:.3f}",
+            f"{row['segment_r2_mean']:.3f}",
+        ]
+        for emb, row in report["table"].items()
+    ]
     lines = [
         f"Perception ablation: validation MSE ((m/s)², final epoch, {report['seeds']} seeds, mean ± std)",
         "",
-        "| embedding | ours | paper | per-segment R² (ours) |",
-        "|---|---|---|---|",
+        markdown_table(["embedding", "ours", "paper", "per-segment R² (ours)"], rows),
     ]
-    for emb, row in report["table"].items():
-        lines.append(
-            f"| {emb} | {row['val_mse_mean']:.3f} ± {row['val_mse_std']:.3f} | "
-            f"{row['paper_val_mse_mean']:.3f} ± {row['paper_val_mse_std']:.3f} | "
-            f"{row['segment_r2_mean']:.3f} |"
-        )
     s = report["settings"]
     lines += [
         "",

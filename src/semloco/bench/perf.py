@@ -14,6 +14,7 @@ import time
 
 import numpy as np
 
+from semloco.bench.report import markdown_table
 from semloco.robot import MujocoRobotConfig
 from semloco.sim.walk import WalkConfig, WalkResult, run_walk
 
@@ -81,28 +82,44 @@ def run_perf(
 
 def format_perf_table(report: dict) -> str:
     """The report as a Markdown table with a summary line."""
+    header = [
+        "speed (m/s)",
+        "measured (m/s)",
+        "error (%)",
+        "estimate (m/s)",
+        "drift (m)",
+        "falls",
+        "tick (ms)",
+    ]
+    rows = [
+        [
+            f"{s['commanded_mps']:.2f}",
+            f"{s['mean_speed_mps']:.3f}",
+            f"{s['tracking_error_pct']:+.1f}",
+            f"{s['estimated_speed_mps']:.3f}",
+            "-" if s["lateral_drift_m"] is None else f"{s['lateral_drift_m']:.3f}",
+            s["falls"],
+            f"{s['tick_ms_median']:.3f}",
+        ]
+        for s in report["speeds"]
+    ]
     lines = [
         f"controller tick: median {report['tick_ms_median']:.3f} ms, p99 {report['tick_ms_p99']:.3f} ms "
         f"(MPC every tick); closed-loop real-time factor {report['realtime_factor']:.2f}x",
         "",
-        "| speed (m/s) | measured (m/s) | error (%) | estimate (m/s) | drift (m) | falls | tick (ms) |",
-        "|---|---|---|---|---|---|---|",
+        markdown_table(header, rows),
     ]
-    for s in report["speeds"]:
-        drift = "-" if s["lateral_drift_m"] is None else f"{s['lateral_drift_m']:.3f}"
-        lines.append(
-            f"| {s['commanded_mps']:.2f} | {s['mean_speed_mps']:.3f} | {s['tracking_error_pct']:+.1f} | "
-            f"{s['estimated_speed_mps']:.3f} | {drift} | {s['falls']} | {s['tick_ms_median']:.3f} |"
-        )
     if report.get("physics_step"):
-        lines += [
-            "",
-            "| physics step (ms) | substeps | falls | speed at 1 m/s | real-time factor |",
-            "|---|---|---|---|---|",
+        header = ["physics step (ms)", "substeps", "falls", "speed at 1 m/s", "real-time factor"]
+        rows = [
+            [
+                f"{1e3 * p['sim_dt_s']:.2f}",
+                p["substeps"],
+                p["falls"],
+                f"{p['mean_speed_mps']:.3f}",
+                f"{p['realtime_factor']:.2f}",
+            ]
+            for p in report["physics_step"]
         ]
-        for p in report["physics_step"]:
-            lines.append(
-                f"| {1e3 * p['sim_dt_s']:.2f} | {p['substeps']} | {p['falls']} | "
-                f"{p['mean_speed_mps']:.3f} | {p['realtime_factor']:.2f} |"
-            )
+        lines += ["", markdown_table(header, rows)]
     return "\n".join(lines)

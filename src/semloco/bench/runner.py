@@ -1,7 +1,8 @@
 """Run a benchmark's independent runs: serially or in parallel, locally or on Ray, resumably.
 
 Every benchmark run is a picklable spec (a frozen dataclass whose ``slug`` names the run) handed
-to a module-level function that returns a JSON-able dict. `run_all` runs the specs that have
+to a module-level function that returns a JSON-able dict or a result record
+(`semloco.bench.results`, stored as its ``to_json()``). `run_all` runs the specs that have
 no stored result yet, each in a fresh reproducible process (`semloco.bench.procs`) or as a
 Ray task, stores every result as soon as it arrives (``run_dir/<slug>.json``, written
 atomically), and returns the results in the order of the specs. An interrupted benchmark
@@ -9,17 +10,23 @@ therefore loses at most the runs that were in flight, and the numbers do not dep
 worker count or on where a run ran.
 
 A stored result is reused only if it was produced for the same spec and extra arguments
-(kept beside it as its ``key``); anything else in ``run_dir`` is run again.
+(kept beside it as its ``key``); anything else in ``run_dir`` is run again. `run_specs` is the
+benchmarks' common skeleton around `run_all`: typed results and the wall time they took.
 """
 
 from __future__ import annotations
 
 import json
+import time
 from collections.abc import Callable, Sequence
 from concurrent.futures import as_completed
-from dataclasses import asdict, is_dataclass
+from dataclasses import asdict, dataclass, is_dataclass
 from pathlib import Path
-from typing import Any
+from typing import Any, Generic, TypeVar
+
+from semloco.bench.results import JsonRecord
+
+R = TypeVar("R", bound=JsonRecord)
 
 FORMAT = "semloco-run-v1"
 
@@ -41,22 +48,25 @@ def load_stored(path: Path, key: dict) -> dict | None:
     return stored.get("result")
 
 
-def store(path: Path, key: dict, result: dict) -> None:
+def store(path: Path, key: dict, result: dict | JsonRecord) -> None:
+    """Store ``result`` (a record as its ``to_json()``) at ``path`` with its ``key``, atomically."""
+    data = result.to_json() if isinstance(result, JsonRecord) else result
     path.parent.mkdir(parents=True, exist_ok=True)
     tmp = path.with_name(path.name + ".tmp")
-    tmp.write_text(json.dumps({"key": key, "result": result}))
+    tmp.write_text(json.dumps({"key": key, "result": data}))
     tmp.replace(path)
 
 
 def run_all(
-    fn: Callable[..., dict],
+    fn: Callable[..., Any],
     specs: Sequence[Any],
     args: Sequence[Any] = (),
     workers: int = 1,
     run_dir: Path | str | None = None,
     ray_address: str | None = None,
-    progress: Callable[[dict], None] | None = None,
-) -> list[dict]:
+    progress: Callable[[Any], None] | None = None,
+    result_type: type[JsonRecord] | None = None,
+) -> list[Any]:
     """``[fn(spec, *args) for spec in specs]``, run as described in the module docstring.
 
     Parameters
@@ -76,6 +86,10 @@ def run_all(
         (``pip install 'semloco[ray]'``).
     progress : callable, optional
         Called with each new result as it arrives (not for reused ones).
+    result_type : JsonRecord subclass, optional
+        The record ``fn`` returns: stored results are read back with its ``from_json``, so
+        every result in the list is one, and a stored result it refuses is run again (without
+        it, stored results come back as dicts).
     """
     if workers < 1:
         raise ValueError(f"workers must be ≥ 1, got {workers}")
@@ -88,12 +102,14 @@ def run_all(
     todo = []
     for i, name in enumerate(slugs):
         stored = load_stored(run_dir / f"{name}.json", key_of[i]) if run_dir else None
+        if stored is not None and result_type is not None:
+            stored = _as_record(result_type, stored)
         if stored is not None:
             results[i] = stored
         else:
             todo.append(i)
 
-    def done(i: int, result: dict) -> None:
+    def done(i: int, result: Any) -> None:
         results[i] = result
         if run_dir is not None:
             store(run_dir / f"{slugs[i]}.json", key_of[i], result)
@@ -114,6 +130,13 @@ def run_all(
     return [results[i] for i in range(len(specs))]
 
 
+def _as_record(result_type: type[JsonRecord], stored: Any) -> JsonRecord | None:
+    try:
+        return result_type.from_json(stored)
+    except ValueError:
+        return None  # not a result of this benchmark (edited, or another version's): run it again
+
+
 def _run_on_ray(fn, specs, todo, args, address: str, done) -> None:
     try:
         import ray
@@ -126,3 +149,37 @@ def _run_on_ray(fn, specs, todo, args, address: str, done) -> None:
         ready, _ = ray.wait(list(pending), num_returns=1)
         for ref in ready:
             done(pending.pop(ref), ray.get(ref))
+
+
+@dataclass(frozen=True)
+class Runs(Generic[R]):
+    """What `run_specs` returns: the results in spec order and the wall time of the batch (s)."""
+
+    results: tuple[R, ...]
+    wall_s: float
+
+    def __post_init__(self) -> None:
+        if not self.wall_s >= 0.0:
+            raise ValueError(f"wall_s must be ≥ 0, got {self.wall_s}")
+
+
+def run_specs(
+    fn: Callable[..., R],
+    specs: Sequence[Any],
+    result_type: type[R],
+    args: Sequence[Any] = (),
+    *,
+    workers: int = 1,
+    run_dir: Path | str | None = None,
+    ray_address: str | None = None,
+    progress: Callable[[R], None] | None = None,
+) -> Runs[R]:
+    """Run a benchmark's specs (stored runs reused) into typed results: `run_all` with a record.
+
+    The specs carry the digests their stored results are keyed by (terrain physics, checkpoint),
+    so a change of either runs them again. Parameters as for `run_all`; every result, stored or
+    new, is a ``result_type``.
+    """
+    started = time.perf_counter()
+    results = run_all(fn, specs, args, workers, run_dir, ray_address, progress, result_type=result_type)
+    return Runs(tuple(results), time.perf_counter() - started)

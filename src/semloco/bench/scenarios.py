@@ -12,6 +12,7 @@ import tomllib
 from dataclasses import dataclass, fields, replace
 from pathlib import Path
 
+from semloco.bench.report import markdown_table
 from semloco.resources import data_path
 from semloco.sim.scene import WalkSceneSpec
 from semloco.sim.walk import WalkConfig, WalkResult, run_walk
@@ -131,17 +132,21 @@ def _clean(d: dict) -> dict:
 
 
 def format_scenarios(report: dict) -> str:
-    lines = [
-        "| scenario | pass | speed (m/s) | yaw (rad/s) | drift (m) | falls | notes |",
-        "|---|---|---|---|---|---|---|",
+    """The report as a Markdown table, one row per scenario."""
+    header = ["scenario", "pass", "speed (m/s)", "yaw (rad/s)", "drift (m)", "falls", "notes"]
+    rows = [
+        [
+            r["name"],
+            "yes" if r["passed"] else "NO",
+            _fmt(r["mean_speed_mps"]),
+            _fmt(r["mean_yaw_rate"]),
+            _fmt(r["lateral_drift_m"]),
+            r["falls"],
+            "; ".join(r["failures"]),
+        ]
+        for r in report["scenarios"]
     ]
-    for r in report["scenarios"]:
-        drift = "-" if r["lateral_drift_m"] is None else f"{r['lateral_drift_m']:.3f}"
-        lines.append(
-            f"| {r['name']} | {'yes' if r['passed'] else 'NO'} | {_fmt(r['mean_speed_mps'])} | "
-            f"{_fmt(r['mean_yaw_rate'])} | {drift} | {r['falls']} | {'; '.join(r['failures'])} |"
-        )
-    return "\n".join(lines)
+    return markdown_table(header, rows)
 
 
 def _fmt(value: float | None) -> str:

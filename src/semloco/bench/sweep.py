@@ -14,14 +14,17 @@ same numbers as a serial run, and, with a ``run_dir``, resumable.
 from __future__ import annotations
 
 import re
-import time
+from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 
-from semloco.bench.runner import run_all
+from semloco.bench.report import csv_text, markdown_table, write_report
+from semloco.bench.results import LearnedSpeedCell, SweepCell, SweepReport, SweepTrial, TrailResult
+from semloco.bench.runner import run_specs
 from semloco.control import GaitSelector
+from semloco.sim.failures import Failure
 
 DEFAULT_SPEEDS = (0.5, 0.75, 1.0, 1.25, 1.5)
 
@@ -42,7 +45,7 @@ class SweepRun:
         return f"{self.terrain}-{self.speed_mps:g}mps{sh}-trial{self.trial}"
 
 
-def run_trial(run: SweepRun, catalogue_path: str | None = None) -> dict:
+def run_trial(run: SweepRun, catalogue_path: str | None = None) -> SweepTrial:
     """Walk one course at a fixed speed; returns success, failure kind and time."""
     from semloco.envs import A1TerrainEnv
     from semloco.terrain import load_trail
@@ -77,26 +80,26 @@ def run_trial(run: SweepRun, catalogue_path: str | None = None) -> dict:
                 break
         success = failure is None and info["x_m"] >= goal
         # not reaching the end in twice the nominal time counts as trapped
-        kind = failure["kind"] if failure is not None else (None if success else "too_slow")
-        return {
-            "terrain": run.terrain,
-            "speed_mps": run.speed_mps,
-            "trial": run.trial,
-            "success": success,
-            "failure": kind,
-            "x_m": info["x_m"],
-            "time_s": info["time_s"],
-        }
+        kind = Failure.from_json(failure).kind if failure is not None else (None if success else "too_slow")
+        return SweepTrial(
+            terrain=run.terrain,
+            speed_mps=run.speed_mps,
+            trial=run.trial,
+            success=success,
+            failure=kind,
+            x_m=info["x_m"],
+            time_s=info["time_s"],
+        )
     finally:
         env.close()
 
 
-def max_safe_speed(results: list[dict], speeds) -> float:
+def max_safe_speed(results: Sequence[SweepTrial], speeds) -> float:
     """Highest speed such that it and every slower speed succeeded in all trials (0 if none)."""
     safe = 0.0
     for speed in sorted(speeds):
-        trials = [r for r in results if r["speed_mps"] == speed]
-        if not trials or not all(r["success"] for r in trials):
+        trials = [r for r in results if r.speed_mps == speed]
+        if not trials or not all(r.success for r in trials):
             break
         safe = speed
     return safe
@@ -112,7 +115,7 @@ def run_sweep(
     swing_height_m: float | None = None,
     run_dir: Path | str | None = None,
     ray_address: str | None = None,
-) -> dict:
+) -> SweepReport:
     """Run the sweep; returns per-class success rates and ``max_safe_speed_mps``.
 
     ``swing_height_m`` replaces the selector's swing height in every run (to isolate SH).
@@ -133,41 +136,40 @@ def run_sweep(
         raise ValueError(f"workers must be ≥ 1, got {workers}")
     # max_safe_speed_mps is what the sweep measures: leave it out, or --write would void every run
     digest = {t: catalogue_digest([catalogue[t]], exclude=("max_safe_speed_mps",)) for t in terrains}
-    runs = [
+    specs = [
         SweepRun(t, float(s), k, swing_height_m, digest[t])
         for t in terrains
         for s in speeds
         for k in range(trials)
     ]
-    started = time.perf_counter()
-    results = run_all(
+    runs = run_specs(
         run_trial,
-        runs,
+        specs,
+        SweepTrial,
         args=(catalogue_path,),
         workers=workers,
         run_dir=run_dir,
         ray_address=ray_address,
         progress=progress,
     )
-    table = {}
-    for t in terrains:
-        rows = [r for r in results if r["terrain"] == t]
-        table[t] = {
-            "success_rate": {
-                str(s): float(np.mean([r["success"] for r in rows if r["speed_mps"] == s])) for s in speeds
-            },
-            "failures": sorted({r["failure"] for r in rows if r["failure"]}),
-            "max_safe_speed_mps": max_safe_speed(rows, speeds),
-            "catalogue_max_safe_speed_mps": catalogue[t].max_safe_speed_mps,
-        }
-    return {
-        "speeds_mps": list(speeds),
-        "trials": trials,
-        "swing_height_m": swing_height_m,
-        "terrains": table,
-        "runs": results,
-        "wall_s": time.perf_counter() - started,
-    }
+    return SweepReport(
+        speeds_mps=tuple(speeds),
+        trials=trials,
+        swing_height_m=swing_height_m,
+        terrains={t: _cell(runs.results, t, speeds, catalogue[t].max_safe_speed_mps) for t in terrains},
+        runs=runs.results,
+        wall_s=runs.wall_s,
+    )
+
+
+def _cell(results: Sequence[SweepTrial], terrain: str, speeds, catalogue_safe_mps: float) -> SweepCell:
+    rows = [r for r in results if r.terrain == terrain]
+    return SweepCell(
+        success_rate={str(s): float(np.mean([r.success for r in rows if r.speed_mps == s])) for s in speeds},
+        failures=tuple(sorted({r.failure for r in rows if r.failure})),
+        max_safe_speed_mps=max_safe_speed(rows, speeds),
+        catalogue_max_safe_speed_mps=catalogue_safe_mps,
+    )
 
 
 def set_catalogue_value(text: str, terrain: str, key: str, value: float) -> str:
@@ -190,24 +192,28 @@ def set_catalogue_value(text: str, terrain: str, key: str, value: float) -> str:
     return text[: header.end()] + section + text[end:]
 
 
-def write_max_safe_speeds(report: dict, catalogue_path: Path) -> None:
+def write_max_safe_speeds(report: SweepReport, catalogue_path: Path) -> None:
     """Store the measured ``max_safe_speed_mps`` of each class in the catalogue TOML (in place)."""
     text = catalogue_path.read_text()
-    for name, row in report["terrains"].items():
-        text = set_catalogue_value(text, name, "max_safe_speed_mps", row["max_safe_speed_mps"])
+    for name, cell in report.terrains.items():
+        text = set_catalogue_value(text, name, "max_safe_speed_mps", cell.max_safe_speed_mps)
     catalogue_path.write_text(text)
 
 
-def format_sweep(report: dict) -> str:
-    speeds = report["speeds_mps"]
-    head = "| terrain | " + " | ".join(f"{s:g} m/s" for s in speeds) + " | max safe (m/s) | failures |"
-    lines = [head, "|" + "---|" * (len(speeds) + 3)]
-    for name, row in report["terrains"].items():
-        rates = " | ".join(f"{row['success_rate'][str(s)]:.0%}" for s in speeds)
-        lines.append(
-            f"| {name} | {rates} | {row['max_safe_speed_mps']:g} | {', '.join(row['failures']) or '-'} |"
-        )
-    return "\n".join(lines)
+def format_sweep(report: SweepReport) -> str:
+    """The success-rate table: one row per class, one column per speed (Markdown)."""
+    speeds = report.speeds_mps
+    header = ["terrain", *(f"{s:g} m/s" for s in speeds), "max safe (m/s)", "failures"]
+    rows = [
+        [
+            name,
+            *(f"{cell.rate(s):.0%}" for s in speeds),
+            f"{cell.max_safe_speed_mps:g}",
+            ", ".join(cell.failures) or "-",
+        ]
+        for name, cell in report.terrains.items()
+    ]
+    return markdown_table(header, rows)
 
 
 # the paper's per-terrain safety facts (Fig. 5): the fastest fixed skill that never failed
@@ -222,17 +228,18 @@ def learned_speeds(
     run_dir: Path | str | None = None,
     ray_address: str | None = None,
     progress=None,
-) -> dict:
+) -> dict[str, LearnedSpeedCell]:
     """Mean walking speed of a learned policy over each class's stretch of its course."""
     from semloco.bench.trail import TrailRun, checkpoint_digest, physics_digest, run_one
 
     policy = f"learned:{policy_ckpt}"
     checkpoint = checkpoint_digest(policy)
     physics = {t: physics_digest(t) for t in terrains}
-    runs = [TrailRun(policy, t, k, physics[t], checkpoint) for t in terrains for k in range(trials)]
-    results = run_all(
+    specs = [TrailRun(policy, t, k, physics[t], checkpoint) for t in terrains for k in range(trials)]
+    runs = run_specs(
         run_one,
-        runs,
+        specs,
+        TrailResult,
         workers=workers,
         run_dir=run_dir,
         ray_address=ray_address,
@@ -240,66 +247,71 @@ def learned_speeds(
     )
     out = {}
     for t in terrains:
-        rs = [r for r in results if r["trail"] == t]
-        out[t] = {
-            "mean_speed_mps": round(
-                float(np.mean([r["speed_by_terrain_mps"].get(t, np.nan) for r in rs])), 4
-            ),
-            "failures": int(sum(r["failures"] for r in rs)),
-        }
+        rs = [r for r in runs.results if r.trail == t]
+        out[t] = LearnedSpeedCell(
+            mean_speed_mps=round(float(np.mean([r.speed_by_terrain_mps.get(t, np.nan) for r in rs])), 4),
+            failures=int(sum(r.failures for r in rs)),
+        )
     return out
 
 
-def sweep_csv(report: dict) -> str:
-    lines = ["terrain,speed_mps,trial,success,failure,x_m,time_s"]
-    for r in report["runs"]:
-        lines.append(
-            f"{r['terrain']},{r['speed_mps']},{r['trial']},{r['success']},{r['failure'] or ''},"
-            f"{r['x_m']:.3f},{r['time_s']:.2f}"
+def sweep_csv(report: SweepReport) -> str:
+    """One CSV line per trial."""
+    header = ["terrain", "speed_mps", "trial", "success", "failure", "x_m", "time_s"]
+    rows = [
+        [r.terrain, r.speed_mps, r.trial, r.success, r.failure or "", f"{r.x_m:.3f}", f"{r.time_s:.2f}"]
+        for r in report.runs
+    ]
+    return csv_text(header, rows, line_end="\n")
+
+
+def sweep_markdown(report: SweepReport) -> str:
+    """The report's Markdown: the success-rate table, then safe speeds (ours, paper's) and the
+    learned policy's mean speed per class."""
+    learned = report.learned or {}
+    rows = []
+    for name, cell in report.terrains.items():
+        paper = PAPER_MAX_SAFE_SPEED_MPS.get(name)
+        lv = learned[name].mean_speed_mps if name in learned else None
+        rows.append(
+            [
+                name,
+                f"{cell.max_safe_speed_mps:g}",
+                "—" if paper is None else paper,
+                "—" if lv is None else f"{lv:.2f}",
+            ]
         )
-    return "\n".join(lines) + "\n"
-
-
-def sweep_markdown(report: dict) -> str:
-    learned = report.get("learned") or {}
+    header = ["terrain", "max safe, ours (m/s)", "max safe, paper (m/s)", "learned policy's mean speed (m/s)"]
     lines = [
-        f"Safe-speed sweep: success rate over {report['trials']} trials per cell (a trial succeeds "
+        f"Safe-speed sweep: success rate over {report.trials} trials per cell (a trial succeeds "
         "when the robot crosses the class's stretch without a failure).",
         "",
         format_sweep(report),
         "",
-        "| terrain | max safe, ours (m/s) | max safe, paper (m/s) | learned policy's mean speed (m/s) |",
-        "|---|---|---|---|",
+        markdown_table(header, rows),
     ]
-    for name, row in report["terrains"].items():
-        paper = PAPER_MAX_SAFE_SPEED_MPS.get(name)
-        lv = learned.get(name, {}).get("mean_speed_mps")
-        lines.append(
-            f"| {name} | {row['max_safe_speed_mps']:g} | {'—' if paper is None else paper} | "
-            f"{'—' if lv is None else f'{lv:.2f}'} |"
-        )
     return "\n".join(lines) + "\n"
 
 
-def sweep_figure(report: dict, cell_px: tuple[int, int] = (80, 36)) -> np.ndarray:
+def sweep_figure(report: SweepReport, cell_px: tuple[int, int] = (80, 36)) -> np.ndarray:
     """Success-rate grid (rows: terrains, columns: speeds; green = always safe, red = always
     failed) with the learned policy's mean speed per terrain as a black bar."""
     from semloco.perception.pictures import draw_text
     from semloco.terrain import load_catalogue
 
     catalogue = load_catalogue()
-    speeds = report["speeds_mps"]
+    speeds = report.speeds_mps
     cw, ch = cell_px
     label_w = 8
-    img = np.full((ch * len(report["terrains"]), label_w + cw * len(speeds), 3), 255, np.uint8)
-    learned = report.get("learned") or {}
-    for i, (name, row) in enumerate(report["terrains"].items()):
+    img = np.full((ch * len(report.terrains), label_w + cw * len(speeds), 3), 255, np.uint8)
+    learned = report.learned or {}
+    for i, (name, cell) in enumerate(report.terrains.items()):
         for j, s in enumerate(speeds):
-            rate = row["success_rate"][str(s)]
+            rate = cell.rate(s)
             color = np.array([220 * (1 - rate) + 30 * rate, 60 + 140 * rate, 50])
             img[i * ch + 1 : (i + 1) * ch - 1, label_w + j * cw + 1 : label_w + (j + 1) * cw - 1] = color
             draw_text(img, f"{s:.2f}", label_w + j * cw + 6, i * ch + 6, scale=2)
-        lv = learned.get(name, {}).get("mean_speed_mps")
+        lv = learned[name].mean_speed_mps if name in learned else None
         if lv is not None and np.isfinite(lv):
             # place the speed between the column centres it lies between
             pos = np.interp(lv, speeds, np.arange(len(speeds)) + 0.5, left=0.0, right=len(speeds))
@@ -310,13 +322,13 @@ def sweep_figure(report: dict, cell_px: tuple[int, int] = (80, 36)) -> np.ndarra
     return img
 
 
-def write_sweep_report(report: dict, out: Path) -> None:
-    import json
-
-    from semloco.imageio import write_png
-
-    out.mkdir(parents=True, exist_ok=True)
-    (out / "sweep.json").write_text(json.dumps(report, indent=2))
-    (out / "sweep.csv").write_text(sweep_csv(report))
-    (out / "sweep.md").write_text(sweep_markdown(report))
-    write_png(out / "sweep.png", sweep_figure(report))
+def write_sweep_report(report: SweepReport, out: Path) -> None:
+    """``sweep.json``, ``sweep.csv``, ``sweep.md`` and ``sweep.png`` in ``out``."""
+    write_report(
+        out,
+        "sweep",
+        report.to_json(),
+        csv=sweep_csv(report),
+        markdown=sweep_markdown(report),
+        picture=sweep_figure(report),
+    )

@@ -11,18 +11,19 @@ do not depend on the number of workers.
 
 from __future__ import annotations
 
-import csv
-import io
-import json
 import re
 import sys
 import time
+from collections.abc import Sequence
 from dataclasses import asdict, dataclass
 from pathlib import Path
 
 import numpy as np
 
-from semloco.bench.runner import run_all
+from semloco.bench.report import csv_text, markdown_table, write_report
+from semloco.bench.results import TrailPath, TrailReport, TrailResult, TrailSummary
+from semloco.bench.runner import run_specs
+from semloco.sim.failures import Failure
 
 # the paper's Table 1 (test trail, 450 m): time (min) and failures; None = not finished ("∞")
 PAPER_TRAIL = {
@@ -87,8 +88,8 @@ def paper_key(policy: str) -> str:
     return {"fully-adaptive": "learned"}.get(kind, kind)
 
 
-def run_one(run: TrailRun, max_failures: int = 50, max_episode_s: float | None = None) -> dict:
-    """Walk ``run.trail`` with ``run.policy``; the run's result dict (see the module docstring)."""
+def run_one(run: TrailRun, max_failures: int = 50, max_episode_s: float | None = None) -> TrailResult:
+    """Walk ``run.trail`` with ``run.policy``; the run's result (see the module docstring)."""
     from semloco.envs import A1TerrainEnv
     from semloco.envs.wrappers import RecoverFromFailures
     from semloco.policies import LearnedSpeed, make_policy
@@ -137,20 +138,20 @@ def run_one(run: TrailRun, max_failures: int = 50, max_episode_s: float | None =
         sel = terr == name
         per_terrain[name] = round(float(np.mean(np.array(speeds)[sel])), 4)
     keep = np.unique(np.linspace(0, len(xs) - 1, min(len(xs), 600)).round().astype(int))
-    return {
+    return TrailResult(
         **asdict(run),
-        "trail_length_m": base.trail.length_m,
-        "completed": bool(reached),
-        "traversal_time_s": round(float(time_s), 2),
-        "failures": len(failures),
-        "failure_log": [{k: f[k] for k in ("kind", "reason", "x_m")} for f in failures],
-        "mean_speed_mps": round(float((end_x - xs[0]) / max(time_s, dt)), 4),
-        "mean_command_mps": round(float(np.mean(commands)), 4),
-        "speed_by_terrain_mps": per_terrain,
-        "energy_j": round(energy, 1),
-        "path": {"x_m": [round(xs[i], 3) for i in keep], "y_m": [round(ys[i], 3) for i in keep]},
-        "wall_s": round(time.perf_counter() - t0, 1),
-    }
+        trail_length_m=base.trail.length_m,
+        completed=bool(reached),
+        traversal_time_s=round(float(time_s), 2),
+        failures=len(failures),
+        failure_log=tuple(Failure.from_json(f) for f in failures),
+        mean_speed_mps=round(float((end_x - xs[0]) / max(time_s, dt)), 4),
+        mean_command_mps=round(float(np.mean(commands)), 4),
+        speed_by_terrain_mps=per_terrain,
+        energy_j=round(energy, 1),
+        path=TrailPath(x_m=tuple(round(xs[i], 3) for i in keep), y_m=tuple(round(ys[i], 3) for i in keep)),
+        wall_s=round(time.perf_counter() - t0, 1),
+    )
 
 
 def run_trail_bench(
@@ -163,7 +164,7 @@ def run_trail_bench(
     max_failures: int = 50,
     max_episode_s: float | None = None,
     ray_address: str | None = None,
-) -> dict:
+) -> TrailReport:
     """Every policy × ``repeats`` seeds on ``trail``; returns the report (runs + summary table).
 
     ``ray_address`` (``"auto"``, ``"local"`` or ``"ray://HOST:PORT"``) runs the runs as Ray tasks
@@ -183,149 +184,145 @@ def run_trail_bench(
         make_policy(spec)  # an unknown name or a bad checkpoint fails here
     physics = physics_digest(trail)
     checkpoints = {p: checkpoint_digest(p) for p in policies}
-    runs = [TrailRun(p, trail, seed, physics, checkpoints[p]) for p in policies for seed in range(repeats)]
-    t0 = time.perf_counter()
-    ordered = run_all(
+    specs = [TrailRun(p, trail, seed, physics, checkpoints[p]) for p in policies for seed in range(repeats)]
+    runs = run_specs(
         run_one,
-        runs,
+        specs,
+        TrailResult,
         args=(max_failures, max_episode_s),
         workers=workers,
         run_dir=Path(out) / "runs" if out is not None else None,
         ray_address=ray_address,
         progress=progress,
     )
-    report = {
-        "trail": trail,
-        "repeats": repeats,
-        "workers": workers,
-        "wall_s": round(time.perf_counter() - t0, 1),
-        "summary": summarize(ordered),
-        "runs": ordered,
-    }
+    report = TrailReport(
+        trail=trail,
+        repeats=repeats,
+        workers=workers,
+        wall_s=round(runs.wall_s, 1),
+        summary=summarize(runs.results),
+        runs=runs.results,
+    )
     if out is not None:
         write_trail_report(report, Path(out))
     return report
 
 
-def summarize(results: list[dict]) -> list[dict]:
+def summarize(results: Sequence[TrailResult]) -> tuple[TrailSummary, ...]:
+    """One row per policy (in the order of first appearance): its runs' means and totals."""
     rows = []
-    for policy in dict.fromkeys(r["policy"] for r in results):
-        rs = [r for r in results if r["policy"] == policy]
-        t = np.array([r["traversal_time_s"] for r in rs]) / 60.0
-        fails = np.array([r["failures"] for r in rs])
+    for policy in dict.fromkeys(r.policy for r in results):
+        rs = [r for r in results if r.policy == policy]
+        t = np.array([r.traversal_time_s for r in rs]) / 60.0
+        fails = np.array([r.failures for r in rs])
         terr = {}
         for r in rs:
-            for k, v in r["speed_by_terrain_mps"].items():
+            for k, v in r.speed_by_terrain_mps.items():
                 terr.setdefault(k, []).append(v)
         paper = PAPER_TRAIL.get(paper_key(policy))
         rows.append(
-            {
-                "policy": policy,
-                "runs": len(rs),
-                "time_min_mean": round(float(t.mean()), 2),
-                "time_min_std": round(float(t.std()), 2),
-                "failures_mean": round(float(fails.mean()), 2),
-                "failures_total": int(fails.sum()),
-                "completed_without_failure": int(sum(1 for r in rs if r["completed"] and r["failures"] == 0)),
-                "completed": int(sum(1 for r in rs if r["completed"])),
-                "reached_m_min": round(float(min(r["path"]["x_m"][-1] for r in rs)), 1),
-                "mean_speed_mps": round(float(np.mean([r["mean_speed_mps"] for r in rs])), 4),
-                "energy_kj_mean": round(float(np.mean([r["energy_j"] for r in rs])) / 1e3, 2),
-                "speed_by_terrain_mps": {k: round(float(np.mean(v)), 4) for k, v in terr.items()},
-                "paper_time_min": None if paper is None else paper[0],
-                "paper_failures": None if paper is None else paper[1],
-            }
+            TrailSummary(
+                policy=policy,
+                runs=len(rs),
+                time_min_mean=round(float(t.mean()), 2),
+                time_min_std=round(float(t.std()), 2),
+                failures_mean=round(float(fails.mean()), 2),
+                failures_total=int(fails.sum()),
+                completed_without_failure=int(sum(1 for r in rs if r.completed and r.failures == 0)),
+                completed=int(sum(1 for r in rs if r.completed)),
+                reached_m_min=round(float(min(r.reached_m for r in rs)), 1),
+                mean_speed_mps=round(float(np.mean([r.mean_speed_mps for r in rs])), 4),
+                energy_kj_mean=round(float(np.mean([r.energy_j for r in rs])) / 1e3, 2),
+                speed_by_terrain_mps={k: round(float(np.mean(v)), 4) for k, v in terr.items()},
+                paper_time_min=None if paper is None else paper[0],
+                paper_failures=None if paper is None else paper[1],
+            )
         )
-    return rows
+    return tuple(rows)
 
 
-def format_trail(report: dict) -> str:
+def format_trail(report: TrailReport) -> str:
+    """The report's Markdown: the summary table and the mean speed by terrain."""
+    paper_trail = Path(str(report.trail)).stem == "paper_test_trail"  # the paper's numbers are for it
+    rows = []
+    for r in report.summary:
+        paper_failures = r.paper_failures if paper_trail else None
+        pt = "—" if paper_failures is None else ("∞" if r.paper_time_min is None else f"{r.paper_time_min}")
+        pf = "—" if paper_failures is None else str(paper_failures)
+        time_txt = f"{r.time_min_mean:.2f} ± {r.time_min_std:.2f}"
+        if r.completed < r.runs:  # gave up after max_failures
+            time_txt = f"∞ ({r.runs - r.completed}/{r.runs} stopped, at ≥ {r.reached_m_min:.0f} m)"
+        rows.append(
+            [
+                display_name(r.policy),
+                time_txt,
+                f"{r.failures_mean:g}",
+                f"{r.mean_speed_mps:.3f}",
+                f"{r.energy_kj_mean:.1f}",
+                pt,
+                pf,
+            ]
+        )
+    header = [
+        "policy",
+        "time (min)",
+        "failures",
+        "mean speed (m/s)",
+        "energy (kJ)",
+        "paper time (min)",
+        "paper failures",
+    ]
+    terrains = list(dict.fromkeys(k for r in report.summary for k in r.speed_by_terrain_mps))
+    by_terrain = [
+        [display_name(r.policy)] + [f"{r.speed_by_terrain_mps.get(t, float('nan')):.2f}" for t in terrains]
+        for r in report.summary
+    ]
     lines = [
-        f"Trail benchmark: {report['trail']}, {report['repeats']} repeat(s) per policy. Time is the "
+        f"Trail benchmark: {report.trail}, {report.repeats} repeat(s) per policy. Time is the "
         "traversal time with failed robots put back on their feet; the paper writes ∞ for any run "
         "with a failure.",
         "",
-        "| policy | time (min) | failures | mean speed (m/s) | energy (kJ) | paper time (min) "
-        "| paper failures |",
-        "|---|---|---|---|---|---|---|",
-    ]
-    paper_trail = Path(str(report["trail"])).stem == "paper_test_trail"  # the paper's numbers are for it
-    for r in report["summary"]:
-        if not paper_trail:
-            r = {**r, "paper_failures": None}
-        pt = (
-            "—"
-            if r["paper_failures"] is None
-            else ("∞" if r["paper_time_min"] is None else f"{r['paper_time_min']}")
-        )
-        pf = "—" if r["paper_failures"] is None else str(r["paper_failures"])
-        time_txt = f"{r['time_min_mean']:.2f} ± {r['time_min_std']:.2f}"
-        if r.get("completed", r["runs"]) < r["runs"]:  # gave up after max_failures
-            time_txt = (
-                f"∞ ({r['runs'] - r['completed']}/{r['runs']} stopped, at ≥ {r['reached_m_min']:.0f} m)"
-            )
-        lines.append(
-            f"| {display_name(r['policy'])} | {time_txt} | "
-            f"{r['failures_mean']:g} | "
-            f"{r['mean_speed_mps']:.3f} | {r['energy_kj_mean']:.1f} | {pt} | {pf} |"
-        )
-    terrains = list(dict.fromkeys(k for r in report["summary"] for k in r["speed_by_terrain_mps"]))
-    lines += [
+        markdown_table(header, rows),
         "",
         "Mean speed by terrain (m/s):",
         "",
-        "| policy | " + " | ".join(terrains) + " |",
-        "|---|" + "---|" * len(terrains),
+        markdown_table(["policy", *terrains], by_terrain),
     ]
-    for r in report["summary"]:
-        vals = [f"{r['speed_by_terrain_mps'].get(t, float('nan')):.2f}" for t in terrains]
-        lines.append(f"| {display_name(r['policy'])} | " + " | ".join(vals) + " |")
     return "\n".join(lines) + "\n"
 
 
-def trail_csv(report: dict) -> str:
-    buf = io.StringIO()
-    w = csv.writer(buf)
-    w.writerow(["policy", "seed", "completed", "traversal_time_s", "failures", "mean_speed_mps", "energy_j"])
-    for r in report["runs"]:
-        w.writerow(
-            [
-                r["policy"],
-                r["seed"],
-                r["completed"],
-                r["traversal_time_s"],
-                r["failures"],
-                r["mean_speed_mps"],
-                r["energy_j"],
-            ]
-        )
-    return buf.getvalue()
+def trail_csv(report: TrailReport) -> str:
+    """One CSV line per run."""
+    header = ["policy", "seed", "completed", "traversal_time_s", "failures", "mean_speed_mps", "energy_j"]
+    rows = [
+        [r.policy, r.seed, r.completed, r.traversal_time_s, r.failures, r.mean_speed_mps, r.energy_j]
+        for r in report.runs
+    ]
+    return csv_text(header, rows)
 
 
-def path_plot(report: dict, width_px: int = 1200, row_px: int = 48) -> np.ndarray:
+def path_plot(report: TrailReport, width_px: int = 1200, row_px: int = 48) -> np.ndarray:
     """GPS-like picture: one band per run along the trail (terrain colours), the walked path
     (black) and failures (red crosses)."""
     from semloco.terrain import load_catalogue, load_trail
 
-    trail = load_trail(report["trail"])
+    trail = load_trail(report.trail)
     cat = load_catalogue()
     L = trail.length_m
     xs = (np.arange(width_px) + 0.5) * L / width_px
     band = np.array([cat[trail.terrain_at(float(x))].rugd_color for x in xs], np.uint8)
     rows = []
-    for r in report["runs"]:
+    for r in report.runs:
         img = np.repeat(band[None], row_px, axis=0).astype(np.uint8)
         img = (img.astype(int) * 0.6 + 255 * 0.4).astype(np.uint8)
-        px = np.clip((np.array(r["path"]["x_m"]) / L * width_px).astype(int), 0, width_px - 1)
-        py = np.clip(
-            (row_px / 2 - np.array(r["path"]["y_m"]) / 2.0 * (row_px / 2)).astype(int), 0, row_px - 1
-        )
+        px = np.clip((np.array(r.path.x_m) / L * width_px).astype(int), 0, width_px - 1)
+        py = np.clip((row_px / 2 - np.array(r.path.y_m) / 2.0 * (row_px / 2)).astype(int), 0, row_px - 1)
         for a in range(len(px) - 1):
             n = max(abs(px[a + 1] - px[a]), 1)
             for t in np.linspace(0, 1, n + 1):
                 img[int(py[a] + t * (py[a + 1] - py[a])), int(px[a] + t * (px[a + 1] - px[a]))] = 0
-        for f in r["failure_log"]:
-            cx = int(np.clip(f["x_m"] / L * width_px, 3, width_px - 4))
+        for f in r.failure_log:
+            cx = int(np.clip(f.x_m / L * width_px, 3, width_px - 4))
             for d in range(-3, 4):
                 img[np.clip(row_px // 2 + d, 0, row_px - 1), cx + d] = (230, 0, 0)
                 img[np.clip(row_px // 2 - d, 0, row_px - 1), cx + d] = (230, 0, 0)
@@ -333,20 +330,24 @@ def path_plot(report: dict, width_px: int = 1200, row_px: int = 48) -> np.ndarra
     return np.concatenate(rows)
 
 
-def write_trail_report(report: dict, out: Path) -> None:
-    from semloco.imageio import write_png
+def write_trail_report(report: TrailReport, out: Path) -> None:
+    """``trail.json``, ``trail.csv``, ``trail.md`` and ``trail_paths.png`` in ``out``."""
+    write_report(
+        out,
+        "trail",
+        report.to_json(),
+        csv=trail_csv(report),
+        markdown=format_trail(report),
+        picture=path_plot(report),
+        picture_name="trail_paths.png",
+    )
 
-    out.mkdir(parents=True, exist_ok=True)
-    (out / "trail.json").write_text(json.dumps(report, indent=2))
-    (out / "trail.csv").write_text(trail_csv(report))
-    (out / "trail.md").write_text(format_trail(report))
-    write_png(out / "trail_paths.png", path_plot(report))
 
-
-def progress_line(res: dict) -> None:
+def progress_line(res: TrailResult) -> None:
+    """One line on stderr for a finished run."""
     print(
-        f"  {res['policy']} seed {res['seed']}: {res['traversal_time_s'] / 60:.2f} min, "
-        f"{res['failures']} failure{'' if res['failures'] == 1 else 's'} ({res['wall_s']} s)",
+        f"  {res.policy} seed {res.seed}: {res.traversal_time_s / 60:.2f} min, "
+        f"{res.failures} failure{'' if res.failures == 1 else 's'} ({res.wall_s} s)",
         file=sys.stderr,
         flush=True,
     )

@@ -17,14 +17,18 @@ from __future__ import annotations
 
 import re
 import time
+from collections.abc import Sequence
 from dataclasses import asdict, dataclass
 from pathlib import Path
 
 import mujoco
 import numpy as np
 
-from semloco.bench.runner import run_all
+from semloco.bench.report import markdown_table, write_report
+from semloco.bench.results import WedgeReport, WedgeResult, WedgeSummary
+from semloco.bench.runner import run_specs
 from semloco.robot import a1
+from semloco.sim.failures import Failure
 
 WEDGE_FORCE_N = 400.0
 """Contact-sensor reading that no walking load reaches for long (about 6 times a stance foot's)."""
@@ -76,7 +80,7 @@ class WedgeDetector:
         self.peak_force_n = max(self.peak_force_n, float(force.max()))
 
 
-def run_one(run: WedgeRun, force_n: float = WEDGE_FORCE_N, hold_s: float = WEDGE_HOLD_S) -> dict:
+def run_one(run: WedgeRun, force_n: float = WEDGE_FORCE_N, hold_s: float = WEDGE_HOLD_S) -> WedgeResult:
     """Walk ``run.trail`` at ``run.speed_mps`` (gait from the selector), failures recovered."""
     from semloco.envs import A1TerrainEnv
     from semloco.envs.wrappers import RecoverFromFailures
@@ -98,15 +102,15 @@ def run_one(run: WedgeRun, force_n: float = WEDGE_FORCE_N, hold_s: float = WEDGE
     finally:
         env.close()
     distance = float(info["x_m"] - x0)
-    return {
+    return WedgeResult(
         **asdict(run),
-        "distance_m": round(distance, 3),
-        "wedges": detector.wedges,
-        "failures": info["failures"],
-        "failure_log": [{k: f[k] for k in ("kind", "reason", "x_m")} for f in info["failure_log"]],
-        "peak_foot_force_n": round(detector.peak_force_n, 1),
-        "wall_s": round(time.perf_counter() - t0, 1),
-    }
+        distance_m=round(distance, 3),
+        wedges=detector.wedges,
+        failures=info["failures"],
+        failure_log=tuple(Failure.from_json(f) for f in info["failure_log"]),
+        peak_foot_force_n=round(detector.peak_force_n, 1),
+        wall_s=round(time.perf_counter() - t0, 1),
+    )
 
 
 def run_wedge_bench(
@@ -118,7 +122,7 @@ def run_wedge_bench(
     progress=None,
     force_n: float = WEDGE_FORCE_N,
     hold_s: float = WEDGE_HOLD_S,
-) -> dict:
+) -> WedgeReport:
     """Every speed × ``seeds`` terrain instances on ``trail``; the report (runs + summary)."""
     from semloco.bench.trail import physics_digest
     from semloco.terrain import load_trail
@@ -130,60 +134,60 @@ def run_wedge_bench(
             raise ValueError(f"speed {v} m/s outside (0, 2]")
     load_trail(trail)  # an unknown trail fails before any walking
     physics = physics_digest(trail)
-    runs = [WedgeRun(trail, float(v), s, physics) for v in speeds for s in range(seeds)]
-    t0 = time.perf_counter()
-    results = run_all(
+    specs = [WedgeRun(trail, float(v), s, physics) for v in speeds for s in range(seeds)]
+    runs = run_specs(
         run_one,
-        runs,
+        specs,
+        WedgeResult,
         args=(force_n, hold_s),
         workers=workers,
         run_dir=Path(out) / "runs" if out is not None else None,
         progress=progress,
     )
-    summary = []
-    for v in speeds:
-        rows = [r for r in results if r["speed_mps"] == float(v)]
-        metres = sum(r["distance_m"] for r in rows)
-        wedges, failures = sum(r["wedges"] for r in rows), sum(r["failures"] for r in rows)
-        summary.append(
-            {
-                "speed_mps": float(v),
-                "distance_m": round(metres, 1),
-                "wedges": wedges,
-                "wedges_per_100m": round(100.0 * wedges / max(metres, 1e-9), 2),
-                "failures": failures,
-                "failures_per_100m": round(100.0 * failures / max(metres, 1e-9), 2),
-            }
-        )
-    report = {
-        "trail": trail,
-        "seeds": seeds,
-        "force_n": force_n,
-        "hold_s": hold_s,
-        "wall_s": round(time.perf_counter() - t0, 1),
-        "summary": summary,
-        "runs": results,
-    }
+    report = WedgeReport(
+        trail=trail,
+        seeds=seeds,
+        force_n=force_n,
+        hold_s=hold_s,
+        wall_s=round(runs.wall_s, 1),
+        summary=tuple(_summary(runs.results, float(v)) for v in speeds),
+        runs=runs.results,
+    )
     if out is not None:
-        import json
-
-        Path(out).mkdir(parents=True, exist_ok=True)
-        (Path(out) / "wedges.json").write_text(json.dumps(report, indent=2))
-        (Path(out) / "wedges.md").write_text(format_wedges(report) + "\n")
+        write_report(out, "wedges", report.to_json(), markdown=format_wedges(report) + "\n")
     return report
 
 
-def format_wedges(report: dict) -> str:
-    lines = [
-        f"Wedged feet on {report['trail']} ({report['seeds']} terrain seeds per speed; a wedge is a foot "
-        f"sensor above {report['force_n']:g} N for {1000 * report['hold_s']:.0f} ms):",
-        "",
-        "| speed (m/s) | distance (m) | wedges | per 100 m | failures | per 100 m |",
-        "|---|---|---|---|---|---|",
+def _summary(results: Sequence[WedgeResult], speed_mps: float) -> WedgeSummary:
+    rows = [r for r in results if r.speed_mps == speed_mps]
+    metres = sum(r.distance_m for r in rows)
+    wedges, failures = sum(r.wedges for r in rows), sum(r.failures for r in rows)
+    return WedgeSummary(
+        speed_mps=speed_mps,
+        distance_m=round(metres, 1),
+        wedges=wedges,
+        wedges_per_100m=round(100.0 * wedges / max(metres, 1e-9), 2),
+        failures=failures,
+        failures_per_100m=round(100.0 * failures / max(metres, 1e-9), 2),
+    )
+
+
+def format_wedges(report: WedgeReport) -> str:
+    """The report's Markdown: one row per speed."""
+    header = ["speed (m/s)", "distance (m)", "wedges", "per 100 m", "failures", "per 100 m"]
+    rows = [
+        [
+            f"{row.speed_mps:g}",
+            f"{row.distance_m:.0f}",
+            row.wedges,
+            f"{row.wedges_per_100m:.2f}",
+            row.failures,
+            f"{row.failures_per_100m:.2f}",
+        ]
+        for row in report.summary
     ]
-    for row in report["summary"]:
-        lines.append(
-            f"| {row['speed_mps']:g} | {row['distance_m']:.0f} | {row['wedges']} "
-            f"| {row['wedges_per_100m']:.2f} | {row['failures']} | {row['failures_per_100m']:.2f} |"
-        )
-    return "\n".join(lines)
+    return (
+        f"Wedged feet on {report.trail} ({report.seeds} terrain seeds per speed; a wedge is a foot "
+        f"sensor above {report.force_n:g} N for {1000 * report.hold_s:.0f} ms):\n\n"
+        + markdown_table(header, rows)
+    )

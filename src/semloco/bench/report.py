@@ -1,0 +1,99 @@
+"""The benchmarks' report files and tables: one writer, one Markdown table, one CSV text.
+
+`write_report` writes a benchmark's report folder (``NAME.json`` and, where the benchmark has
+them, ``NAME.csv``, ``NAME.md`` and a PNG picture); `markdown_table` builds every Markdown
+table the benchmarks print or write; `csv_text` every CSV table.
+"""
+
+from __future__ import annotations
+
+import io
+import json
+from collections.abc import Iterable, Sequence
+from csv import writer as csv_writer
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+
+def markdown_table(header: Sequence[str], rows: Iterable[Sequence[Any]]) -> str:
+    """A Markdown table, one line per row, without a trailing newline.
+
+    Cells are written with ``str``; format numbers before. For example
+    ``markdown_table(["a", "b"], [[1, "x"]])`` gives::
+
+        | a | b |
+        |---|---|
+        | 1 | x |
+    """
+    lines = [_row(header), "|" + "---|" * len(header)]
+    for row in rows:
+        if len(row) != len(header):
+            raise ValueError(f"a row of {len(row)} cells in a table of {len(header)} columns: {list(row)}")
+        lines.append(_row(row))
+    return "\n".join(lines)
+
+
+def _row(cells: Sequence[Any]) -> str:
+    return "| " + " | ".join(str(c) for c in cells) + " |"
+
+
+def csv_text(header: Sequence[str], rows: Iterable[Sequence[Any]], line_end: str = "\r\n") -> str:
+    """CSV text (quoted where a cell needs it) with ``line_end`` after every line.
+
+    ``line_end`` stays a parameter because the stored reports differ: ``trail.csv`` ends its
+    lines with ``\\r\\n`` (the csv module's default), ``sweep.csv`` with ``\\n``.
+    """
+    buf = io.StringIO()
+    writer = csv_writer(buf, lineterminator=line_end)
+    writer.writerow(header)
+    writer.writerows(rows)
+    return buf.getvalue()
+
+
+def write_report(
+    out: Path | str,
+    name: str,
+    data: dict[str, Any],
+    *,
+    csv: str | None = None,
+    markdown: str | None = None,
+    picture: np.ndarray | None = None,
+    picture_name: str | None = None,
+) -> list[Path]:
+    """Write a report folder: ``out/NAME.json`` and the optional CSV, Markdown and PNG files.
+
+    Parameters
+    ----------
+    out : path
+        The report folder (created if missing).
+    name : str
+        File stem: ``NAME.json``, ``NAME.csv``, ``NAME.md``.
+    data : dict
+        The report's JSON (a record's ``to_json()``), written with an indent of 2.
+    csv, markdown : str, optional
+        The CSV and Markdown texts, written as they are.
+    picture : (H, W, 3) uint8 array, optional
+        Written as ``picture_name`` (default ``NAME.png``).
+
+    Returns
+    -------
+    list of Path
+        The files written, in the order above.
+    """
+    out = Path(out)
+    out.mkdir(parents=True, exist_ok=True)
+    texts = {f"{name}.json": json.dumps(data, indent=2), f"{name}.csv": csv, f"{name}.md": markdown}
+    written = []
+    for file_name, text in texts.items():
+        if text is not None:
+            (out / file_name).write_text(text)
+            written.append(out / file_name)
+    if picture is not None:
+        from semloco.imageio import write_png
+
+        path = out / (picture_name or f"{name}.png")
+        write_png(path, picture)
+        written.append(path)
+    return written

@@ -1,0 +1,319 @@
+"""Typed benchmark results: one frozen record per run, per table row and per report.
+
+Every record is a frozen dataclass with ``to_json()`` (a JSON-able dict, keys in field order)
+and ``from_json()`` (its inverse, which also reads results stored by earlier versions: a field
+with a default may be missing, and keys no field knows, like a hand-written ``note``, are
+ignored). The JSON is the stored and printed contract (``--json``, ``trail.json``,
+``runs/<slug>.json``), so field names and order follow it.
+
+- ``semloco bench trail``: one run is a `TrailResult`; the report a `TrailReport` with one
+  `TrailSummary` row per policy.
+- ``semloco bench sweep``: one trial is a `SweepTrial`; the report a `SweepReport` with one
+  `SweepCell` per class (and a `LearnedSpeedCell` per class when a learned policy was walked).
+- ``semloco bench wedges``: one walk is a `WedgeResult`; the report a `WedgeReport` with one
+  `WedgeSummary` row per speed.
+
+A failure inside a run is a `semloco.sim.failures.Failure`.
+"""
+
+from __future__ import annotations
+
+import functools
+import types
+import typing
+from dataclasses import MISSING, dataclass, field, fields
+from typing import Any, TypeVar
+
+from semloco.sim.failures import Failure
+
+R = TypeVar("R", bound="JsonRecord")
+
+_OMIT_NONE = "omit_none"  # field metadata: leave the key out of to_json() while the value is None
+
+
+class JsonRecord:
+    """Base of the records: `to_json` / `from_json` derived from the dataclass fields.
+
+    Values are written as they are, except nested records (their own ``to_json``) and tuples
+    (JSON lists); reading turns lists back into tuples and nested dicts back into records,
+    as the field's type hint says.
+    """
+
+    def to_json(self) -> dict[str, Any]:
+        """A JSON-able dict of the fields, in field order."""
+        out = {}
+        for f in fields(self):  # type: ignore[arg-type]
+            value = getattr(self, f.name)
+            if value is None and f.metadata.get(_OMIT_NONE):
+                continue
+            out[f.name] = _encode(value)
+        return out
+
+    @classmethod
+    def from_json(cls: type[R], data: dict[str, Any]) -> R:
+        """Read a record written by `to_json` (or by an earlier version, see the module)."""
+        if not isinstance(data, dict):
+            raise ValueError(f"{cls.__name__}: expected a JSON object, got {type(data).__name__}")
+        hints = _hints(cls)
+        kwargs = {}
+        for f in fields(cls):  # type: ignore[arg-type]
+            if f.name in data:
+                kwargs[f.name] = _decode(hints[f.name], data[f.name])
+            elif f.default is MISSING and f.default_factory is MISSING:
+                raise ValueError(f"{cls.__name__} record has no {f.name!r} (keys: {sorted(data)})")
+        return cls(**kwargs)
+
+
+@functools.cache
+def _hints(cls: type) -> dict[str, Any]:
+    return typing.get_type_hints(cls)
+
+
+def _encode(value: Any) -> Any:
+    if hasattr(value, "to_json"):
+        return value.to_json()
+    if isinstance(value, tuple | list):
+        return [_encode(v) for v in value]
+    if isinstance(value, dict):
+        return {k: _encode(v) for k, v in value.items()}
+    return value
+
+
+def _decode(hint: Any, value: Any) -> Any:
+    if value is None:
+        return None
+    origin = typing.get_origin(hint)
+    if origin in (typing.Union, types.UnionType):
+        args = [a for a in typing.get_args(hint) if a is not type(None)]
+        return _decode(args[0], value) if len(args) == 1 else value  # a union of scalars
+    if origin is tuple:
+        return tuple(_decode(typing.get_args(hint)[0], v) for v in value)
+    if origin is dict:
+        return {k: _decode(typing.get_args(hint)[1], v) for k, v in value.items()}
+    if isinstance(hint, type) and hasattr(hint, "from_json"):
+        return hint.from_json(value)
+    return value
+
+
+def _check_failure_count(record: Any) -> None:
+    if record.failures != len(record.failure_log):
+        raise ValueError(
+            f"{type(record).__name__}: failures = {record.failures} but the log holds "
+            f"{len(record.failure_log)} failures"
+        )
+
+
+@dataclass(frozen=True, kw_only=True)
+class TrailPath(JsonRecord):
+    """The walked path, thinned to at most 600 points: world x and y (m)."""
+
+    x_m: tuple[float, ...]
+    y_m: tuple[float, ...]
+
+    def __post_init__(self) -> None:
+        if len(self.x_m) != len(self.y_m) or not self.x_m:
+            raise ValueError(f"a path needs as many x as y values (≥ 1): {len(self.x_m)}, {len(self.y_m)}")
+
+
+@dataclass(frozen=True, kw_only=True)
+class TrailResult(JsonRecord):
+    """One policy on one trail instance (`semloco.bench.trail.run_one`).
+
+    The first five fields are the run's spec (`semloco.bench.trail.TrailRun`). ``failures`` is
+    the count of ``failure_log``; ``speed_by_terrain_mps`` the mean speed over each class, in
+    the order the classes were first walked; ``energy_j`` the motor work Σ|τ·q̇|·dt;
+    ``wall_s`` the run's own computing time.
+    """
+
+    policy: str
+    trail: str
+    seed: int
+    physics: str = ""  # absent in runs stored before the digests were keyed
+    checkpoint: str = ""
+    trail_length_m: float
+    completed: bool
+    traversal_time_s: float
+    failures: int
+    failure_log: tuple[Failure, ...]
+    mean_speed_mps: float
+    mean_command_mps: float
+    speed_by_terrain_mps: dict[str, float]
+    energy_j: float
+    path: TrailPath
+    wall_s: float
+
+    def __post_init__(self) -> None:
+        _check_failure_count(self)
+        if not self.traversal_time_s >= 0.0:
+            raise ValueError(f"traversal_time_s must be ≥ 0, got {self.traversal_time_s}")
+
+    @property
+    def reached_m(self) -> float:
+        """Where the run ended (world x, m)."""
+        return self.path.x_m[-1]
+
+
+@dataclass(frozen=True, kw_only=True)
+class TrailSummary(JsonRecord):
+    """One policy's row of the trail report: its runs over every seed, and the paper's figures.
+
+    ``paper_time_min`` is None where the paper writes ∞ (or has no row: then
+    ``paper_failures`` is None too); ``paper_failures`` may be a text such as ``"10+"``.
+    """
+
+    policy: str
+    runs: int
+    time_min_mean: float
+    time_min_std: float
+    failures_mean: float
+    failures_total: int
+    completed_without_failure: int
+    completed: int
+    reached_m_min: float
+    mean_speed_mps: float
+    energy_kj_mean: float
+    speed_by_terrain_mps: dict[str, float]
+    paper_time_min: float | None
+    paper_failures: int | str | None
+
+    def __post_init__(self) -> None:
+        if not 0 <= self.completed <= self.runs:
+            raise ValueError(f"{self.policy}: completed = {self.completed} of {self.runs} runs")
+
+
+@dataclass(frozen=True, kw_only=True)
+class TrailReport(JsonRecord):
+    """``semloco bench trail``'s report (``trail.json``): every run and one row per policy."""
+
+    trail: str
+    repeats: int
+    workers: int
+    wall_s: float
+    summary: tuple[TrailSummary, ...]
+    runs: tuple[TrailResult, ...]
+
+    def __post_init__(self) -> None:
+        if self.repeats < 1 or self.workers < 1:
+            raise ValueError(f"repeats and workers must be ≥ 1, got {self.repeats}, {self.workers}")
+
+
+@dataclass(frozen=True, kw_only=True)
+class SweepTrial(JsonRecord):
+    """One sweep trial (`semloco.bench.sweep.run_trial`): a class's course at one speed.
+
+    ``failure`` is the failure's kind (`semloco.sim.failures.FAILURE_KINDS`) or ``"too_slow"``
+    (the class's stretch not crossed in twice the nominal time); None on success.
+    """
+
+    terrain: str
+    speed_mps: float
+    trial: int
+    success: bool
+    failure: str | None
+    x_m: float
+    time_s: float
+
+    def __post_init__(self) -> None:
+        if self.success != (self.failure is None):
+            raise ValueError(f"a trial succeeds exactly when it has no failure, got {self.failure!r}")
+
+
+@dataclass(frozen=True, kw_only=True)
+class SweepCell(JsonRecord):
+    """One class's entry of the sweep report: its success rate at every speed and its verdict.
+
+    ``success_rate`` is keyed by the speed as written by ``str(speed)`` (``"0.5"``);
+    ``failures`` lists the failure kinds seen; ``max_safe_speed_mps`` is the measured safe
+    speed and ``catalogue_max_safe_speed_mps`` the catalogue's at the time of the sweep.
+    """
+
+    success_rate: dict[str, float]
+    failures: tuple[str, ...]
+    max_safe_speed_mps: float
+    catalogue_max_safe_speed_mps: float
+
+    def __post_init__(self) -> None:
+        bad = {s: r for s, r in self.success_rate.items() if not 0.0 <= r <= 1.0}
+        if bad:
+            raise ValueError(f"success rates must lie in [0, 1], got {bad}")
+
+    def rate(self, speed_mps: float) -> float:
+        """The success rate at ``speed_mps`` (one of the sweep's speeds)."""
+        return self.success_rate[str(speed_mps)]
+
+
+@dataclass(frozen=True, kw_only=True)
+class LearnedSpeedCell(JsonRecord):
+    """A learned policy on one class's course (`semloco.bench.sweep.learned_speeds`)."""
+
+    mean_speed_mps: float
+    failures: int
+
+
+@dataclass(frozen=True, kw_only=True)
+class SweepReport(JsonRecord):
+    """``semloco bench sweep``'s report (``sweep.json``): one `SweepCell` per class.
+
+    ``learned`` (the learned policy's speed per class) is written only when measured.
+    """
+
+    speeds_mps: tuple[float, ...]
+    trials: int
+    swing_height_m: float | None = None  # absent in sweeps stored before it could be set
+    terrains: dict[str, SweepCell]
+    runs: tuple[SweepTrial, ...]
+    wall_s: float
+    learned: dict[str, LearnedSpeedCell] | None = field(default=None, metadata={_OMIT_NONE: True})
+
+    def __post_init__(self) -> None:
+        if self.trials < 1 or not self.speeds_mps:
+            raise ValueError(f"a sweep needs ≥ 1 trial and ≥ 1 speed, got {self.trials}, {self.speeds_mps}")
+
+
+@dataclass(frozen=True, kw_only=True)
+class WedgeResult(JsonRecord):
+    """One walk of ``semloco bench wedges`` (`semloco.bench.wedges.run_one`).
+
+    The first four fields are the run's spec (`semloco.bench.wedges.WedgeRun`).
+    """
+
+    trail: str
+    speed_mps: float
+    seed: int
+    physics: str = ""
+    distance_m: float
+    wedges: int
+    failures: int
+    failure_log: tuple[Failure, ...]
+    peak_foot_force_n: float
+    wall_s: float
+
+    def __post_init__(self) -> None:
+        _check_failure_count(self)
+        if self.wedges < 0:
+            raise ValueError(f"wedges must be ≥ 0, got {self.wedges}")
+
+
+@dataclass(frozen=True, kw_only=True)
+class WedgeSummary(JsonRecord):
+    """One speed's row of the wedge report: its walks over every seed, per 100 m."""
+
+    speed_mps: float
+    distance_m: float
+    wedges: int
+    wedges_per_100m: float
+    failures: int
+    failures_per_100m: float
+
+
+@dataclass(frozen=True, kw_only=True)
+class WedgeReport(JsonRecord):
+    """``semloco bench wedges``'s report (``wedges.json``)."""
+
+    trail: str
+    seeds: int
+    force_n: float
+    hold_s: float
+    wall_s: float
+    summary: tuple[WedgeSummary, ...]
+    runs: tuple[WedgeResult, ...]

@@ -1,0 +1,177 @@
+"""Typed benchmark results: JSON round trips, stored results of earlier versions, the report files."""
+
+from __future__ import annotations
+
+import json
+from dataclasses import replace
+from pathlib import Path
+
+import pytest
+
+from semloco.bench.report import csv_text, markdown_table, write_report
+from semloco.bench.results import (
+    LearnedSpeedCell,
+    SweepCell,
+    SweepReport,
+    SweepTrial,
+    TrailReport,
+    TrailResult,
+    WedgeReport,
+    WedgeResult,
+    WedgeSummary,
+)
+from semloco.bench.runner import run_all
+from semloco.bench.sweep import write_sweep_report
+from semloco.bench.trail import TrailRun, run_one, write_trail_report
+from semloco.sim.failures import Failure
+
+RESULTS = Path(__file__).parents[1] / "docs" / "results"
+
+
+def load(name: str) -> dict:
+    return json.loads((RESULTS / name).read_text())
+
+
+def through_json(record):
+    return type(record).from_json(json.loads(json.dumps(record.to_json())))
+
+
+def a_wedge_run() -> WedgeResult:
+    return WedgeResult(
+        trail="course_gravel",
+        speed_mps=0.95,
+        seed=0,
+        physics="abc",
+        distance_m=10.2,
+        wedges=1,
+        failures=1,
+        failure_log=(Failure("fall", "trunk tipped over", 4.5, t_s=3.0, terrain="gravel"),),
+        peak_foot_force_n=612.5,
+        wall_s=3.1,
+    )
+
+
+@pytest.mark.parametrize("name", ["trail/trail.json", "trail/learned_seeds.json"])
+def test_stored_trail_reports_load_and_write_back_the_same_json(name):
+    data = load(name)
+    report = TrailReport.from_json(data)
+    assert report.to_json() == data
+    assert all(isinstance(f, Failure) for r in report.runs for f in r.failure_log)
+    assert report.summary[0].policy == report.runs[0].policy
+
+
+@pytest.mark.parametrize("name", ["sweep.json", "sweep_moss.json", "sweep_learned/sweep.json"])
+def test_stored_sweep_reports_load_and_write_back_the_same_json(name):
+    data = load(name)
+    report = SweepReport.from_json(data)
+    data.pop("note", None)  # written by hand beside the report: no field of the record
+    assert report.to_json() == data
+    assert all(isinstance(cell, SweepCell) for cell in report.terrains.values())
+
+
+def test_stored_reports_give_the_stored_report_files_byte_for_byte(tmp_path):
+    write_trail_report(TrailReport.from_json(load("trail/trail.json")), tmp_path / "trail")
+    write_sweep_report(SweepReport.from_json(load("sweep_learned/sweep.json")), tmp_path / "sweep")
+    for folder, files in (
+        ("trail", ["trail.json", "trail.csv", "trail.md", "trail_paths.png"]),
+        ("sweep", ["sweep.json", "sweep.csv", "sweep.md", "sweep.png"]),
+    ):
+        stored = RESULTS / ("sweep_learned" if folder == "sweep" else folder)
+        for name in files:
+            assert (tmp_path / folder / name).read_bytes() == (stored / name).read_bytes(), name
+
+
+def test_a_run_stored_in_the_v1_format_is_reused_by_a_resumed_benchmark(tmp_path):
+    stored = load("trail/trail.json")["runs"][1]
+    spec = TrailRun(
+        stored["policy"], stored["trail"], stored["seed"], stored["physics"], stored["checkpoint"]
+    )
+    key = {"format": "semloco-run-v1", "spec": {**vars(spec)}, "args": [50, None]}  # as written before
+    (tmp_path / f"{spec.slug}.json").write_text(json.dumps({"key": key, "result": stored}))
+    walked = []
+    (result,) = run_all(
+        run_one, [spec], args=(50, None), run_dir=tmp_path, progress=walked.append, result_type=TrailResult
+    )
+    assert walked == [] and isinstance(result, TrailResult)  # reused, not walked again
+    assert result.failures == len(result.failure_log) == stored["failures"]
+    assert result.to_json() == stored
+
+
+def test_a_run_stored_before_the_digests_reads_with_empty_digests():
+    old = {k: v for k, v in load("trail/trail.json")["runs"][0].items() if k not in ("physics", "checkpoint")}
+    run = TrailResult.from_json(old)
+    assert (run.physics, run.checkpoint) == ("", "")
+    assert run.reached_m == old["path"]["x_m"][-1]
+
+
+def test_records_survive_a_json_round_trip():
+    trail = TrailReport.from_json(load("trail/trail.json"))
+    sweep = SweepReport.from_json(load("sweep_learned/sweep.json"))
+    wedge = WedgeReport(
+        trail="course_gravel",
+        seeds=1,
+        force_n=400.0,
+        hold_s=0.05,
+        wall_s=3.2,
+        summary=(_wedge_row(),),
+        runs=(a_wedge_run(),),
+    )
+    for record in (trail, trail.runs[0], trail.summary[0], sweep, sweep.runs[0], wedge, a_wedge_run()):
+        assert through_json(record) == record
+    without_learned = replace(sweep, learned=None)
+    assert "learned" not in without_learned.to_json() and through_json(without_learned) == without_learned
+    assert sweep.learned["rock"] == LearnedSpeedCell(mean_speed_mps=0.7215, failures=2)
+
+
+def _wedge_row() -> WedgeSummary:
+    return WedgeSummary(
+        speed_mps=0.95, distance_m=10.2, wedges=1, wedges_per_100m=9.8, failures=1, failures_per_100m=9.8
+    )
+
+
+def test_a_failure_keeps_its_time_and_terrain_through_a_run_record():
+    data = a_wedge_run().to_json()
+    assert data["failure_log"] == [
+        {"kind": "fall", "reason": "trunk tipped over", "x_m": 4.5, "t_s": 3.0, "terrain": "gravel"}
+    ]
+    assert WedgeResult.from_json(data).failure_log[0].terrain == "gravel"
+
+
+def test_bad_records_are_refused_naming_the_value():
+    data = load("trail/trail.json")["runs"][0]
+    with pytest.raises(ValueError, match="'energy_j'"):
+        TrailResult.from_json({k: v for k, v in data.items() if k != "energy_j"})
+    with pytest.raises(ValueError, match="failures = 3 but the log holds 0"):
+        TrailResult.from_json({**data, "failures": 3, "failure_log": []})
+    with pytest.raises(ValueError, match="no failure, got 'fall'"):
+        SweepTrial(terrain="rock", speed_mps=1.0, trial=0, success=True, failure="fall", x_m=1.0, time_s=2.0)
+    with pytest.raises(ValueError, match=r"\[0, 1\].*'1.0': 1.5"):
+        SweepCell(
+            success_rate={"1.0": 1.5}, failures=(), max_safe_speed_mps=0.0, catalogue_max_safe_speed_mps=0.0
+        )
+    with pytest.raises(ValueError, match="expected a JSON object, got list"):
+        SweepReport.from_json([])
+
+
+def test_markdown_table_writes_a_header_a_rule_and_one_line_per_row():
+    table = markdown_table(["speed (m/s)", "falls", "notes"], [["0.50", 0, ""], ["1.00", 2, "fell at 3 s"]])
+    assert table == (
+        "| speed (m/s) | falls | notes |\n|---|---|---|\n| 0.50 | 0 |  |\n| 1.00 | 2 | fell at 3 s |"
+    )
+    assert markdown_table(["a"], []) == "| a |\n|---|"
+    with pytest.raises(ValueError, match="a row of 1 cells in a table of 2 columns"):
+        markdown_table(["a", "b"], [["x"]])
+
+
+def test_csv_text_quotes_where_needed_and_ends_lines_as_asked():
+    assert csv_text(["policy", "seed"], [["learned:a,b.pt", 0]]) == 'policy,seed\r\n"learned:a,b.pt",0\r\n'
+    assert csv_text(["ok", "failure"], [[True, None], [False, "fall"]], line_end="\n") == (
+        "ok,failure\nTrue,\nFalse,fall\n"
+    )
+
+
+def test_write_report_writes_only_the_files_it_is_given(tmp_path):
+    written = write_report(tmp_path / "r", "wedges", {"a": 1}, markdown="# t\n")
+    assert [p.name for p in written] == ["wedges.json", "wedges.md"]
+    assert json.loads((tmp_path / "r" / "wedges.json").read_text()) == {"a": 1}
+    assert sorted(p.name for p in (tmp_path / "r").iterdir()) == ["wedges.json", "wedges.md"]
