@@ -4,7 +4,8 @@ import pytest
 from gymnasium.utils.env_checker import check_env
 
 import semloco
-from semloco.envs import A1TerrainEnv, RecoverFromFailures
+from semloco.envs import A1TerrainEnv, EnvConfig, RecoverFromFailures
+from semloco.sim.failures import Failure
 from semloco.terrain.rugd import RUGD_SKY
 
 SHORT = "mixed_short"
@@ -136,4 +137,58 @@ def test_rgb_array_render_is_the_chase_view():
     e.reset(seed=0)
     frame = e.render()
     assert frame.shape == (480, 640, 3) and frame.std() > 5
+    e.close()
+
+
+def test_unknown_env_options_are_named_with_the_accepted_ones():
+    with pytest.raises(TypeError, match=r"unknown env option\(s\) seed, trial; accepted: .*\btrail\b"):
+        A1TerrainEnv(trial=SHORT, seed=3)
+    accepted = r"accepted: config, render_mode, trail, action_mode"
+    with pytest.raises(TypeError, match=r"unknown env option\(s\) colour; " + accepted):
+        gym.make("semloco/A1Terrain-v0", colour="red")
+
+
+def test_env_config_builds_the_env_and_keywords_set_fields_on_it():
+    config = EnvConfig(trail=SHORT, action_mode="skill", image_size=(64, 48), camera=False)
+    e = gym.make("semloco/A1Terrain-v0", config=config, terrain_seed=2)
+    env = e.unwrapped
+    assert env.config == EnvConfig(
+        trail=SHORT, action_mode="skill", image_size=(64, 48), camera=False, terrain_seed=2
+    )
+    assert env.action_mode == "skill" and env.world.seed == 2
+    assert env.observation_space["image"].shape == (48, 64, 3)
+    e.close()
+
+
+@pytest.mark.parametrize(
+    "field, value",
+    [
+        ("action_mode", "teleport"),
+        ("image_size", (0, 48)),
+        ("image_size", (64,)),
+        ("terrain_seed", 1.5),
+        ("max_episode_s", -1.0),
+        ("stuck_window_s", 0.0),
+        ("stuck_progress_m", float("nan")),
+        ("failure_penalty", float("inf")),
+    ],
+)
+def test_env_config_rejects_a_bad_value_by_name(field, value):
+    with pytest.raises(ValueError, match=field):
+        EnvConfig(**{field: value})
+
+
+def test_a_fall_is_reported_with_its_time_and_terrain():
+    e = A1TerrainEnv(trail=SHORT, action_mode="motor", camera=False)
+    e.reset(seed=0)
+    limp = {k: np.zeros(12, np.float32) for k in ("q_des", "dq_des", "kp", "kd", "tau_ff")}
+    limp["q_des"] = np.clip(limp["q_des"], e.action_space["q_des"].low, e.action_space["q_des"].high)
+    for _ in range(1200):  # a limp robot collapses within a second or two
+        *_, terminated, _, info = e.step(limp)
+        if terminated:
+            break
+    failure = info["failure"]
+    assert terminated and failure["kind"] == "fall" and failure["terrain"] == "asphalt"
+    assert 0.0 < failure["t_s"] <= info["time_s"]
+    assert Failure.from_json(failure).to_json() == failure
     e.close()

@@ -17,8 +17,9 @@ from semloco.robot import (
     UnsafeCommandError,
     a1,
     clamp_command,
+    load_robot_spec,
 )
-from semloco.sim.scene import WalkSceneSpec, build_walk_scene, load_robot_spec
+from semloco.sim.scene import WalkSceneSpec, build_walk_scene
 
 
 def test_safety_clamp_limits_positions_torques_and_gains():
@@ -150,3 +151,20 @@ def test_scene_options_build_ramp_and_payload():
     assert model.geom_friction[floor, 0] == 0.5
     with pytest.raises(ValueError, match="slope_deg"):
         WalkSceneSpec(slope_deg=float("nan"))
+
+
+def test_model_loading_and_ground_priority_live_in_the_robot_layer_and_scene_keeps_them():
+    from semloco.robot import model_check
+    from semloco.sim import scene
+
+    assert scene.load_robot_spec is model_check.load_robot_spec
+    assert scene.GROUND_PRIORITY == a1.GROUND_PRIORITY
+
+
+def test_shipped_feet_have_the_foot_priority_below_the_grounds():
+    model = load_robot_spec().compile()
+    geom = mujoco.mjtObj.mjOBJ_GEOM
+    feet = [mujoco.mj_name2id(model, geom, f"{leg}_foot_collision") for leg in a1.LEG_NAMES]
+    assert min(feet) >= 0
+    assert [int(model.geom_priority[g]) for g in feet] == [a1.FOOT_PRIORITY] * a1.NUM_LEGS
+    assert a1.GROUND_PRIORITY > a1.FOOT_PRIORITY

@@ -11,8 +11,8 @@ import pytest
 from conftest import realtime
 from semloco.robot import MotorCommand, RobotState
 from semloco.robot.udp.client import A1UdpRobot, ClientSafety, RobotLinkError, parse_robot_url
-from semloco.robot.udp.emulator import A1Emulator
 from semloco.robot.udp.wire import decode_command, encode_command, encode_state
+from semloco.sim.udp_emulator import A1Emulator
 from semloco.sim.udp_walk import UdpWalkConfig, run_udp_walk
 
 LOOPBACK = "127.0.0.1"
@@ -236,3 +236,20 @@ def test_robot_env_refuses_simulator_only_options():
         make_terrain_env(robot=f"udp://{LOOPBACK}:9", terrain_seed=3)
     with pytest.raises(ValueError, match="camera= is for robot="):
         make_terrain_env(camera=object())
+
+
+def test_robot_env_refuses_simulator_settings_given_in_a_config_and_unknown_options():
+    from semloco.envs import EnvConfig, make_terrain_env
+
+    with pytest.raises(ValueError, match=r"\['segmentation', 'terrain_seed'\] need the simulator"):
+        make_terrain_env(robot=f"udp://{LOOPBACK}:9", config=EnvConfig(terrain_seed=3), segmentation=True)
+    with pytest.raises(TypeError, match=r"unknown env option.*teleport; accepted: robot, camera"):
+        make_terrain_env(robot=f"udp://{LOOPBACK}:9", teleport=True)
+
+
+def test_the_old_emulator_path_warns_and_gives_the_moved_class():
+    import semloco.robot.udp.emulator as old
+
+    with pytest.warns(DeprecationWarning, match="semloco.sim.udp_emulator"):
+        moved = old.A1Emulator
+    assert moved is A1Emulator

@@ -13,6 +13,7 @@ _select_gl_backend()
 
 __version__ = "0.1.0"
 
-from semloco.envs import register_envs as _register_envs  # noqa: E402  (after the GL choice)
+# registers the env ids by string entry point: imports no env module, so no MuJoCo
+from semloco.envs.registration import register_envs as _register_envs  # noqa: E402  (after the GL choice)
 
 _register_envs()

@@ -153,7 +153,7 @@ def _add_emulate(sub) -> None:
 def _run_emulate(args) -> int:
     import signal
 
-    from semloco.robot.udp.emulator import A1Emulator, Faults
+    from semloco.sim.udp_emulator import A1Emulator, Faults
 
     # a plain `kill` ends the emulator like Ctrl-C does: through the finally below
     signal.signal(signal.SIGTERM, lambda *_: sys.exit(0))

@@ -1,41 +1,49 @@
-"""Gymnasium environments: `A1TerrainEnv` and its wrappers (registered by ``import semloco``)."""
+"""Gymnasium environments: `A1TerrainEnv` and its wrappers (registered by ``import semloco``).
 
-from semloco.envs.a1_robot import A1RobotEnv
-from semloco.envs.a1_terrain import A1TerrainEnv, EnvTiming
-from semloco.envs.wrappers import RecoverFromFailures
+The env classes load on first use (they import MuJoCo); registering the ids does not.
+"""
 
-ENV_IDS = ("semloco/A1Terrain-v0", "semloco/A1TerrainMotor-v0")
+from __future__ import annotations
+
+import importlib
+from typing import TYPE_CHECKING, Any
+
+from semloco.envs.registration import ENV_IDS, register_envs
+
+if TYPE_CHECKING:
+    from semloco.envs.a1_robot import A1RobotEnv
+    from semloco.envs.a1_terrain import A1TerrainEnv
+    from semloco.envs.config import EnvConfig, EnvTiming
+    from semloco.envs.factory import make_terrain_env
+    from semloco.envs.wrappers import RecoverFromFailures
+
+_LAZY = {
+    "A1RobotEnv": "semloco.envs.a1_robot",
+    "A1TerrainEnv": "semloco.envs.a1_terrain",
+    "EnvConfig": "semloco.envs.config",
+    "EnvTiming": "semloco.envs.config",
+    "RecoverFromFailures": "semloco.envs.wrappers",
+    "make_terrain_env": "semloco.envs.factory",
+}
 
 
-def make_terrain_env(robot=None, camera=None, **kwargs):
-    """Entry point of the env ids: the simulated `A1TerrainEnv`, or with ``robot=`` (a
-    ``udp://HOST:PORT`` URL or a `Robot`) the same API over that robot (`A1RobotEnv`)."""
-    if robot is None:
-        if camera is not None:
-            raise ValueError("camera= is for robot=; the simulator renders its own camera")
-        return A1TerrainEnv(**kwargs)
-    return A1RobotEnv(robot, camera=camera, **kwargs)
+def __getattr__(name: str) -> Any:
+    if name not in _LAZY:
+        raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+    value = getattr(importlib.import_module(_LAZY[name]), name)
+    globals()[name] = value  # resolved once
+    return value
 
 
-def register_envs() -> None:
-    """Register the env ids with Gymnasium (idempotent)."""
-    import gymnasium
-
-    registry = gymnasium.envs.registration.registry
-    if "semloco/A1Terrain-v0" not in registry:
-        gymnasium.register(id="semloco/A1Terrain-v0", entry_point="semloco.envs:make_terrain_env")
-    if "semloco/A1TerrainMotor-v0" not in registry:
-        gymnasium.register(
-            id="semloco/A1TerrainMotor-v0",
-            entry_point="semloco.envs:make_terrain_env",
-            kwargs={"action_mode": "motor"},
-        )
+def __dir__() -> list[str]:
+    return sorted(set(globals()) | set(_LAZY))
 
 
 __all__ = [
     "ENV_IDS",
     "A1RobotEnv",
     "A1TerrainEnv",
+    "EnvConfig",
     "EnvTiming",
     "RecoverFromFailures",
     "make_terrain_env",

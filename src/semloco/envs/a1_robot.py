@@ -4,8 +4,10 @@
 `A1UdpRobot` (or any `Robot` passed in), images come from a `Camera` (``camera=``; e.g.
 `OpenCvCamera`), and ``info`` carries only what a robot can know — odometry and speed from
 the controller's own estimate (not updated in ``"motor"`` mode, where no estimator runs), no
-terrain labels (``terrain`` and ``max_safe_speed_*`` are None). Spaces, timing and reward are
-those of `A1TerrainEnv`.
+terrain labels (``terrain`` and ``max_safe_speed_*`` are None; a failure dict has no
+``terrain``). Spaces, timing, reward and the shared `EnvConfig` settings (``action_mode``,
+``image_size``, ``failure_penalty``, ``max_episode_s``, ``timing``, ``controller_config``) are
+those of `A1TerrainEnv`; the simulator's settings are refused, ``trail`` is ignored.
 """
 
 from __future__ import annotations
@@ -21,9 +23,21 @@ from semloco.control import (
     LocomotionController,
     stand_up_on,
 )
+from semloco.envs.config import EnvConfig, EnvTiming
 from semloco.envs.spaces import action_space, check_action, observation_space, proprio_of, skill_from_action
 from semloco.robot import MotorCommand
 from semloco.robot.udp.client import A1UdpRobot, RobotLinkError
+from semloco.sim.failures import Failure
+
+SHARED_OPTIONS = (
+    "action_mode",
+    "image_size",
+    "failure_penalty",
+    "max_episode_s",
+    "timing",
+    "controller_config",
+)
+"""The `EnvConfig` settings a robot env uses; ``trail`` is ignored, the others need the simulator."""
 
 
 class A1RobotEnv(gym.Env):
@@ -35,32 +49,31 @@ class A1RobotEnv(gym.Env):
         self,
         robot,
         camera=None,
-        action_mode: str = "speed",
-        image_size: tuple[int, int] = (424, 240),
+        *,
+        config: EnvConfig | None = None,
         render_mode: str | None = None,
-        failure_penalty: float = 10.0,
-        max_episode_s: float = 600.0,
-        timing=None,
-        controller_config: ControllerConfig | None = None,
         stand_up_s: float = 1.5,
-        **ignored,
+        **options,
     ):
-        from semloco.envs.a1_terrain import EnvTiming
-
-        sim_only = sorted(k for k in ignored if k not in ("trail",))
+        cfg = EnvConfig.from_options(
+            config, options, also_accepted=("robot", "camera", "config", "render_mode", "stand_up_s")
+        )
+        sim_only = sorted({*options, *cfg.changed_fields()} - {*SHARED_OPTIONS, "trail"})
         if sim_only:
             raise ValueError(f"options {sim_only} need the simulator; not with robot=")
+        self.config = cfg
         self.robot = A1UdpRobot.from_url(robot) if isinstance(robot, str) else robot
         self.camera = camera
-        self.action_mode = action_mode
+        self.action_mode = cfg.action_mode
         self.render_mode = render_mode
-        self.timing = timing or EnvTiming(control_dt_s=self.robot.control_dt_s)
-        self.failure_penalty, self.max_episode_s, self.stand_up_s = failure_penalty, max_episode_s, stand_up_s
-        self.controller = LocomotionController(controller_config or ControllerConfig())
+        self.timing = cfg.timing or EnvTiming(control_dt_s=self.robot.control_dt_s)
+        self.failure_penalty, self.stand_up_s = cfg.failure_penalty, stand_up_s
+        self.max_episode_s = cfg.max_episode_s if cfg.max_episode_s is not None else 600.0
+        self.controller = LocomotionController(cfg.controller_config or ControllerConfig())
         self.selector = GaitSelector()
-        width, height = image_size
+        width, height = cfg.image_size
         self.observation_space = observation_space(width, height)
-        self.action_space = action_space(action_mode)
+        self.action_space = action_space(cfg.action_mode)
         self._image = np.zeros((height, width, 3), np.uint8)
 
     def reset(self, *, seed: int | None = None, options: dict | None = None):
@@ -84,8 +97,9 @@ class A1RobotEnv(gym.Env):
             else skill_from_action(self.action_mode, action, self.selector)
         )
         x0 = float(self._xy[0])
+        tick = 0
         try:
-            for _ in range(ticks):
+            for tick in range(ticks):
                 state = self.robot.read_state()
                 if skill is None:
                     cmd = MotorCommand(**{k: np.asarray(action[k], float) for k in action})
@@ -96,14 +110,11 @@ class A1RobotEnv(gym.Env):
                     continue
                 self._xy += self.controller.diagnostics.velocity_world_mps[:2] * self.timing.control_dt_s
                 if self.controller.diagnostics.height_m < 0.15:
-                    self._failure = {
-                        "kind": "fall",
-                        "reason": "estimated trunk height below 0.15 m",
-                        "x_m": float(self._xy[0]),
-                    }
+                    reason = "estimated trunk height below 0.15 m"
+                    self._failure = self._failure_record("fall", reason, tick + 1)
                     break
-        except RobotLinkError as err:
-            self._failure = {"kind": "link", "reason": str(err), "x_m": float(self._xy[0])}
+        except RobotLinkError as err:  # during `tick`: that many ticks were done
+            self._failure = self._failure_record("link", str(err), tick)
         self._time_s += ticks * self.timing.control_dt_s
         dt = ticks * self.timing.control_dt_s
         progress = float(self._xy[0] - x0)
@@ -124,6 +135,10 @@ class A1RobotEnv(gym.Env):
         self.robot.close()
         if self.camera is not None:
             self.camera.close()
+
+    def _failure_record(self, kind: str, reason: str, ticks_done: int) -> dict:
+        t_s = round(self._time_s + ticks_done * self.timing.control_dt_s, 6)
+        return Failure(kind, reason, x_m=float(self._xy[0]), t_s=t_s).to_json()
 
     def _observation(self) -> dict:
         if self.camera is not None:

@@ -31,7 +31,8 @@ leaving the trail sideways. ``truncated`` at the trail's end or after ``max_epis
 ``info``: ``x_m``, ``y_m``, ``distance_m`` (from the start), ``speed_mps`` (mean forward speed
 over the step), ``time_s``, ``terrain`` and ``terrain_ahead`` (class under the trunk and 1 m
 ahead, where the speed policy looks), ``max_safe_speed_mps`` / ``max_safe_speed_ahead_mps``,
-``failure`` (None or a dict with ``kind``, ``reason``, ``x_m``), ``energy_j`` (motor work
+``failure`` (None or a `semloco.sim.failures.Failure` as a dict: ``kind``, ``reason``, ``x_m``,
+``t_s`` (episode time), ``terrain`` (class under the robot)), ``energy_j`` (motor work
 Σ|τ·q̇|·dt over the step) and ``reward_terms``; with
 ``segmentation=True`` also ``labels``, the RUGD id image matching ``image``.
 """
@@ -39,16 +40,14 @@ ahead, where the speed policy looks), ``max_safe_speed_mps`` / ``max_safe_speed_
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
-from pathlib import Path
 from typing import ClassVar
 
 import gymnasium as gym
 import numpy as np
 
 from semloco.control import ControllerConfig, GaitSelector, LocomotionController, Skill
+from semloco.envs.config import EnvConfig, EnvTiming
 from semloco.envs.spaces import (
-    ACTION_MODES,
     action_space,
     check_action,
     observation_space,
@@ -56,35 +55,13 @@ from semloco.envs.spaces import (
     skill_from_action,
 )
 from semloco.robot import MotorCommand, MujocoRobot, MujocoRobotConfig
+from semloco.robot.a1 import FRONT_CAMERA
 from semloco.sensors import MujocoCamera
-from semloco.sim.walk import fell
+from semloco.sim.failures import Failure, fall_reason
 from semloco.terrain import TrailSpec, load_catalogue, load_trail
-from semloco.terrain.world import LayerDrag, TerrainWorld, WorldConfig
+from semloco.terrain.world import LayerDrag, TerrainWorld
 
 LOOK_AHEAD_M = 1.0
-
-
-@dataclass(frozen=True)
-class EnvTiming:
-    """The env's clocks, declared once: physics in the robot config, control and skill here.
-
-    ``skill_dt_s`` must be a whole number of control ticks (133 × 2.5 ms = 0.3325 s ≈ 3 Hz).
-    """
-
-    control_dt_s: float = 0.0025
-    skill_dt_s: float = 0.3325
-    settle_s: float = 0.5
-
-    def __post_init__(self):
-        ratio = self.skill_dt_s / self.control_dt_s
-        if abs(ratio - round(ratio)) > 1e-6 or round(ratio) < 1:
-            raise ValueError(
-                f"skill_dt_s={self.skill_dt_s} is not a whole number of control_dt_s={self.control_dt_s}"
-            )
-
-    @property
-    def ticks_per_skill(self) -> int:
-        return round(self.skill_dt_s / self.control_dt_s)
 
 
 class A1TerrainEnv(gym.Env):
@@ -92,61 +69,37 @@ class A1TerrainEnv(gym.Env):
 
     Parameters
     ----------
-    trail : trail name (``envs/trails``), terrain name (its course), TOML path, or a `TrailSpec`.
-    action_mode : ``"speed"``, ``"skill"`` or ``"motor"``.
+    config : every setting of the env (`EnvConfig`; default: its defaults).
     render_mode : ``"rgb_array"`` (chase camera) or ``"human"`` (MuJoCo viewer; needs a display).
-    image_size : (width, height) of the front camera.
-    terrain_seed : seeds the world's bumps and textures (fixed for the env's lifetime; the
-        ``seed`` of `reset` seeds sensor noise and the start, so a seed replays an episode).
-    catalogue_path : another terrain catalogue TOML.
-    failure_penalty : reward subtracted on a failure.
-    max_episode_s : time limit (default: trail length at 0.25 m/s + 30 s).
-    camera : render the front camera (False leaves ``image`` black: physics-only benchmarks).
-    segmentation : also render the front camera's RUGD label image, as ``info["labels"]``
-        ((H, W) uint8) — for recording demonstrations; costs a second render per skill period.
+    **options : any `EnvConfig` field by name (``trail=``, ``terrain_seed=``, ...), set on top of
+        ``config``; a keyword that is no field raises `TypeError` naming it.
     """
 
     metadata: ClassVar[dict] = {"render_modes": ["rgb_array", "human"], "render_fps": 3}
 
-    def __init__(
-        self,
-        trail: str | Path | TrailSpec = "paper_test_trail",
-        action_mode: str = "speed",
-        render_mode: str | None = None,
-        image_size: tuple[int, int] = (424, 240),
-        terrain_seed: int = 0,
-        catalogue_path: str | Path | None = None,
-        failure_penalty: float = 10.0,
-        max_episode_s: float | None = None,
-        stuck_window_s: float = 6.0,
-        stuck_progress_m: float = 0.2,
-        timing: EnvTiming | None = None,
-        world_config: WorldConfig | None = None,
-        controller_config: ControllerConfig | None = None,
-        robot_config: MujocoRobotConfig | None = None,
-        model_path: str | Path | None = None,
-        camera: bool = True,
-        segmentation: bool = False,
-    ):
-        if action_mode not in ACTION_MODES:
-            raise ValueError(f"action_mode must be one of {ACTION_MODES}, got {action_mode!r}")
+    def __init__(self, *, config: EnvConfig | None = None, render_mode: str | None = None, **options):
+        cfg = EnvConfig.from_options(config, options, also_accepted=("config", "render_mode"))
         if render_mode not in (None, *self.metadata["render_modes"]):
             raise ValueError(
                 f"render_mode must be one of {self.metadata['render_modes']} or None, got {render_mode!r}"
             )
-        self.catalogue = load_catalogue(catalogue_path)
+        self.config = cfg
+        trail, action_mode, model_path = cfg.trail, cfg.action_mode, cfg.model_path
+        self.catalogue = load_catalogue(cfg.catalogue_path)
         self.trail = trail if isinstance(trail, TrailSpec) else load_trail(trail, self.catalogue)
         self.trail.validate(self.catalogue)
         self.action_mode = action_mode
         self.render_mode = render_mode
-        self.timing = timing or EnvTiming()
-        self.failure_penalty = float(failure_penalty)
-        self.max_episode_s = max_episode_s or self.trail.length_m / 0.25 + 30.0
-        self.stuck_window_s, self.stuck_progress_m = stuck_window_s, stuck_progress_m
-        self.world = TerrainWorld(
-            self.trail, self.catalogue, seed=terrain_seed, config=world_config, model_path=model_path
+        self.timing = cfg.timing or EnvTiming()
+        self.failure_penalty = float(cfg.failure_penalty)
+        self.max_episode_s = (
+            cfg.max_episode_s if cfg.max_episode_s is not None else self.trail.length_m / 0.25 + 30.0
         )
-        rc = robot_config or MujocoRobotConfig(control_dt_s=self.timing.control_dt_s)
+        self.stuck_window_s, self.stuck_progress_m = cfg.stuck_window_s, cfg.stuck_progress_m
+        self.world = TerrainWorld(
+            self.trail, self.catalogue, seed=cfg.terrain_seed, config=cfg.world_config, model_path=model_path
+        )
+        rc = cfg.robot_config or MujocoRobotConfig(control_dt_s=self.timing.control_dt_s)
         if rc.control_dt_s != self.timing.control_dt_s:
             raise ValueError(
                 f"robot control_dt_s={rc.control_dt_s} differs from the env's {self.timing.control_dt_s}"
@@ -155,14 +108,14 @@ class A1TerrainEnv(gym.Env):
         self.robot.track_energy = True  # info["energy_j"]
         self.drag = LayerDrag(self.world, self.world.model, refresh_every=rc.substeps)
         self.robot.before_substep.append(self.drag)
-        cc = controller_config or ControllerConfig(control_dt_s=self.timing.control_dt_s)
+        cc = cfg.controller_config or ControllerConfig(control_dt_s=self.timing.control_dt_s)
         self.controller = LocomotionController(cc, model_path=model_path)
         self.selector = GaitSelector()
-        width, height = image_size
+        width, height = cfg.image_size
         self.camera = MujocoCamera(
             self.world.model,
             self.robot.data,
-            "front_camera",
+            FRONT_CAMERA,
             width,
             height,
             geom_labels=self.world.geom_labels,
@@ -175,8 +128,8 @@ class A1TerrainEnv(gym.Env):
         self.observation_space = observation_space(width, height)
         self.action_space = action_space(action_mode)
         self._image = np.zeros((height, width, 3), np.uint8)
-        self._camera_on = bool(camera)
-        self._segmentation = bool(segmentation)
+        self._camera_on = bool(cfg.camera)
+        self._segmentation = bool(cfg.segmentation)
         self._labels = np.zeros((height, width), np.uint8)
         self._ticks_since_render = 0
         self._start_x = self.world.config.start_x_m
@@ -222,8 +175,6 @@ class A1TerrainEnv(gym.Env):
         speed = progress / dt
         self._last_x = x
         failure = self._failure or self._check_failure(action)
-        if failure is not None:  # reported to 1 µm (no one needs the last bits of a fall's place)
-            failure = {**failure, "x_m": round(float(failure["x_m"]), 6)}
         self._failure = failure
         # rounded to 1 nm, so that a replay on another machine (other BLAS kernels, other last
         # bits) still reports the same reward; on one machine runs repeat bit for bit
@@ -290,12 +241,10 @@ class A1TerrainEnv(gym.Env):
             robot.apply(cmd)
             if k % 20 == 19 or k == ticks - 1:
                 world.update(float(robot.data.qpos[0]))
-                if fell(robot):
-                    self._failure = {
-                        "kind": "fall",
-                        "reason": _fall_reason(robot),
-                        "x_m": float(robot.data.qpos[0]),
-                    }
+                reason = fall_reason(robot.privileged_state())
+                if reason is not None:
+                    t_s = self._time_s + (k + 1) * self.timing.control_dt_s
+                    self._failure = self._failure_record("fall", reason, float(robot.data.qpos[0]), t_s)
                     break
         self._time_s += ticks * self.timing.control_dt_s
         self._step_energy_j = robot.energy_j - energy0
@@ -303,18 +252,22 @@ class A1TerrainEnv(gym.Env):
     def _check_failure(self, action) -> dict | None:
         x, y = float(self.robot.data.qpos[0]), float(self.robot.data.qpos[1])
         if abs(y) > self.world.config.width_m / 2 - 0.25:
-            return {"kind": "off_trail", "reason": f"left the trail sideways (y = {y:.2f} m)", "x_m": x}
+            return self._failure_record(
+                "off_trail", f"left the trail sideways (y = {y:.2f} m)", x, self._time_s
+            )
         self._progress_log.append((self._time_s, x))
         while self._progress_log and self._progress_log[0][0] < self._time_s - self.stuck_window_s:
             t0, x0 = self._progress_log.pop(0)
             asked = self.action_mode == "motor" or float(np.asarray(action, float)[0]) >= 0.3
             if asked and self._time_s - t0 >= self.stuck_window_s and x - x0 < self.stuck_progress_m:
-                return {
-                    "kind": "stuck",
-                    "reason": f"gained {x - x0:.2f} m in {self.stuck_window_s:.0f} s",
-                    "x_m": x,
-                }
+                reason = f"gained {x - x0:.2f} m in {self.stuck_window_s:.0f} s"
+                return self._failure_record("stuck", reason, x, self._time_s)
         return None
+
+    def _failure_record(self, kind: str, reason: str, x_m: float, t_s: float) -> dict:
+        # place and time to 1 µm / 1 µs (no one needs the last bits of a fall's place)
+        terrain = self.world.terrain_at(x_m).name
+        return Failure(kind, reason, x_m=round(x_m, 6), t_s=round(t_s, 6), terrain=terrain).to_json()
 
     def _observation(self, render: bool) -> dict:
         if render and self._camera_on:
@@ -359,13 +312,3 @@ class A1TerrainEnv(gym.Env):
             self._viewer = mujoco.viewer.launch_passive(self.world.model, self.robot.data)
         self._viewer.sync()
         return None
-
-
-def _fall_reason(robot: MujocoRobot) -> str:
-    p = robot.privileged_state()
-    if p.trunk_ground_contact:
-        return "trunk, hip or thigh touched the ground"
-    _, qx, qy, _ = p.base_quat_wxyz
-    if 1.0 - 2.0 * (qx * qx + qy * qy) < 0.5:
-        return "trunk tipped over"
-    return "trunk too low"

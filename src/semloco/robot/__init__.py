@@ -1,10 +1,45 @@
-"""Robot backends and the types they share with the controller."""
+"""Robot backends and the types they share with the controller.
+
+The MuJoCo-backed names (`MujocoRobot`, `MujocoRobotConfig`, `SensorNoise`, and the model
+loading and checking) load on first use, so that importing the types, as `semloco.control`
+does, imports no MuJoCo.
+"""
+
+from __future__ import annotations
+
+import importlib
+from typing import TYPE_CHECKING, Any
 
 from semloco.robot.base import Robot
-from semloco.robot.model_check import RobotModelError, check_model, required_names
-from semloco.robot.mujoco_robot import MujocoRobot, MujocoRobotConfig, SensorNoise
 from semloco.robot.safety import SafetyLimits, UnsafeCommandError, clamp_command
 from semloco.robot.types import MotorCommand, PrivilegedState, RobotState
+
+if TYPE_CHECKING:
+    from semloco.robot.model_check import RobotModelError, check_model, load_robot_spec, required_names
+    from semloco.robot.mujoco_robot import MujocoRobot, MujocoRobotConfig, SensorNoise
+
+_LAZY = {
+    "MujocoRobot": "semloco.robot.mujoco_robot",
+    "MujocoRobotConfig": "semloco.robot.mujoco_robot",
+    "SensorNoise": "semloco.robot.mujoco_robot",
+    "RobotModelError": "semloco.robot.model_check",
+    "check_model": "semloco.robot.model_check",
+    "load_robot_spec": "semloco.robot.model_check",
+    "required_names": "semloco.robot.model_check",
+}
+
+
+def __getattr__(name: str) -> Any:
+    if name not in _LAZY:
+        raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+    value = getattr(importlib.import_module(_LAZY[name]), name)
+    globals()[name] = value  # resolved once
+    return value
+
+
+def __dir__() -> list[str]:
+    return sorted(set(globals()) | set(_LAZY))
+
 
 __all__ = [
     "MotorCommand",
@@ -19,5 +54,6 @@ __all__ = [
     "UnsafeCommandError",
     "check_model",
     "clamp_command",
+    "load_robot_spec",
     "required_names",
 ]

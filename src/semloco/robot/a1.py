@@ -29,6 +29,12 @@ IMU_ACC_SENSOR = "imu_acc"
 FOOT_FORCE_SENSORS: tuple[str, ...] = tuple(f"{leg}_foot_force" for leg in LEG_NAMES)
 FRONT_CAMERA = "front_camera"
 
+FOOT_PRIORITY = 1
+"""Contact priority of the foot spheres in the shipped MJCF (``assets/a1``)."""
+GROUND_PRIORITY = FOOT_PRIORITY + 1
+"""Contact priority of every ground geom (floor, ramps, terrain tiles): above the foot's, so a
+foot contact uses the ground's friction rather than the foot's own."""
+
 TORQUE_LIMIT_NM = 33.5
 """Peak motor torque of every A1 joint (Nm)."""
 VELOCITY_LIMIT_RADPS = 21.0

@@ -1,9 +1,12 @@
-"""Check that an A1 MJCF provides every name semloco relies on."""
+"""Load an A1 MJCF and check that it provides every name semloco relies on."""
 
 from __future__ import annotations
 
+from pathlib import Path
+
 import mujoco
 
+from semloco.resources import a1_model_path
 from semloco.robot import a1
 
 
@@ -55,3 +58,28 @@ def check_model(model: mujoco.MjModel, source: str = "model") -> None:
         )
         if n_act != 1:
             raise RobotModelError(f"{source}: joint {name!r} needs exactly one actuator, found {n_act}")
+
+
+def load_robot_spec(model_path: Path | str | None = None) -> mujoco.MjSpec:
+    """Read an A1 MJCF into an `MjSpec`, with a clear error for a missing or broken file.
+
+    Parameters
+    ----------
+    model_path : the MJCF file; None reads the one shipped in ``assets/a1``.
+
+    Raises
+    ------
+    RobotModelError
+        The file is missing, does not parse or compile, or lacks a required element.
+    """
+    path = Path(model_path) if model_path is not None else a1_model_path()
+    if not path.is_file():
+        raise RobotModelError(f"A1 model file not found: {path}")
+    try:
+        spec = mujoco.MjSpec.from_file(str(path))
+        check_model(spec.compile(), source=str(path))
+    except ValueError as err:  # mujoco reports parse/compile errors as ValueError
+        if isinstance(err, RobotModelError):
+            raise
+        raise RobotModelError(f"cannot read A1 model {path}: {err}") from err
+    return spec

@@ -16,6 +16,8 @@ from typing import Protocol, runtime_checkable
 
 import numpy as np
 
+from semloco.robot.a1 import FRONT_CAMERA
+
 
 def select_gl_backend(environ=os.environ) -> str | None:
     """Choose ``MUJOCO_GL`` for headless use; returns the choice (None: left to MuJoCo).
@@ -100,7 +102,7 @@ class MujocoCamera:
     Parameters
     ----------
     model, data : the simulation.
-    camera : camera name (``front_camera`` on the A1, ``chase`` in a terrain world).
+    camera : camera name (`semloco.robot.a1.FRONT_CAMERA` on the A1, ``chase`` in a terrain world).
     width, height : image size in pixels (default 424×240, the paper's).
     geom_labels : (ngeom,) RUGD id of each geom, for label images.
     background_label : label of pixels that hit no geom (the sky).
@@ -111,7 +113,7 @@ class MujocoCamera:
         self,
         model,
         data,
-        camera: str = "front_camera",
+        camera: str = FRONT_CAMERA,
         width: int = 424,
         height: int = 240,
         geom_labels: np.ndarray | None = None,

@@ -1,1 +1,1 @@
-"""Simulation scenes and closed-loop runs built on `MujocoRobot`."""
+"""Simulation: scenes, closed-loop runs built on `MujocoRobot`, the failure rule, the UDP emulator."""

@@ -13,13 +13,12 @@ from pathlib import Path
 import mujoco
 import numpy as np
 
-from semloco.resources import a1_model_path
 from semloco.robot import a1
-from semloco.robot.model_check import RobotModelError, check_model
+from semloco.robot.a1 import GROUND_PRIORITY
+from semloco.robot.model_check import load_robot_spec
 
-GROUND_PRIORITY = 2
-"""Contact priority of every ground geom (floor, ramps, terrain tiles): above the A1 foot's
-(1), so a foot contact uses the ground's friction rather than the foot's own."""
+# GROUND_PRIORITY and load_robot_spec belong to the robot layer; still importable from here
+__all__ = ["GROUND_PRIORITY", "WalkSceneSpec", "build_walk_scene", "load_robot_spec"]
 
 
 @dataclass(frozen=True)
@@ -51,21 +50,6 @@ class WalkSceneSpec:
             raise ValueError(f"friction must be a positive number, got {self.friction}")
         if not (math.isfinite(self.payload_kg) and 0.0 <= self.payload_kg <= 10.0):
             raise ValueError(f"payload_kg must be within [0, 10] kg, got {self.payload_kg}")
-
-
-def load_robot_spec(model_path: Path | str | None = None) -> mujoco.MjSpec:
-    """Read an A1 MJCF into an `MjSpec`, with a clear error for a missing or broken file."""
-    path = Path(model_path) if model_path is not None else a1_model_path()
-    if not path.is_file():
-        raise RobotModelError(f"A1 model file not found: {path}")
-    try:
-        spec = mujoco.MjSpec.from_file(str(path))
-        check_model(spec.compile(), source=str(path))
-    except ValueError as err:  # mujoco reports parse/compile errors as ValueError
-        if isinstance(err, RobotModelError):
-            raise
-        raise RobotModelError(f"cannot read A1 model {path}: {err}") from err
-    return spec
 
 
 def _add_ramp(spec: mujoco.MjSpec, ws: WalkSceneSpec) -> None:

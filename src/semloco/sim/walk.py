@@ -10,6 +10,7 @@ import numpy as np
 
 from semloco.control import ControllerConfig, GaitSelector, LocomotionController
 from semloco.robot import MujocoRobot, MujocoRobotConfig, PrivilegedState
+from semloco.sim.failures import fall_reason
 from semloco.sim.scene import WalkSceneSpec, build_walk_scene
 
 PUSH_DURATION_S = 0.2
@@ -93,12 +94,8 @@ class WalkResult:
 
 
 def fell(robot: MujocoRobot, truth: PrivilegedState | None = None) -> bool:
-    """Trunk, hip or thigh touching the ground, tipped over (> 60°), or trunk too low."""
-    p = truth if truth is not None else robot.privileged_state()
-    _, x, y, _ = p.base_quat_wxyz
-    up_z = 1.0 - 2.0 * (x * x + y * y)  # world-z component of the trunk's z axis
-    ground_z = float(np.min(p.foot_pos_world_m[:, 2])) - 0.02
-    return p.trunk_ground_contact or up_z < 0.5 or p.base_pos_m[2] - max(ground_z, 0.0) < 0.12
+    """Whether the robot has fallen, by `semloco.sim.failures.fall_reason` (the one rule)."""
+    return fall_reason(truth if truth is not None else robot.privileged_state()) is not None
 
 
 def _yaw(q_wxyz: np.ndarray) -> float:
@@ -114,20 +111,57 @@ SAMPLE_EVERY = 10
 """Ground-truth metrics are sampled every this many control ticks (25 ms)."""
 
 
-def run_walk(config: WalkConfig) -> WalkResult:
-    """Stand for ``settle_s``, then walk under the commanded skill; return the metrics.
+@dataclass
+class _Track:
+    """Ground-truth sums of a walk, sampled every `SAMPLE_EVERY` ticks."""
 
-    The controller sees only `RobotState`; pushes are applied to the simulator directly. The
-    run stops at the first fall.
-    """
+    last_pos: np.ndarray
+    last_yaw: float
+    path_m: float = 0.0
+    yaw_turned_rad: float = 0.0
+    forward_sum_mps: float = 0.0
+    est_forward_sum_mps: float = 0.0
+    n_samples: int = 0
+
+    def sample(self, truth: PrivilegedState, est_forward_mps: float, measure: bool) -> None:
+        """Add the path since the last sample; inside the window also speed and turning."""
+        yaw = _yaw(truth.base_quat_wxyz)
+        self.path_m += float(np.linalg.norm(truth.base_pos_m[:2] - self.last_pos[:2]))
+        if measure:
+            heading = np.array([math.cos(yaw), math.sin(yaw)])
+            self.forward_sum_mps += float(truth.base_lin_vel_world_mps[:2] @ heading)
+            self.est_forward_sum_mps += est_forward_mps
+            self.yaw_turned_rad += _wrap(yaw - self.last_yaw)
+            self.n_samples += 1
+        self.last_pos, self.last_yaw = truth.base_pos_m.copy(), yaw
+
+
+@dataclass
+class _Loop:
+    """What the walking loop counted: ticks run, the fall, MPC failures, tick times."""
+
+    done: int
+    falls: int
+    fall_time_s: float | None
+    mpc_failures: int
+    tick_s: np.ndarray
+
+
+def _stand(config: WalkConfig) -> tuple[MujocoRobot, LocomotionController]:
+    """Build the scene and the controller, and stand for ``settle_s``."""
     robot = MujocoRobot(build_walk_scene(config.scene), config.robot, rng=np.random.default_rng(config.seed))
     controller = LocomotionController(config.controller, model_path=config.scene.model_path)
-    selector = GaitSelector()
     controller.reset(robot.reset(), standing=True)
     dt = robot.control_dt_s
     for _ in range(round(config.settle_s / dt)):
         robot.apply(controller.step(robot.read_state(), None))
+    return robot, controller
 
+
+def _walk(robot: MujocoRobot, controller: LocomotionController, config: WalkConfig, track: _Track) -> _Loop:
+    """The closed loop: speed ramp, push, one controller step per tick, until a fall or the end."""
+    selector = GaitSelector()
+    dt = robot.control_dt_s
     ticks = round(config.duration_s / dt)
     ramp_ticks = round(config.ramp_speed_s / dt)
     # judge the walk after the speed ramp and a second of settling (the second half of a short run)
@@ -135,14 +169,8 @@ def run_walk(config: WalkConfig) -> WalkResult:
     push_on = round(config.push_at_s / dt) if config.push_n else -1
     push_off = push_on + round(PUSH_DURATION_S / dt)
     full_skill = selector.skill(config.speed_mps, config.yaw_rate_radps)
-
-    start = robot.privileged_state()
-    heading0 = _yaw(start.base_quat_wxyz)
-    last_pos, last_yaw = start.base_pos_m.copy(), heading0
-    path, yaw_turned, forward, est_forward, n_samples = 0.0, 0.0, 0.0, 0.0, 0
     tick_s = np.empty(ticks)
     falls, fall_time, mpc_failures = 0, None, 0
-    wall0 = time.perf_counter()
     k = -1
     for k in range(ticks):
         if k < ramp_ticks:
@@ -165,20 +193,29 @@ def run_walk(config: WalkConfig) -> WalkResult:
         if k % SAMPLE_EVERY:
             continue
         truth = robot.privileged_state()
-        yaw = _yaw(truth.base_quat_wxyz)
-        path += float(np.linalg.norm(truth.base_pos_m[:2] - last_pos[:2]))
-        if k >= measure_from:
-            heading = np.array([math.cos(yaw), math.sin(yaw)])
-            forward += float(truth.base_lin_vel_world_mps[:2] @ heading)
-            est_forward += float(diag.velocity_ground_mps[0])
-            yaw_turned += _wrap(yaw - last_yaw)
-            n_samples += 1
-        last_pos, last_yaw = truth.base_pos_m.copy(), yaw
-        if fell(robot, truth):
+        track.sample(truth, float(diag.velocity_ground_mps[0]), measure=k >= measure_from)
+        if fall_reason(truth) is not None:
             falls, fall_time = 1, round((k + 1) * dt, 4)
             break
-    wall = time.perf_counter() - wall0
     done = k + 1
+    return _Loop(done, falls, fall_time, mpc_failures, tick_s[:done])
+
+
+def run_walk(config: WalkConfig) -> WalkResult:
+    """Stand for ``settle_s``, then walk under the commanded skill; return the metrics.
+
+    The controller sees only `RobotState`; pushes are applied to the simulator directly. The
+    run stops at the first fall (`semloco.sim.failures.fall_reason`).
+    """
+    robot, controller = _stand(config)
+    dt = robot.control_dt_s
+    start = robot.privileged_state()
+    heading0 = _yaw(start.base_quat_wxyz)
+    track = _Track(last_pos=start.base_pos_m.copy(), last_yaw=heading0)
+    wall0 = time.perf_counter()
+    loop = _walk(robot, controller, config, track)
+    wall = time.perf_counter() - wall0
+    done, n_samples = loop.done, track.n_samples
     end = robot.privileged_state()
     window_s = max(n_samples * SAMPLE_EVERY * dt, 1e-9)
     lateral = None
@@ -186,18 +223,18 @@ def run_walk(config: WalkConfig) -> WalkResult:
         d = end.base_pos_m[:2] - start.base_pos_m[:2]
         lateral = abs(-math.sin(heading0) * d[0] + math.cos(heading0) * d[1])
     return WalkResult(
-        mean_speed_mps=forward / n_samples if n_samples else None,
-        mean_yaw_rate=yaw_turned / window_s if n_samples else None,
+        mean_speed_mps=track.forward_sum_mps / n_samples if n_samples else None,
+        mean_yaw_rate=track.yaw_turned_rad / window_s if n_samples else None,
         lateral_drift_m=lateral,
-        falls=falls,
-        distance_m=path,
-        tick_ms_median=float(np.median(tick_s[:done]) * 1e3),
-        tick_ms_p99=float(np.percentile(tick_s[:done], 99) * 1e3),
+        falls=loop.falls,
+        distance_m=track.path_m,
+        tick_ms_median=float(np.median(loop.tick_s) * 1e3),
+        tick_ms_p99=float(np.percentile(loop.tick_s, 99) * 1e3),
         realtime_factor=done * dt / wall,
         duration_s=done * dt,
         commanded_speed_mps=config.speed_mps,
         commanded_yaw_rate=config.yaw_rate_radps,
-        estimated_speed_mps=est_forward / n_samples if n_samples else None,
-        mpc_failures=mpc_failures,
-        fall_time_s=fall_time,
+        estimated_speed_mps=track.est_forward_sum_mps / n_samples if n_samples else None,
+        mpc_failures=loop.mpc_failures,
+        fall_time_s=loop.fall_time_s,
     )

@@ -30,7 +30,8 @@ import mujoco
 import numpy as np
 
 from semloco.robot import a1
-from semloco.sim.scene import GROUND_PRIORITY, load_robot_spec
+from semloco.robot.a1 import GROUND_PRIORITY
+from semloco.robot.model_check import load_robot_spec
 from semloco.terrain.catalogue import TerrainClass
 from semloco.terrain.rugd import RUGD_SKY, RUGD_VOID
 from semloco.terrain.texture import TextureSpec, make_texture
@@ -218,8 +219,14 @@ class TerrainWorld:
 
     # --- model building -------------------------------------------------------------------
     def _build(self, model_path) -> mujoco.MjModel:
-        cfg = self.config
         spec = load_robot_spec(model_path)
+        self._add_view(spec)
+        self._add_materials(spec)
+        self._add_tiles(spec)
+        return spec.compile()
+
+    def _add_view(self, spec: mujoco.MjSpec) -> None:
+        """Name, lighting, render limits, sky and the chase camera."""
         spec.modelname = f"a1_{self.trail.name}"
         spec.visual.quality.shadowsize = 0
         spec.visual.headlight.ambient = [0.35, 0.35, 0.35]
@@ -257,6 +264,10 @@ class TerrainWorld:
             xyaxes=[0.53, -0.85, 0.0, 0.25, 0.15, 0.96],
             fovy=55,
         )
+
+    def _add_materials(self, spec: mujoco.MjSpec) -> None:
+        """``texture_variants`` textures and materials per class, named ``{class}_{variant}``."""
+        cfg = self.config
         size = cfg.texture_size_px
         for ci, cls in enumerate(self.classes):
             for v in range(cfg.texture_variants):
@@ -276,6 +287,11 @@ class TerrainWorld:
                     shininess=0.1,
                 )
                 mat.textures[mujoco.mjtTextureRole.mjTEXROLE_RGB] = f"{cls.name}_{v}"
+
+    def _add_tiles(self, spec: mujoco.MjSpec) -> None:
+        """The window's height fields, one static body and geom each, parked until placed."""
+        cfg = self.config
+        world = spec.worldbody
         half_l, half_w = cfg.tile_length_m / 2, cfg.width_m / 2
         for i in range(cfg.tiles):
             spec.add_hfield(
@@ -297,7 +313,6 @@ class TerrainWorld:
                 solref=HFIELD_SOLREF,
                 solimp=HFIELD_SOLIMP,
             )
-        return spec.compile()
 
     # --- streaming ----------------------------------------------------------------------------
     @property

@@ -1,147 +1,21 @@
-"""A MuJoCo-backed A1 motor controller on UDP: what the real robot does, for loopback tests.
-
-It receives command packets, applies the newest valid one with the same `MujocoRobot` the
-simulation uses, steps physics in real time and sends a state packet every period to whoever
-sent the last valid command. Faults can be injected on the state stream: latency, loss,
-duplication, reordering and corruption.
-"""
+"""Deprecated alias: the UDP emulator is `semloco.sim.udp_emulator` (it is a simulation)."""
 
 from __future__ import annotations
 
-import heapq
-import socket
-import time
-from dataclasses import dataclass
+import warnings
+from typing import Any
 
-import numpy as np
-
-from semloco.robot import MotorCommand, MujocoRobot, MujocoRobotConfig
-from semloco.robot.udp.wire import WireError, decode_command, encode_state
-from semloco.sim.scene import WalkSceneSpec, build_walk_scene
+_MOVED = ("A1Emulator", "Faults")
 
 
-@dataclass(frozen=True)
-class Faults:
-    """Faults injected on outgoing state packets (probabilities per packet)."""
+def __getattr__(name: str) -> Any:
+    if name not in _MOVED:
+        raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+    warnings.warn(
+        f"semloco.robot.udp.emulator.{name} moved to semloco.sim.udp_emulator.{name}",
+        DeprecationWarning,
+        stacklevel=2,
+    )
+    from semloco.sim import udp_emulator  # upward on purpose: the alias points where it moved
 
-    latency_s: float = 0.0
-    drop: float = 0.0
-    duplicate: float = 0.0
-    reorder: float = 0.0
-    corrupt: float = 0.0
-
-    def __post_init__(self):
-        for name in ("drop", "duplicate", "reorder", "corrupt"):
-            p = getattr(self, name)
-            if not 0.0 <= p <= 1.0:
-                raise ValueError(f"fault probability {name}={p} outside [0, 1]")
-        if not 0.0 <= self.latency_s <= 1.0:
-            raise ValueError(f"latency_s={self.latency_s} outside [0, 1] s")
-
-
-class A1Emulator:
-    """Serve a simulated A1 on ``host:port`` (loopback by default), on flat ground (or
-    ``scene``) or on a semantic-terrain ``trail``."""
-
-    def __init__(
-        self,
-        port: int,
-        host: str = "127.0.0.1",
-        scene: WalkSceneSpec | None = None,
-        faults: Faults | None = None,
-        seed: int = 0,
-        control_dt_s: float = 0.0025,
-        trail: str | None = None,
-    ):
-        config = MujocoRobotConfig(control_dt_s=control_dt_s)
-        self.world = None
-        if trail is None:
-            self.robot = MujocoRobot(build_walk_scene(scene or WalkSceneSpec()), config)
-            self.robot.reset(base_pos_m=(0.0, 0.0, 0.32))
-        else:  # the robot on a semantic-terrain trail, with the terrain's feel
-            from semloco.terrain import load_catalogue, load_trail
-            from semloco.terrain.world import LayerDrag, TerrainWorld
-
-            catalogue = load_catalogue()
-            self.world = TerrainWorld(load_trail(trail, catalogue), catalogue, seed=seed)
-            self.robot = MujocoRobot(self.world.model, config)
-            self.robot.before_substep.append(LayerDrag(self.world, self.world.model, config.substeps))
-            x = self.world.config.start_x_m
-            z = float(self.world.ground_height(np.array([x]), np.zeros(1))[0])
-            self.robot.reset(base_pos_m=(x, 0.0, z + 0.32))
-        self.faults = faults or Faults()
-        self.rng = np.random.default_rng(seed)
-        self.sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
-        self.sock.bind((host, port))
-        self.sock.setblocking(False)
-        self.address = self.sock.getsockname()
-        self.command = MotorCommand.damping()
-        self.client = None
-        self.received = 0
-        self.rejected = 0
-        self.sent = 0
-        self._queue: list[tuple[float, int, bytes]] = []
-        self._k = 0
-
-    def _drain_commands(self) -> None:
-        while True:
-            try:
-                data, source = self.sock.recvfrom(2048)
-            except (BlockingIOError, OSError):
-                return
-            try:
-                self.command = decode_command(data).to_motor_command()
-            except WireError:
-                self.rejected += 1
-                continue
-            self.received += 1
-            self.client = source
-
-    def _emit(self, packet: bytes, now: float) -> None:
-        f = self.faults
-        if self.rng.random() < f.drop:
-            return
-        if self.rng.random() < f.corrupt:
-            flipped = bytearray(packet)
-            flipped[int(self.rng.integers(len(flipped)))] ^= 1 << int(self.rng.integers(8))
-            packet = bytes(flipped)
-        delay = f.latency_s + (
-            self.rng.uniform(0, 2 * self.robot.control_dt_s) if self.rng.random() < f.reorder else 0.0
-        )
-        copies = 2 if self.rng.random() < f.duplicate else 1
-        for _ in range(copies):
-            self._k += 1
-            heapq.heappush(self._queue, (now + delay, self._k, packet))
-
-    def _flush(self, now: float) -> None:
-        while self._queue and self._queue[0][0] <= now and self.client is not None:
-            _, _, packet = heapq.heappop(self._queue)
-            try:
-                self.sock.sendto(packet, self.client)
-                self.sent += 1
-            except OSError:
-                pass
-
-    def serve(self, duration_s: float | None = None) -> None:
-        """Run in real time until ``duration_s`` has passed (forever when None)."""
-        dt = self.robot.control_dt_s
-        start = next_tick = time.monotonic()
-        while duration_s is None or time.monotonic() - start < duration_s:
-            self._drain_commands()
-            self.robot.apply(self.command)
-            if self.world is not None:
-                self.world.update(float(self.robot.data.qpos[0]))
-            if self.world is not None:
-                self.world.update(float(self.robot.data.qpos[0]))
-            now = time.monotonic()
-            self._emit(encode_state(self.robot.read_state()), now)
-            self._flush(now)
-            next_tick += dt
-            sleep = next_tick - time.monotonic()
-            if sleep > 0:
-                time.sleep(sleep)
-            else:
-                next_tick = time.monotonic()  # fell behind: do not burst
-
-    def close(self) -> None:
-        self.sock.close()
+    return getattr(udp_emulator, name)

@@ -1,0 +1,20 @@
+"""`make_terrain_env`: the entry point of the env ids (`semloco.envs.registration`)."""
+
+from __future__ import annotations
+
+from semloco.envs.a1_robot import A1RobotEnv
+from semloco.envs.a1_terrain import A1TerrainEnv
+
+
+def make_terrain_env(robot=None, camera=None, **kwargs):
+    """The simulated `A1TerrainEnv`, or with ``robot=`` (a ``udp://HOST:PORT`` URL or a
+    `Robot`) the same API over that robot (`A1RobotEnv`).
+
+    ``camera`` is the robot's `Camera`; without ``robot=`` it may only be the simulated env's
+    own switch (True / False: render the front camera or not).
+    """
+    if robot is None:
+        if camera is not None and not isinstance(camera, bool):
+            raise ValueError("camera= is for robot=; the simulator renders its own camera")
+        return A1TerrainEnv(**kwargs) if camera is None else A1TerrainEnv(camera=camera, **kwargs)
+    return A1RobotEnv(robot, camera=camera, **kwargs)
