@@ -13,7 +13,6 @@ subset of frames, fewer epochs and the bottom half of the image at half resoluti
 
 from __future__ import annotations
 
-import json
 import sys
 import time
 from pathlib import Path
