@@ -4,12 +4,13 @@ import torch
 
 from semloco.cli import main
 from semloco.demos import DemoWriter, Frame
-from semloco.perception.bc import TrainConfig, segment_r2, train_speed_policy
 from semloco.perception.checkpoint import CheckpointError, save_checkpoint
 from semloco.perception.fchardnet import FCHarDNet
 from semloco.perception.pictures import contact_sheet, overlay_speed_map
 from semloco.perception.policy import SpeedPolicy, region_mask_for
 from semloco.perception.speed_head import trapezoid_mask
+from semloco.training.bc import TrainConfig, train_speed_policy
+from semloco.training.evaluation import segment_r2
 
 W, H = 96, 64
 
@@ -68,7 +69,13 @@ def test_frozen_embeddings_train_the_head_on_cached_region_features(setup, embed
     train, val, seg, d = setup
     out = d / f"{embedding}.pt"
     r = train_speed_policy(
-        train, out, TrainConfig(embedding=embedding, epochs=2, batch_size=4), val, seg, "cpu", progress=False
+        train,
+        out,
+        TrainConfig(embedding=embedding, epochs=2, batch_size=4),
+        val_demos=val,
+        segmentation=seg,
+        device="cpu",
+        progress=False,
     )
     assert r["epoch"] == 2 and r["val_mse"] is not None
     assert list((train / "cache").glob("hidden-*.npz"))
@@ -76,9 +83,9 @@ def test_frozen_embeddings_train_the_head_on_cached_region_features(setup, embed
         train,
         out,
         TrainConfig(embedding=embedding, epochs=40, batch_size=4),
-        val,
-        seg,
-        "cpu",
+        val_demos=val,
+        segmentation=seg,
+        device="cpu",
         resume=True,
         progress=False,
     )  # resumed from epoch 2
@@ -103,7 +110,7 @@ def test_scratch_trains_the_whole_network_end_to_end(setup):
         embedding="scratch", epochs=1, batch_size=8, scratch_input_scale=0.5, scratch_crop_top_frac=0.5
     )
     before = FCHarDNet()
-    r = train_speed_policy(train, d / "scratch.pt", cfg, val, None, "cpu", progress=False)
+    r = train_speed_policy(train, d / "scratch.pt", cfg, val_demos=val, device="cpu", progress=False)
     assert r["frames"] == 32
     policy = SpeedPolicy.from_checkpoint(d / "scratch.pt")
     assert policy.crop_top_frac == 0.5 and policy.input_scale == 0.5
@@ -118,7 +125,9 @@ def test_scratch_trains_the_whole_network_end_to_end(setup):
 def test_per_segment_r2_and_pictures(setup):
     train, val, seg, d = setup
     out = d / "r2.pt"
-    train_speed_policy(train, out, TrainConfig(epochs=40, batch_size=4), None, seg, "cpu", progress=False)
+    train_speed_policy(
+        train, out, TrainConfig(epochs=40, batch_size=4), segmentation=seg, device="cpu", progress=False
+    )
     policy = SpeedPolicy.from_checkpoint(out)
     report = segment_r2(policy, val)
     assert report["r2"] > 0.8 and len(report["segments"]) == 2
@@ -132,7 +141,9 @@ def test_bad_input_is_reported_before_work(setup, tmp_path, capsys):
     train, val, seg, d = setup
     policy_ck = d / "hidden.pt"
     if not policy_ck.exists():
-        train_speed_policy(train, policy_ck, TrainConfig(epochs=1), None, seg, "cpu", progress=False)
+        train_speed_policy(
+            train, policy_ck, TrainConfig(epochs=1), segmentation=seg, device="cpu", progress=False
+        )
     policy = SpeedPolicy.from_checkpoint(policy_ck)
     with pytest.raises(ValueError, match=r"uint8 images of shape \(64, 96, 3\)"):
         policy(np.zeros((240, 424, 3), np.uint8))
@@ -202,7 +213,7 @@ def test_policy_drives_the_env_from_its_camera(setup):
 
     train, _, seg, d = setup
     ck = d / "env.pt"
-    train_speed_policy(train, ck, TrainConfig(epochs=1), None, seg, "cpu", progress=False)
+    train_speed_policy(train, ck, TrainConfig(epochs=1), segmentation=seg, device="cpu", progress=False)
     policy = SpeedPolicy.from_checkpoint(ck)
     env = A1TerrainEnv(trail="grass", image_size=(W, H))
     try:
@@ -216,10 +227,11 @@ def test_policy_drives_the_env_from_its_camera(setup):
 
 
 def test_class_label_cache_matches_the_policy_features(setup):
-    from semloco.perception.bc import _policy_for, cache_region_features
+    from semloco.training.bc import initial_policy
+    from semloco.training.features import cache_region_features
 
     train, _, seg, _ = setup
-    policy = _policy_for(TrainConfig(embedding="class-label"), seg, (W, H), torch.device("cpu"))
+    policy = initial_policy(TrainConfig(embedding="class-label"), seg, (W, H), torch.device("cpu"))
     cached, _ = cache_region_features(train, policy, seg, progress=False)
     image = torch.from_numpy(_frame_of(train, 3)[None])
     with torch.no_grad():
@@ -231,7 +243,7 @@ def test_class_label_cache_matches_the_policy_features(setup):
 def test_closed_loop_walks_the_trail_with_the_policy(setup, capsys):
     train, val, seg, d = setup
     ck = d / "loop.pt"
-    train_speed_policy(train, ck, TrainConfig(epochs=1), None, seg, "cpu", progress=False)
+    train_speed_policy(train, ck, TrainConfig(epochs=1), segmentation=seg, device="cpu", progress=False)
     assert (
         main(
             [
@@ -302,7 +314,7 @@ def test_video_of_the_learned_policy_walking(setup, tmp_path):
     train, _, seg, d = setup
     ck = d / "video.pt"
     if not ck.exists():
-        train_speed_policy(train, ck, TrainConfig(epochs=1), None, seg, "cpu", progress=False)
+        train_speed_policy(train, ck, TrainConfig(epochs=1), segmentation=seg, device="cpu", progress=False)
     path = record_video(ck, "grass", tmp_path / "walk.mp4", max_steps=3)
     data = path.read_bytes()
     assert data[4:8] == b"ftyp" and len(data) > 1000  # an MP4 container with frames in it

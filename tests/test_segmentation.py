@@ -9,9 +9,14 @@ from semloco.cli import main
 from semloco.imageio import ImageReadError, decode_png, encode_png, write_png
 from semloco.perception.checkpoint import CheckpointError, load_checkpoint
 from semloco.segmentation.offroad_sim import OffroadSimConfig, generate_offroad_dataset
-from semloco.segmentation.pretrain import PretrainConfig, export_segmentation, load_segmentation, pretrain
 from semloco.segmentation.rugd import RugdDataset, RugdFormatError, colors_to_ids
 from semloco.terrain.rugd import RUGD_CLASSES, colorize_labels, rugd_palette
+from semloco.training.pretrain_segmentation import (
+    PretrainConfig,
+    export_segmentation,
+    load_segmentation,
+    pretrain,
+)
 
 
 def _png_with_filter(img: np.ndarray, kind: int) -> bytes:

@@ -189,7 +189,7 @@ def add_pretrain(sub) -> None:
 
 def _recipe(path: Path | None):
     from semloco.resources import data_path
-    from semloco.segmentation.pretrain import load_recipe
+    from semloco.training.pretrain_segmentation import load_recipe
 
     return load_recipe(path or data_path("train") / "pretrain_cpu.toml")
 
@@ -210,7 +210,7 @@ def run_pretrain(args) -> int:
     import dataclasses
 
     from semloco.segmentation.offroad_sim import generate_offroad_dataset
-    from semloco.segmentation.pretrain import export_segmentation, pretrain
+    from semloco.training.pretrain_segmentation import export_segmentation, pretrain
 
     sim, cfg = _recipe(args.recipe)
     changes = {
@@ -278,8 +278,8 @@ def add_train(sub) -> None:
 
 def run_train(args) -> int:
     from semloco.demos import DemoDataset
-    from semloco.perception.bc import TrainConfig, train_speed_policy
     from semloco.perception.checkpoint import load_checkpoint
+    from semloco.training.bc import TrainConfig, train_speed_policy
 
     DemoDataset(args.demos)  # a bad folder fails before any work
     if args.val_demos:
@@ -304,13 +304,13 @@ def run_train(args) -> int:
         args.demos,
         args.out,
         cfg,
-        args.val_demos,
-        seg,
-        args.device,
-        args.resume,
-        not args.no_progress,
-        args.cache_dir,
-        args.tensorboard,
+        val_demos=args.val_demos,
+        segmentation=seg,
+        device=args.device,
+        resume=args.resume,
+        progress=not args.no_progress,
+        cache_dir=args.cache_dir,
+        tensorboard_dir=args.tensorboard,
     )
     print(
         json.dumps(result)
@@ -460,9 +460,10 @@ def run_bench_perception(args) -> int:
 
 
 def run_bench_policy(args) -> int:
+    from semloco.bench.policy_eval import closed_loop_r2
     from semloco.demos import DemoDataset
-    from semloco.perception.bc import closed_loop_r2, segment_r2
     from semloco.perception.policy import SpeedPolicy
+    from semloco.training.evaluation import segment_r2
 
     policy = SpeedPolicy.from_checkpoint(args.policy)
     DemoDataset(args.demos)

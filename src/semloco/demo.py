@@ -83,10 +83,10 @@ def run_demo(
     from semloco.demos import DemoDataset, dataset_info
     from semloco.demos.collect import collect
     from semloco.imageio import write_png
-    from semloco.perception.bc import TrainConfig, segment_r2, train_speed_policy
     from semloco.perception.pictures import contact_sheet, overlay_speed_map
     from semloco.perception.policy import SpeedPolicy
     from semloco.terrain import load_trail
+    from semloco.training import TrainConfig, segment_r2, train_speed_policy
 
     load_trail(trail)
     out = Path(out)
@@ -110,9 +110,9 @@ def run_demo(
         out / "demos_train",
         ckpt,
         TrainConfig(epochs=epochs, seed=seed),
-        out / "demos_val",
-        default_segmentation(),
-        "auto",
+        val_demos=out / "demos_val",
+        segmentation=default_segmentation(),
+        device="auto",
         resume=True,
         progress=True,
     )

@@ -61,7 +61,7 @@ def run_reproduce(
     from semloco.demos.collect import collect
     from semloco.resources import data_path
     from semloco.segmentation.offroad_sim import generate_offroad_dataset
-    from semloco.segmentation.pretrain import export_segmentation, load_recipe, pretrain
+    from semloco.training.pretrain_segmentation import export_segmentation, load_recipe, pretrain
 
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)

@@ -17,13 +17,43 @@ import argparse
 import json
 import sys
 import time
+from dataclasses import asdict, dataclass
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
+
+if TYPE_CHECKING:
+    from semloco.training.bc import TrainConfig
 
 PAPER_VAL_MSE = {"hidden": (0.061, 0.002), "class-label": (0.075, 0.003), "scratch": (0.088, 0.013)}
 TRAIN_TRAILS = ("mixed_train_a", "mixed_train_b")
 VAL_TRAILS = ("mixed_val",)
+
+
+@dataclass(frozen=True)
+class _Settings:
+    """The recipe shared by every run of the ablation (the report's ``settings``)."""
+
+    epochs: int
+    scratch_epochs: int
+    scratch_frames: int | None
+    scratch_input_scale: float
+    scratch_crop_top_frac: float
+
+    def train_config(self, embedding: str, seed: int) -> TrainConfig:
+        """The `TrainConfig` of one run."""
+        from semloco.training.bc import TrainConfig
+
+        scratch = embedding == "scratch"
+        return TrainConfig(
+            embedding=embedding,
+            epochs=self.scratch_epochs if scratch else self.epochs,
+            seed=seed,
+            scratch_input_scale=self.scratch_input_scale,
+            scratch_crop_top_frac=self.scratch_crop_top_frac,
+            max_frames=self.scratch_frames if scratch else None,
+        )
 
 
 def run_ablation(
@@ -45,10 +75,8 @@ def run_ablation(
 ) -> dict:
     """Run (or resume) the ablation; return the table as a dict (see `format_ablation`)."""
     from semloco.cli_learn import default_segmentation
-    from semloco.demos.collect import collect
-    from semloco.perception.bc import TrainConfig, segment_r2, train_speed_policy
     from semloco.perception.checkpoint import load_checkpoint
-    from semloco.perception.policy import EMBEDDINGS, SpeedPolicy
+    from semloco.perception.policy import EMBEDDINGS
 
     bad = [e for e in embeddings if e not in EMBEDDINGS]
     if bad or seeds < 1:
@@ -56,44 +84,93 @@ def run_ablation(
     work = Path(work)
     seg = Path(segmentation) if segmentation else default_segmentation()
     load_checkpoint(seg, "segmentation")  # fail before any work
+    demos, val_demos = _record_missing_demos(work, demos, val_demos, train_frames, val_frames, progress)
+    settings = _Settings(epochs, scratch_epochs, scratch_frames, scratch_input_scale, scratch_crop_top_frac)
+    t0 = time.perf_counter()
+    runs = [
+        _train_run(settings.train_config(emb, seed), work, demos, val_demos, seg, device, progress)
+        for emb in embeddings
+        for seed in range(seeds)
+    ]
+    report = {
+        "seeds": seeds,
+        "demos": str(demos),
+        "val_demos": str(val_demos),
+        "segmentation": str(seg),
+        "settings": asdict(settings),
+        "table": _table(runs, embeddings),
+        "runs": runs,
+        "seconds": round(time.perf_counter() - t0, 1),
+    }
+    work.mkdir(parents=True, exist_ok=True)
+    (work / "ablation.json").write_text(json.dumps(report, indent=2))
+    (work / "ablation.md").write_text(format_ablation(report))
+    return report
+
+
+def _record_missing_demos(
+    work: Path,
+    demos: Path | str | None,
+    val_demos: Path | str | None,
+    train_frames: int,
+    val_frames: int,
+    progress: bool,
+) -> tuple[Path | str, Path | str]:
+    """The training and validation folders; those not given are recorded into ``work``."""
+    from semloco.demos.collect import collect
+
     if demos is None:
         demos = work / "demos_train"
         collect(demos, list(TRAIN_TRAILS), train_frames, seed=0, progress=progress)
     if val_demos is None:
         val_demos = work / "demos_val"
         collect(val_demos, list(VAL_TRAILS), val_frames, seed=1, progress=progress)
-    t0 = time.perf_counter()
-    runs = []
-    for emb in embeddings:
-        for seed in range(seeds):
-            scratch = emb == "scratch"
-            cfg = TrainConfig(
-                embedding=emb,
-                epochs=scratch_epochs if scratch else epochs,
-                seed=seed,
-                scratch_input_scale=scratch_input_scale,
-                scratch_crop_top_frac=scratch_crop_top_frac,
-                max_frames=scratch_frames if scratch else None,
-            )
-            ckpt = work / "policies" / f"{emb}-seed{seed}.pt"
-            if progress:
-                print(f"ablation: {emb} seed {seed}", file=sys.stderr, flush=True)
-            r = train_speed_policy(
-                demos, ckpt, cfg, val_demos, None if scratch else seg, device, resume=True, progress=progress
-            )
-            r2 = segment_r2(SpeedPolicy.from_checkpoint(ckpt), val_demos)["r2"]
-            runs.append(
-                {
-                    "embedding": emb,
-                    "seed": seed,
-                    "val_mse": r["val_mse"],
-                    "train_mse": r["train_mse"],
-                    "segment_r2": r2,
-                    "epochs": cfg.epochs,
-                    "frames": r["frames"],
-                    "checkpoint": str(ckpt),
-                }
-            )
+    return demos, val_demos
+
+
+def _train_run(
+    cfg: TrainConfig,
+    work: Path,
+    demos: Path | str,
+    val_demos: Path | str,
+    seg: Path,
+    device: str,
+    progress: bool,
+) -> dict:
+    """Train (or resume) one embedding and seed; its row of the report's ``runs``."""
+    from semloco.perception.policy import SpeedPolicy
+    from semloco.training.bc import train_speed_policy
+    from semloco.training.evaluation import segment_r2
+
+    scratch = cfg.embedding == "scratch"
+    ckpt = work / "policies" / f"{cfg.embedding}-seed{cfg.seed}.pt"
+    if progress:
+        print(f"ablation: {cfg.embedding} seed {cfg.seed}", file=sys.stderr, flush=True)
+    r = train_speed_policy(
+        demos,
+        ckpt,
+        cfg,
+        val_demos=val_demos,
+        segmentation=None if scratch else seg,
+        device=device,
+        resume=True,
+        progress=progress,
+    )
+    r2 = segment_r2(SpeedPolicy.from_checkpoint(ckpt), val_demos)["r2"]
+    return {
+        "embedding": cfg.embedding,
+        "seed": cfg.seed,
+        "val_mse": r["val_mse"],
+        "train_mse": r["train_mse"],
+        "segment_r2": r2,
+        "epochs": cfg.epochs,
+        "frames": r["frames"],
+        "checkpoint": str(ckpt),
+    }
+
+
+def _table(runs: list[dict], embeddings: tuple[str, ...]) -> dict:
+    """Per embedding: mean ± std of the final validation MSE over seeds, beside the paper's."""
     table = {}
     for emb in embeddings:
         mse = np.array([r["val_mse"] for r in runs if r["embedding"] == emb])
@@ -105,26 +182,7 @@ def run_ablation(
             "paper_val_mse_mean": PAPER_VAL_MSE[emb][0],
             "paper_val_mse_std": PAPER_VAL_MSE[emb][1],
         }
-    report = {
-        "seeds": seeds,
-        "demos": str(demos),
-        "val_demos": str(val_demos),
-        "segmentation": str(seg),
-        "settings": {
-            "epochs": epochs,
-            "scratch_epochs": scratch_epochs,
-            "scratch_frames": scratch_frames,
-            "scratch_input_scale": scratch_input_scale,
-            "scratch_crop_top_frac": scratch_crop_top_frac,
-        },
-        "table": table,
-        "runs": runs,
-        "seconds": round(time.perf_counter() - t0, 1),
-    }
-    work.mkdir(parents=True, exist_ok=True)
-    (work / "ablation.json").write_text(json.dumps(report, indent=2))
-    (work / "ablation.md").write_text(format_ablation(report))
-    return report
+    return table
 
 
 def format_ablation(report: dict) -> str:

@@ -47,20 +47,22 @@ def policy_fps(segmentation: Path, frames: int = 30, size: tuple[int, int] = (42
 
 
 def _bc_child(demos, segmentation, epochs, out, queue) -> None:
-    from semloco.perception.bc import TrainConfig, train_speed_policy
+    from semloco.training.bc import TrainConfig, train_speed_policy
 
-    r = train_speed_policy(demos, out, TrainConfig(epochs=epochs), None, segmentation, "cpu", progress=False)
+    r = train_speed_policy(
+        demos, out, TrainConfig(epochs=epochs), segmentation=segmentation, device="cpu", progress=False
+    )
     queue.put(r)
 
 
 def bc_cost(demos: Path, segmentation: Path, epochs: int = 60) -> dict:
     from semloco.demos import DemoDataset
-    from semloco.perception.bc import TrainConfig as _Cfg
-    from semloco.perception.bc import _policy_for, cache_region_features
+    from semloco.training.bc import TrainConfig, initial_policy
+    from semloco.training.features import cache_region_features
 
     ds = DemoDataset(demos)
     t = time.perf_counter()
-    pol = _policy_for(_Cfg(), Path(segmentation), ds.image_size, torch.device("cpu"))
+    pol = initial_policy(TrainConfig(), Path(segmentation), ds.image_size, torch.device("cpu"))
     cache_region_features(demos, pol, Path(segmentation), progress=False)
     cache_s = time.perf_counter() - t
     ctx = mp.get_context("spawn")

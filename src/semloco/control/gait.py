@@ -49,6 +49,11 @@ class GaitParams:
             raise ValueError(f"GaitParams.base_height_m={self.base_height_m} outside [0.18, 0.34] m")
 
 
+SPEED_CLIP_MPS = (0.5, 2.0)
+"""Forward speeds (m/s) a speed policy may command: the learned policy's region mean is clipped
+to this range, and the demonstrators and teleoperation stay within it."""
+
+
 @dataclass(frozen=True)
 class Skill:
     """What the skill policy asks of the locomotion controller.

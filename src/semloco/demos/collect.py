@@ -3,13 +3,17 @@
 from __future__ import annotations
 
 import json
-from dataclasses import asdict
+from dataclasses import asdict, dataclass
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
 
 from semloco.demos.dataset import DemoDataset, DemoWriter, Frame, chunk_paths
 from semloco.demos.demonstrator import DemonstratorConfig, ScriptedDemonstrator, heading_of
+
+if TYPE_CHECKING:
+    from semloco.terrain.trail import TrailSpec
 
 DEMONSTRATORS = ("scripted", "teleop", "gamepad")
 
@@ -42,7 +46,6 @@ def collect(
     walk numbering. Each walk ends at the trail's end, on a failure, or after
     ``max_walk_frames``. Returns `dataset_info`-like counts of what this call recorded.
     """
-    from semloco.envs.a1_terrain import LOOK_AHEAD_M, A1TerrainEnv
     from semloco.terrain import load_catalogue, load_trail
 
     if demonstrator not in DEMONSTRATORS:
@@ -66,75 +69,16 @@ def collect(
     bar = _progress(total=frames, initial=min(have, frames), enabled=progress)
     try:
         while have + recorded < frames:
-            spec = specs[walk_id % len(specs)]
-            env = A1TerrainEnv(
-                trail=spec,
-                image_size=image_size,
-                terrain_seed=seed * 100_003 + walk_id,
-                segmentation=labels,
+            walk = _Walk(specs[walk_id % len(specs)], walk_id, seed, demonstrator, cfg, image_size, labels)
+            n, failed, stop = _record_walk(
+                walk, writer, bar, budget=frames - (have + recorded), max_walk_frames=max_walk_frames
             )
-            try:
-                obs, info = env.reset(seed=seed * 7919 + walk_id)
-                if demonstrator == "scripted":
-                    policy = ScriptedDemonstrator(
-                        lambda x, env=env: env.world.terrain_at(x).max_safe_speed_mps,
-                        env.timing.skill_dt_s,
-                        cfg,
-                        look_ahead_m=LOOK_AHEAD_M,
-                        seed=seed * 31 + walk_id,
-                    )
-                else:
-                    from semloco.demos.teleop import GamepadTeleop, KeyboardTeleop
-
-                    policy = (KeyboardTeleop if demonstrator == "teleop" else GamepadTeleop)(env)
-                writer.begin(
-                    {
-                        "trail": spec.name,
-                        "walk_id": walk_id,
-                        "terrain_seed": seed * 100_003 + walk_id,
-                        "reset_seed": seed * 7919 + walk_id,
-                        "demonstrator": demonstrator,
-                    }
-                )
-                n = 0
-                while have + recorded < frames and (max_walk_frames is None or n < max_walk_frames):
-                    speed, yaw = policy(info["x_m"], info["y_m"], heading_of(obs["proprio"]))
-                    if getattr(policy, "done", False):
-                        break
-                    x_look = info["x_m"] + LOOK_AHEAD_M
-                    writer.append(
-                        Frame(
-                            image=obs["image"],
-                            labels=info.get("labels"),
-                            speed_cmd_mps=speed,
-                            yaw_cmd_rps=yaw,
-                            proprio=obs["proprio"],
-                            time_s=info["time_s"],
-                            x_m=info["x_m"],
-                            y_m=info["y_m"],
-                            terrain=info["terrain"],
-                            terrain_ahead=info["terrain_ahead"],
-                            max_safe_speed_ahead_mps=info["max_safe_speed_ahead_mps"],
-                            segment=int(spec.segment_index(min(x_look, spec.length_m - 1e-6))),
-                        )
-                    )
-                    n += 1
-                    recorded += 1
-                    bar.update(1)
-                    obs, _, terminated, truncated, info = env.step(np.array([speed, yaw], np.float32))
-                    if terminated:
-                        failures += 1
-                    if terminated or truncated:
-                        break
-                writer.flush()
-                walks += 1
-                walk_id += 1
-                if getattr(policy, "done", False):
-                    break
-            finally:
-                if hasattr(policy, "close"):
-                    policy.close()
-                env.close()
+            recorded += n
+            failures += failed
+            walks += 1
+            walk_id += 1
+            if stop:
+                break
     finally:
         writer.close()  # an interrupt keeps every frame recorded so far
         bar.close()
@@ -145,6 +89,117 @@ def collect(
         "walks": walks,
         "failures": failures,
     }
+
+
+@dataclass(frozen=True)
+class _Walk:
+    """One walk of `collect`: its trail, number and seeds, and who chooses the speed."""
+
+    spec: TrailSpec
+    walk_id: int
+    seed: int
+    demonstrator: str
+    config: DemonstratorConfig
+    image_size: tuple[int, int]
+    labels: bool
+
+    @property
+    def terrain_seed(self) -> int:
+        return self.seed * 100_003 + self.walk_id
+
+    @property
+    def reset_seed(self) -> int:
+        return self.seed * 7919 + self.walk_id
+
+
+def _record_walk(
+    walk: _Walk, writer: DemoWriter, bar, *, budget: int, max_walk_frames: int | None
+) -> tuple[int, bool, bool]:
+    """Walk once and record at most ``budget`` frames: (frames recorded, whether the robot
+    failed, whether the operator asked to stop)."""
+    from semloco.envs.a1_terrain import A1TerrainEnv
+
+    env = A1TerrainEnv(
+        trail=walk.spec,
+        image_size=walk.image_size,
+        terrain_seed=walk.terrain_seed,
+        segmentation=walk.labels,
+    )
+    try:
+        obs, info = env.reset(seed=walk.reset_seed)
+        policy = _operator(env, walk)
+        try:
+            writer.begin(
+                {
+                    "trail": walk.spec.name,
+                    "walk_id": walk.walk_id,
+                    "terrain_seed": walk.terrain_seed,
+                    "reset_seed": walk.reset_seed,
+                    "demonstrator": walk.demonstrator,
+                }
+            )
+            limit = budget if max_walk_frames is None else min(budget, max_walk_frames)
+            n, failed = _record_frames(env, walk.spec, policy, writer, bar, obs, info, limit)
+            writer.flush()
+            stop = getattr(policy, "done", False)
+        finally:
+            if hasattr(policy, "close"):
+                policy.close()
+    finally:
+        env.close()
+    return n, failed, stop
+
+
+def _operator(env, walk: _Walk):
+    """Who chooses speed and yaw rate on this walk: the scripted demonstrator or a person."""
+    from semloco.envs.a1_terrain import LOOK_AHEAD_M
+
+    if walk.demonstrator == "scripted":
+        return ScriptedDemonstrator(
+            lambda x, env=env: env.world.terrain_at(x).max_safe_speed_mps,
+            env.timing.skill_dt_s,
+            walk.config,
+            look_ahead_m=LOOK_AHEAD_M,
+            seed=walk.seed * 31 + walk.walk_id,
+        )
+    from semloco.demos.teleop import GamepadTeleop, KeyboardTeleop
+
+    return (KeyboardTeleop if walk.demonstrator == "teleop" else GamepadTeleop)(env)
+
+
+def _record_frames(env, spec: TrailSpec, policy, writer: DemoWriter, bar, obs, info, limit: int):
+    """Step the env with the operator's commands, one frame each, until ``limit`` frames, the
+    operator stops, the trail ends or the robot fails: (frames recorded, whether it failed)."""
+    from semloco.envs.a1_terrain import LOOK_AHEAD_M
+
+    n = 0
+    while n < limit:
+        speed, yaw = policy(info["x_m"], info["y_m"], heading_of(obs["proprio"]))
+        if getattr(policy, "done", False):
+            break
+        x_look = info["x_m"] + LOOK_AHEAD_M
+        writer.append(
+            Frame(
+                image=obs["image"],
+                labels=info.get("labels"),
+                speed_cmd_mps=speed,
+                yaw_cmd_rps=yaw,
+                proprio=obs["proprio"],
+                time_s=info["time_s"],
+                x_m=info["x_m"],
+                y_m=info["y_m"],
+                terrain=info["terrain"],
+                terrain_ahead=info["terrain_ahead"],
+                max_safe_speed_ahead_mps=info["max_safe_speed_ahead_mps"],
+                segment=int(spec.segment_index(min(x_look, spec.length_m - 1e-6))),
+            )
+        )
+        n += 1
+        bar.update(1)
+        obs, _, terminated, truncated, info = env.step(np.array([speed, yaw], np.float32))
+        if terminated or truncated:
+            return n, bool(terminated)
+    return n, False
 
 
 def _progress(total: int, initial: int, enabled: bool):

@@ -17,7 +17,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from semloco.perception.speed_head import SPEED_CLIP_MPS
+from semloco.control.gait import SPEED_CLIP_MPS
 
 
 @dataclass(frozen=True)

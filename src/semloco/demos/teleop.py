@@ -13,7 +13,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from semloco.perception.speed_head import SPEED_CLIP_MPS
+from semloco.control.gait import SPEED_CLIP_MPS
 
 # GLFW key codes, as the MuJoCo viewer's key_callback reports them
 KEY_UP, KEY_DOWN, KEY_LEFT, KEY_RIGHT, KEY_SPACE, KEY_Q, KEY_ESCAPE = 265, 264, 263, 262, 32, 81, 256

@@ -7,7 +7,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from semloco.perception.speed_head import SPEED_CLIP_MPS, trapezoid_mask
+from semloco.control.gait import SPEED_CLIP_MPS
+from semloco.perception.speed_head import trapezoid_mask
 
 _GLYPHS = {  # 3 wide × 5 high, rows top to bottom
     "0": "111101101101111",

@@ -18,10 +18,11 @@ import torch
 from torch import nn
 from torch.nn import functional as F  # noqa: N812
 
+from semloco.control.gait import SPEED_CLIP_MPS
 from semloco.perception.checkpoint import CheckpointError, load_checkpoint, save_checkpoint
 from semloco.perception.fchardnet import FCHarDNet, to_input
 from semloco.perception.heap import HeapTrimmer
-from semloco.perception.speed_head import SPEED_CLIP_MPS, SpeedHead, trapezoid_mask
+from semloco.perception.speed_head import SpeedHead, trapezoid_mask
 from semloco.terrain.rugd import NUM_RUGD_CLASSES
 
 EMBEDDINGS = ("hidden", "class-label", "scratch")

@@ -7,9 +7,6 @@ import numpy as np
 import torch
 from torch import nn
 
-SPEED_CLIP_MPS = (0.5, 2.0)
-"""The deployed command is the region mean clipped to this range."""
-
 
 def trapezoid_mask(height: int, width: int) -> np.ndarray:
     """Boolean (height, width) mask of the speed region.
@@ -51,3 +48,19 @@ def region_speed(speed_map: torch.Tensor, mask: torch.Tensor) -> torch.Tensor:
             "and select at least one pixel"
         )
     return speed_map[:, mask].mean(dim=1)
+
+
+def __getattr__(name: str):
+    # moved beside `Skill`; the old path keeps working for a while
+    if name == "SPEED_CLIP_MPS":
+        import warnings
+
+        from semloco.control.gait import SPEED_CLIP_MPS
+
+        warnings.warn(
+            "semloco.perception.speed_head.SPEED_CLIP_MPS moved to semloco.control.gait.SPEED_CLIP_MPS",
+            DeprecationWarning,
+            stacklevel=2,
+        )
+        return SPEED_CLIP_MPS
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")

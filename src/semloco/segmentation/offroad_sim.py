@@ -75,7 +75,45 @@ class OffroadSimConfig:
     texture_px: int = 128
 
 
+# objects RUGD labels, drawn with these odds; the small ones may stand closer to the track
+OBJECT_KINDS = (
+    "tree",
+    "tree",
+    "tree",
+    "bush",
+    "bush",
+    "rock",
+    "rock",
+    "log",
+    "pole",
+    "fence",
+    "building",
+    "vehicle",
+    "sign",
+)
+SMALL_OBJECTS = ("rock", "bush", "log", "pole", "sign")
+
+
 def _build_scene(rng: np.random.Generator, cfg: OffroadSimConfig, catalogue):
+    """A compiled scene and the RUGD id of each of its geoms (every draw from ``rng``)."""
+    spec = _new_spec(rng, cfg)
+    for cls in GROUND_CLASSES:
+        _add_material(spec, rng, cfg, f"g_{cls}", catalogue[cls].texture, 1.0)
+    for name, tex in OBJECT_TEXTURES.items():
+        _add_material(spec, rng, cfg, f"o_{name}", tex, 1.0 if name not in ("wall", "water") else 2.0)
+    geoms = _Geoms(spec, catalogue)
+    track_width_m = _add_ground(geoms, rng, cfg)
+    for _ in range(cfg.objects_per_scene):
+        kind = str(rng.choice(OBJECT_KINDS))
+        x, y = _spot(rng, cfg, track_width_m, 1.0 if kind in SMALL_OBJECTS else 3.0)
+        yaw = rng.uniform(0, math.pi)
+        _OBJECT_BUILDERS[kind](geoms, rng, x, y, yaw)
+    spec.worldbody.add_camera(name="vehicle", pos=[0, 0, 1.3], fovy=70)  # moved per view
+    return spec.compile(), np.array(geoms.labels, np.int32)
+
+
+def _new_spec(rng: np.random.Generator, cfg: OffroadSimConfig):
+    """An empty scene: render settings, a gradient sky and a sun of random direction and strength."""
     import mujoco
 
     spec = mujoco.MjSpec()
@@ -106,33 +144,48 @@ def _build_scene(rng: np.random.Generator, cfg: OffroadSimConfig, catalogue):
         diffuse=list(np.full(3, rng.uniform(0.5, 0.8))),
         castshadow=0,
     )
-    labels: list[int] = []
+    return spec
 
-    def material(name: str, tex: TextureSpec, repeat_m: float) -> str:
-        t = spec.add_texture(
-            name=name,
-            type=mujoco.mjtTexture.mjTEXTURE_2D,
-            width=cfg.texture_px,
-            height=cfg.texture_px,
-            nchannel=3,
-        )
-        t.data = make_texture(tex, int(rng.integers(2**31)), cfg.texture_px).tobytes()
-        m = spec.add_material(name=name, texuniform=True, texrepeat=[1.0 / repeat_m] * 2, specular=0.05)
-        m.textures[mujoco.mjtTextureRole.mjTEXROLE_RGB] = name
-        return name
 
-    for cls in GROUND_CLASSES:
-        material(f"g_{cls}", catalogue[cls].texture, 1.0)
-    for name, tex in OBJECT_TEXTURES.items():
-        material(f"o_{name}", tex, 1.0 if name not in ("wall", "water") else 2.0)
+def _add_material(
+    spec, rng: np.random.Generator, cfg: OffroadSimConfig, name: str, tex: TextureSpec, repeat_m: float
+) -> None:
+    """A material ``name`` with a freshly drawn texture of ``tex``, repeated every ``repeat_m``."""
+    import mujoco
 
-    def geom(label: str, **kw) -> None:
-        spec.worldbody.add_geom(**kw)
-        labels.append(catalogue[label].rugd_id if label in catalogue else RUGD[label])
+    t = spec.add_texture(
+        name=name,
+        type=mujoco.mjtTexture.mjTEXTURE_2D,
+        width=cfg.texture_px,
+        height=cfg.texture_px,
+        nchannel=3,
+    )
+    t.data = make_texture(tex, int(rng.integers(2**31)), cfg.texture_px).tobytes()
+    m = spec.add_material(name=name, texuniform=True, texrepeat=[1.0 / repeat_m] * 2, specular=0.05)
+    m.textures[mujoco.mjtTextureRole.mjTEXROLE_RGB] = name
 
-    # ground patchwork; the track runs along +x through y = 0
+
+class _Geoms:
+    """Adds geoms to a scene and keeps the RUGD id of each, in MuJoCo's geom order."""
+
+    def __init__(self, spec, catalogue):
+        import mujoco
+
+        self.spec, self.catalogue = spec, catalogue
+        self.labels: list[int] = []
+        self.box = mujoco.mjtGeom.mjGEOM_BOX
+        self.cylinder = mujoco.mjtGeom.mjGEOM_CYLINDER
+        self.ellipsoid = mujoco.mjtGeom.mjGEOM_ELLIPSOID
+
+    def add(self, label: str, **kw) -> None:
+        """A geom (``kw`` as `mujoco.MjsBody.add_geom` takes them) labelled as ``label``."""
+        self.spec.worldbody.add_geom(**kw)
+        self.labels.append(self.catalogue[label].rugd_id if label in self.catalogue else RUGD[label])
+
+
+def _add_ground(g: _Geoms, rng: np.random.Generator, cfg: OffroadSimConfig) -> float:
+    """The ground patchwork and the track along +x through y = 0; returns the track's width (m)."""
     n = int(cfg.extent_m / cfg.patch_m)
-    box = mujoco.mjtGeom.mjGEOM_BOX
     half = cfg.patch_m / 2
     for i in range(n):
         for j in range(-n // 2, n // 2):
@@ -143,129 +196,141 @@ def _build_scene(rng: np.random.Generator, cfg: OffroadSimConfig, catalogue):
                 cls = str(rng.choice(GROUND_CLASSES))
                 mat = f"g_{cls}"
             z = -0.01 - 0.002 * rng.random()  # distinct depths: no z-fighting at patch edges
-            geom(cls, type=box, size=[half, half, 0.01], pos=[x, y, z], material=mat)
+            g.add(cls, type=g.box, size=[half, half, 0.01], pos=[x, y, z], material=mat)
     track = str(rng.choice(TRACK_CLASSES))
     width = rng.uniform(2.0, 4.0)
-    geom(
+    g.add(
         track,
-        type=box,
+        type=g.box,
         size=[cfg.extent_m / 2, width / 2, 0.01],
         pos=[cfg.extent_m / 2 - 5, 0, 0.0],
         material=f"g_{track}",
     )
+    return width
 
-    # objects, kept off the track
-    def spot(min_off: float) -> tuple[float, float]:
-        x = rng.uniform(-3.0, cfg.extent_m - 5.0)
-        side = rng.choice([-1.0, 1.0])
-        return x, side * rng.uniform(width / 2 + min_off, cfg.extent_m / 3)
 
-    cyl, ell = mujoco.mjtGeom.mjGEOM_CYLINDER, mujoco.mjtGeom.mjGEOM_ELLIPSOID
-    kinds = [
-        "tree",
-        "tree",
-        "tree",
+def _spot(
+    rng: np.random.Generator, cfg: OffroadSimConfig, track_width_m: float, min_off: float
+) -> tuple[float, float]:
+    """A random place at least ``min_off`` (m) beside the track."""
+    x = rng.uniform(-3.0, cfg.extent_m - 5.0)
+    side = rng.choice([-1.0, 1.0])
+    return x, side * rng.uniform(track_width_m / 2 + min_off, cfg.extent_m / 3)
+
+
+def _tree(g: _Geoms, rng: np.random.Generator, x: float, y: float, yaw: float) -> None:
+    h, r = rng.uniform(3, 9), rng.uniform(0.1, 0.3)
+    g.add("tree", type=g.cylinder, size=[r, h / 2, 0], pos=[x, y, h / 2], material="o_bark")
+    c = rng.uniform(1.0, 2.5)
+    g.add("tree", type=g.ellipsoid, size=[c, c, c * rng.uniform(1, 1.8)], pos=[x, y, h], material="o_leaves")
+
+
+def _bush(g: _Geoms, rng: np.random.Generator, x: float, y: float, yaw: float) -> None:
+    r = rng.uniform(0.4, 1.2)
+    g.add(
         "bush",
-        "bush",
+        type=g.ellipsoid,
+        size=[r, r * rng.uniform(0.7, 1.3), r * 0.7],
+        pos=[x, y, r * 0.4],
+        material="o_bush",
+    )
+
+
+def _rock(g: _Geoms, rng: np.random.Generator, x: float, y: float, yaw: float) -> None:
+    r = rng.uniform(0.2, 1.0)
+    g.add(
         "rock",
-        "rock",
+        type=g.ellipsoid,
+        size=[r, r * rng.uniform(0.6, 1.2), r * 0.6],
+        pos=[x, y, 0.1],
+        material="o_rock",
+    )
+
+
+def _log(g: _Geoms, rng: np.random.Generator, x: float, y: float, yaw: float) -> None:
+    r, ln = rng.uniform(0.1, 0.3), rng.uniform(1.5, 4)
+    g.add(
         "log",
-        "pole",
-        "fence",
-        "building",
-        "vehicle",
+        type=g.cylinder,
+        size=[r, ln / 2, 0],
+        pos=[x, y, r],
+        quat=_quat(yaw, math.pi / 2),
+        material="o_wood",
+    )
+
+
+def _pole(g: _Geoms, rng: np.random.Generator, x: float, y: float, yaw: float) -> None:
+    h = rng.uniform(3, 7)
+    g.add("pole", type=g.cylinder, size=[0.08, h / 2, 0], pos=[x, y, h / 2], material="o_metal")
+
+
+def _sign(g: _Geoms, rng: np.random.Generator, x: float, y: float, yaw: float) -> None:
+    g.add("pole", type=g.cylinder, size=[0.04, 0.8, 0], pos=[x, y, 0.8], material="o_metal")
+    g.add(
         "sign",
-    ]
-    for _ in range(cfg.objects_per_scene):
-        kind = str(rng.choice(kinds))
-        x, y = spot(1.0 if kind in ("rock", "bush", "log", "pole", "sign") else 3.0)
-        yaw = rng.uniform(0, math.pi)
-        if kind == "tree":
-            h, r = rng.uniform(3, 9), rng.uniform(0.1, 0.3)
-            geom("tree", type=cyl, size=[r, h / 2, 0], pos=[x, y, h / 2], material="o_bark")
-            c = rng.uniform(1.0, 2.5)
-            geom("tree", type=ell, size=[c, c, c * rng.uniform(1, 1.8)], pos=[x, y, h], material="o_leaves")
-        elif kind == "bush":
-            r = rng.uniform(0.4, 1.2)
-            geom(
-                "bush",
-                type=ell,
-                size=[r, r * rng.uniform(0.7, 1.3), r * 0.7],
-                pos=[x, y, r * 0.4],
-                material="o_bush",
-            )
-        elif kind == "rock":
-            r = rng.uniform(0.2, 1.0)
-            geom(
-                "rock",
-                type=ell,
-                size=[r, r * rng.uniform(0.6, 1.2), r * 0.6],
-                pos=[x, y, 0.1],
-                material="o_rock",
-            )
-        elif kind == "log":
-            r, ln = rng.uniform(0.1, 0.3), rng.uniform(1.5, 4)
-            geom(
-                "log",
-                type=cyl,
-                size=[r, ln / 2, 0],
-                pos=[x, y, r],
-                quat=_quat(yaw, math.pi / 2),
-                material="o_wood",
-            )
-        elif kind == "pole":
-            h = rng.uniform(3, 7)
-            geom("pole", type=cyl, size=[0.08, h / 2, 0], pos=[x, y, h / 2], material="o_metal")
-        elif kind == "sign":
-            geom("pole", type=cyl, size=[0.04, 0.8, 0], pos=[x, y, 0.8], material="o_metal")
-            geom(
-                "sign",
-                type=box,
-                size=[0.02, 0.4, 0.3],
-                pos=[x, y, 1.8],
-                quat=_quat(yaw, 0),
-                rgba=[*rng.uniform(0.3, 1.0, 3), 1],
-            )
-        elif kind == "fence":
-            ln = rng.uniform(4, 12)
-            c, s = math.cos(yaw), math.sin(yaw)
-            geom(
-                "fence",
-                type=box,
-                size=[ln / 2, 0.03, 0.05],
-                pos=[x, y, 1.0],
-                quat=_quat(yaw, 0),
-                material="o_wood",
-            )
-            for k in np.linspace(-ln / 2, ln / 2, max(2, int(ln / 2) + 1)):
-                geom(
-                    "fence",
-                    type=box,
-                    size=[0.05, 0.05, 0.6],
-                    pos=[x + k * c, y + k * s, 0.6],
-                    material="o_wood",
-                )
-        elif kind == "building":
-            sx, sy, sz = rng.uniform(3, 8), rng.uniform(3, 8), rng.uniform(2.5, 7)
-            geom(
-                "building",
-                type=box,
-                size=[sx / 2, sy / 2, sz / 2],
-                pos=[x, y * 1.5, sz / 2],
-                quat=_quat(yaw, 0),
-                material="o_wall",
-            )
-        elif kind == "vehicle":
-            geom(
-                "vehicle",
-                type=box,
-                size=[2.0, 0.9, 0.7],
-                pos=[x, y, 0.75],
-                quat=_quat(yaw, 0),
-                material="o_car",
-            )
-    spec.worldbody.add_camera(name="vehicle", pos=[0, 0, 1.3], fovy=70)  # moved per view
-    return spec.compile(), np.array(labels, np.int32)
+        type=g.box,
+        size=[0.02, 0.4, 0.3],
+        pos=[x, y, 1.8],
+        quat=_quat(yaw, 0),
+        rgba=[*rng.uniform(0.3, 1.0, 3), 1],
+    )
+
+
+def _fence(g: _Geoms, rng: np.random.Generator, x: float, y: float, yaw: float) -> None:
+    ln = rng.uniform(4, 12)
+    c, s = math.cos(yaw), math.sin(yaw)
+    g.add(
+        "fence",
+        type=g.box,
+        size=[ln / 2, 0.03, 0.05],
+        pos=[x, y, 1.0],
+        quat=_quat(yaw, 0),
+        material="o_wood",
+    )
+    for k in np.linspace(-ln / 2, ln / 2, max(2, int(ln / 2) + 1)):
+        g.add(
+            "fence",
+            type=g.box,
+            size=[0.05, 0.05, 0.6],
+            pos=[x + k * c, y + k * s, 0.6],
+            material="o_wood",
+        )
+
+
+def _building(g: _Geoms, rng: np.random.Generator, x: float, y: float, yaw: float) -> None:
+    sx, sy, sz = rng.uniform(3, 8), rng.uniform(3, 8), rng.uniform(2.5, 7)
+    g.add(
+        "building",
+        type=g.box,
+        size=[sx / 2, sy / 2, sz / 2],
+        pos=[x, y * 1.5, sz / 2],
+        quat=_quat(yaw, 0),
+        material="o_wall",
+    )
+
+
+def _vehicle(g: _Geoms, rng: np.random.Generator, x: float, y: float, yaw: float) -> None:
+    g.add(
+        "vehicle",
+        type=g.box,
+        size=[2.0, 0.9, 0.7],
+        pos=[x, y, 0.75],
+        quat=_quat(yaw, 0),
+        material="o_car",
+    )
+
+
+_OBJECT_BUILDERS = {
+    "tree": _tree,
+    "bush": _bush,
+    "rock": _rock,
+    "log": _log,
+    "pole": _pole,
+    "sign": _sign,
+    "fence": _fence,
+    "building": _building,
+    "vehicle": _vehicle,
+}
 
 
 def _quat(yaw: float, pitch: float) -> list[float]:
