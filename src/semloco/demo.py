@@ -89,10 +89,10 @@ def _train_policy(out: Path, epochs: int, seed: int, stages: dict) -> tuple[Path
     """Stage 2: behaviour-clone the speed policy; returns its checkpoint, training result and R²."""
     from semloco.demos import DemoDataset
     from semloco.imageio import write_png
-    from semloco.perception.bc import TrainConfig, segment_r2, train_speed_policy
     from semloco.perception.pictures import overlay_speed_map
     from semloco.perception.policy import SpeedPolicy
     from semloco.resources import default_segmentation_checkpoint
+    from semloco.training import TrainConfig, segment_r2, train_speed_policy
 
     _say("2/4 behaviour cloning the speed policy on the shipped FCHarDNet-70 …")
     t = time.perf_counter()
@@ -101,9 +101,9 @@ def _train_policy(out: Path, epochs: int, seed: int, stages: dict) -> tuple[Path
         out / "demos_train",
         ckpt,
         TrainConfig(epochs=epochs, seed=seed),
-        out / "demos_val",
-        default_segmentation_checkpoint(),
-        "auto",
+        val_demos=out / "demos_val",
+        segmentation=default_segmentation_checkpoint(),
+        device="auto",
         resume=True,
         progress=True,
     )

@@ -44,7 +44,7 @@ def _pretrain_segmentation(out: Path, rugd: Path | str | None, device: str, seg:
     """Stage 1: pre-train on RUGD or the simulated dataset (paper recipe), export to ``seg``."""
     from semloco.resources import data_path
     from semloco.segmentation.offroad_sim import generate_offroad_dataset
-    from semloco.segmentation.pretrain import export_segmentation, load_recipe, pretrain
+    from semloco.training.pretrain_segmentation import export_segmentation, load_recipe, pretrain
 
     _say("1/5 segmentation pre-training (paper recipe)")
     sim, cfg = load_recipe(data_path("train") / "pretrain_paper.toml")

@@ -155,9 +155,10 @@ def _run_perception(args) -> int:
 
 
 def _run_policy(args) -> int:
+    from semloco.bench.policy_eval import closed_loop_r2
     from semloco.demos import DemoDataset
-    from semloco.perception.bc import closed_loop_r2, segment_r2
     from semloco.perception.policy import SpeedPolicy
+    from semloco.training.evaluation import segment_r2
 
     policy = SpeedPolicy.from_checkpoint(args.policy)
     DemoDataset(args.demos)
