@@ -76,6 +76,7 @@ def run_ablation(
     """Run (or resume) the ablation; return the table as a dict (see `format_ablation`)."""
     from semloco.perception.checkpoint import load_checkpoint
     from semloco.perception.policy import EMBEDDINGS
+    from semloco.resources import default_segmentation_checkpoint
 
     bad = [e for e in embeddings if e not in EMBEDDINGS]
     if bad or seeds < 1:
