@@ -5,10 +5,10 @@ The env classes load on first use (they import MuJoCo); registering the ids does
 
 from __future__ import annotations
 
-import importlib
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING
 
 from semloco.envs.registration import ENV_IDS, register_envs
+from semloco.lazy import lazy_attributes
 
 if TYPE_CHECKING:
     from semloco.envs.a1_robot import A1RobotEnv
@@ -27,16 +27,7 @@ _LAZY = {
 }
 
 
-def __getattr__(name: str) -> Any:
-    if name not in _LAZY:
-        raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
-    value = getattr(importlib.import_module(_LAZY[name]), name)
-    globals()[name] = value  # resolved once
-    return value
-
-
-def __dir__() -> list[str]:
-    return sorted(set(globals()) | set(_LAZY))
+__getattr__, __dir__ = lazy_attributes(__name__, _LAZY)
 
 
 __all__ = [

@@ -7,9 +7,9 @@ does, imports no MuJoCo.
 
 from __future__ import annotations
 
-import importlib
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING
 
+from semloco.lazy import lazy_attributes
 from semloco.robot.base import Robot
 from semloco.robot.safety import SafetyLimits, UnsafeCommandError, clamp_command
 from semloco.robot.types import MotorCommand, PrivilegedState, RobotState
@@ -29,16 +29,7 @@ _LAZY = {
 }
 
 
-def __getattr__(name: str) -> Any:
-    if name not in _LAZY:
-        raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
-    value = getattr(importlib.import_module(_LAZY[name]), name)
-    globals()[name] = value  # resolved once
-    return value
-
-
-def __dir__() -> list[str]:
-    return sorted(set(globals()) | set(_LAZY))
+__getattr__, __dir__ = lazy_attributes(__name__, _LAZY)
 
 
 __all__ = [
