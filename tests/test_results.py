@@ -175,3 +175,23 @@ def test_write_report_writes_only_the_files_it_is_given(tmp_path):
     assert [p.name for p in written] == ["wedges.json", "wedges.md"]
     assert json.loads((tmp_path / "r" / "wedges.json").read_text()) == {"a": 1}
     assert sorted(p.name for p in (tmp_path / "r").iterdir()) == ["wedges.json", "wedges.md"]
+
+
+def test_closed_loop_result_round_trips_and_refuses_a_failure_count_that_disagrees_with_its_log():
+    from semloco.bench.results import ClosedLoopResult, SegmentSpeed
+
+    fields = dict(
+        trail="grass",
+        r2=0.81,
+        failures=1,
+        failure_log=(Failure(kind="fall", reason="trunk too low", x_m=4.5, t_s=9.1, terrain="grass"),),
+        time_s=40.2,
+        segments=(SegmentSpeed(segment=0, terrain="grass", demonstrator_mps=0.9, policy_mps=0.85),),
+    )
+    record = ClosedLoopResult(**fields)
+    assert ClosedLoopResult.from_json(record.to_json()) == record
+    assert record.to_json()["segments"] == [
+        {"segment": 0, "terrain": "grass", "demonstrator_mps": 0.9, "policy_mps": 0.85}
+    ]
+    with pytest.raises(ValueError, match="failures = 2 but the log holds 1"):
+        ClosedLoopResult(**{**fields, "failures": 2})

@@ -13,7 +13,6 @@ import pytest
         ("cache_region_features", "semloco.training.features"),
         ("r_squared", "semloco.training.evaluation"),
         ("segment_r2", "semloco.training.evaluation"),
-        ("closed_loop_r2", "semloco.bench.policy_eval"),
     ],
 )
 def test_old_perception_bc_names_warn_and_are_the_moved_objects(name, home):
@@ -24,6 +23,33 @@ def test_old_perception_bc_names_warn_and_are_the_moved_objects(name, home):
     with pytest.warns(DeprecationWarning, match=home):
         old = getattr(bc, name)
     assert old is getattr(importlib.import_module(home), name)
+
+
+def test_old_closed_loop_r2_warns_and_still_returns_a_plain_dict(monkeypatch):
+    from semloco.bench import policy_eval
+    from semloco.bench.results import ClosedLoopResult
+    from semloco.perception import bc
+    from semloco.sim.failures import Failure
+
+    record = ClosedLoopResult(
+        trail="grass",
+        r2=0.5,
+        failures=1,
+        failure_log=(Failure(kind="fall", reason="trunk tipped over", x_m=3.0),),
+        time_s=12.0,
+        segments=(),
+    )
+    monkeypatch.setattr(policy_eval, "closed_loop_r2", lambda *a, **kw: record)
+    with pytest.warns(DeprecationWarning, match="semloco.bench.policy_eval"):
+        old = bc.closed_loop_r2
+    assert old("policy", "demos") == {
+        "trail": "grass",
+        "r2": 0.5,
+        "failures": 1,
+        "failure_log": [{"kind": "fall", "reason": "trunk tipped over", "x_m": 3.0}],
+        "time_s": 12.0,
+        "segments": [],
+    }
 
 
 def test_old_train_speed_policy_warns_and_keeps_its_positional_parameters(monkeypatch):

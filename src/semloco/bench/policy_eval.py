@@ -6,15 +6,17 @@ from pathlib import Path
 
 import numpy as np
 
+from semloco.bench.results import ClosedLoopResult, SegmentSpeed
 from semloco.control.gait import SPEED_CLIP_MPS
 from semloco.demos.dataset import DemoDataset
 from semloco.perception.policy import SpeedPolicy
+from semloco.sim.failures import Failure
 from semloco.training.evaluation import r_squared
 
 
 def closed_loop_r2(
     policy: SpeedPolicy, demos: Path | str, trail: str | None = None, seed: int = 0, progress: bool = False
-) -> dict:
+) -> ClosedLoopResult:
     """Walk ``trail`` (default: the demonstrations' trail) with the policy choosing the speed
     from the camera, and compare its per-segment mean command with the demonstrator's
     per-segment mean over the demonstration folder (R² over segments). Failures are counted
@@ -55,19 +57,19 @@ def closed_loop_r2(
     segs = sorted(set(by_seg) & set(demo_seg))
     d = np.array([demo_seg[s] for s in segs])
     p = np.array([np.mean(by_seg[s]) for s in segs])
-    return {
-        "trail": spec.name,
-        "r2": round(r_squared(p, d), 4),
-        "failures": int(failures),
-        "failure_log": [{k: f[k] for k in ("kind", "reason", "x_m")} for f in failure_log],
-        "time_s": round(float(time_s), 1),
-        "segments": [
-            {
-                "segment": s,
-                "terrain": spec.segments[s].terrain,
-                "demonstrator_mps": round(float(a), 4),
-                "policy_mps": round(float(b), 4),
-            }
+    return ClosedLoopResult(
+        trail=spec.name,
+        r2=round(r_squared(p, d), 4),
+        failures=int(failures),
+        failure_log=tuple(Failure.from_json(f) for f in failure_log),
+        time_s=round(float(time_s), 1),
+        segments=tuple(
+            SegmentSpeed(
+                segment=s,
+                terrain=spec.segments[s].terrain,
+                demonstrator_mps=round(float(a), 4),
+                policy_mps=round(float(b), 4),
+            )
             for s, a, b in zip(segs, d, p, strict=True)
-        ],
-    }
+        ),
+    )

@@ -12,6 +12,8 @@ ignored). The JSON is the stored and printed contract (``--json``, ``trail.json`
   `SweepCell` per class (and a `LearnedSpeedCell` per class when a learned policy was walked).
 - ``semloco bench wedges``: one walk is a `WedgeResult`; the report a `WedgeReport` with one
   `WedgeSummary` row per speed.
+- ``semloco bench policy --closed-loop``: a `ClosedLoopResult` with one `SegmentSpeed` per
+  trail segment.
 
 A failure inside a run is a `semloco.sim.failures.Failure`.
 """
@@ -317,3 +319,29 @@ class WedgeReport(JsonRecord):
     wall_s: float
     summary: tuple[WedgeSummary, ...]
     runs: tuple[WedgeResult, ...]
+
+
+@dataclass(frozen=True, kw_only=True)
+class SegmentSpeed(JsonRecord):
+    """One trail segment of a closed-loop comparison: mean commanded speeds, m/s."""
+
+    segment: int
+    terrain: str
+    demonstrator_mps: float
+    policy_mps: float
+
+
+@dataclass(frozen=True, kw_only=True)
+class ClosedLoopResult(JsonRecord):
+    """``semloco bench policy --closed-loop`` (`semloco.bench.policy_eval.closed_loop_r2`):
+    per-segment R² of the policy's speeds against the demonstrator's, and the walk's failures."""
+
+    trail: str
+    r2: float
+    failures: int
+    failure_log: tuple[Failure, ...]
+    time_s: float
+    segments: tuple[SegmentSpeed, ...]
+
+    def __post_init__(self) -> None:
+        _check_failure_count(self)

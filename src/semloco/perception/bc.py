@@ -54,6 +54,13 @@ def _train_speed_policy_positional(
     )
 
 
+def _closed_loop_r2_dict(*args, **kwargs) -> dict:
+    """`semloco.bench.policy_eval.closed_loop_r2` returning the old plain dict."""
+    from semloco.bench.policy_eval import closed_loop_r2
+
+    return closed_loop_r2(*args, **kwargs).to_json()
+
+
 def _moved(name: str):
     """The object ``name`` now stands for, and its new module."""
     if name == "train_speed_policy":
@@ -71,9 +78,7 @@ def _moved(name: str):
 
         return getattr(evaluation, name), "semloco.training.evaluation"
     if name == "closed_loop_r2":
-        from semloco.bench.policy_eval import closed_loop_r2
-
-        return closed_loop_r2, "semloco.bench.policy_eval"
+        return _closed_loop_r2_dict, "semloco.bench.policy_eval"
     raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
 
 

@@ -167,17 +167,17 @@ def _run_policy(args) -> int:
     else:
         result = segment_r2(policy, args.demos, progress=not args.json)
     if args.json:
-        print(json.dumps(result))
+        print(json.dumps(result.to_json() if args.closed_loop else result))
         return 0
     if args.closed_loop:
         print(
-            f"closed loop on {result['trail']}: per-segment R² = {result['r2']:.3f}, "
-            f"{result['failures']} failures, {result['time_s']} s"
+            f"closed loop on {result.trail}: per-segment R² = {result.r2:.3f}, "
+            f"{result.failures} failures, {result.time_s} s"
         )
-        for s in result["segments"]:
+        for s in result.segments:
             print(
-                f"  {s['segment']:3d} {s['terrain']:<14s} demonstrator {s['demonstrator_mps']:.3f}  "
-                f"policy {s['policy_mps']:.3f} m/s"
+                f"  {s.segment:3d} {s.terrain:<14s} demonstrator {s.demonstrator_mps:.3f}  "
+                f"policy {s.policy_mps:.3f} m/s"
             )
         return 0
     print(f"per-segment R² = {result['r2']:.3f}")
