@@ -5,7 +5,7 @@ TORCH ?= torch==2.13.0
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.semloco-installed
 
-.PHONY: setup demo test test-all lint bench docs wheel-check clean
+.PHONY: setup demo test test-all lint bench bench-compare docs wheel-check clean
 
 setup: $(STAMP)
 
@@ -34,6 +34,13 @@ lint: setup  ## ruff, the layer contract (import-linter) and the module/function
 
 bench: setup
 	$(BIN)/semloco bench perf
+
+# Old (REF, checked out into build/ref-<sha>) against this checkout, alternating runs; see
+# docs/benchmarks.md. COMPARE_ARGS passes more options, e.g. COMPARE_ARGS="--quick --only tick".
+REF ?= 72f00a6
+OUT ?= build/bench-compare.json
+bench-compare: setup  ## tick, env step, trail-bench wall time: REF vs this tree, new/old ratios into OUT
+	$(BIN)/python benchmarks/compare.py --ref $(REF) --out $(OUT) $(COMPARE_ARGS)
 
 docs: setup  ## the MkDocs site, every page and docstring checked, into build/docs
 	$(BIN)/python -m pip install --quiet -e ".[docs]" "$(TORCH)"

@@ -8,14 +8,35 @@ import numpy as np
 
 
 def run_env_perf(
-    trail: str = "paper_test_trail", steps: int = 30, speed_mps: float = 1.0, resets: int = 3
+    trail: str = "paper_test_trail",
+    steps: int = 30,
+    speed_mps: float = 1.0,
+    resets: int = 3,
+    camera: bool = True,
 ) -> dict:
     """Build the env, time ``resets`` resets (at different places along the trail) and
-    ``steps`` skill-level steps (1/3 s of control plus one 424×240 camera frame each)."""
+    ``steps`` skill-level steps (1/3 s of control plus one 424×240 camera frame each).
+
+    Parameters
+    ----------
+    trail : trail name, terrain name (its course) or TOML path.
+    steps : skill-level steps to time (≥ 1).
+    speed_mps : the commanded forward speed of every step.
+    resets : resets to time (≥ 1), spread along the trail.
+    camera : render the front camera; False times the physics and control alone.
+
+    Returns
+    -------
+    dict
+        JSON-ready figures under the keys documented in ``docs/benchmarks.md``
+        (``step_ms_median``, ``reset_s_median``, ...), with ``camera`` saying which was timed.
+    """
     from semloco.envs import A1TerrainEnv
 
+    if steps < 1 or resets < 1:
+        raise ValueError(f"bench env needs steps ≥ 1 and resets ≥ 1, got steps={steps}, resets={resets}")
     t0 = time.perf_counter()
-    env = A1TerrainEnv(trail=trail)
+    env = A1TerrainEnv(trail=trail, camera=camera)
     build_s = time.perf_counter() - t0
     try:
         reset_s = []
@@ -48,4 +69,6 @@ def run_env_perf(
         "skill_dt_s": skill_dt,
         "realtime_factor": skill_dt / median,
         "steps": steps,
+        "resets": resets,
+        "camera": bool(camera),
     }

@@ -5,7 +5,7 @@ semloco bench scenarios [--file TOML] [--duration S] [--only NAME ...] [--seed K
 semloco bench sweep [--terrains ...] [--speeds ...] [--trials N] [--workers N | --ray [ADDRESS]]
                     [--learned CKPT] [--report DIR] [--write] [--json]
 semloco bench wedges [--trail NAME] [--speeds ...] [--seeds N] [--workers N] [--report DIR] [--json]
-semloco bench env [--trail NAME] [--steps N] [--json]
+semloco bench env [--trail NAME] [--steps N] [--resets N] [--no-camera] [--json]
 semloco bench trail [--policies P,P,...] [--trail NAME] [--repeats N] [--workers N | --ray [ADDRESS]]
                     [--out DIR] [--max-failures N] [--json]
 """
@@ -211,7 +211,14 @@ def add_env(bench) -> None:
     """Add ``semloco bench env``."""
     ep = bench.add_parser("env", help="env cost: skill-level step (control + camera), reset, build")
     ep.add_argument("--trail", default="paper_test_trail")
-    ep.add_argument("--steps", type=int, default=30)
+    ep.add_argument("--steps", type=positive_int("--steps"), default=30, help="skill steps to time")
+    ep.add_argument("--resets", type=positive_int("--resets"), default=3, help="resets to time")
+    ep.add_argument(
+        "--no-camera",
+        dest="camera",
+        action="store_false",
+        help="do not render the front camera: time the physics and control alone",
+    )
     ep.add_argument("--json", action="store_true")
     ep.set_defaults(run=_run_env_perf)
 
@@ -219,12 +226,13 @@ def add_env(bench) -> None:
 def _run_env_perf(args) -> int:
     from semloco.bench.env_perf import run_env_perf
 
-    r = run_env_perf(args.trail, args.steps)
+    r = run_env_perf(args.trail, args.steps, resets=args.resets, camera=args.camera)
     if args.json:
         print(json.dumps(r))
     else:
+        camera = "" if r["camera"] else ", no camera"
         print(
-            f"{r['trail']} ({r['trail_length_m']:.0f} m): step median {r['step_ms_median']:.1f} ms "
+            f"{r['trail']} ({r['trail_length_m']:.0f} m{camera}): step median {r['step_ms_median']:.1f} ms "
             f"(p90 {r['step_ms_p90']:.1f}), {r['realtime_factor']:.2f}x real time; reset max "
             f"{r['reset_s_max']:.3f} s; build {r['build_s']:.2f} s"
         )
