@@ -106,6 +106,8 @@ class LocomotionController:
         self._references = ReferenceIntegrators(cfg)
         self._feet = FootPlanner(cfg, hip_neutral)
         self._stance_qp = StanceQp(self.mpc, LockedBody(self.mass_kg, inertia, com_base))
+        self._damping_compensation = cfg.joint_damping_compensation * self.kin.joint_damping
+        self._gains_by_pattern: dict[bytes, tuple[np.ndarray, np.ndarray, np.ndarray]] = {}
         self._blend_from = a1.STAND_POSE_RAD.copy()
         self._blend_to = a1.STAND_POSE_RAD.copy()
         self._blend_t = 0.0
@@ -256,20 +258,28 @@ class LocomotionController:
         cfg = self.config
         state, jac = sensed.state, sensed.leg_jacobians_b
         q_des = self.kin.ik_all(feet.position_b_m)
-        dq_des = _solve_legs(jac, feet.velocity_b_mps).reshape(-1)
-        loaded_j = np.repeat(loaded, 3)
+        dq_des = _solve_legs(jac, feet.velocity_b_mps)
+        loaded_j, kp, kd = self._gains(loaded)
         # the foot pushes the ground with −f, so τ = Jᵀ(−f); swing legs have f = 0
         tau_ff = -np.einsum("lji,lj->li", jac, forces_b).reshape(-1)
         if cfg.leg_gravity_compensation:
             tau_ff += self.kin.leg_gravity_torques(state.q, sensed.R_wb)
         # cancel the description's passive joint damping: measured velocity in stance (it would
         # otherwise brake the trunk and lift it), planned velocity in swing
-        tau_ff += (
-            cfg.joint_damping_compensation * self.kin.joint_damping * np.where(loaded_j, state.dq, dq_des)
-        )
-        kp = np.where(loaded_j, cfg.stance_kp, cfg.swing_kp)
-        kd = np.where(loaded_j, cfg.stance_kd, cfg.swing_kd)
-        return MotorCommand(q_des=q_des, dq_des=dq_des, kp=kp, kd=kd, tau_ff=tau_ff)
+        tau_ff += self._damping_compensation * np.where(loaded_j, state.dq, dq_des)
+        return MotorCommand(q_des=q_des, dq_des=dq_des, kp=kp.copy(), kd=kd.copy(), tau_ff=tau_ff)
+
+    def _gains(self, loaded: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Per-joint stance flags and gains of a contact pattern (16 patterns, made once each)."""
+        key = loaded.tobytes()
+        gains = self._gains_by_pattern.get(key)
+        if gains is None:
+            cfg = self.config
+            loaded_j = np.repeat(loaded, 3)
+            kp = np.where(loaded_j, cfg.stance_kp, cfg.swing_kp)
+            kd = np.where(loaded_j, cfg.stance_kd, cfg.swing_kd)
+            gains = self._gains_by_pattern[key] = (loaded_j, kp, kd)
+        return gains
 
     def _record(self, schedule: Schedule, solution: MpcSolution, est: TickEstimate) -> None:
         d = self.diagnostics
@@ -298,15 +308,31 @@ _STANCE, _EARLY = int(LegMode.STANCE), int(LegMode.EARLY_CONTACT)
 
 
 def _solve_legs(jac: np.ndarray, foot_vel: np.ndarray) -> np.ndarray:
-    """Joint velocities (4, 3) that give each foot velocity, ``J⁻¹ v``; zero at singularities."""
-    try:
-        return np.linalg.solve(jac, foot_vel[..., None])[..., 0]
-    except np.linalg.LinAlgError:
-        out = np.zeros_like(foot_vel)
-        for leg in range(len(jac)):
-            if abs(np.linalg.det(jac[leg])) > 1e-9:
-                out[leg] = np.linalg.solve(jac[leg], foot_vel[leg])
-        return out
+    """Joint velocities (12,) that give each foot velocity, ``J⁻¹ v``; zero at singularities.
+
+    Cramer's rule on Python floats: `numpy.linalg.solve` costs ~10 µs on four 3 × 3 systems.
+    As with an exactly singular LU pivot before, an exactly singular leg zeroes every leg
+    whose determinant is within 1e-9 of zero.
+    """
+    out, dets = [], []
+    for J, (v0, v1, v2) in zip(jac.tolist(), foot_vel.tolist(), strict=True):
+        (a, b, c), (d, e, f), (g, h, i) = J
+        m0, m1, m2 = e * i - f * h, d * i - f * g, d * h - e * g
+        det = a * m0 - b * m1 + c * m2
+        dets.append(det)
+        if det == 0.0:
+            out += (0.0, 0.0, 0.0)
+            continue
+        out += (
+            (m0 * v0 - (b * i - c * h) * v1 + (b * f - c * e) * v2) / det,
+            (-m1 * v0 + (a * i - c * g) * v1 - (a * f - c * d) * v2) / det,
+            (m2 * v0 - (a * h - b * g) * v1 + (a * e - b * d) * v2) / det,
+        )
+    if 0.0 in dets:
+        for leg, det in enumerate(dets):
+            if abs(det) <= 1e-9:
+                out[3 * leg : 3 * leg + 3] = (0.0, 0.0, 0.0)
+    return np.array(out)
 
 
 def _check_state(state: RobotState) -> None:

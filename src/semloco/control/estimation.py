@@ -12,11 +12,11 @@ from dataclasses import dataclass
 import numpy as np
 
 from semloco.control.gait import LegMode
-from semloco.control.geometry import cross, cross_rows, normalized
 from semloco.control.stages import Schedule, Sensed, TickEstimate
 from semloco.robot.a1 import NUM_LEGS
 
 GRAVITY_WORLD = np.array([0.0, 0.0, -9.81])
+_GRAVITY = tuple(GRAVITY_WORLD.tolist())
 
 
 def fit_ground_normal(contact_pos_base: np.ndarray) -> tuple[np.ndarray, float]:
@@ -29,13 +29,28 @@ def fit_ground_normal(contact_pos_base: np.ndarray) -> tuple[np.ndarray, float]:
     up : (3,) unit normal pointing away from the ground (towards the base), base frame.
     height_m : distance of the base-frame origin from the plane.
     """
-    P = contact_pos_base
-    # normal equations of the 4×3 least-squares problem (PᵀP is well conditioned: the feet
-    # span a plane that does not pass through the base)
-    n = np.linalg.solve(P.T @ P, P.sum(axis=0))
-    norm = math.sqrt(float(n @ n))
+    n0, n1, n2 = _plane_floats(contact_pos_base)
+    norm = math.sqrt(n0 * n0 + n1 * n1 + n2 * n2)
     # the origin (base) is on the side nᵀp < 1, i.e. the normal n points from the base to the ground
-    return -n / norm, 1.0 / norm
+    return np.array([-n0 / norm, -n1 / norm, -n2 / norm]), 1.0 / norm
+
+
+def _plane_floats(P: np.ndarray) -> tuple[float, float, float]:
+    """``n`` of the plane ``nᵀp = 1`` through the rows of ``P`` (least squares), by Cramer's rule.
+
+    The normal equations' 3 × 3 matrix PᵀP is well conditioned (the feet span a plane that
+    does not pass through the base), and `numpy.linalg.solve` costs ~5 µs on it.
+    """
+    (a00, a01, a02), (a10, a11, a12), (a20, a21, a22) = (P.T @ P).tolist()
+    b0, b1, b2 = P.sum(axis=0).tolist()
+    c00, c01, c02 = a11 * a22 - a12 * a21, a12 * a20 - a10 * a22, a10 * a21 - a11 * a20
+    c11, c12, c22 = a00 * a22 - a02 * a20, a01 * a20 - a00 * a21, a00 * a11 - a01 * a10
+    det = a00 * c00 + a01 * c01 + a02 * c02
+    return (
+        (c00 * b0 + c01 * b1 + c02 * b2) / det,
+        (c01 * b0 + c11 * b1 + c12 * b2) / det,
+        (c02 * b0 + c12 * b1 + c22 * b2) / det,
+    )
 
 
 @dataclass(frozen=True)
@@ -76,27 +91,37 @@ class GroundEstimator:
 
     def update(self, R_wb: np.ndarray, foot_pos_base: np.ndarray, in_contact: np.ndarray) -> np.ndarray:
         """Record contact positions and return the filtered ground normal in the world frame."""
-        self.contact_pos_base[in_contact] = foot_pos_base[in_contact]
+        np.copyto(self.contact_pos_base, foot_pos_base, where=in_contact[:, None])
         # contacts were recorded in the base frame at different times; rotate all with the
         # current attitude, which is exact on rigid ground while the feet stay put
-        up_base, _ = fit_ground_normal(self.contact_pos_base)
-        up = R_wb @ up_base
+        n = _plane_floats(self.contact_pos_base)
+        norm = -math.sqrt(n[0] * n[0] + n[1] * n[1] + n[2] * n[2])
+        up_base = [n[0] / norm, n[1] / norm, n[2] / norm]
         a = self.config.smoothing
-        filtered = normalized((1.0 - a) * self.up_world + a * up)
-        if filtered[2] < math.cos(self.config.max_tilt_rad):
-            horiz = filtered[:2] / max(math.hypot(filtered[0], filtered[1]), 1e-9)
-            filtered = np.array(
-                [*(np.sin(self.config.max_tilt_rad) * horiz), np.cos(self.config.max_tilt_rad)]
-            )
-        self.up_world = filtered
-        return filtered
+        f = [
+            (1.0 - a) * u + a * (r0 * up_base[0] + r1 * up_base[1] + r2 * up_base[2])
+            for u, (r0, r1, r2) in zip(self.up_world.tolist(), R_wb.tolist(), strict=True)
+        ]
+        norm = math.sqrt(f[0] * f[0] + f[1] * f[1] + f[2] * f[2])
+        f = [x / norm for x in f] if norm > 0.0 else f
+        max_tilt = self.config.max_tilt_rad
+        if f[2] < math.cos(max_tilt):
+            horiz = max(math.hypot(f[0], f[1]), 1e-9)
+            f = [math.sin(max_tilt) * (f[0] / horiz), math.sin(max_tilt) * (f[1] / horiz), math.cos(max_tilt)]
+        self.up_world = np.array(f)
+        return self.up_world
 
     def ground_frame(self, R_wb: np.ndarray) -> np.ndarray:
         """Rotation ``R_wg`` of the yaw-aligned ground frame: z = ground normal, x = heading."""
-        z = self.up_world
-        heading = R_wb[:, 0]
-        x = normalized(heading - (heading @ z) * z)
-        return np.column_stack([x, cross(z, x), z])
+        z0, z1, z2 = self.up_world.tolist()
+        h0, h1, h2 = R_wb[:, 0].tolist()
+        along = h0 * z0 + h1 * z1 + h2 * z2
+        x0, x1, x2 = h0 - along * z0, h1 - along * z1, h2 - along * z2
+        norm = math.sqrt(x0 * x0 + x1 * x1 + x2 * x2)
+        if norm > 0.0:
+            x0, x1, x2 = x0 / norm, x1 / norm, x2 / norm
+        y0, y1, y2 = z1 * x2 - z2 * x1, z2 * x0 - z0 * x2, z0 * x1 - z1 * x0
+        return np.array([[x0, y0, z0], [x1, y1, z1], [x2, y2, z2]])
 
 
 @dataclass(frozen=True)
@@ -151,18 +176,39 @@ class VelocityEstimator:
         ``trust`` (4,) in [0, 1] weighs each leg's measurement (0 for swing legs; low right
         after touchdown, while the foot still settles, as in MIT Cheetah 3's estimator).
         """
+        return self._update_floats(
+            dt_s,
+            R_wb.tolist(),
+            np.asarray(acc_base, float).tolist(),
+            np.asarray(gyro_base, float).tolist(),
+            np.asarray(foot_pos_base, float).tolist(),
+            np.asarray(foot_vel_base, float).tolist(),
+            np.asarray(trust, float).tolist(),
+        )
+
+    def _update_floats(self, dt_s, R, acc, gyro, foot_pos, foot_vel, trust) -> np.ndarray:
+        """`update` on Python floats (3-lists, rows): numpy costs ~1 µs per call on 3-vectors."""
         cfg = self.config
-        self.v_world = self.v_world + (R_wb @ acc_base + GRAVITY_WORLD) * dt_s
+        v = [
+            x + (r0 * acc[0] + r1 * acc[1] + r2 * acc[2] + g) * dt_s
+            for x, (r0, r1, r2), g in zip(self.v_world.tolist(), R, _GRAVITY, strict=True)
+        ]
         self.variance += cfg.process_noise_mps**2
-        total = float(trust.sum())
+        total = sum(trust)
         if total > 1e-3:
-            legs = trust > 0
-            leg_v = -(foot_vel_base[legs] - cross_rows(foot_pos_base[legs], gyro_base))
-            z = R_wb @ (trust[legs] @ leg_v / total)
+            w0, w1, w2 = gyro
+            m0 = m1 = m2 = 0.0
+            for w, (p0, p1, p2), (u0, u1, u2) in zip(trust, foot_pos, foot_vel, strict=True):
+                if w > 0:  # a static foot: v = −(J q̇ + ω × p), and ω × p = −p × ω
+                    m0 += w * -(u0 - (p1 * w2 - p2 * w1))
+                    m1 += w * -(u1 - (p2 * w0 - p0 * w2))
+                    m2 += w * -(u2 - (p0 * w1 - p1 * w0))
+            m0, m1, m2 = m0 / total, m1 / total, m2 / total
             r = cfg.leg_noise_mps**2 / total
             gain = self.variance / (self.variance + r)
-            self.v_world = self.v_world + gain * (z - self.v_world)
+            v = [x + gain * ((r0 * m0 + r1 * m1 + r2 * m2) - x) for x, (r0, r1, r2) in zip(v, R, strict=True)]
             self.variance *= 1.0 - gain
+        self.v_world = np.array(v)
         # moving average as a running sum over a ring buffer
         self._sum += self.v_world - self._window[self._k]
         self._window[self._k] = self.v_world
@@ -209,24 +255,34 @@ class StateEstimator:
         # a rolling foot sphere's centre moves although its contact point does not:
         # v_contact = v_centre + ω_foot × (−r·up), so take the rolling part out
         state = sensed.state
-        dq_legs = state.dq.reshape(NUM_LEGS, 3)
-        twist = np.einsum("lij,lj->li", sensed.foot_jacobians6_b, dq_legs)  # (v, ω) per foot
-        omega_foot = state.gyro_radps + twist[:, 3:]
-        contact_vel = twist[:, :3] - cross_rows(omega_foot, self.foot_radius_m * up_b)
-        v_world = self.velocity.update(dt_s, R_wb, state.acc_mps2, state.gyro_radps, feet, contact_vel, trust)
-        heights = feet @ up_b
-        height = self.foot_radius_m - float(heights[support].mean() if support.any() else heights.mean())
+        twist = np.einsum("lij,lj->li", sensed.foot_jacobians6_b, state.dq.reshape(NUM_LEGS, 3))  # (v, ω)
+        gyro = state.gyro_radps.tolist()
+        r = self.foot_radius_m
+        c0, c1, c2 = (r * u for u in up_b.tolist())
+        contact_vel = []
+        for v0, v1, v2, w0, w1, w2 in twist.tolist():
+            w0, w1, w2 = gyro[0] + w0, gyro[1] + w1, gyro[2] + w2
+            contact_vel.append([v0 - (w1 * c2 - w2 * c1), v1 - (w2 * c0 - w0 * c2), v2 - (w0 * c1 - w1 * c0)])
+        feet_rows = feet.tolist()
+        v_world = self.velocity._update_floats(
+            dt_s, R_wb.tolist(), state.acc_mps2.tolist(), gyro, feet_rows, contact_vel, trust.tolist()
+        )
+        u0, u1, u2 = up_b.tolist()
+        heights = [p0 * u0 + p1 * u1 + p2 * u2 for p0, p1, p2 in feet_rows]
+        on_ground = [h for h, s in zip(heights, support.tolist(), strict=True) if s] or heights
+        height = self.foot_radius_m - sum(on_ground) / len(on_ground)
+        R_gw = R_wg.T
         return TickEstimate(
             R_wb=R_wb,
             R_wg=R_wg,
-            R_gb=R_wg.T @ R_wb,
+            R_gb=R_gw @ R_wb,
             up_world=up_world,
             up_b=up_b,
             gravity_b=-R_wb[2],
             height_m=height,
             v_world_mps=v_world,
             v_base_mps=R_bw @ v_world,
-            v_ground_mps=R_wg.T @ v_world,
+            v_ground_mps=R_gw @ v_world,
         )
 
 

@@ -8,13 +8,14 @@ foot would be. All in the base frame.
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 from semloco.control.controller_config import ControllerConfig
 from semloco.control.gait import LegMode
-from semloco.control.geometry import yaw_cross
 from semloco.control.stages import FootTargets, MotionTarget, Schedule, TickEstimate
-from semloco.control.swing import raibert_landing, swing_point
+from semloco.control.swing import STANDARD_GRAVITY_MPS2, raibert_floats, swing_floats
 from semloco.robot.a1 import NUM_LEGS
 
 
@@ -69,65 +70,96 @@ class FootPlanner:
     def plan(
         self, dt_s: float, est: TickEstimate, target: MotionTarget, schedule: Schedule, feet_b_m: np.ndarray
     ) -> FootTargets:
-        """This tick's foot targets; updates the planned landings and the stance references."""
-        out = FootTargets(np.empty((NUM_LEGS, 3)), np.empty((NUM_LEGS, 3)))
-        loaded = schedule.loaded
-        if not loaded.all():
-            self._airborne(est, target, schedule, out)
-        p_ref, ref_vel = self._stance_reference(dt_s, est.up_b, target, feet_b_m)
-        self.p_ref_b_m[loaded] = p_ref[loaded]
-        out.position_b_m[loaded] = p_ref[loaded]
-        out.velocity_b_mps[loaded] = ref_vel[loaded]
-        return out
+        """This tick's foot targets; updates the planned landings and the stance references.
+
+        Worked on Python floats leg by leg: numpy costs ~1 µs per call on 3-vectors.
+        """
+        pos: list[list[float]] = [[]] * NUM_LEGS
+        vel: list[list[float]] = [[]] * NUM_LEGS
+        loaded = schedule.loaded.tolist()
+        up = est.up_b.tolist()
+        if not all(loaded):
+            self._airborne(est, target, schedule, up, pos, vel)
+        v0, v1, v2 = target.velocity_mps.tolist()
+        yaw_rate = target.yaw_rate_radps
+        u0, u1, u2 = up
+        p_refs, feet = self.p_ref_b_m.tolist(), feet_b_m.tolist()
+        for leg in range(NUM_LEGS):
+            if not loaded[leg]:
+                continue
+            # where a non-slipping foot would be, p_ref ← p_ref − v̄ Δt, along the ground only
+            # (the height belongs to the MPC)
+            p0, p1, p2 = p_refs[leg]
+            r0, r1, r2 = -(v0 + -yaw_rate * p1), -(v1 + yaw_rate * p0), -(v2 + 0.0)
+            along = r0 * u0 + r1 * u1 + r2 * u2
+            r0, r1, r2 = r0 - along * u0, r1 - along * u1, r2 - along * u2
+            p0, p1, p2 = p0 + r0 * dt_s, p1 + r1 * dt_s, p2 + r2 * dt_s
+            f0, f1, f2 = feet[leg]
+            along = (f0 - p0) * u0 + (f1 - p1) * u1 + (f2 - p2) * u2
+            pos[leg] = [p0 + along * u0, p1 + along * u1, p2 + along * u2]
+            vel[leg] = [r0, r1, r2]
+            self.p_ref_b_m[leg] = pos[leg]
+        return FootTargets(np.array(pos), np.array(vel))
 
     def _airborne(
-        self, est: TickEstimate, target: MotionTarget, schedule: Schedule, out: FootTargets
+        self,
+        est: TickEstimate,
+        target: MotionTarget,
+        schedule: Schedule,
+        up: list[float],
+        pos: list[list[float]],
+        vel: list[list[float]],
     ) -> None:
         """Swing curves towards the Raibert landing; lost legs reach down below theirs."""
         cfg = self.config
-        airborne = ~schedule.loaded
         stance_duration = 0.5 / target.stepping_frequency_hz
-        v_des, yaw_rate, height_des = target.velocity_mps, target.yaw_rate_radps, target.base_height_m
-        neutral = self.hip_neutral_b_m[airborne] + (height_des - cfg.foot_radius_m) * est.gravity_b
-        landing = raibert_landing(
-            neutral, est.v_base_mps, v_des, yaw_rate, stance_duration, height_des, cfg.raibert_feedback_gain
+        v_des, yaw_rate, height_des = (
+            target.velocity_mps.tolist(),
+            target.yaw_rate_radps,
+            target.base_height_m,
         )
+        gain = cfg.raibert_feedback_gain * math.sqrt(height_des / STANDARD_GRAVITY_MPS2)
+        v_base, gravity = est.v_base_mps.tolist(), est.gravity_b.tolist()
+        depth = height_des - cfg.foot_radius_m
         # onto the ground plane, a little below it so the foot lands firmly in time
         plane = est.height_m - cfg.foot_radius_m + cfg.touchdown_depth_m
-        landing += np.outer(-plane - landing @ est.up_b, est.up_b)
-        swinging = schedule.modes[airborne] == _SWING
-        legs = np.flatnonzero(airborne)
-        swing_legs, lost_legs = legs[swinging], legs[~swinging]
-        self.landing_b_m[swing_legs] = landing[swinging]
-        ground_vel = -(v_des + yaw_cross(yaw_rate, landing[swinging]))
-        for k, leg in enumerate(swing_legs):
-            out.position_b_m[leg], out.velocity_b_mps[leg] = swing_point(
-                self.lift_off_b_m[leg],
-                self.landing_b_m[leg],
+        modes, loaded, progress = (
+            schedule.modes.tolist(),
+            schedule.loaded.tolist(),
+            schedule.progress.tolist(),
+        )
+        for leg in range(NUM_LEGS):
+            if loaded[leg]:
+                continue
+            if modes[leg] != _SWING:  # LOST_CONTACT: keep reaching down below the planned landing
+                reach = min(
+                    cfg.lost_contact_reach_mps * float(self.lost_for_s[leg]), cfg.lost_contact_reach_max_m
+                )
+                pos[leg] = [p - reach * u for p, u in zip(self.landing_b_m[leg].tolist(), up, strict=True)]
+                vel[leg] = [-cfg.lost_contact_reach_mps * u for u in up]
+                continue
+            neutral = [
+                h + depth * g for h, g in zip(self.hip_neutral_b_m[leg].tolist(), gravity, strict=True)
+            ]
+            landing = raibert_floats(neutral, v_base, v_des, yaw_rate, stance_duration, gain)
+            drop = -plane - (landing[0] * up[0] + landing[1] * up[1] + landing[2] * up[2])
+            landing = [p + drop * u for p, u in zip(landing, up, strict=True)]
+            self.landing_b_m[leg] = landing
+            ground_vel = [
+                -(v_des[0] + -yaw_rate * landing[1]),
+                -(v_des[1] + yaw_rate * landing[0]),
+                -(v_des[2] + 0.0),
+            ]
+            pos[leg], vel[leg] = swing_floats(
+                self.lift_off_b_m[leg].tolist(),
+                landing,
                 target.swing_height_m,
-                est.up_b,
-                schedule.progress[leg],
+                up,
+                progress[leg],
                 stance_duration,
-                ground_vel[k],
+                ground_vel,
                 cfg.swing_vertical_speed_mps,
             )
-        if lost_legs.size:  # LOST_CONTACT: keep reaching down below the planned landing
-            reach = np.minimum(
-                cfg.lost_contact_reach_mps * self.lost_for_s[lost_legs], cfg.lost_contact_reach_max_m
-            )
-            out.position_b_m[lost_legs] = self.landing_b_m[lost_legs] - np.outer(reach, est.up_b)
-            out.velocity_b_mps[lost_legs] = -cfg.lost_contact_reach_mps * est.up_b
-
-    def _stance_reference(
-        self, dt_s: float, up_b: np.ndarray, target: MotionTarget, feet_b_m: np.ndarray
-    ) -> tuple[np.ndarray, np.ndarray]:
-        """Stance reference of every leg and its velocity: where a non-slipping foot would be,
-        ``p_ref ← p_ref − v̄ Δt``, along the ground only (the height belongs to the MPC)."""
-        ref_vel = -(target.velocity_mps + yaw_cross(target.yaw_rate_radps, self.p_ref_b_m))
-        ref_vel -= np.outer(ref_vel @ up_b, up_b)
-        p_ref = self.p_ref_b_m + ref_vel * dt_s
-        p_ref += np.outer((feet_b_m - p_ref) @ up_b, up_b)
-        return p_ref, ref_vel
 
 
 _SWING, _STANCE, _EARLY, _LOST = (

@@ -7,6 +7,7 @@ about y); its link lengths and offsets are read from the model, not hard-coded.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -53,46 +54,82 @@ def leg_ik(geom: LegGeometry, foot_pos: np.ndarray) -> np.ndarray:
     Knee-backward solution (calf angle negative), foot below the hip. Unreachable targets
     are projected onto the workspace boundary rather than producing NaN.
     """
-    l2, l3, d = geom.thigh_length, geom.calf_length, geom.hip_offset_y
-    x, y, z = np.asarray(foot_pos, float) - geom.hip_pos
+    fx, fy, fz = np.asarray(foot_pos, float).tolist()
+    return np.array(_ik_floats(_leg_constants(geom), fx, fy, fz))
+
+
+def _leg_constants(geom: LegGeometry) -> tuple[float, ...]:
+    hx, hy, hz = np.asarray(geom.hip_pos, float).tolist()
+    return hx, hy, hz, float(geom.hip_offset_y), float(geom.thigh_length), float(geom.calf_length)
+
+
+def _ik_floats(leg: tuple[float, ...], fx: float, fy: float, fz: float) -> tuple[float, float, float]:
+    # Python floats: numpy costs ~1 µs per call on scalars, and the IK runs every tick
+    hx, hy, hz, d, l2, l3 = leg
+    x, y, z = fx - hx, fy - hy, fz - hz
     # knee from the distance thigh-joint→foot: |p|² = d² + l2² + l3² + 2 l2 l3 cos q2
     cos_knee = (x * x + y * y + z * z - d * d - l2 * l2 - l3 * l3) / (2.0 * l2 * l3)
-    q2 = -np.arccos(np.clip(cos_knee, -1.0, 1.0))
+    q2 = -math.acos(min(max(cos_knee, -1.0), 1.0))
     # sagittal chain: x = −(a sin q1 + b cos q1) with a = l2 + l3 cos q2, b = l3 sin q2
-    a, b = l2 + l3 * np.cos(q2), l3 * np.sin(q2)
-    r = np.hypot(a, b)
-    q1 = np.arcsin(np.clip(-x / r, -1.0, 1.0)) - np.arctan2(b, a)
+    a, b = l2 + l3 * math.cos(q2), l3 * math.sin(q2)
+    r = math.hypot(a, b)
+    # r = 0 only with the foot on the thigh joint (l2 = l3): numpy's ±inf / NaN there
+    ratio = -x / r if r > 0.0 else (math.copysign(math.inf, -x) if x else math.nan)
+    q1 = math.asin(min(max(ratio, -1.0), 1.0)) - math.atan2(b, a)
     # abduction rotates (d, zs) in the y-z plane onto (y, z); zs < 0 is the sagittal height
-    zs = -np.sqrt(max(y * y + z * z - d * d, 0.0))
-    q0 = np.arctan2(z, y) - np.arctan2(zs, d)
-    q0 = (q0 + np.pi) % (2.0 * np.pi) - np.pi
-    return np.array([q0, q1, q2])
+    zs = -math.sqrt(max(y * y + z * z - d * d, 0.0))
+    q0 = (math.atan2(z, y) - math.atan2(zs, d) + math.pi) % (2.0 * math.pi) - math.pi
+    return q0, q1, q2
 
 
-def stack_geometry(geoms: tuple[LegGeometry, ...]) -> tuple[np.ndarray, ...]:
-    """Leg geometries as arrays ``(hip_pos (n, 3), hip_offset_y, thigh_length, calf_length)``."""
-    return (
-        np.array([g.hip_pos for g in geoms]),
-        np.array([g.hip_offset_y for g in geoms]),
-        np.array([g.thigh_length for g in geoms]),
-        np.array([g.calf_length for g in geoms]),
-    )
+def stack_geometry(geoms: tuple[LegGeometry, ...]) -> tuple[tuple[float, ...], ...]:
+    """Leg geometries as float tuples ``(hip x, y, z, hip_offset_y, thigh, calf)``, one per leg."""
+    return tuple(_leg_constants(g) for g in geoms)
 
 
-def legs_ik(geometry: tuple[np.ndarray, ...], foot_pos: np.ndarray) -> np.ndarray:
+def legs_ik(geometry: tuple[tuple[float, ...], ...], foot_pos: np.ndarray) -> np.ndarray:
     """`leg_ik` for all legs at once: ``foot_pos`` (n, 3) → joint angles (3n,).
 
     ``geometry`` is `stack_geometry` of the legs.
     """
-    hip, d, l2, l3 = geometry
-    x, y, z = (np.asarray(foot_pos, float) - hip).T
-    cos_knee = (x * x + y * y + z * z - d * d - l2 * l2 - l3 * l3) / (2.0 * l2 * l3)
-    q2 = -np.arccos(np.clip(cos_knee, -1.0, 1.0))
-    a, b = l2 + l3 * np.cos(q2), l3 * np.sin(q2)
-    q1 = np.arcsin(np.clip(-x / np.hypot(a, b), -1.0, 1.0)) - np.arctan2(b, a)
-    zs = -np.sqrt(np.maximum(y * y + z * z - d * d, 0.0))
-    q0 = (np.arctan2(z, y) - np.arctan2(zs, d) + np.pi) % (2.0 * np.pi) - np.pi
-    return np.column_stack([q0, q1, q2]).reshape(-1)
+    rows = np.asarray(foot_pos, float).tolist()
+    return np.array(
+        [q for leg, (fx, fy, fz) in zip(geometry, rows, strict=True) for q in _ik_floats(leg, fx, fy, fz)]
+    )
+
+
+_LOCAL_WORLD_ALIGNED = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
+
+
+def _as_slice(index: np.ndarray) -> slice | np.ndarray:
+    """``index`` as a slice when it is a contiguous increasing run, else unchanged."""
+    if len(index) and np.array_equal(index, np.arange(index[0], index[0] + len(index))):
+        return slice(int(index[0]), int(index[0]) + len(index))
+    return index
+
+
+def _quaternion_xyzw(R: np.ndarray) -> tuple[float, float, float, float]:
+    """Unit quaternion ``(x, y, z, w)`` of a rotation matrix, by Eigen's branch on the largest
+    diagonal term (what ``pin.Quaternion(R)`` computes, without its ~3 µs of binding overhead)."""
+    (r00, r01, r02), (r10, r11, r12), (r20, r21, r22) = R.tolist()
+    trace = r00 + r11 + r22
+    if trace > 0.0:
+        t = math.sqrt(trace + 1.0)
+        w, t = 0.5 * t, 0.5 / t
+        return (r21 - r12) * t, (r02 - r20) * t, (r10 - r01) * t, w
+    diag = (r00, r11, r22)
+    i = 0 if r00 >= r11 else 1
+    i = 2 if r22 > diag[i] else i
+    j, k = (i + 1) % 3, (i + 2) % 3
+    m = ((r00, r01, r02), (r10, r11, r12), (r20, r21, r22))
+    t = math.sqrt(m[i][i] - m[j][j] - m[k][k] + 1.0)
+    v = [0.0, 0.0, 0.0]
+    v[i] = 0.5 * t
+    t = 0.5 / t
+    w = (m[k][j] - m[j][k]) * t
+    v[j] = (m[j][i] + m[i][j]) * t
+    v[k] = (m[k][i] + m[i][k]) * t
+    return v[0], v[1], v[2], w
 
 
 class A1Kinematics:
@@ -115,6 +152,10 @@ class A1Kinematics:
         self._joint_v = np.array([self.model.joints[self.model.getJointId(n)].idx_v for n in a1.JOINT_NAMES])
         self._foot_frames = [self.model.getFrameId(n) for n in a1.FOOT_BODIES]
         self._q = pin.neutral(self.model)
+        self._gravity_q = self._q.copy()
+        # contiguous index runs (the usual layout) as slices: views instead of gathers per tick
+        self._q_ix, self._v_ix = _as_slice(self._joint_q), _as_slice(self._joint_v)
+        self._leg_v_ix = [_as_slice(self._joint_v[3 * leg : 3 * leg + 3]) for leg in range(a1.NUM_LEGS)]
         self._gravity_data = self.model.createData()
         self.foot_jacobians6 = np.zeros((a1.NUM_LEGS, 6, 3))
         self.total_mass_kg = float(sum(inertia.mass for inertia in self.model.inertias))
@@ -151,16 +192,16 @@ class A1Kinematics:
         (linear rows, then angular rows: the foot's twist relative to the trunk) are kept in
         ``self.foot_jacobians6`` (4, 6, 3).
         """
-        self._q[self._joint_q] = q_joints
+        self._q[self._q_ix] = q_joints
         model, data = self.model, self.data
         pin.computeJointJacobians(model, data, self._q)
         pin.updateFramePlacements(model, data)
         pos = np.empty((a1.NUM_LEGS, 3))
+        jac6, oMf, frame_jacobian = self.foot_jacobians6, data.oMf, pin.getFrameJacobian
         for leg, frame in enumerate(self._foot_frames):
-            pos[leg] = data.oMf[frame].translation
-            J = pin.getFrameJacobian(model, data, frame, pin.ReferenceFrame.LOCAL_WORLD_ALIGNED)
-            self.foot_jacobians6[leg] = J[:, self._joint_v[3 * leg : 3 * leg + 3]]
-        return pos, self.foot_jacobians6[:, :3, :].copy()
+            pos[leg] = oMf[frame].translation
+            jac6[leg] = frame_jacobian(model, data, frame, _LOCAL_WORLD_ALIGNED)[:, self._leg_v_ix[leg]]
+        return pos, jac6[:, :3, :].copy()
 
     def leg_gravity_torques(self, q_joints: np.ndarray, R_wb: np.ndarray) -> np.ndarray:
         """Joint torques (12,) that hold the leg links against gravity at base attitude ``R_wb``.
@@ -168,11 +209,11 @@ class A1Kinematics:
         The joint part of the floating-base gravity vector: what each motor must add so that a
         leg's own weight does not eat into the foot force (stance) or sag the swing (swing).
         """
-        q = self._q.copy()
-        q[self._joint_q] = q_joints
-        q[3:7] = pin.Quaternion(R_wb).coeffs()  # Pinocchio stores (x, y, z, w)
+        q = self._gravity_q
+        q[self._q_ix] = q_joints
+        q[3:7] = _quaternion_xyzw(R_wb)  # Pinocchio stores (x, y, z, w)
         g = pin.computeGeneralizedGravity(self.model, self._gravity_data, q)
-        return g[self._joint_v]
+        return g[self._v_ix]
 
     def composite_inertia(self, q_joints: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Locked whole-body inertia about the COM (3, 3) and COM position (3,), base frame."""

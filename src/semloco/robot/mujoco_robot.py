@@ -217,7 +217,8 @@ class MujocoRobot:
             for callback in self.before_substep:
                 callback(self.model, data)
             tau = kp * (q_des - data.qpos[qadr]) + kd * (dq_des - data.qvel[vadr]) + tau_ff
-            np.clip(tau, -a1.TORQUE_LIMIT_NM, a1.TORQUE_LIMIT_NM, out=self._tau)
+            # two ufuncs instead of `np.clip`, whose Python wrapper costs as much again
+            np.minimum(np.maximum(tau, -a1.TORQUE_LIMIT_NM, out=tau), a1.TORQUE_LIMIT_NM, out=self._tau)
             data.ctrl[act] = self._tau
             mujoco.mj_step(self.model, data)
             if self.track_energy:  # motor work Σ|τ·q̇|·dt, for benchmarks (off in the plain walk)

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -45,13 +46,15 @@ def clamp_command(cmd: MotorCommand, limits: SafetyLimits) -> MotorCommand:
         If any field is non-finite or a gain is negative.
     """
     fields = (cmd.q_des, cmd.dq_des, cmd.kp, cmd.kd, cmd.tau_ff)
-    if not all(np.isfinite(value).all() for value in fields):  # the stop sentinels are finite
+    # one finite sum is cheaper than five element-wise checks; a NaN or inf anywhere shows in
+    # it (the stop sentinels are finite; a sum that merely overflowed finds nothing below)
+    if not math.isfinite(sum(float(value.sum()) for value in fields)):
         for name, value in zip(("q_des", "dq_des", "kp", "kd", "tau_ff"), fields, strict=True):
             bad = np.flatnonzero(~np.isfinite(value))
             if bad.size:
                 raise UnsafeCommandError(f"MotorCommand.{name} is not finite at joints {bad.tolist()}")
     q_stop = cmd.q_des == a1.POS_STOP_F
-    if cmd.kp.min() < 0 or cmd.kd.min() < 0:
+    if min(cmd.kp.min(), cmd.kd.min()) < 0:
         raise UnsafeCommandError("MotorCommand gains kp and kd must be non-negative")
     position_loop = (cmd.kp > 0) & ~q_stop
     clipped = np.minimum(np.maximum(cmd.q_des, limits.joint_lower_rad), limits.joint_upper_rad)
