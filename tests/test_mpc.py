@@ -2,7 +2,8 @@ import numpy as np
 import pytest
 
 from semloco.control import ConvexMpc, MpcConfig, MpcProblem
-from semloco.control.mpc import GRAVITY_MPS2
+from semloco.control.mpc import GRAVITY_MPS2, friction_pyramid
+from semloco.control.qp_backend import DenseProxQp
 
 MASS = 12.45
 INERTIA = np.diag([0.15, 0.38, 0.39])
@@ -26,24 +27,18 @@ def test_four_leg_balance_at_equilibrium_carries_the_weight_evenly():
     np.testing.assert_allclose(sol.forces[:, :2], 0.0, atol=1e-2)
 
 
-def test_unconstrained_optimum_matches_the_closed_form_solution():
+def test_unconstrained_optimum_matches_the_closed_form_solution(monkeypatch):
     """Without active constraints the QP minimiser is −H⁻¹g of the condensed problem."""
-    import qpsolvers
-
     seen = {}
-    original = qpsolvers.solve_problem
+    original = DenseProxQp.solve
 
-    def spy(problem, **kwargs):
-        seen["problem"] = problem
-        return original(problem, **kwargs)
+    def spy(self, H, g, *args):
+        seen["H"], seen["g"] = H.copy(), g.copy()
+        return original(self, H, g, *args)
 
-    qpsolvers.solve_problem = spy
-    try:
-        sol = ConvexMpc(MpcConfig(eps_abs=1e-9)).solve(_problem(np.ones((10, 4), bool), height=0.26))
-    finally:
-        qpsolvers.solve_problem = original
-    p = seen["problem"]
-    closed_form = -np.linalg.solve(p.P, p.q)
+    monkeypatch.setattr(DenseProxQp, "solve", spy)
+    sol = ConvexMpc(MpcConfig(eps_abs=1e-9)).solve(_problem(np.ones((10, 4), bool), height=0.26))
+    closed_form = -np.linalg.solve(seen["H"], seen["g"])
     np.testing.assert_allclose(sol.forces.reshape(-1), closed_form[:12], atol=1e-3)
 
 
@@ -96,6 +91,102 @@ def test_config_rejects_inconsistent_values():
         MpcConfig(fz_min_n=50.0, fz_max_n=10.0)
     with pytest.raises(ValueError, match="friction_coef"):
         MpcConfig(friction_coef=-1.0)
+    with pytest.raises(ValueError, match="'osqp'"):
+        MpcConfig(solver="osqp")
+
+
+@pytest.fixture(scope="module")
+def walk_problems():
+    """Inputs to `ConvexMpc.solve` from short closed-loop walks: standing, slow, fast, turning."""
+    import copy
+
+    from semloco.sim.walk import WalkConfig, run_walk
+
+    recorded = []
+    original = ConvexMpc.solve
+
+    def record(self, problem):
+        recorded.append(copy.deepcopy(problem))
+        return original(self, problem)
+
+    ConvexMpc.solve = record
+    try:
+        for speed, yaw_rate in ((0.5, 0.0), (1.5, 0.0), (1.0, 0.8)):
+            walk = WalkConfig(speed, yaw_rate, duration_s=0.5, settle_s=0.2, ramp_speed_s=0.1)
+            run_walk(walk)
+    finally:
+        ConvexMpc.solve = original
+    return recorded
+
+
+@pytest.mark.parametrize("warm_start", [True, False])
+def test_live_proxqp_gives_the_qpsolvers_forces_on_recorded_walk_problems(walk_problems, warm_start):
+    live = ConvexMpc(MpcConfig(warm_start=warm_start))
+    fresh = ConvexMpc(MpcConfig(warm_start=warm_start, solver="qpsolvers:proxqp"))
+    sizes = set()
+    for problem in walk_problems:
+        a, b = live.solve(problem), fresh.solve(problem)
+        assert a.found == b.found and a.num_variables == b.num_variables
+        np.testing.assert_allclose(a.forces, b.forces, rtol=0.0, atol=1e-6)
+        sizes.add(a.num_variables)
+    assert len(walk_problems) == 3 * 280 and {60, 120} <= sizes
+
+
+def _textbook_cost(mpc: ConvexMpc, p: MpcProblem) -> tuple[np.ndarray, np.ndarray]:
+    """H and g by the definition: A, B from the model, Φ and Γ by repeated products."""
+    cfg, n = mpc.config, mpc.config.horizon_steps
+    A = np.eye(13)
+    A[0:3, 6:9] = A[3:6, 9:12] = np.eye(3) * cfg.dt_s
+    A[9:12, 12] = p.gravity_dir * cfg.dt_s
+    B = np.zeros((13, 12))
+    for leg, r in enumerate(p.foot_pos_rel_com):
+        B[6:9, 3 * leg : 3 * leg + 3] = np.linalg.inv(p.inertia) @ np.cross(r, np.eye(3)).T * cfg.dt_s
+        B[9:12, 3 * leg : 3 * leg + 3] = np.eye(3) * cfg.dt_s / p.mass_kg
+    Phi = np.vstack([np.linalg.matrix_power(A, k + 1) for k in range(n)])
+    Gamma = np.zeros((13 * n, 12 * n))
+    for i in range(n):
+        for j in range(i + 1):
+            Gamma[13 * i : 13 * i + 13, 12 * j : 12 * j + 12] = np.linalg.matrix_power(A, i - j) @ B
+    active = np.repeat(p.stance.reshape(n, 4), 3, axis=1).reshape(-1)
+    Gamma = Gamma[:, active]
+    L = np.diag(np.tile(cfg.weights.as_array(), n))
+    H = Gamma.T @ L @ Gamma + cfg.force_regularization * np.eye(active.sum())
+    g = Gamma.T @ L @ (Phi @ p.x0 - p.x_ref.reshape(-1))
+    scale = 1.0 / H.diagonal().max()
+    return H * scale, g * scale
+
+
+def test_condensed_cost_equals_the_textbook_condensing_on_recorded_walk_problems(walk_problems):
+    mpc = ConvexMpc()
+    for problem in walk_problems[::25]:
+        H, g = mpc.condensed_cost(problem)
+        H_ref, g_ref = _textbook_cost(mpc, problem)
+        np.testing.assert_allclose(H, H_ref, rtol=0.0, atol=1e-12)
+        np.testing.assert_allclose(g, g_ref, rtol=0.0, atol=1e-9 * np.abs(g_ref).max())
+
+
+def test_dense_proxqp_reinitialises_when_other_constraint_arrays_come(walk_problems):
+    qpsolvers = pytest.importorskip("qpsolvers")
+    mpc = ConvexMpc()
+    H, g = (a.copy() for a in mpc.condensed_cost(walk_problems[-1]))
+    G = np.kron(np.eye(g.size // 3), friction_pyramid(0.45))
+    qp = DenseProxQp(eps_abs=1e-4)
+    for fz_max in (300.0, 20.0, 300.0):
+        h = np.tile([0.0, 0.0, 0.0, 0.0, -5.0, fz_max], g.size // 3)
+        found, x, _ = qp.solve(H, g, G.copy(), h)
+        problem = qpsolvers.Problem(H, g, G, h)
+        settings = {"backend": "dense", "eps_abs": 1e-4, "eps_rel": 0.0, "compute_preconditioner": False}
+        ref = qpsolvers.solve_problem(problem, solver="proxqp", **settings)
+        assert found and ref.found
+        np.testing.assert_array_equal(x, ref.x)
+        assert fz_max > 100 or x[2::3].max() <= fz_max + 1e-3
+
+
+def test_solver_prefix_qpsolvers_hands_the_qp_to_the_named_qpsolvers_solver():
+    qpsolvers = pytest.importorskip("qpsolvers")
+    mpc = ConvexMpc(MpcConfig(solver="qpsolvers:no_such_solver"))
+    with pytest.raises(qpsolvers.SolverNotFound):
+        mpc.solve(_problem(np.ones((10, 4), bool)))
 
 
 _WALK_WITH_SHIFTED_HEAP = """

@@ -15,21 +15,23 @@ form), and the QP over the stance-foot forces ``U`` is
     s.t. |fx|, |fy| ≤ μ fz,   fz_min ≤ fz ≤ fz_max          (friction pyramid, force bounds)
 
 Force variables of legs that are predicted to swing at a horizon step are removed, so the
-QP has 3 variables per (step, stance leg). It is solved through qpsolvers with the ProxQP
-backend, warm-started from the previous tick's solution. Importing this module loads no
-solver: the first solve loads the ProxSuite build `semloco.control.qp_backend` chooses (or
-the one an earlier `select_qp_backend` call chose).
+QP has 3 variables per (step, stance leg). It is solved with ProxQP's dense solver on QP
+objects kept alive across ticks (`qp_backend.DenseProxQp`: the same solution as a fresh
+qpsolvers problem, bit for bit), warm-started from the previous tick's solution;
+``MpcConfig.solver`` hands it to qpsolvers instead. Importing this module loads no solver:
+the first solve loads the ProxSuite build `semloco.control.qp_backend` chooses (or the one
+an earlier `select_qp_backend` call chose).
 """
 
 from __future__ import annotations
 
 import warnings
 from dataclasses import dataclass, field
+from typing import NamedTuple
 
 import numpy as np
 
-from semloco.control.geometry import skew
-from semloco.control.qp_backend import qpsolvers_module, select_qp_backend
+from semloco.control.qp_backend import DenseProxQp, qpsolvers_module, select_qp_backend
 from semloco.robot.a1 import NUM_LEGS
 
 STATE_DIM = 13
@@ -102,6 +104,11 @@ class MpcConfig:
     warm_start : start ProxQP from the previous tick's primal and dual solution.
     precondition : let ProxQP equilibrate the problem first. Off by default: on this QP it
         gives the same forces and costs ~20 % of the solve (``semloco bench perf``).
+    solver : ``"proxqp"``: ProxQP's dense solver on QP objects kept alive across ticks
+        (`qp_backend.DenseProxQp`); ``"qpsolvers:NAME"``: a fresh problem each tick through
+        ``qpsolvers.solve_problem(solver=NAME)``. ``"qpsolvers:proxqp"`` is the same ProxQP
+        solve with the same settings and solution, only slower (the route before issue 13);
+        another solver runs with its own default settings and a primal warm start only.
     """
 
     horizon_steps: int = 10
@@ -114,8 +121,11 @@ class MpcConfig:
     eps_abs: float = 1e-4
     warm_start: bool = True
     precondition: bool = False
+    solver: str = "proxqp"
 
     def __post_init__(self):
+        if self.solver != "proxqp" and not (self.solver.startswith("qpsolvers:") and len(self.solver) > 10):
+            raise ValueError(f"MpcConfig.solver must be 'proxqp' or 'qpsolvers:NAME', got {self.solver!r}")
         if self.horizon_steps < 1 or self.dt_s <= 0:
             raise ValueError(
                 f"MPC horizon needs ≥ 1 step of positive length: {self.horizon_steps} steps of {self.dt_s} s"
@@ -182,11 +192,24 @@ def friction_pyramid(mu: float) -> np.ndarray:
     )
 
 
+class _Pattern(NamedTuple):
+    """What one contact schedule fixes in the QP; a trot repeats a handful of schedules."""
+
+    n_var: int
+    cols: np.ndarray  # each QP variable's index in the full (step, leg, axis) layout
+    fz: np.ndarray  # the QP variables that are normal forces
+    dual_cols: np.ndarray  # each constraint's index in the full (step, leg, row) layout
+    n_step0: int  # variables at step 0: the first ones
+    n_stance_now: int
+    gamma_index: np.ndarray  # flat indices into the stacked blocks that assemble Γ
+
+
 class ConvexMpc:
     """Condensed convex MPC over stance-foot forces, solved every control tick.
 
-    Constant structure (A's powers pattern, lag indices, weights) is built once; each
-    `solve` only fills in this tick's inertia, foot positions and contact schedule.
+    Constant structure (A's powers pattern, lag indices, weights) is built once, and what a
+    contact schedule fixes once per schedule; each `solve` only fills in this tick's inertia,
+    foot positions and state.
     """
 
     def __init__(self, config: MpcConfig | None = None):
@@ -194,27 +217,35 @@ class ConvexMpc:
         n = cfg.horizon_steps
         w = cfg.weights.as_array()
         self._rows = np.flatnonzero(w)  # only weighted states enter the cost
-        self._w = np.tile(w[self._rows], n)
+        self._w = np.tile(w[self._rows], n)[:, None]
         steps = np.arange(n + 1, dtype=float)
-        self._k1 = steps[:, None, None]
-        self._k2 = (steps * (steps - 1) / 2.0)[:, None, None]
+        self._k1 = steps[:, None]
+        self._k2 = (steps * (steps - 1) / 2.0)[:, None]
         M = np.zeros((STATE_DIM, STATE_DIM))
         M[0:3, 6:9] = np.eye(3) * cfg.dt_s
         M[3:6, 9:12] = np.eye(3) * cfg.dt_s
-        self._powers = np.eye(STATE_DIM) + self._k1 * M  # gravity column filled per tick
+        self._powers = np.eye(STATE_DIM) + self._k1[:, :, None] * M  # gravity column filled per tick
+        # B's rows 0–5 are zero and A^k (below its gravity column) adds to a state k·dt times
+        # its rate (Θ←ω, p←v), so row r of A^k B is one row of B, scaled: the block product is
+        # one broadcast multiply, and equals the matrix product exactly (one term per entry)
+        self._block_src = np.where(self._rows < 6, self._rows + 6, self._rows)
+        self._block_coef = self._powers[:n, self._rows, self._block_src][:, :, None]
         self._B = np.zeros((STATE_DIM, 3 * NUM_LEGS))
         self._unit_forces = np.tile(np.eye(3), NUM_LEGS)  # v̇ = Σ fᵢ / m
+        self._skew_map = _skew_map()
         i, j = np.meshgrid(np.arange(n), np.arange(n), indexing="ij")
         self._lag = np.where(i >= j, i - j, n)  # index n selects a zero block
         self._pyramid = friction_pyramid(cfg.friction_coef)
         self._h_block = np.array([0.0, 0.0, 0.0, 0.0, -cfg.fz_min_n, cfg.fz_max_n])
         self._constraints: dict[int, tuple[np.ndarray, np.ndarray]] = {}
-        self._gamma_indices: dict[bytes, np.ndarray] = {}
+        self._patterns: dict[bytes, _Pattern] = {}
         self._blocks = np.zeros((n + 1, self._rows.size, 3 * NUM_LEGS))  # last block stays zero
+        self._blocks_flat = self._blocks.reshape(-1)
         # last primal and dual solution in the full (step, leg, axis|row) layout, so that the
         # next tick can warm-start although its set of stance variables shifts
         self._warm = np.zeros(n * NUM_LEGS * 3)
         self._warm_dual = np.zeros(n * NUM_LEGS * len(self._h_block))
+        self._qp = DenseProxQp(cfg.eps_abs, cfg.precondition) if cfg.solver == "proxqp" else None
         self.last_solution: MpcSolution | None = None
 
     def reset(self) -> None:
@@ -223,21 +254,30 @@ class ConvexMpc:
         self._warm_dual[:] = 0.0
         self.last_solution = None
 
-    def _gamma_index(self, active: np.ndarray) -> np.ndarray:
-        """Flat indices into the stacked blocks that assemble Γ for one pattern of stance
-        variables; a trot repeats a handful of patterns, so they are built once each."""
-        key = active.tobytes()
-        index = self._gamma_indices.get(key)
-        if index is None:
-            n, r, m = self.config.horizon_steps, self._rows.size, 3 * NUM_LEGS
-            cols = np.flatnonzero(active)
-            step, col = cols // m, cols % m
-            i = np.repeat(np.arange(n), r)  # Γ row → horizon step
-            row = np.tile(np.arange(r), n)  # Γ row → weighted state
-            lag = self._lag[i[:, None], step[None, :]]
-            index = (lag * r + row[:, None]) * m + col[None, :]
-            self._gamma_indices[key] = index
-        return index
+    def _pattern(self, stance: np.ndarray) -> _Pattern:
+        key = stance.tobytes()
+        pattern = self._patterns.get(key)
+        if pattern is None:
+            pattern = self._patterns[key] = self._build_pattern(stance)
+        return pattern
+
+    def _build_pattern(self, stance: np.ndarray) -> _Pattern:
+        n, r, m = self.config.horizon_steps, self._rows.size, 3 * NUM_LEGS
+        legs = stance.reshape(n, NUM_LEGS).astype(bool)
+        cols = np.flatnonzero(np.repeat(legs, 3, axis=1))
+        step, col = cols // m, cols % m
+        i = np.repeat(np.arange(n), r)  # Γ row → horizon step
+        row = np.tile(np.arange(r), n)  # Γ row → weighted state
+        lag = self._lag[i[:, None], step[None, :]]
+        return _Pattern(
+            n_var=cols.size,
+            cols=cols,
+            fz=np.flatnonzero(cols % 3 == 2),
+            dual_cols=np.flatnonzero(np.repeat(legs.reshape(-1), len(self._h_block))),
+            n_step0=int(np.count_nonzero(cols < m)),
+            n_stance_now=max(int(legs[0].sum()), 1),
+            gamma_index=(lag * r + row[:, None]) * m + col[None, :],
+        )
 
     def _constraint_rows(self, blocks: int) -> tuple[np.ndarray, np.ndarray]:
         if blocks not in self._constraints:
@@ -251,74 +291,100 @@ class ConvexMpc:
 
         ``A = I + M`` with M nilpotent of order 3 (Θ←ω, p←v←g), so
         ``A^k = I + k M + k(k−1)/2 M²`` exactly; only the gravity column depends on the tick.
+        The arrays are reused: the next call overwrites them.
         """
         dt = self.config.dt_s
         powers = self._powers
         g = problem.gravity_dir
-        powers[:, 9:12, 12] = self._k1[:, :, 0] * (g * dt)
-        powers[:, 3:6, 12] = self._k2[:, :, 0] * (g * dt * dt)
+        powers[:, 9:12, 12] = self._k1 * (g * dt)
+        powers[:, 3:6, 12] = self._k2 * (g * dt * dt)
         B = self._B
         # ω̇ = I⁻¹ Σ rᵢ × fᵢ for all legs at once: I⁻¹ [r₁]× … I⁻¹ [r₄]× side by side
-        angular = np.linalg.inv(problem.inertia) @ skew(problem.foot_pos_rel_com)  # (4, 3, 3)
+        skews = (problem.foot_pos_rel_com @ self._skew_map).reshape(NUM_LEGS, 3, 3)
+        angular = np.linalg.inv(problem.inertia) @ skews
         B[6:9] = angular.transpose(1, 0, 2).reshape(3, 3 * NUM_LEGS) * dt
         B[9:12] = self._unit_forces * (dt / problem.mass_kg)
         return powers, B
 
-    def solve(self, problem: MpcProblem) -> MpcSolution:
-        """Solve this tick's QP and return the step-0 foot forces."""
-        cfg = self.config
-        n = cfg.horizon_steps
-        active = np.repeat(problem.stance.reshape(n, NUM_LEGS), 3, axis=1).reshape(-1)
-        n_var = int(active.sum())
-        forces = np.zeros((NUM_LEGS, 3))
-        if n_var == 0:
-            self.last_solution = MpcSolution(False, forces, 0, 0)
-            return self.last_solution
+    def condensed_cost(self, problem: MpcProblem) -> tuple[np.ndarray, np.ndarray]:
+        """This tick's QP cost ``(H, g)`` over its stance variables, scaled to unit curvature."""
+        return self._condensed_cost(problem, self._pattern(problem.stance))
+
+    def _condensed_cost(self, problem: MpcProblem, pattern: _Pattern) -> tuple[np.ndarray, np.ndarray]:
+        n, rows = self.config.horizon_steps, self._rows
         powers, B = self.dynamics(problem)
-        rows = self._rows
         # Γ block (i, j) = A^(i−j) B for i ≥ j, restricted to weighted rows and active columns:
         # one gather from the stacked blocks (the last one zero, for i < j)
-        np.matmul(powers[:n, rows, :], B, out=self._blocks[:n])
-        gamma = self._blocks.ravel()[self._gamma_index(active)]
+        np.multiply(self._block_coef, B[self._block_src], out=self._blocks[:n])
+        gamma = self._blocks_flat[pattern.gamma_index]
         free = (powers[1:] @ problem.x0)[:, rows].reshape(-1)
         err = free - problem.x_ref[:, rows].reshape(-1)
-        wg = self._w[:, None] * gamma
+        wg = self._w * gamma
         H = gamma.T @ wg
-        H.flat[:: n_var + 1] += cfg.force_regularization
+        H.flat[:: pattern.n_var + 1] += self.config.force_regularization
         g = wg.T @ err
         # the cost is tiny in newtons (dt²/m² ~ 1e-5); scale it to unit curvature so ProxQP's
         # absolute tolerance means the same thing whatever the weights (same minimiser)
         scale = 1.0 / float(H.diagonal().max())
         H *= scale
         g *= scale
-        G, h = self._constraint_rows(n_var // 3)
-        warm = self._warm.copy()
-        n_stance_now = max(int(problem.stance[0].sum()), 1)
-        fresh = active & (warm == 0.0)
-        warm[2::3][fresh[2::3]] = problem.mass_kg * GRAVITY_MPS2 / n_stance_now
-        active_rows = np.repeat(active[2::3], len(self._h_block))
-        warm_start = {"initvals": warm[active], "z": self._warm_dual[active_rows]} if cfg.warm_start else {}
-        qpsolvers = qpsolvers_module()  # the first call loads the chosen ProxSuite build
-        result = qpsolvers.solve_problem(
-            qpsolvers.Problem(H, g, G, h),
-            solver="proxqp",
-            backend="dense",
-            eps_abs=cfg.eps_abs,
-            eps_rel=0.0,
-            compute_preconditioner=cfg.precondition,
-            **warm_start,
-        )
-        found = bool(result.found) and result.x is not None and np.isfinite(result.x).all()
+        return H, g
+
+    def solve(self, problem: MpcProblem) -> MpcSolution:
+        """Solve this tick's QP and return the step-0 foot forces."""
+        pattern = self._pattern(problem.stance)
+        forces = np.zeros((NUM_LEGS, 3))
+        if pattern.n_var == 0:
+            self.last_solution = MpcSolution(False, forces, 0, 0)
+            return self.last_solution
+        H, g = self._condensed_cost(problem, pattern)
+        G, h = self._constraint_rows(pattern.n_var // 3)
+        x_init = z_init = None
+        if self.config.warm_start:
+            x_init = self._warm[pattern.cols]
+            cold = pattern.fz[x_init[pattern.fz] == 0.0]  # no force last tick: start at m g / n
+            x_init[cold] = problem.mass_kg * GRAVITY_MPS2 / pattern.n_stance_now
+            z_init = self._warm_dual[pattern.dual_cols]
+        if self._qp is not None:
+            found, x, z = self._qp.solve(H, g, G, h, x_init, z_init)
+        else:
+            found, x, z = self._solve_with_qpsolvers(H, g, G, h, x_init, z_init)
+        found = found and bool(np.isfinite(x).all())
         self._warm[:] = 0.0
         self._warm_dual[:] = 0.0
         if found:
-            self._warm[active] = result.x
-            self._warm_dual[active_rows] = result.z
-            step0 = np.zeros(NUM_LEGS * 3)
-            step0[active[: NUM_LEGS * 3]] = result.x[: int(active[: NUM_LEGS * 3].sum())]
-            forces = step0.reshape(NUM_LEGS, 3)
-        self.last_solution = MpcSolution(found, forces, n_var, G.shape[0])
+            self._warm[pattern.cols] = x
+            self._warm_dual[pattern.dual_cols] = z
+            n0 = pattern.n_step0
+            forces.reshape(-1)[pattern.cols[:n0]] = x[:n0]
+        self.last_solution = MpcSolution(found, forces, pattern.n_var, G.shape[0])
         return self.last_solution
+
+    def _solve_with_qpsolvers(self, H, g, G, h, x_init, z_init) -> tuple[bool, np.ndarray, np.ndarray]:
+        cfg = self.config
+        name = cfg.solver.partition(":")[2]
+        if name == "proxqp":
+            kwargs = {"backend": "dense", "eps_abs": cfg.eps_abs, "eps_rel": 0.0}
+            kwargs["compute_preconditioner"] = cfg.precondition
+            if x_init is not None:
+                kwargs.update(initvals=x_init, z=z_init)
+        else:  # another solver: its own settings, primal warm start only
+            kwargs = {} if x_init is None else {"initvals": x_init}
+        qpsolvers = qpsolvers_module()  # the first call loads the chosen ProxSuite build
+        result = qpsolvers.solve_problem(qpsolvers.Problem(H, g, G, h), solver=name, **kwargs)
+        if not result.found or result.x is None:
+            return False, np.zeros(g.shape[0]), np.zeros(h.shape[0])
+        z = result.z if result.z is not None else np.zeros(h.shape[0])
+        return True, result.x, z
+
+
+def _skew_map() -> np.ndarray:
+    """(3, 9): ``v @ map`` is the flattened cross-product matrix ``[v]×`` (exact: ±1 entries)."""
+    E = np.zeros((3, 3, 3))
+    E[2, 0, 1], E[1, 0, 2] = -1.0, 1.0
+    E[2, 1, 0], E[0, 1, 2] = 1.0, -1.0
+    E[1, 2, 0], E[0, 2, 1] = -1.0, 1.0
+    return E.reshape(3, 9)
 
 
 def __getattr__(name: str):

@@ -13,6 +13,8 @@ alignment every allocation already has, and is only ~8 % slower on this QP
 Nothing is loaded on import: `select_qp_backend` makes the choice, once per process. A
 `LocomotionController` calls it when it is built and `ConvexMpc` before its first solve, so
 the chosen build is loaded before any QP is solved; call it yourself to choose earlier.
+
+`DenseProxQp` solves the stance QP on that build, on QP objects kept alive across ticks.
 """
 
 from __future__ import annotations
@@ -22,6 +24,8 @@ import os
 import sys
 import types
 import warnings
+
+import numpy as np
 
 SIMD_ENV = "SEMLOCO_PROXSUITE_SIMD"
 
@@ -100,3 +104,75 @@ def load_reproducible_proxsuite() -> str:
 def _build_name(module) -> str:
     sub = getattr(module, "_submodule", None)
     return getattr(sub, "__name__", "proxsuite").rpartition(".")[2]
+
+
+class DenseProxQp:
+    """ProxQP's dense solver for ``min ½ xᵀHx + gᵀx  s.t.  Cx ≤ u``, one live QP object per size.
+
+    A solve runs the steps, settings and defaults of ``qpsolvers.solve_problem(Problem(H, g,
+    C, u), solver="proxqp", backend="dense", ...)`` (ProxSuite's one-shot ``dense.solve``):
+    primal-dual LDLT backend, no equality rows, ``−∞`` lower bounds, ``eps_rel`` 0, the
+    equality-constrained initial guess unless a warm start is given. It gives the same
+    solution, bit for bit, without building a fresh problem (its ~1 MB of work arrays) and
+    qpsolvers' conversions each call: the first solve of a size initialises that size's object
+    with ``C`` and ``u``, later ones update ``H`` and ``g`` in place while the same ``C`` and
+    ``u`` array objects come back (do not change them in place; pass new arrays instead). The
+    objects run on the build `select_qp_backend` chooses.
+
+    Parameters
+    ----------
+    eps_abs : ProxQP's absolute tolerance.
+    compute_preconditioner : let ProxQP equilibrate each problem first.
+    """
+
+    def __init__(self, eps_abs: float, compute_preconditioner: bool = False):
+        self.eps_abs = eps_abs
+        self.compute_preconditioner = compute_preconditioner
+        self._qps: dict[tuple[int, int], tuple[object, np.ndarray, np.ndarray]] = {}
+        self._solved = self._cold_guess = None
+
+    def _new_qp(self, n: int, m: int):
+        select_qp_backend()  # the chosen build is loaded before proxsuite is imported
+        from proxsuite import proxqp
+
+        dense = proxqp.dense
+        qp = dense.QP(n, 0, m, False, dense_backend=dense.DenseBackend.PrimalDualLDLT)
+        qp.settings.eps_abs = self.eps_abs
+        qp.settings.eps_rel = 0.0
+        qp.settings.verbose = False
+        self._solved = proxqp.QPSolverOutput.PROXQP_SOLVED
+        self._cold_guess = proxqp.InitialGuess.EQUALITY_CONSTRAINED_INITIAL_GUESS
+        return qp
+
+    def solve(
+        self,
+        H: np.ndarray,
+        g: np.ndarray,
+        C: np.ndarray,
+        u: np.ndarray,
+        x_init: np.ndarray | None = None,
+        z_init: np.ndarray | None = None,
+    ) -> tuple[bool, np.ndarray, np.ndarray]:
+        """Solve one QP, warm-started from ``x_init`` and ``z_init`` (both or neither).
+
+        Returns
+        -------
+        Whether ProxQP reported it solved, and the primal and inequality-dual solutions
+        (copies: the next solve overwrites ProxSuite's own).
+        """
+        size = g.shape[0], u.shape[0]
+        qp, C_set, u_set = self._qps.get(size) or (self._new_qp(*size), None, None)
+        precondition = self.compute_preconditioner
+        if C is C_set and u is u_set:
+            qp.update(H, g, None, None, None, None, None, precondition, None, None, None, 0.0)
+        else:
+            lower = np.full(size[1], -np.inf)
+            qp.init(H, g, None, None, C, lower, u, precondition, None, None, None, 0.0)
+            self._qps[size] = qp, C, u
+        if x_init is None:
+            qp.settings.initial_guess = self._cold_guess  # a warm start switches it to WARM_START
+            qp.solve()
+        else:
+            qp.solve(x_init, None, z_init)
+        results = qp.results
+        return results.info.status == self._solved, results.x.copy(), results.z.copy()
