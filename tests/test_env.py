@@ -192,3 +192,31 @@ def test_a_fall_is_reported_with_its_time_and_terrain():
     assert 0.0 < failure["t_s"] <= info["time_s"]
     assert Failure.from_json(failure).to_json() == failure
     e.close()
+
+
+def test_an_env_without_camera_builds_no_renderer_and_no_textures_until_asked():
+    e = A1TerrainEnv(trail=SHORT, action_mode="skill", image_size=(64, 48), camera=False)
+    try:
+        obs, _ = e.reset(seed=0)
+        assert e._camera is None and not e.world.textures_painted
+        assert obs["image"].shape == (48, 64, 3) and not obs["image"].any()  # the documented black image
+        frame = e.camera.read()  # built on first use, with its textures
+        assert e.world.textures_painted and frame.rgb.shape == (48, 64, 3) and frame.rgb.any()
+    finally:
+        e.close()
+
+
+def test_the_physics_does_not_depend_on_rendering():
+    runs = []
+    for camera in (True, False):
+        e = A1TerrainEnv(trail=SHORT, action_mode="skill", image_size=(64, 48), camera=camera)
+        try:
+            obs, _ = e.reset(seed=3)
+            steps = []
+            for _ in range(4):
+                obs, reward, _, _, info = e.step(np.array([1.0, 0.1, 2.5, 0.12, 0.28], np.float32))
+                steps.append((obs["proprio"].tobytes(), reward, info["x_m"], info["y_m"], info["energy_j"]))
+            runs.append(steps)
+        finally:
+            e.close()
+    assert runs[0] == runs[1]

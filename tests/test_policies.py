@@ -108,3 +108,10 @@ def test_reproduce_rejects_bad_checkpoints_and_data_folders_before_work(tmp_path
     assert main(["reproduce", "--rugd", str(tmp_path), "--out", str(out)]) == 2
     assert "not a RUGD folder" in capsys.readouterr().err
     assert not out.exists()
+
+
+def test_only_policies_that_read_the_image_ask_for_camera_frames():
+    for name in ("fixed-slow", "fixed-fast", "fixed:1.2", "oracle", "demonstrator"):
+        assert make_policy(name).needs_image is False, name
+    assert LearnedSpeed("s", lambda image: 1.0).needs_image is True
+    assert from_callable(lambda obs: Skill(0.5, 0.0, GaitParams(2.0, 0.1, 0.28)), returns="skill").needs_image

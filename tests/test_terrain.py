@@ -228,3 +228,57 @@ def test_a_stored_trail_run_is_keyed_by_the_checkpoint_contents(tmp_path):
     physics_again, second = fingerprints(f"learned:{ckpt}", "course_gravel")
     assert physics_again == physics and second != first
     assert fingerprints("fixed-slow", "course_gravel") == (physics, "")
+
+
+def test_textures_painted_later_are_the_ones_a_world_builds_with(catalogue):
+    trail = load_trail("mixed_short", catalogue)
+    eager = TerrainWorld(trail, catalogue, seed=2)
+    lazy = TerrainWorld(trail, catalogue, seed=2, textures=False)
+    assert eager.textures_painted and not lazy.textures_painted
+    assert not np.array_equal(eager.model.tex_data, lazy.model.tex_data)
+    lazy.paint_textures()
+    np.testing.assert_array_equal(eager.model.tex_data, lazy.model.tex_data)
+
+
+def _array_drag(drag, pos, prev, dt):
+    """The drag law written on arrays: what `LayerDrag`'s per-foot floats must equal bit for bit."""
+    trail = drag.world.trail
+    seg = trail.segment_index(pos[:, 0])
+    terrain = [drag.world.catalogue[trail.segments[i].terrain] for i in seg]
+    coef = np.array([t.layer_drag_nspm2 for t in terrain])
+    layer = np.array([t.layer_height_m for t in terrain])
+    top = trail.altitude(pos[:, 0]) + layer
+    depth = np.clip(top - (pos[:, 2] - 0.02), 0.0, layer)
+    force = -(coef * depth * depth / np.maximum(layer, 1e-6))[:, None] * ((pos - prev) / dt)
+    force[:, 2] = 0.0
+    return force if coef.any() else np.zeros((4, 3))
+
+
+def test_layer_drag_is_the_array_drag_law_bit_for_bit(catalogue):
+    from types import SimpleNamespace
+
+    from semloco.terrain.drag import LayerDrag
+
+    trail = TrailSpec("t", (Segment("asphalt", 2.0), Segment("deep_grass", 2.0, 5.0), Segment("mud", 2.0)))
+    world = TerrainWorld(trail, catalogue, textures=False)
+    m = world.model
+    drag = LayerDrag(world, m, refresh_every=1)
+    rng = np.random.default_rng(0)
+    data = SimpleNamespace(xpos=np.zeros((m.nbody, 3)), xfrc_applied=np.zeros((m.nbody, 6)))
+    prev = None
+    for _ in range(300):
+        pos = np.c_[rng.uniform(-0.5, 6.5, 4), rng.uniform(-1, 1, 4), rng.uniform(0.0, 0.3, 4)]
+        data.xpos[drag.feet] = pos
+        drag(m, data)
+        want = np.zeros((4, 3)) if prev is None else _array_drag(drag, pos, prev, m.opt.timestep)
+        assert np.array_equal(data.xfrc_applied[drag.feet, :3], want)
+        assert np.array_equal(drag.last_force_n, want)
+        prev = pos
+
+
+def test_layer_drag_moved_to_terrain_drag_and_the_old_path_warns():
+    import semloco.terrain.world as world_module
+    from semloco.terrain.drag import LayerDrag
+
+    with pytest.warns(DeprecationWarning, match="semloco.terrain.drag.LayerDrag"):
+        assert world_module.LayerDrag is LayerDrag

@@ -20,6 +20,10 @@ demonstrator        the scripted demonstrator        selector
 
 `make_policy` builds one from such a name; `from_callable` wraps a user's ``image -> speed``
 or ``obs -> Skill`` function.
+
+Each policy says whether it reads the camera (`SkillPolicy.needs_image`): the fixed, oracle
+and demonstrator policies do not, so the benchmarks build their env with ``camera=False`` and
+skip the frame (their ``image`` is then black; the physics does not depend on rendering).
 """
 
 from __future__ import annotations
@@ -28,6 +32,7 @@ from abc import ABC, abstractmethod
 from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
+from typing import ClassVar
 
 import numpy as np
 
@@ -61,10 +66,15 @@ def skill_action(skill: Skill) -> np.ndarray:
 
 @dataclass
 class SkillPolicy(ABC):
-    """Base: ``speed_of`` and ``gait_of`` decide; steering is shared. Subclasses override."""
+    """Base: ``speed_of`` and ``gait_of`` decide; steering is shared. Subclasses override.
+
+    ``needs_image`` (class attribute): whether the policy reads ``obs["image"]``; True unless a
+    subclass declares otherwise, so a new policy gets camera frames until it says it needs none.
+    """
 
     name: str
     selector: GaitSelector
+    needs_image: ClassVar[bool] = True
 
     def reset(self, env) -> None:  # noqa: B027  (an optional hook: most policies keep no state)
         """Called after each ``env.reset``."""
@@ -82,6 +92,8 @@ class SkillPolicy(ABC):
 
 
 class FixedSpeed(SkillPolicy):
+    needs_image: ClassVar[bool] = False
+
     def __init__(self, name: str, speed_mps: float, selector: GaitSelector | None = None):
         super().__init__(name, selector or GaitSelector())
         self.speed_mps = float(speed_mps)
@@ -120,12 +132,16 @@ class LearnedSpeed(SkillPolicy):
 class Oracle(SkillPolicy):
     """Privileged: the ``max_safe_speed_mps`` of the class 1 m ahead (from ``info``)."""
 
+    needs_image: ClassVar[bool] = False
+
     def speed_of(self, obs, info):
         return float(info.get("max_safe_speed_ahead_mps", 0.5))
 
 
 class Demonstrator(SkillPolicy):
     """The scripted demonstrator that recorded the training data."""
+
+    needs_image: ClassVar[bool] = False
 
     def __init__(
         self,

@@ -92,18 +92,18 @@ def run_one(run: TrailRun, max_failures: int = 50, max_episode_s: float | None =
     """Walk ``run.trail`` with ``run.policy``; the run's result (see the module docstring)."""
     from semloco.envs import A1TerrainEnv
     from semloco.envs.wrappers import RecoverFromFailures
-    from semloco.policies import LearnedSpeed, make_policy
+    from semloco.policies import make_policy
 
     policy = make_policy(run.policy, seed=run.seed)
-    needs_camera = isinstance(policy, LearnedSpeed)
-    size = (
-        policy.speed_fn.image_size if needs_camera and hasattr(policy.speed_fn, "image_size") else (424, 240)
-    )
+    # a policy that reads no image gets none: the frame is most of a step's cost outside the
+    # controller, and the physics does not depend on rendering
+    speed_fn = getattr(policy, "speed_fn", None)
+    size = getattr(speed_fn, "image_size", (424, 240)) if policy.needs_image else (424, 240)
     base = A1TerrainEnv(
         trail=run.trail,
         action_mode="skill",
         terrain_seed=run.seed,
-        camera=needs_camera,
+        camera=policy.needs_image,
         image_size=size,
         max_episode_s=max_episode_s,
     )

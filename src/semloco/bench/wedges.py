@@ -86,9 +86,11 @@ def run_one(run: WedgeRun, force_n: float = WEDGE_FORCE_N, hold_s: float = WEDGE
     from semloco.envs.wrappers import RecoverFromFailures
     from semloco.policies import FixedSpeed
 
-    base = A1TerrainEnv(trail=run.trail, action_mode="skill", terrain_seed=run.seed, camera=False)
-    env = RecoverFromFailures(base, max_failures=50)
     policy = FixedSpeed(f"fixed:{run.speed_mps:g}", run.speed_mps)
+    base = A1TerrainEnv(
+        trail=run.trail, action_mode="skill", terrain_seed=run.seed, camera=policy.needs_image
+    )
+    env = RecoverFromFailures(base, max_failures=50)
     detector = WedgeDetector(base.robot.model, base.robot.config.sim_dt_s, force_n, hold_s)
     t0 = time.perf_counter()
     try:

@@ -59,7 +59,8 @@ from semloco.robot.a1 import FRONT_CAMERA
 from semloco.sensors import MujocoCamera
 from semloco.sim.failures import Failure, fall_reason
 from semloco.terrain import TrailSpec, load_catalogue, load_trail
-from semloco.terrain.world import LayerDrag, TerrainWorld
+from semloco.terrain.drag import LayerDrag
+from semloco.terrain.world import TerrainWorld
 
 LOOK_AHEAD_M = 1.0
 
@@ -96,8 +97,14 @@ class A1TerrainEnv(gym.Env):
             cfg.max_episode_s if cfg.max_episode_s is not None else self.trail.length_m / 0.25 + 30.0
         )
         self.stuck_window_s, self.stuck_progress_m = cfg.stuck_window_s, cfg.stuck_progress_m
+        # without the camera nothing renders: the textures and the GL context wait for first use
         self.world = TerrainWorld(
-            self.trail, self.catalogue, seed=cfg.terrain_seed, config=cfg.world_config, model_path=model_path
+            self.trail,
+            self.catalogue,
+            seed=cfg.terrain_seed,
+            config=cfg.world_config,
+            model_path=model_path,
+            textures=bool(cfg.camera),
         )
         rc = cfg.robot_config or MujocoRobotConfig(control_dt_s=self.timing.control_dt_s)
         if rc.control_dt_s != self.timing.control_dt_s:
@@ -112,16 +119,8 @@ class A1TerrainEnv(gym.Env):
         self.controller = LocomotionController(cc, model_path=model_path)
         self.selector = GaitSelector()
         width, height = cfg.image_size
-        self.camera = MujocoCamera(
-            self.world.model,
-            self.robot.data,
-            FRONT_CAMERA,
-            width,
-            height,
-            geom_labels=self.world.geom_labels,
-            background_label=self.world.background_label(),
-            hfield_versions=self.world.hfield_versions,
-        )
+        # built now when it will render, so that a missing GL back end fails here
+        self._camera = self._front_camera() if cfg.camera else None
         self._chase: MujocoCamera | None = None
         self._viewer = None
 
@@ -134,6 +133,28 @@ class A1TerrainEnv(gym.Env):
         self._ticks_since_render = 0
         self._start_x = self.world.config.start_x_m
         self._step_energy_j = 0.0
+
+    @property
+    def camera(self) -> MujocoCamera:
+        """The front camera; with ``camera=False`` it is built on first use (and so never
+        when only the physics runs), its frames still rendered only on request."""
+        if self._camera is None:
+            self._camera = self._front_camera()
+        return self._camera
+
+    def _front_camera(self) -> MujocoCamera:
+        width, height = self.config.image_size
+        self.world.paint_textures()
+        return MujocoCamera(
+            self.world.model,
+            self.robot.data,
+            FRONT_CAMERA,
+            width,
+            height,
+            geom_labels=self.world.geom_labels,
+            background_label=self.world.background_label(),
+            hfield_versions=self.world.hfield_versions,
+        )
 
     # --- gym API -------------------------------------------------------------------------------
     def reset(self, *, seed: int | None = None, options: dict | None = None):
@@ -190,6 +211,7 @@ class A1TerrainEnv(gym.Env):
     def render(self):
         if self.render_mode == "rgb_array":
             if self._chase is None:
+                self.world.paint_textures()
                 self._chase = MujocoCamera(
                     self.world.model,
                     self.robot.data,
@@ -204,10 +226,10 @@ class A1TerrainEnv(gym.Env):
         return None
 
     def close(self):
-        for cam in (self.camera, self._chase):
+        for cam in (self._camera, self._chase):
             if cam is not None:
                 cam.close()
-        self._chase = None
+        self._camera = self._chase = None
         if self._viewer is not None:
             self._viewer.close()
             self._viewer = None
@@ -309,6 +331,7 @@ class A1TerrainEnv(gym.Env):
         if self._viewer is None:
             import mujoco.viewer
 
+            self.world.paint_textures()
             self._viewer = mujoco.viewer.launch_passive(self.world.model, self.robot.data)
         self._viewer.sync()
         return None

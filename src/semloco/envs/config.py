@@ -66,7 +66,9 @@ class EnvConfig:
     controller_config : the controller's settings (None: defaults at the env's control rate).
     robot_config : the simulated robot's settings (None: defaults at the env's control rate).
     model_path : A1 MJCF (None: the shipped one).
-    camera : render the front camera (False leaves ``image`` black: physics-only benchmarks).
+    camera : render the front camera (False leaves ``image`` black and builds neither the
+        renderer nor the terrain textures: physics-only benchmarks and policies that read no
+        image; ``env.camera`` still builds them on first use).
     segmentation : also render the front camera's RUGD label image, as ``info["labels"]``
         ((H, W) uint8) — for recording demonstrations; costs a second render per skill period.
     """

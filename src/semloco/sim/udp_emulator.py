@@ -20,7 +20,8 @@ from semloco.robot import MotorCommand, MujocoRobot, MujocoRobotConfig
 from semloco.robot.udp.wire import WireError, decode_command, encode_state
 from semloco.sim.scene import WalkSceneSpec, build_walk_scene
 from semloco.terrain import load_catalogue, load_trail
-from semloco.terrain.world import LayerDrag, TerrainWorld
+from semloco.terrain.drag import LayerDrag
+from semloco.terrain.world import TerrainWorld
 
 
 @dataclass(frozen=True)

@@ -84,10 +84,16 @@ class TrailSpec:
     def altitude(self, x_m: float | np.ndarray) -> np.ndarray:
         """Ground altitude of the slope profile (bumps excluded) at ``x_m``."""
         x = np.clip(np.asarray(x_m, float), 0.0, self.length_m)
+        starts, base, slopes = self.altitude_profile()
+        i = self.segment_index(x)
+        return base[i] + slopes[i] * (x - starts[i])
+
+    def altitude_profile(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Per segment: its start (m), the slope profile's altitude there (m) and its slope
+        (rise per metre); `altitude` is ``base[i] + slope[i] · (x − start[i])`` in segment ``i``."""
         slopes = np.tan(np.radians([s.slope_deg for s in self.segments]))
         base = np.concatenate([[0.0], np.cumsum(slopes * np.diff(self._starts))])
-        i = self.segment_index(x)
-        return base[i] + slopes[i] * (x - self._starts[i])
+        return self._starts[:-1].copy(), base[:-1], slopes
 
     def validate(self, catalogue: dict) -> None:
         """Raise `ValueError` naming any segment terrain missing from ``catalogue``."""

@@ -14,14 +14,17 @@ Terrain feel (see `semloco.terrain.catalogue.TerrainClass`):
   sinusoids at the class's wavelength, peaked for stony classes, blended to zero over
   `BLEND_M` at class boundaries so neighbouring tiles always meet; bumps must be coarse
   enough for the height field's samples (`check_resolved`);
-- `LayerDrag`: vegetation and mud resist a foot moving through their layer, in proportion to
-  the square of its depth in the layer and its speed, applied before every physics substep; a foot swung
-  above the layer escapes it, which is what makes swing height matter.
+- `semloco.terrain.drag.LayerDrag`: vegetation and mud resist a foot moving through their
+  layer, in proportion to the square of its depth in the layer and its speed, applied before
+  every physics substep; a foot swung above the layer escapes it, which is what makes swing
+  height matter. (``semloco.terrain.world.LayerDrag`` still works, with a `DeprecationWarning`.)
 """
 
 from __future__ import annotations
 
+import importlib
 import math
+import warnings
 from dataclasses import dataclass
 from functools import lru_cache
 from pathlib import Path
@@ -36,6 +39,8 @@ from semloco.terrain.catalogue import TerrainClass
 from semloco.terrain.rugd import RUGD_SKY, RUGD_VOID
 from semloco.terrain.texture import TextureSpec, make_texture
 from semloco.terrain.trail import TrailSpec
+
+_MOVED = {"LayerDrag": "semloco.terrain.drag"}
 
 BLEND_M = 0.3
 """Bumps fade out over this distance on both sides of a class boundary (m)."""
@@ -171,6 +176,8 @@ class TerrainWorld:
     seed : seeds bumps and texture variants (the same seed builds the same world).
     config : window geometry.
     model_path : A1 MJCF (default: the shipped one).
+    textures : paint the class textures now (False: the model's textures stay black until
+        `paint_textures`; generating them is most of the build, and physics never reads them).
     """
 
     def __init__(
@@ -180,6 +187,7 @@ class TerrainWorld:
         seed: int = 0,
         config: WorldConfig | None = None,
         model_path: Path | str | None = None,
+        textures: bool = True,
     ):
         trail.validate(catalogue)
         self.trail = trail
@@ -192,6 +200,9 @@ class TerrainWorld:
         self.classes = [catalogue[name] for name in trail.terrains()]
         self._class_index = {c.name: i for i, c in enumerate(self.classes)}
         self.model = self._build(model_path)
+        self.textures_painted = False
+        if textures:
+            self.paint_textures()
         m = self.model
         self._tile_geoms = np.array(
             [mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_GEOM, f"tile{i}") for i in range(cfg.tiles)]
@@ -269,7 +280,7 @@ class TerrainWorld:
         """``texture_variants`` textures and materials per class, named ``{class}_{variant}``."""
         cfg = self.config
         size = cfg.texture_size_px
-        for ci, cls in enumerate(self.classes):
+        for cls in self.classes:
             for v in range(cfg.texture_variants):
                 tex = spec.add_texture(
                     name=f"{cls.name}_{v}",
@@ -278,7 +289,7 @@ class TerrainWorld:
                     height=size,
                     nchannel=3,
                 )
-                tex.data = _texture(cls.texture, self.seed * 1000 + ci * 10 + v, size)
+                tex.data = bytes(size * size * 3)  # painted by `paint_textures`
                 mat = spec.add_material(
                     name=f"{cls.name}_{v}",
                     texuniform=True,
@@ -313,6 +324,20 @@ class TerrainWorld:
                 solref=HFIELD_SOLREF,
                 solimp=HFIELD_SOLIMP,
             )
+
+    def paint_textures(self) -> None:
+        """Write the class textures into the model (once; before a renderer uploads them)."""
+        if self.textures_painted:
+            return
+        m, cfg = self.model, self.config
+        size = cfg.texture_size_px
+        for ci, cls in enumerate(self.classes):
+            for v in range(cfg.texture_variants):
+                tex = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_TEXTURE, f"{cls.name}_{v}")
+                adr = m.tex_adr[tex]
+                pixels = _texture(cls.texture, self.seed * 1000 + ci * 10 + v, size)
+                m.tex_data[adr : adr + len(pixels)] = np.frombuffer(pixels, np.uint8)
+        self.textures_painted = True
 
     # --- streaming ----------------------------------------------------------------------------
     @property
@@ -384,60 +409,10 @@ class TerrainWorld:
         return RUGD_SKY
 
 
-class LayerDrag:
-    """Vegetation / mud resistance on the feet, applied before each physics substep.
-
-    For a foot whose sphere dips into a class's layer (``h`` = ``layer_height_m`` above the
-    ground), ``F = −c · depth²/h · v_foot`` (``c`` = ``layer_drag_nspm2``, ``depth`` clipped to
-    the layer), horizontal only: stems and mud get denser lower down and resist a foot
-    sweeping through them rather than one moving up or down along them, so a foot swung high
-    escapes most of it,
-    with ``v_foot`` from the foot's displacement since the previous substep. The ground
-    height and class under each foot are refreshed every ``refresh_every`` substeps (once per
-    control tick): they change over centimetres, the force over milliseconds.
-    """
-
-    def __init__(self, world: TerrainWorld, model: mujoco.MjModel, refresh_every: int = 2):
-        self.world = world
-        self.refresh_every = max(int(refresh_every), 1)
-        self.feet = np.array([mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, n) for n in a1.FOOT_BODIES])
-        seg_terrain = [world.catalogue[s.terrain] for s in world.trail.segments]
-        self._layer = np.array([t.layer_height_m for t in seg_terrain])
-        self._coef = np.array([t.layer_drag_nspm2 for t in seg_terrain])
-        self._any_layer = bool((self._coef > 0).any())
-        self.reset()
-
-    def reset(self) -> None:
-        self._prev = None
-        self._calls = 0
-        self._coef_now = np.zeros(a1.NUM_LEGS)
-        self._top_now = np.zeros(a1.NUM_LEGS)
-        self._layer_now = np.zeros(a1.NUM_LEGS)
-        self.last_force_n = np.zeros((a1.NUM_LEGS, 3))
-
-    def __call__(self, model: mujoco.MjModel, data: mujoco.MjData) -> None:
-        if not self._any_layer:
-            return
-        pos = data.xpos[self.feet]
-        if self._calls % self.refresh_every == 0:
-            seg = self.world.trail.segment_index(pos[:, 0])
-            self._coef_now = self._coef[seg]
-            self._layer_now = self._layer[seg]
-            if self._coef_now.any():
-                # the layer follows the slope profile; its bumps (≤ 1.5 cm on layered classes)
-                # are small against the layer and cost 40 µs a query, so they are left out
-                self._top_now = self.world.trail.altitude(pos[:, 0]) + self._layer_now
-        self._calls += 1
-        prev, self._prev = self._prev, pos.copy()
-        if prev is None or not self._coef_now.any():
-            if self.last_force_n.any():
-                data.xfrc_applied[self.feet, :3] = 0.0
-                self.last_force_n[:] = 0.0
-            return
-        depth = np.clip(self._top_now - (pos[:, 2] - 0.02), 0.0, self._layer_now)  # 0.02: foot radius
-        # denser lower down: the resistance grows with the square of the depth in the layer
-        scale = self._coef_now * depth * depth / np.maximum(self._layer_now, 1e-6)
-        force = -scale[:, None] * ((pos - prev) / model.opt.timestep)
-        force[:, 2] = 0.0  # stems resist a foot sweeping through them, not one sliding along them
-        data.xfrc_applied[self.feet, :3] = force
-        self.last_force_n = force
+def __getattr__(name: str):
+    if name not in _MOVED:
+        raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+    warnings.warn(
+        f"semloco.terrain.world.{name} moved to {_MOVED[name]}.{name}", DeprecationWarning, stacklevel=2
+    )
+    return getattr(importlib.import_module(_MOVED[name]), name)

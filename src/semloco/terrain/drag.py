@@ -1,0 +1,115 @@
+"""`LayerDrag`: vegetation and mud resist a foot moving through their layer, every physics substep.
+
+The callback runs before each substep (two per 2.5 ms control tick), so it works on the four
+feet as plain Python floats: on arrays of four, numpy's per-call overhead costs more than the
+arithmetic. It computes the same IEEE operations, in the same order, as the array form
+``F = −c · clip(top − (z − r), 0, h)² / max(h, 10⁻⁶) · Δp / dt``, so the forces are bit for bit
+those of an array implementation.
+"""
+
+from __future__ import annotations
+
+import bisect
+from typing import TYPE_CHECKING
+
+import mujoco
+import numpy as np
+
+from semloco.robot import a1
+
+if TYPE_CHECKING:
+    from semloco.terrain.world import TerrainWorld
+
+FOOT_RADIUS_M = 0.02
+"""The A1's foot sphere: its bottom (centre height minus this) is what dips into the layer."""
+
+
+class LayerDrag:
+    """Vegetation / mud resistance on the feet, applied before each physics substep.
+
+    For a foot whose sphere dips into a class's layer (``h`` = ``layer_height_m`` above the
+    ground), ``F = −c · depth²/h · v_foot`` (``c`` = ``layer_drag_nspm2``, ``depth`` clipped to
+    the layer), horizontal only: stems and mud get denser lower down and resist a foot
+    sweeping through them rather than one moving up or down along them, so a foot swung high
+    escapes most of it, with ``v_foot`` from the foot's displacement since the previous
+    substep. The ground height and class under each foot are refreshed every
+    ``refresh_every`` substeps (once per control tick): they change over centimetres, the
+    force over milliseconds.
+
+    Parameters
+    ----------
+    world : the terrain world (its trail's segments and catalogue give each class's layer).
+    model : the world's MuJoCo model (for the foot body ids).
+    refresh_every : substeps between refreshes of the class and layer top under each foot.
+    """
+
+    def __init__(self, world: TerrainWorld, model: mujoco.MjModel, refresh_every: int = 2):
+        self.world = world
+        self.refresh_every = max(int(refresh_every), 1)
+        self.feet = np.array([mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, n) for n in a1.FOOT_BODIES])
+        self._feet = [int(b) for b in self.feet]
+        trail = world.trail
+        seg_terrain = [world.catalogue[s.terrain] for s in trail.segments]
+        self._layer = [float(t.layer_height_m) for t in seg_terrain]
+        self._coef = [float(t.layer_drag_nspm2) for t in seg_terrain]
+        self._layer_div = [max(h, 1e-6) for h in self._layer]
+        self._any_layer = any(c > 0 for c in self._coef)
+        # the trail's slope profile (`TrailSpec.altitude`), per segment: start, altitude there, slope
+        starts, base, slopes = trail.altitude_profile()
+        self._starts, self._base, self._slopes = starts.tolist(), base.tolist(), slopes.tolist()
+        self._inner = self._starts[1:]  # bisect on the inner boundaries = the clamped segment index
+        self._length_m = trail.length_m
+        self.reset()
+
+    def reset(self) -> None:
+        """Forget the previous foot positions and forces (after the robot is placed anew)."""
+        self._prev: list[list[float]] | None = None
+        self._calls = 0
+        self._layered = False  # any foot over a class with a layer, as of the last refresh
+        self._under: list[tuple[float, float, float, float]] = []  # per foot: c, h, max(h, 1e-6), top
+        self._force: list[list[float]] | None = None
+
+    @property
+    def last_force_n(self) -> np.ndarray:
+        """(4, 3) force (N, world frame) applied to each foot before the last substep."""
+        return np.zeros((a1.NUM_LEGS, 3)) if self._force is None else np.array(self._force)
+
+    def _refresh(self, pos: list[list[float]]) -> None:
+        under = []
+        for x, _, _ in pos:
+            i = bisect.bisect_right(self._inner, x)
+            x_in = min(max(x, 0.0), self._length_m)
+            # the layer follows the slope profile; its bumps (≤ 1.5 cm on layered classes)
+            # are small against the layer and cost 40 µs a query, so they are left out
+            top = self._base[i] + self._slopes[i] * (x_in - self._starts[i]) + self._layer[i]
+            under.append((self._coef[i], self._layer[i], self._layer_div[i], top))
+        self._under = under
+        self._layered = any(c > 0 for c, _, _, _ in under)
+
+    def __call__(self, model: mujoco.MjModel, data: mujoco.MjData) -> None:
+        if not self._any_layer:
+            return
+        pos = data.xpos[self.feet].tolist()
+        if self._calls % self.refresh_every == 0:
+            self._refresh(pos)
+        self._calls += 1
+        prev, self._prev = self._prev, pos
+        xfrc = data.xfrc_applied
+        if prev is None or not self._layered:
+            if self._force is not None:
+                for b in self._feet:
+                    xfrc[b, 0] = xfrc[b, 1] = xfrc[b, 2] = 0.0
+                self._force = None
+            return
+        dt = model.opt.timestep
+        force = []
+        feet = zip(self._feet, pos, prev, self._under, strict=True)
+        for b, (x, y, z), (px, py, _), (c, h, h_div, top) in feet:
+            depth = min(max(top - (z - FOOT_RADIUS_M), 0.0), h)
+            # denser lower down: the resistance grows with the square of the depth in the layer
+            scale = c * depth * depth / h_div
+            fx, fy = -scale * ((x - px) / dt), -scale * ((y - py) / dt)
+            # stems resist a foot sweeping through them, not one sliding along them: no z force
+            xfrc[b, 0], xfrc[b, 1], xfrc[b, 2] = fx, fy, 0.0
+            force.append([fx, fy, 0.0])
+        self._force = force
