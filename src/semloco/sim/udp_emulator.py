@@ -64,7 +64,8 @@ class A1Emulator:
             self.robot.reset(base_pos_m=(0.0, 0.0, 0.32))
         else:  # the robot on a semantic-terrain trail, with the terrain's feel
             catalogue = load_catalogue()
-            self.world = TerrainWorld(load_trail(trail, catalogue), catalogue, seed=seed)
+            # it never renders: no textures (most of the build)
+            self.world = TerrainWorld(load_trail(trail, catalogue), catalogue, seed=seed, textures=False)
             self.robot = MujocoRobot(self.world.model, config)
             self.robot.before_substep.append(LayerDrag(self.world, self.world.model, config.substeps))
             x = self.world.config.start_x_m
