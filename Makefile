@@ -1,7 +1,8 @@
 # semloco: every set-up step lives here, so a fresh machine needs only `make demo` / `make test`.
 PYTHON ?= python3
 VENV ?= .venv
-TORCH ?= torch==2.13.0
+# the tested CPU torch build, pinned in one place (constraints.txt)
+TORCH ?= $(shell grep -E "^torch==" constraints.txt)
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.semloco-installed
 
