@@ -333,9 +333,11 @@ class A1TerrainEnv(gym.Env):
                 "off_trail", f"left the trail sideways (y = {y:.2f} m)", x, self._time_s
             )
         self._progress_log.append((self._time_s, x))
+        # the rule holds only while the command asks for clearly more than the trapped rate
+        min_asked_mps = max(0.3, 2.0 * self.stuck_progress_m / self.stuck_window_s)
         while self._progress_log and self._progress_log[0][0] < self._time_s - self.stuck_window_s:
             t0, x0 = self._progress_log.pop(0)
-            asked = self.action_mode == "motor" or float(np.asarray(action, float)[0]) >= 0.3
+            asked = self.action_mode == "motor" or float(np.asarray(action, float)[0]) >= min_asked_mps
             if asked and self._time_s - t0 >= self.stuck_window_s and x - x0 < self.stuck_progress_m:
                 reason = f"gained {x - x0:.2f} m in {self.stuck_window_s:.0f} s"
                 return self._failure_record("stuck", reason, x, self._time_s)

@@ -62,8 +62,12 @@ class EnvConfig:
     catalogue_path : another terrain catalogue TOML (None: the shipped one).
     failure_penalty : reward subtracted on a failure.
     max_episode_s : time limit (None: trail length at 0.25 m/s + 30 s; 600 s on a robot).
-    stuck_window_s, stuck_progress_m : "stuck" is less than ``stuck_progress_m`` gained over
-        ``stuck_window_s`` while asked to move.
+    stuck_window_s, stuck_progress_m : "stuck" (trapped) is less than ``stuck_progress_m``
+        gained over ``stuck_window_s`` while asked to move at least twice that mean rate (and
+        at least 0.3 m/s). The defaults, 1.5 m in 6 s, call a robot held below 0.25 m/s
+        trapped: one rule for every terrain class and policy (a foot caught by deep grass every
+        step crawls at 0.15–0.2 m/s; the slowest free walk on the calibrated terrain makes
+        0.38 m/s, `docs/terrains.md`).
     timing : the env's clocks (None: `EnvTiming` defaults; on a robot, its control period).
     world_config : geometry of the streamed terrain window (None: `WorldConfig` defaults).
     controller_config : the controller's settings (None: defaults at the env's control rate).
@@ -87,7 +91,7 @@ class EnvConfig:
     failure_penalty: float = 10.0
     max_episode_s: float | None = None
     stuck_window_s: float = 6.0
-    stuck_progress_m: float = 0.2
+    stuck_progress_m: float = 1.5
     timing: EnvTiming | None = None
     world_config: WorldConfig | None = None
     controller_config: ControllerConfig | None = None
