@@ -21,9 +21,10 @@ from semloco.bench.results import (
     WedgeResult,
     WedgeSummary,
 )
-from semloco.bench.runner import run_all
+from semloco.bench.runner import load_stored, run_all, run_key
 from semloco.bench.sweep import write_sweep_report
 from semloco.bench.trail import TrailRun, run_one, write_trail_report
+from semloco.envs.config import EnvConfig
 from semloco.sim.failures import Failure
 
 RESULTS = Path(__file__).parents[1] / "docs" / "results"
@@ -85,12 +86,24 @@ def test_stored_reports_give_the_stored_report_files_byte_for_byte_and_their_fig
         assert "<svg" in (tmp_path / folder / f"{figure}.svg").read_text()
 
 
-def test_a_run_stored_in_the_v1_format_is_reused_by_a_resumed_benchmark(tmp_path):
+def test_a_run_judged_by_an_older_failure_rule_is_not_reused(tmp_path):
     stored = load("trail/trail.json")["runs"][1]
     spec = TrailRun(
         stored["policy"], stored["trail"], stored["seed"], stored["physics"], stored["checkpoint"]
     )
     key = {"format": "semloco-run-v1", "spec": {**vars(spec)}, "args": [50, None]}  # as written before
+    path = tmp_path / f"{spec.slug}.json"
+    path.write_text(json.dumps({"key": key, "result": stored}))
+    assert load_stored(path, run_key(spec, (50, None))) is None
+    assert run_key(spec, (50, None))["failure_rule"] == EnvConfig().failure_rule()
+
+
+def test_a_stored_run_of_the_same_spec_and_rule_is_reused_by_a_resumed_benchmark(tmp_path):
+    stored = load("trail/trail.json")["runs"][1]
+    spec = TrailRun(
+        stored["policy"], stored["trail"], stored["seed"], stored["physics"], stored["checkpoint"]
+    )
+    key = run_key(spec, (50, None))  # as the runner writes it
     (tmp_path / f"{spec.slug}.json").write_text(json.dumps({"key": key, "result": stored}))
     walked = []
     (result,) = run_all(

@@ -9,8 +9,8 @@ atomically), and returns the results in the order of the specs. An interrupted b
 therefore loses at most the runs that were in flight, and the numbers do not depend on the
 worker count or on where a run ran.
 
-A stored result is reused only if it was produced for the same spec and extra arguments
-(kept beside it as its ``key``); anything else in ``run_dir`` is run again. `run_specs` is the
+A stored result is reused only if it was produced for the same spec, extra arguments and
+failure rule (kept beside it as its ``key``); anything else in ``run_dir`` is run again. `run_specs` is the
 benchmarks' common skeleton around `run_all`: typed results and the wall time they took.
 """
 
@@ -32,9 +32,17 @@ FORMAT = "semloco-run-v1"
 
 
 def run_key(spec: Any, args: Sequence[Any]) -> dict:
-    """What a stored result must have been computed from to be reused."""
+    """What a stored result must have been computed from to be reused: the spec, the extra
+    arguments and the env's failure rule (runs stored before the rule was keyed lack it)."""
+    from semloco.envs.config import EnvConfig
+
     fields = asdict(spec) if is_dataclass(spec) else repr(spec)
-    return {"format": FORMAT, "spec": fields, "args": json.loads(json.dumps(list(args), default=str))}
+    return {
+        "format": FORMAT,
+        "spec": fields,
+        "args": json.loads(json.dumps(list(args), default=str)),
+        "failure_rule": EnvConfig().failure_rule(),
+    }
 
 
 def load_stored(path: Path, key: dict) -> dict | None:

@@ -156,6 +156,11 @@ class EnvConfig:
         base = config if config is not None else cls()
         return replace(base, **options) if options else base
 
+    def failure_rule(self) -> str:
+        """The rule that judges a failure, as a short text: benchmarks key their stored runs
+        by it, so a run judged by another rule is walked again, not reused."""
+        return f"fall | off_trail | stuck: < {self.stuck_progress_m:g} m in {self.stuck_window_s:g} s"
+
     def changed_fields(self) -> tuple[str, ...]:
         """The names of the settings that differ from the defaults."""
         default = type(self)()
