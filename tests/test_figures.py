@@ -33,7 +33,7 @@ from semloco.bench.results import (
     TrailResult,
 )
 from semloco.bench.sweep import PAPER_MAX_SAFE_SPEED_MPS, sweep_figure
-from semloco.bench.trail import path_plot, summarize
+from semloco.bench.trail import format_trail, path_plot, summarize
 from semloco.cli import main
 from semloco.imageio import ImageReadError, decode_png, encode_png, read_image, write_png
 from semloco.sim.failures import Failure
@@ -290,3 +290,38 @@ def test_report_redraw_command_lists_the_files_it_wrote(tmp_path, capsys):
     ]
     assert main(["report", "redraw", str(tmp_path / "nowhere")]) == 2
     assert "no results folder" in capsys.readouterr().err
+
+
+def test_the_trail_report_counts_failure_causes_per_policy_by_kind_and_terrain():
+    grass_fall = Failure("fall", "trunk tipped over", 8.0, t_s=10.0, terrain="grass")
+    stuck = Failure("stuck", "gained 0.9 m in 6 s", 12.0, t_s=20.0, terrain="deep_grass")
+    runs = (
+        a_run("fixed-fast", 0, (stuck, grass_fall, stuck)),
+        a_run("fixed-fast", 1, (stuck,)),
+        a_run("fixed-slow", 0, ()),
+    )
+    fast, slow = summarize(runs)
+    assert fast.failure_causes == {"stuck on deep_grass": 3, "fall on grass": 1}
+    assert list(fast.failure_causes) == ["stuck on deep_grass", "fall on grass"]  # most first
+    assert slow.failure_causes == {}
+    report = TrailReport(
+        trail="paper_test_trail", repeats=2, workers=1, wall_s=2.0, summary=(fast, slow), runs=runs
+    )
+    text = format_trail(report)
+    assert (
+        "| fixed-fast | stuck on deep_grass: 3, fall on grass: 1 | bumps at speed (grass, gravel) |" in text
+    )
+    assert "| fixed-slow | none | none |" in text
+    assert TrailReport.from_json(report.to_json()) == report
+
+
+def test_a_trail_report_without_failures_has_no_causes_table():
+    report = TrailReport(
+        trail="mixed_short",
+        repeats=1,
+        workers=1,
+        wall_s=2.0,
+        summary=summarize((a_run("oracle", 0, ()),)),
+        runs=(a_run("oracle", 0, ()),),
+    )
+    assert "Failure causes" not in format_trail(report)

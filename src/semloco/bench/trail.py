@@ -48,6 +48,18 @@ PAPER_TRAIL = {
     "learned": (9.6, 0),
     "demonstrator": (10.0, 0),
 }
+# the failure causes the paper names for each row (Sec. 6.2 and Appendix "Details about Robot
+# Failures"), in short: the trail table's "paper's causes" column
+PAPER_CAUSES = {
+    "fixed-slow": "none",
+    "fixed-mean": "bumps at speed (grass, gravel)",
+    "fixed-medium": "bumps at speed (grass, gravel)",
+    "fixed-fast": "bumps at speed (grass, gravel)",
+    "speed-only": "the 1.0 m/s gait at other speeds",
+    "gait-only": "slips on rocky ground (twice)",
+    "learned": "none",
+    "demonstrator": "none",
+}
 
 
 @dataclass(frozen=True)
@@ -265,13 +277,46 @@ def summarize(results: Sequence[TrailResult]) -> tuple[TrailSummary, ...]:
                 speed_by_terrain_mps={k: round(float(np.mean(v)), 4) for k, v in terr.items()},
                 paper_time_min=None if paper is None else paper[0],
                 paper_failures=None if paper is None else paper[1],
+                failure_causes=failure_causes(rs),
             )
         )
     return tuple(rows)
 
 
+def failure_causes(results: Sequence[TrailResult]) -> dict[str, int]:
+    """Failures of the runs counted by kind and terrain class, most frequent first."""
+    counts: dict[str, int] = {}
+    for r in results:
+        for f in r.failure_log:
+            cause = f"{f.kind} on {f.terrain or 'unknown terrain'}"
+            counts[cause] = counts.get(cause, 0) + 1
+    return dict(sorted(counts.items(), key=lambda kv: (-kv[1], kv[0])))
+
+
+def _causes_table(report: TrailReport, paper_trail: bool) -> list[str]:
+    """The failure causes per policy beside the paper's (empty when nothing failed)."""
+    if not any(r.failure_causes for r in report.summary):
+        return []
+    rows = [
+        [
+            display_name(r.policy),
+            ", ".join(f"{c}: {n}" for c, n in (r.failure_causes or {}).items()) or "none",
+            PAPER_CAUSES.get(paper_key(r.policy), "—") if paper_trail else "—",
+        ]
+        for r in report.summary
+    ]
+    return [
+        "",
+        "Failure causes, all seeds (`stuck`: trapped, below 0.25 m/s for 6 s; `fall`: trunk down "
+        "or tipped, a bump and a slip are not told apart):",
+        "",
+        markdown_table(["policy", "failures by cause", "paper's causes"], rows),
+    ]
+
+
 def format_trail(report: TrailReport) -> str:
-    """The report's Markdown: the summary table and the mean speed by terrain."""
+    """The report's Markdown: the summary table, the mean speed by terrain and the failure
+    causes."""
     paper_trail = Path(str(report.trail)).stem == "paper_test_trail"  # the paper's numbers are for it
     rows = []
     for r in report.summary:
@@ -317,6 +362,7 @@ def format_trail(report: TrailReport) -> str:
         "Mean speed by terrain (m/s):",
         "",
         markdown_table(["policy", *terrains], by_terrain),
+        *_causes_table(report, paper_trail),
     ]
     return "\n".join(lines) + "\n"
 

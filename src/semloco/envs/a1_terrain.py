@@ -25,8 +25,9 @@ Action, by ``action_mode``:
 Reward = ``progress`` (metres gained along the trail this step) − ``failure_penalty`` on a
 failure; both terms are in ``info["reward_terms"]``. ``terminated`` on a failure: a fall
 (trunk/hip/thigh touching the ground, trunk tipped over 60°, trunk lower than 12 cm), being
-stuck (less than ``stuck_progress_m`` gained in ``stuck_window_s`` while asked to move), or
-leaving the trail sideways. ``truncated`` at the trail's end or after ``max_episode_s``.
+stuck, i.e. trapped (less than ``stuck_progress_m`` gained in ``stuck_window_s`` while asked to
+move at 0.3 m/s or more; by default 1.5 m in 6 s: held below 0.25 m/s), or leaving the trail
+sideways. ``truncated`` at the trail's end or after ``max_episode_s``.
 
 ``info``, and which keys a real robot has (`A1RobotEnv` gives the same keys). *Privileged*
 keys are the simulator's ground truth: the benchmarks judge a run by them, a policy that is to
@@ -79,7 +80,7 @@ import gymnasium as gym
 import numpy as np
 
 from semloco.control import ControllerConfig, GaitSelector, Skill
-from semloco.envs.config import EnvConfig, EnvTiming
+from semloco.envs.config import STUCK_MIN_ASKED_MPS, EnvConfig, EnvTiming
 from semloco.envs.odometry import Odometry, imu_yaw_rad
 from semloco.envs.spaces import (
     action_space,
@@ -333,11 +334,9 @@ class A1TerrainEnv(gym.Env):
                 "off_trail", f"left the trail sideways (y = {y:.2f} m)", x, self._time_s
             )
         self._progress_log.append((self._time_s, x))
-        # the rule holds only while the command asks for clearly more than the trapped rate
-        min_asked_mps = max(0.3, 2.0 * self.stuck_progress_m / self.stuck_window_s)
         while self._progress_log and self._progress_log[0][0] < self._time_s - self.stuck_window_s:
             t0, x0 = self._progress_log.pop(0)
-            asked = self.action_mode == "motor" or float(np.asarray(action, float)[0]) >= min_asked_mps
+            asked = self.action_mode == "motor" or float(np.asarray(action, float)[0]) >= STUCK_MIN_ASKED_MPS
             if asked and self._time_s - t0 >= self.stuck_window_s and x - x0 < self.stuck_progress_m:
                 reason = f"gained {x - x0:.2f} m in {self.stuck_window_s:.0f} s"
                 return self._failure_record("stuck", reason, x, self._time_s)

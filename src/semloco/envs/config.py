@@ -46,6 +46,10 @@ class EnvTiming:
         return round(self.skill_dt_s / self.control_dt_s)
 
 
+STUCK_MIN_ASKED_MPS = 0.3
+"""The stuck rule judges a robot only while its command asks for at least this speed."""
+
+
 @dataclass(frozen=True)
 class EnvConfig:
     """Everything an `A1TerrainEnv` is built from (``render_mode`` aside: that is how it is viewed).
@@ -63,8 +67,8 @@ class EnvConfig:
     failure_penalty : reward subtracted on a failure.
     max_episode_s : time limit (None: trail length at 0.25 m/s + 30 s; 600 s on a robot).
     stuck_window_s, stuck_progress_m : "stuck" (trapped) is less than ``stuck_progress_m``
-        gained over ``stuck_window_s`` while asked to move at least twice that mean rate (and
-        at least 0.3 m/s). The defaults, 1.5 m in 6 s, call a robot held below 0.25 m/s
+        gained over ``stuck_window_s`` while asked to move (a command of at least
+        `STUCK_MIN_ASKED_MPS`, 0.3 m/s). The defaults, 1.5 m in 6 s, call a robot held below 0.25 m/s
         trapped: one rule for every terrain class and policy (a foot caught by deep grass every
         step crawls at 0.15–0.2 m/s; the slowest free walk on the calibrated terrain makes
         0.38 m/s, `docs/terrains.md`).
@@ -159,7 +163,10 @@ class EnvConfig:
     def failure_rule(self) -> str:
         """The rule that judges a failure, as a short text: benchmarks key their stored runs
         by it, so a run judged by another rule is walked again, not reused."""
-        return f"fall | off_trail | stuck: < {self.stuck_progress_m:g} m in {self.stuck_window_s:g} s"
+        return (
+            f"fall | off_trail | stuck: < {self.stuck_progress_m:g} m in {self.stuck_window_s:g} s"
+            f" when asked for ≥ {STUCK_MIN_ASKED_MPS:g} m/s"
+        )
 
     def changed_fields(self) -> tuple[str, ...]:
         """The names of the settings that differ from the defaults."""
