@@ -122,6 +122,24 @@ def test_recover_wrapper_puts_the_robot_back_and_counts_failures():
     e.close()
 
 
+@pytest.mark.parametrize("speed_mps, expected", [(0.35, "stuck"), (0.25, None)])
+def test_the_stuck_rule_judges_slow_progress_only_while_asked_to_move(speed_mps, expected):
+    # a 1 s window that asks for 0.6 m: a robot walking at 0.35 m/s is held below that rate,
+    # and a command under 0.3 m/s is not asking to move at all
+    e = A1TerrainEnv(trail=SHORT, camera=False, stuck_window_s=1.0, stuck_progress_m=0.6)
+    e.reset(seed=0)
+    failure = None
+    for _ in range(9):  # 3 s
+        _, _, terminated, _, info = e.step(np.array([speed_mps, 0.0], np.float32))
+        if terminated:
+            failure = info["failure"]
+            break
+    assert (failure and failure["kind"]) == expected
+    if expected:
+        assert "in 1 s" in failure["reason"] and failure["t_s"] >= 1.0
+    e.close()
+
+
 def test_human_render_without_display_is_a_clear_error(monkeypatch):
     monkeypatch.delenv("DISPLAY", raising=False)
     monkeypatch.delenv("WAYLAND_DISPLAY", raising=False)
