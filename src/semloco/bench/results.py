@@ -12,6 +12,7 @@ ignored). The JSON is the stored and printed contract (``--json``, ``trail.json`
   `SweepCell` per class (and a `LearnedSpeedCell` per class when a learned policy was walked).
 - ``semloco bench wedges``: one walk is a `WedgeResult`; the report a `WedgeReport` with one
   `WedgeSummary` row per speed.
+- ``semloco bench unseen``: one `UnseenRow` per trail and policy in an `UnseenReport`.
 - ``semloco bench policy --closed-loop``: a `ClosedLoopResult` with one `SegmentSpeed` per
   trail segment.
 
@@ -381,3 +382,31 @@ class ClosedLoopResult(JsonRecord):
 
     def __post_init__(self) -> None:
         _check_failure_count(self)
+
+
+@dataclass(frozen=True, kw_only=True)
+class UnseenRow(JsonRecord):
+    """One trail and policy: its runs' mean speed (± std over seeds), failures and the paper's
+    figure (None for a trail the paper has no row for)."""
+
+    trail: str
+    policy: str
+    runs: int
+    length_m: float
+    mean_speed_mps: float
+    mean_speed_std_mps: float
+    failures_total: int
+    speed_by_terrain_mps: dict[str, float]
+    paper_terrain: str | None
+    paper_length_km: float | None
+    paper_mean_speed_mps: float | None
+
+
+@dataclass(frozen=True, kw_only=True)
+class UnseenReport(JsonRecord):
+    """``semloco bench unseen``'s report (``unseen.json``)."""
+
+    profile: str
+    repeats: int
+    rows: tuple[UnseenRow, ...]
+    wall_s: float

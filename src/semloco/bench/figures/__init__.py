@@ -4,6 +4,7 @@
 |---|---|---|
 | `sweep_success_figure` | `SweepReport`: success rate against speed per class | ``bench sweep --report`` |
 | `trail_paths_figure` | `TrailReport`: one row per run | ``bench trail``, ``demo`` |
+| `unseen_speeds_figure` | `UnseenReport`: mean speed per trail beside the paper's | ``bench unseen`` |
 | `perf_tracking_figure` | ``bench perf`` JSON: speed tracking | ``bench perf --out`` |
 | `perf_timing_figure` | ``bench perf`` JSON: tick time, real-time factor | ``bench perf --out`` |
 | `speed_map_figure` | frames, one `SpeedMapColumn` per policy | ``speedmap``, ``demo`` |
@@ -28,6 +29,7 @@ from semloco.bench.figures.walking import (
     perf_tracking_figure,
     sweep_success_figure,
     trail_paths_figure,
+    unseen_speeds_figure,
 )
 
 __all__ = [
@@ -44,4 +46,5 @@ __all__ = [
     "terrain_colors",
     "trail_paths_figure",
     "training_curves_figure",
+    "unseen_speeds_figure",
 ]

@@ -1,4 +1,5 @@
-"""Figures of the walking benchmarks: the safe-speed sweep, trail paths, controller cost."""
+"""Figures of the walking benchmarks: the safe-speed sweep, trail paths, unseen-trail speeds,
+controller cost."""
 
 from __future__ import annotations
 
@@ -10,7 +11,7 @@ from matplotlib.lines import Line2D
 from matplotlib.patches import Patch
 
 from semloco.bench.figures.base import new_figure, terrain_colors
-from semloco.bench.results import SweepReport, TrailReport
+from semloco.bench.results import SweepReport, TrailReport, UnseenReport
 
 _MARKERS = ("o", "s", "^", "D", "v", "P", "X", "<", ">", "h", "p")
 _LINESTYLES = ("-", "--", "-.", (0, (5, 1, 1, 1)))
@@ -222,3 +223,55 @@ def perf_timing_figure(report: Mapping) -> Figure:
 
 def _robot(report: Mapping) -> str:
     return f", robot {report['profile']!r}" if report.get("profile") else ""
+
+
+def _policy_label(policy: str) -> str:
+    """``learned:/long/path/policy.pt`` → ``learned:policy.pt``."""
+    kind, sep, arg = policy.partition(":")
+    return f"{kind}:{arg.rsplit('/', 1)[-1]}" if sep and kind != "fixed" else policy
+
+
+def unseen_speeds_figure(report: UnseenReport) -> Figure:
+    """``semloco bench unseen``'s figure: each policy's mean speed per trail (± std over seeds,
+    failures written above the bar) beside the paper's average speed on its trail of that type
+    (Appendix, Table 3)."""
+    trails = list(dict.fromkeys(r.trail for r in report.rows))
+    policies = list(dict.fromkeys(r.policy for r in report.rows))
+    fig = new_figure(max(5.0, 1.5 * len(trails) + 2.0), 3.6)
+    ax = fig.subplots()
+    width = 0.8 / (len(policies) + 1)
+    x = np.arange(len(trails))
+    for i, policy in enumerate(policies):
+        rows = {r.trail: r for r in report.rows if r.policy == policy}
+        speeds = [rows[t].mean_speed_mps if t in rows else np.nan for t in trails]
+        errors = [rows[t].mean_speed_std_mps if t in rows else 0.0 for t in trails]
+        bars = ax.bar(x + i * width, speeds, width, yerr=errors, capsize=3, label=_policy_label(policy))
+        for bar, t in zip(bars, trails, strict=True):
+            if t in rows:
+                n = rows[t].failures_total
+                ax.annotate(
+                    f"{n} fail." if n else "0",
+                    (bar.get_x() + bar.get_width() / 2, bar.get_height()),
+                    xytext=(0, 6),
+                    textcoords="offset points",
+                    ha="center",
+                    fontsize=7,
+                )
+    paper = {r.trail: r.paper_mean_speed_mps for r in report.rows}
+    ax.bar(
+        x + len(policies) * width,
+        [paper[t] if paper[t] is not None else np.nan for t in trails],
+        width,
+        color="0.7",
+        hatch="//",
+        label="paper (real A1)",
+    )
+    labels = {r.trail: r.paper_terrain or r.trail for r in report.rows}
+    ax.set_xticks(x + width * len(policies) / 2, [f"{labels[t]}\n({t})" for t in trails], fontsize=8)
+    ax.set_ylabel("mean speed (m/s)")
+    ax.grid(axis="y", alpha=0.3)
+    ax.legend(fontsize=8)
+    ax.set_title(
+        f"Unseen trails: mean speed, {report.repeats} seed(s){_robot(report.to_json())}", fontsize=10
+    )
+    return fig

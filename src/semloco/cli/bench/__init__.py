@@ -21,6 +21,7 @@ _SUBCOMMANDS = (
     perception.add_ablation,
     perception.add_perception,
     walking.add_trail,
+    walking.add_unseen,
 )
 
 

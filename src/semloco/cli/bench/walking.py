@@ -11,6 +11,8 @@ semloco bench env [--trail NAME] [--steps N] [--resets N] [--no-camera] [--json]
 semloco bench udp [--duration S] [--speed V] [--drop P] [--latency-ms MS] [--json] [--profile P] [--out FILE]
 semloco bench trail [--policies P,P,...] [--trail NAME] [--repeats N] [--workers N | --ray [ADDRESS]]
                     [--out DIR] [--max-failures N] [--json]
+semloco bench unseen [--policies P,P,...] [--trails NAME ...] [--repeats N] [--workers N | --ray [ADDRESS]]
+                     [--out DIR] [--json]
 """
 
 from __future__ import annotations
@@ -345,5 +347,57 @@ def _run_trail(args) -> int:
     )
     print(
         json.dumps(report.to_json()) if args.json else format_trail(report) + f"\nreport: {args.out}/trail.md"
+    )
+    return 0
+
+
+def add_unseen(bench) -> None:
+    """Add ``semloco bench unseen``."""
+    from semloco.bench.unseen import UNSEEN_TRAILS
+
+    p = bench.add_parser(
+        "unseen", help="the paper's unseen trails (Table 3): mean speed per trail beside the paper's"
+    )
+    p.add_argument(
+        "--policies", required=True, help="comma-separated, as for `bench trail` (e.g. learned:CKPT)"
+    )
+    p.add_argument("--trails", nargs="+", default=list(UNSEEN_TRAILS), help="trail names or TOML paths")
+    p.add_argument("--repeats", type=positive_int("--repeats"), default=3, help="seeds per trail and policy")
+    p.add_argument("--workers", type=positive_int("--workers"), default=1, help="local processes")
+    p.add_argument(
+        "--out",
+        type=Path,
+        default=Path("runs/unseen"),
+        help="report folder (one trail folder inside: resume)",
+    )
+    p.add_argument(
+        "--ray", nargs="?", const="auto", default=None, metavar="ADDRESS", help="run on a Ray cluster"
+    )
+    p.add_argument("--json", action="store_true")
+    add_profile_option(p)
+    p.set_defaults(run=_run_unseen)
+
+
+def _run_unseen(args) -> int:
+    from semloco.bench.trail import progress_line
+    from semloco.bench.unseen import format_unseen, run_unseen_bench
+
+    policies = [p.strip() for p in args.policies.split(",") if p.strip()]
+    if not policies:
+        raise ValueError("--policies is empty")
+    report = run_unseen_bench(
+        policies,
+        args.trails,
+        args.repeats,
+        args.workers,
+        args.out,
+        None if args.json else progress_line,
+        ray_address=args.ray,
+        profile=args.profile,
+    )
+    print(
+        json.dumps(report.to_json())
+        if args.json
+        else format_unseen(report) + f"\nreport: {args.out}/unseen.md"
     )
     return 0
