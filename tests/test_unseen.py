@@ -8,6 +8,7 @@ import pytest
 from matplotlib.figure import Figure
 
 from semloco.bench.figures import unseen_speeds_figure
+from semloco.bench.redraw import report_kind
 from semloco.bench.results import TrailReport, UnseenReport
 from semloco.bench.trail import summarize
 from semloco.bench.unseen import UNSEEN_TRAILS, format_unseen, run_unseen_bench, unseen_rows
@@ -56,6 +57,7 @@ def test_rows_average_each_policy_over_its_seeds_beside_the_paper():
     assert UnseenReport.from_json(json.loads(json.dumps(report.to_json()))) == report
     fig = unseen_speeds_figure(report)
     assert isinstance(fig, Figure) and fig.axes[0].get_ylabel() == "mean speed (m/s)"
+    assert report_kind(report.to_json()) == "unseen"
 
 
 def test_the_bench_walks_each_trail_into_its_folder_and_resumes(tmp_path):

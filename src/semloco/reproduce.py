@@ -11,7 +11,9 @@ Stages (each skipped or continued when its output exists):
 4. the test-trail benchmark — every skill policy of the paper on ``paper_test_trail``
    (`semloco.bench.trail`);
 5. the per-terrain safety sweep — rock, gravel (pebbles), grass, asphalt × 0.5…1.5 m/s × 5
-   trials, with the learned policy's mean speed (`semloco.bench.sweep`).
+   trials, with the learned policy's mean speed (`semloco.bench.sweep`);
+6. the unseen trails — the learned policy's mean speed on each (the paper's Table 3,
+   `semloco.bench.unseen`).
 """
 
 from __future__ import annotations
@@ -46,7 +48,7 @@ def _pretrain_segmentation(out: Path, rugd: Path | str | None, device: str, seg:
     from semloco.segmentation.offroad_sim import generate_offroad_dataset
     from semloco.training.pretrain_segmentation import export_segmentation, load_recipe, pretrain
 
-    _say("1/5 segmentation pre-training (paper recipe)")
+    _say("1/6 segmentation pre-training (paper recipe)")
     sim, cfg = load_recipe(data_path("train") / "pretrain_paper.toml")
     data = Path(rugd) if rugd else out / "offroad_sim"
     if rugd is None:
@@ -59,7 +61,7 @@ def _ablation(out: Path, seeds: int, seg: Path, device: str, scratch_size: str) 
     """Stage 3: the perception ablation on the stage-2 demonstrations; returns its report."""
     from semloco.bench.ablation import run_ablation
 
-    _say(f"3/5 perception ablation (scratch network at {scratch_size} size)")
+    _say(f"3/6 perception ablation (scratch network at {scratch_size} size)")
     scratch = (
         {
             "scratch_epochs": 60,
@@ -86,7 +88,7 @@ def _sweep(out: Path, ckpt: Path, workers: int) -> dict:
     """Stage 5: the per-terrain safety sweep with the learned policy's speeds; returns its report."""
     from semloco.bench.sweep import learned_speeds, run_sweep, write_sweep_report
 
-    _say("5/5 per-terrain safety sweep")
+    _say("5/6 per-terrain safety sweep")
     sweep = run_sweep(list(SWEEP_TERRAINS), trials=5, workers=workers, run_dir=out / "sweep" / "runs")
     learned = learned_speeds(
         str(ckpt), list(SWEEP_TERRAINS), 5, workers, run_dir=out / "sweep" / "learned_runs"
@@ -94,6 +96,14 @@ def _sweep(out: Path, ckpt: Path, workers: int) -> dict:
     sweep = replace(sweep, learned=learned)  # reports are frozen
     write_sweep_report(sweep, out / "sweep")
     return sweep
+
+
+def _unseen(out: Path, ckpt: Path, repeats: int, workers: int):
+    """Stage 6: the learned policy on the unseen trails; returns its report."""
+    from semloco.bench.unseen import run_unseen_bench
+
+    _say("6/6 unseen trails")
+    return run_unseen_bench([f"learned:{ckpt}"], repeats=repeats, workers=workers, out=out / "unseen")
 
 
 def run_reproduce(
@@ -121,24 +131,26 @@ def run_reproduce(
     seg = Path(segmentation) if segmentation else out / "segmentation.pt"
     if not seg.exists():
         _pretrain_segmentation(out, rugd, device, seg)
-    _say("2/5 demonstrations")
+    _say("2/6 demonstrations")
     collect(out / "demos_train", ["mixed_train_a", "mixed_train_b"], 7239, seed=0)
     collect(out / "demos_val", ["mixed_val"], 700, seed=1)
     if scratch_size not in ("paper", "cpu"):
         raise ValueError(f"scratch_size must be 'paper' or 'cpu', got {scratch_size!r}")
     ablation = _ablation(out, seeds, seg, device, scratch_size)
     ckpt = out / "ablation" / "policies" / "hidden-seed0.pt"
-    _say("4/5 test-trail benchmark")
+    _say("4/6 test-trail benchmark")
     policies = [
         p if p not in ("speed-only", "gait-only", "learned") else f"{p}:{ckpt}" for p in PAPER_POLICIES
     ]
     trail = run_trail_bench(policies, "paper_test_trail", repeats, workers, out / "trail")
     sweep = _sweep(out, ckpt, workers)
+    unseen = _unseen(out, ckpt, repeats, workers)
     summary = {
         "ablation": ablation["table"],
         "trail": [row.to_json() for row in trail.summary],
         "sweep": {name: cell.to_json() for name, cell in sweep.terrains.items()},
-        "reports": {k: str(out / k) for k in ("ablation", "trail", "sweep")},
+        "unseen": [row.to_json() for row in unseen.rows],
+        "reports": {k: str(out / k) for k in ("ablation", "trail", "sweep", "unseen")},
         "total_s": round(time.perf_counter() - t0, 1),
     }
     (out / "summary.json").write_text(json.dumps(summary, indent=2))

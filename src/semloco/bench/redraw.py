@@ -8,6 +8,7 @@ and SVG (`semloco.bench.figures.save_figure`):
 | ``trail.json`` (a `TrailReport`) | ``trail_paths`` (``NAME.json``: ``NAME_paths``) |
 | ``NAME.json`` (a `SweepReport`) | ``NAME`` |
 | ``NAME.json`` (a ``bench perf`` report) | ``NAME_tracking``, ``NAME_timing`` |
+| ``NAME.json`` (an `UnseenReport`) | ``NAME`` |
 | ``NAME.log.jsonl`` (a training log) | ``NAME_curves`` |
 
 Other JSON files are left alone, and stored runs (``runs/``, ``learned_runs/`` folders) are
@@ -25,13 +26,15 @@ _KINDS = {
     "trail": {"trail", "repeats", "summary", "runs"},
     "sweep": {"speeds_mps", "trials", "terrains", "runs"},
     "perf": {"tick_ms_median", "tick_ms_p99", "speeds"},
+    "unseen": {"profile", "repeats", "rows", "wall_s"},
 }
 
 LOG_SUFFIX = ".log.jsonl"
 
 
 def report_kind(data: Any) -> str | None:
-    """``"trail"``, ``"sweep"`` or ``"perf"`` for a stored report of that benchmark, else None."""
+    """``"trail"``, ``"sweep"``, ``"perf"`` or ``"unseen"`` for a stored report of that
+    benchmark, else None."""
     if not isinstance(data, dict):
         return None
     return next((kind for kind, keys in _KINDS.items() if keys <= data.keys()), None)
@@ -41,7 +44,7 @@ def redraw_report(path: Path | str) -> list[Path]:
     """Draw the figures of the report stored at ``path`` beside it; [] for a JSON file that is
     no report (see the module)."""
     from semloco.bench.figures import save_figure
-    from semloco.bench.results import SweepReport, TrailReport
+    from semloco.bench.results import SweepReport, TrailReport, UnseenReport
 
     path = Path(path)
     data = json.loads(path.read_text())
@@ -59,6 +62,10 @@ def redraw_report(path: Path | str) -> list[Path]:
         from semloco.bench.perf import write_perf_figures
 
         return write_perf_figures(data, path)
+    if kind == "unseen":
+        from semloco.bench.figures import unseen_speeds_figure
+
+        return list(save_figure(unseen_speeds_figure(UnseenReport.from_json(data)), path.with_suffix("")))
     return []
 
 
