@@ -250,7 +250,7 @@ def unseen_speeds_figure(report: UnseenReport) -> Figure:
             if t in rows:
                 n = rows[t].failures_total
                 ax.annotate(
-                    f"{n} fail." if n else "0",
+                    f"{n} fail.",
                     (bar.get_x() + bar.get_width() / 2, bar.get_height()),
                     xytext=(0, 6),
                     textcoords="offset points",
