@@ -309,12 +309,17 @@ def add_trail(bench) -> None:
     p.add_argument(
         "--trail", default="paper_test_trail", help="trail name, terrain name (its course) or TOML"
     )
-    p.add_argument("--repeats", type=positive_int("--repeats"), default=1, help="seeds per policy")
-    p.add_argument("--workers", type=positive_int("--workers"), default=1, help="local processes")
-    p.add_argument(
-        "--out", type=Path, default=Path("runs/trail"), help="report folder (runs/ inside: resume)"
-    )
+    _add_run_options(p, 1, "seeds per policy", "runs/trail", "report folder (runs/ inside: resume)")
     p.add_argument("--max-failures", type=positive_int("--max-failures"), default=50)
+    p.set_defaults(run=_run_trail)
+
+
+def _add_run_options(p, repeats: int, repeats_help: str, out: str, out_help: str) -> None:
+    """The options every trail-walking benchmark shares: seeds, workers or Ray, the report
+    folder, JSON output and the robot profile."""
+    p.add_argument("--repeats", type=positive_int("--repeats"), default=repeats, help=repeats_help)
+    p.add_argument("--workers", type=positive_int("--workers"), default=1, help="local processes")
+    p.add_argument("--out", type=Path, default=Path(out), help=out_help)
     p.add_argument(
         "--ray",
         nargs="?",
@@ -325,15 +330,20 @@ def add_trail(bench) -> None:
     )
     p.add_argument("--json", action="store_true")
     add_profile_option(p)
-    p.set_defaults(run=_run_trail)
+
+
+def _policy_list(text: str) -> list[str]:
+    """``--policies``: comma-separated names, at least one."""
+    policies = [p.strip() for p in text.split(",") if p.strip()]
+    if not policies:
+        raise ValueError("--policies is empty")
+    return policies
 
 
 def _run_trail(args) -> int:
     from semloco.bench.trail import format_trail, progress_line, run_trail_bench
 
-    policies = [p.strip() for p in args.policies.split(",") if p.strip()]
-    if not policies:
-        raise ValueError("--policies is empty")
+    policies = _policy_list(args.policies)
     report = run_trail_bench(
         policies,
         args.trail,
@@ -362,19 +372,9 @@ def add_unseen(bench) -> None:
         "--policies", required=True, help="comma-separated, as for `bench trail` (e.g. learned:CKPT)"
     )
     p.add_argument("--trails", nargs="+", default=list(UNSEEN_TRAILS), help="trail names or TOML paths")
-    p.add_argument("--repeats", type=positive_int("--repeats"), default=3, help="seeds per trail and policy")
-    p.add_argument("--workers", type=positive_int("--workers"), default=1, help="local processes")
-    p.add_argument(
-        "--out",
-        type=Path,
-        default=Path("runs/unseen"),
-        help="report folder (one trail folder inside: resume)",
+    _add_run_options(
+        p, 3, "seeds per trail and policy", "runs/unseen", "report folder (one trail folder inside: resume)"
     )
-    p.add_argument(
-        "--ray", nargs="?", const="auto", default=None, metavar="ADDRESS", help="run on a Ray cluster"
-    )
-    p.add_argument("--json", action="store_true")
-    add_profile_option(p)
     p.set_defaults(run=_run_unseen)
 
 
@@ -382,9 +382,7 @@ def _run_unseen(args) -> int:
     from semloco.bench.trail import progress_line
     from semloco.bench.unseen import format_unseen, run_unseen_bench
 
-    policies = [p.strip() for p in args.policies.split(",") if p.strip()]
-    if not policies:
-        raise ValueError("--policies is empty")
+    policies = _policy_list(args.policies)
     report = run_unseen_bench(
         policies,
         args.trails,
