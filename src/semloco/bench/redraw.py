@@ -64,8 +64,10 @@ def redraw_report(path: Path | str) -> list[Path]:
         return write_perf_figures(data, path)
     if kind == "unseen":
         from semloco.bench.figures import unseen_speeds_figure
+        from semloco.bench.trail import display_name
 
-        return list(save_figure(unseen_speeds_figure(UnseenReport.from_json(data)), path.with_suffix("")))
+        fig = unseen_speeds_figure(UnseenReport.from_json(data), label=display_name)
+        return list(save_figure(fig, path.with_suffix("")))
     return []
 
 

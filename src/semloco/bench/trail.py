@@ -305,9 +305,13 @@ def _causes_table(report: TrailReport, paper_trail: bool) -> list[str]:
         ]
         for r in report.summary
     ]
+    from semloco.envs.config import EnvConfig
+
+    rule = EnvConfig()
+    stuck = f"below {rule.stuck_progress_m / rule.stuck_window_s:g} m/s for {rule.stuck_window_s:g} s"
     return [
         "",
-        "Failure causes, all seeds (`stuck`: trapped, below 0.25 m/s for 6 s; `fall`: trunk down "
+        f"Failure causes, all seeds (`stuck`: trapped, {stuck}; `fall`: trunk down "
         "or tipped, a bump and a slip are not told apart):",
         "",
         markdown_table(["policy", "failures by cause", "paper's causes"], rows),

@@ -104,13 +104,14 @@ def run_unseen_bench(
     )
     if out is not None:
         from semloco.bench.figures import unseen_speeds_figure
+        from semloco.bench.trail import display_name
 
         write_report(
             Path(out),
             "unseen",
             report.to_json(),
             markdown=format_unseen(report),
-            picture=unseen_speeds_figure(report),
+            picture=unseen_speeds_figure(report, label=display_name),
         )
     return report
 

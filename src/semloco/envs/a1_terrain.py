@@ -334,9 +334,9 @@ class A1TerrainEnv(gym.Env):
                 "off_trail", f"left the trail sideways (y = {y:.2f} m)", x, self._time_s
             )
         self._progress_log.append((self._time_s, x))
+        asked = self.action_mode == "motor" or float(np.asarray(action, float)[0]) >= STUCK_MIN_ASKED_MPS
         while self._progress_log and self._progress_log[0][0] < self._time_s - self.stuck_window_s:
             t0, x0 = self._progress_log.pop(0)
-            asked = self.action_mode == "motor" or float(np.asarray(action, float)[0]) >= STUCK_MIN_ASKED_MPS
             if asked and self._time_s - t0 >= self.stuck_window_s and x - x0 < self.stuck_progress_m:
                 reason = f"gained {x - x0:.2f} m in {self.stuck_window_s:.0f} s"
                 return self._failure_record("stuck", reason, x, self._time_s)

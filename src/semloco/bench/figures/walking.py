@@ -225,16 +225,11 @@ def _robot(report: Mapping) -> str:
     return f", robot {report['profile']!r}" if report.get("profile") else ""
 
 
-def _policy_label(policy: str) -> str:
-    """``learned:/long/path/policy.pt`` → ``learned:policy.pt``."""
-    kind, sep, arg = policy.partition(":")
-    return f"{kind}:{arg.rsplit('/', 1)[-1]}" if sep and kind != "fixed" else policy
-
-
-def unseen_speeds_figure(report: UnseenReport) -> Figure:
+def unseen_speeds_figure(report: UnseenReport, label: Callable[[str], str] = str) -> Figure:
     """``semloco bench unseen``'s figure: each policy's mean speed per trail (± std over seeds,
     failures written above the bar) beside the paper's average speed on its trail of that type
-    (Appendix, Table 3)."""
+    (Appendix, Table 3); ``label`` names a policy spec in the legend (e.g.
+    `semloco.bench.trail.display_name`)."""
     trails = list(dict.fromkeys(r.trail for r in report.rows))
     policies = list(dict.fromkeys(r.policy for r in report.rows))
     fig = new_figure(max(5.0, 1.5 * len(trails) + 2.0), 3.6)
@@ -245,7 +240,7 @@ def unseen_speeds_figure(report: UnseenReport) -> Figure:
         rows = {r.trail: r for r in report.rows if r.policy == policy}
         speeds = [rows[t].mean_speed_mps if t in rows else np.nan for t in trails]
         errors = [rows[t].mean_speed_std_mps if t in rows else 0.0 for t in trails]
-        bars = ax.bar(x + i * width, speeds, width, yerr=errors, capsize=3, label=_policy_label(policy))
+        bars = ax.bar(x + i * width, speeds, width, yerr=errors, capsize=3, label=label(policy))
         for bar, t in zip(bars, trails, strict=True):
             if t in rows:
                 n = rows[t].failures_total
