@@ -314,6 +314,7 @@ class WedgeResult(JsonRecord):
     profile: str | None = field(
         default=None, metadata={_OMIT_NONE: True}
     )  # None: stored before profiles (ideal)
+    foot_contact: str = "hfield"  # what the feet stood on (`semloco.terrain.world.WorldConfig`)
     distance_m: float
     wedges: int
     failures: int
@@ -337,6 +338,8 @@ class WedgeSummary(JsonRecord):
     wedges_per_100m: float
     failures: int
     failures_per_100m: float
+    falls: int = 0  # the failures that were falls (0 in reports stored before they were split)
+    falls_per_100m: float = 0.0
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -347,6 +350,7 @@ class WedgeReport(JsonRecord):
     profile: str | None = field(
         default=None, metadata={_OMIT_NONE: True}
     )  # None: stored before profiles (ideal)
+    foot_contact: str = "hfield"
     seeds: int
     force_n: float
     hold_s: float

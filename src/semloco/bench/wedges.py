@@ -48,6 +48,7 @@ class WedgeRun:
     physics: str = ""  # digest of the trail's terrain classes: a stored run of other physics is re-run
     terrain_seed: int | None = None  # None: the calibration range's seed of ``seed``
     profile: str = DEFAULT_PROFILE  # the simulated robot (`semloco.robot.profiles`)
+    foot_contact: str = "hfield"  # what the feet stand on (`semloco.terrain.world.WorldConfig`)
 
     def __post_init__(self):
         if self.terrain_seed is None:
@@ -56,7 +57,8 @@ class WedgeRun:
     @property
     def slug(self) -> str:
         name = re.sub(r"[^A-Za-z0-9_.-]+", "_", Path(self.trail).stem)[-60:]
-        return f"{name}-{self.speed_mps:g}mps{profile_suffix(self.profile)}-seed{self.seed}"
+        contact = "" if self.foot_contact == "hfield" else f"-{self.foot_contact}"
+        return f"{name}-{self.speed_mps:g}mps{profile_suffix(self.profile)}{contact}-seed{self.seed}"
 
 
 class WedgeDetector:
@@ -95,6 +97,7 @@ def run_one(run: WedgeRun, force_n: float = WEDGE_FORCE_N, hold_s: float = WEDGE
     from semloco.envs import A1TerrainEnv
     from semloco.envs.wrappers import RecoverFromFailures
     from semloco.policies import FixedSpeed
+    from semloco.terrain.world import WorldConfig
 
     policy = FixedSpeed(f"fixed:{run.speed_mps:g}", run.speed_mps)
     base = A1TerrainEnv(
@@ -103,6 +106,7 @@ def run_one(run: WedgeRun, force_n: float = WEDGE_FORCE_N, hold_s: float = WEDGE
         terrain_seed=run.terrain_seed,
         camera=policy.needs_image,
         profile=run.profile,
+        world_config=WorldConfig(foot_contact=run.foot_contact),
     )
     env = RecoverFromFailures(base, max_failures=50)
     detector = WedgeDetector(base.robot.model, base.robot.config.sim_dt_s, force_n, hold_s)
@@ -139,13 +143,16 @@ def run_wedge_bench(
     force_n: float = WEDGE_FORCE_N,
     hold_s: float = WEDGE_HOLD_S,
     profile: str = DEFAULT_PROFILE,
+    foot_contact: str = "hfield",
 ) -> WedgeReport:
     """Every speed × ``seeds`` terrain instances on ``trail``; the report (runs + summary).
 
-    ``profile`` is the simulated robot (`semloco.robot.profiles`), part of every run's key.
+    ``profile`` is the simulated robot (`semloco.robot.profiles`), ``foot_contact`` what the
+    feet stand on (`semloco.terrain.world.WorldConfig`); both are part of every run's key.
     """
     from semloco.bench.trail import physics_digest
     from semloco.terrain import load_trail
+    from semloco.terrain.world import WorldConfig
 
     if seeds < 1 or workers < 1:
         raise ValueError(f"seeds and workers must be ≥ 1, got {seeds}, {workers}")
@@ -154,8 +161,13 @@ def run_wedge_bench(
             raise ValueError(f"speed {v} m/s outside (0, 2]")
     load_trail(trail)  # an unknown trail fails before any walking
     robot_profile(profile)
+    WorldConfig(foot_contact=foot_contact)  # so does an unknown foot contact
     physics = physics_digest(trail)
-    specs = [WedgeRun(trail, float(v), s, physics, profile=profile) for v in speeds for s in range(seeds)]
+    specs = [
+        WedgeRun(trail, float(v), s, physics, profile=profile, foot_contact=foot_contact)
+        for v in speeds
+        for s in range(seeds)
+    ]
     runs = run_specs(
         run_one,
         specs,
@@ -168,6 +180,7 @@ def run_wedge_bench(
     report = WedgeReport(
         trail=trail,
         profile=profile,
+        foot_contact=foot_contact,
         seeds=seeds,
         force_n=force_n,
         hold_s=hold_s,
@@ -184,6 +197,7 @@ def _summary(results: Sequence[WedgeResult], speed_mps: float) -> WedgeSummary:
     rows = [r for r in results if r.speed_mps == speed_mps]
     metres = sum(r.distance_m for r in rows)
     wedges, failures = sum(r.wedges for r in rows), sum(r.failures for r in rows)
+    falls = sum(1 for r in rows for f in r.failure_log if f.kind == "fall")
     return WedgeSummary(
         speed_mps=speed_mps,
         distance_m=round(metres, 1),
@@ -191,12 +205,15 @@ def _summary(results: Sequence[WedgeResult], speed_mps: float) -> WedgeSummary:
         wedges_per_100m=round(100.0 * wedges / max(metres, 1e-9), 2),
         failures=failures,
         failures_per_100m=round(100.0 * failures / max(metres, 1e-9), 2),
+        falls=falls,
+        falls_per_100m=round(100.0 * falls / max(metres, 1e-9), 2),
     )
 
 
 def format_wedges(report: WedgeReport) -> str:
     """The report's Markdown: one row per speed."""
-    header = ["speed (m/s)", "distance (m)", "wedges", "per 100 m", "failures", "per 100 m"]
+    per = "per 100 m"
+    header = ["speed (m/s)", "distance (m)", "wedges", per, "failures", per, "falls", per]
     rows = [
         [
             f"{row.speed_mps:g}",
@@ -205,11 +222,15 @@ def format_wedges(report: WedgeReport) -> str:
             f"{row.wedges_per_100m:.2f}",
             row.failures,
             f"{row.failures_per_100m:.2f}",
+            row.falls,
+            f"{row.falls_per_100m:.2f}",
         ]
         for row in report.summary
     ]
+    ground = "height field" if report.foot_contact == "hfield" else "continuous surface"
     return (
-        f"Wedged feet on {report.trail}{profile_note(report.profile)} ({report.seeds} terrain "
+        f"Wedged feet on {report.trail}{profile_note(report.profile)}, feet on the {ground} "
+        f"({report.seeds} terrain "
         "seeds per speed; a wedge is a foot "
         f"sensor above {report.force_n:g} N for {1000 * report.hold_s:.0f} ms):\n\n"
         + markdown_table(header, rows)

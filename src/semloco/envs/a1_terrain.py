@@ -153,6 +153,8 @@ class A1TerrainEnv(gym.Env):
             )
         self.robot = MujocoRobot(self.world.model, rc)
         self.robot.track_energy = True  # info["energy_j"]
+        if self.world.foot_ground is not None:  # the feet's plates first: the drag reads the feet after
+            self.robot.before_substep.append(self.world.foot_ground)
         self.drag = LayerDrag(self.world, self.world.model, refresh_every=rc.substeps)
         self.robot.before_substep.append(self.drag)
         cc = cfg.controller_config or ControllerConfig(control_dt_s=self.timing.control_dt_s)

@@ -77,6 +77,8 @@ class A1Emulator:
             # it never renders: no textures (most of the build)
             self.world = TerrainWorld(load_trail(trail, catalogue), catalogue, seed=seed, textures=False)
             self.robot = MujocoRobot(self.world.model, config)
+            if self.world.foot_ground is not None:
+                self.robot.before_substep.append(self.world.foot_ground)
             self.robot.before_substep.append(LayerDrag(self.world, self.world.model, config.substeps))
             x = self.world.config.start_x_m
             z = float(self.world.ground_height(np.array([x]), np.zeros(1))[0])

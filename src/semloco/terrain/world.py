@@ -37,6 +37,7 @@ from semloco.robot import a1
 from semloco.robot.a1 import GROUND_PRIORITY
 from semloco.robot.model_check import load_robot_spec
 from semloco.terrain.catalogue import TerrainClass
+from semloco.terrain.foot_ground import FOOT_CONTACT_MODES, TILE_BIT, FootGround, add_plates
 from semloco.terrain.heights import (  # noqa: F401  (re-exported: they lived here)
     BLEND_M,
     COMPONENTS,
@@ -77,6 +78,10 @@ class WorldConfig:
     texture_variants : textures per class, at most 10 (tiles pick one by their seed).
     texture_size_px, texture_tile_m : texture resolution and its size on the ground.
     start_x_m : distance along the trail where the robot starts.
+    foot_contact : what the feet stand on (`semloco.terrain.foot_ground.FOOT_CONTACT_MODES`):
+        ``"hfield"``, the height field's prisms (MuJoCo's own collision), or ``"surface"``, a
+        plate per foot on the continuous ground under it (`FootGround`: no prism walls to
+        wedge a foot). The rest of the robot always collides with the height field.
     """
 
     tile_length_m: float = 0.5
@@ -90,8 +95,11 @@ class WorldConfig:
     texture_size_px: int = 256
     texture_tile_m: float = 1.0
     start_x_m: float = 1.5
+    foot_contact: str = "hfield"
 
     def __post_init__(self):
+        if self.foot_contact not in FOOT_CONTACT_MODES:
+            raise ValueError(f"foot_contact must be one of {FOOT_CONTACT_MODES}, got {self.foot_contact!r}")
         if self.tiles_behind >= self.tiles - 4:
             raise ValueError(f"tiles_behind={self.tiles_behind} leaves no window ahead of {self.tiles} tiles")
         if self.tile_length_m < 2 * self.resolution_x_m:
@@ -184,6 +192,9 @@ class TerrainWorld:
             ]
         )
         self.tile_index = np.full(cfg.tiles, -1)  # trail tile number held by each slot
+        self._grip: dict[int, float] = {}  # trail tile number → its sliding friction
+        self.foot_ground = FootGround(self, m) if cfg.foot_contact == "surface" else None
+        """The feet's plates (a ``before_substep`` callback), or None on ``foot_contact="hfield"``."""
         self.hfield_versions = np.zeros(m.nhfield, dtype=np.int64)  # bumped on every rewrite
         # geom id → RUGD label, for segmentation images (robot: void, sky: background)
         self.geom_labels = np.full(m.ngeom, RUGD_VOID, dtype=np.int32)
@@ -195,6 +206,8 @@ class TerrainWorld:
         self._add_view(spec)
         self._add_materials(spec)
         self._add_tiles(spec)
+        if self.config.foot_contact == "surface":
+            add_plates(spec, self.classes[0].friction, HFIELD_SOLREF, HFIELD_SOLIMP)
         return spec.compile()
 
     def _add_view(self, spec: mujoco.MjSpec) -> None:
@@ -265,6 +278,8 @@ class TerrainWorld:
         cfg = self.config
         world = spec.worldbody
         half_l, half_w = cfg.tile_length_m / 2, cfg.width_m / 2
+        # feet on plates: the tiles answer only the rest of the robot (`add_plates`)
+        bits = TILE_BIT if cfg.foot_contact == "surface" else 1
         for i in range(cfg.tiles):
             spec.add_hfield(
                 name=f"tile{i}",
@@ -284,6 +299,8 @@ class TerrainWorld:
                 priority=GROUND_PRIORITY,  # the class's friction, not the foot's
                 solref=HFIELD_SOLREF,
                 solimp=HFIELD_SOLIMP,
+                contype=bits,
+                conaffinity=bits,
             )
 
     def paint_textures(self) -> None:
@@ -346,7 +363,9 @@ class TerrainWorld:
         g = self._tile_geoms[slot]
         m.body_pos[self._tile_bodies[slot]] = [x0 + cfg.tile_length_m / 2, 0.0, base]
         cls = self.catalogue[self.trail.terrain_at(x0 + cfg.tile_length_m / 2)]
-        m.geom_friction[g] = [tile_friction(cls, self.seed, tile), 0.02, 0.01]
+        grip = tile_friction(cls, self.seed, tile)
+        m.geom_friction[g] = [grip, 0.02, 0.01]
+        self._grip[tile] = grip
         # one texture variant per segment: a stretch looks uniform, two stretches differ
         segment = int(self.trail.segment_index(x0 + cfg.tile_length_m / 2))
         variant = (segment * 7919 + self.seed) % cfg.texture_variants
@@ -362,6 +381,18 @@ class TerrainWorld:
 
     def ground_height(self, x_m, y_m) -> np.ndarray:
         return self.heights(x_m, y_m)
+
+    def grip_at(self, x_m: np.ndarray) -> np.ndarray:
+        """Sliding friction of the ground at trail positions ``x_m`` (the tiles' `tile_friction`)."""
+        tile_m = self.config.tile_length_m
+        out = np.empty(len(x_m))
+        for i, x in enumerate(np.asarray(x_m, float).tolist()):
+            tile = math.floor(x / tile_m)
+            grip = self._grip.get(tile)
+            if grip is None:  # outside the window: the tile's value, computed afresh
+                grip = tile_friction(self.terrain_at(x), self.seed, tile)
+            out[i] = grip
+        return out
 
     def background_label(self) -> int:
         return RUGD_SKY

@@ -196,6 +196,8 @@ def _run_sweep(args) -> int:
 
 def add_wedges(bench) -> None:
     """Add ``semloco bench wedges``."""
+    from semloco.terrain.foot_ground import FOOT_CONTACT_MODES
+
     wd = bench.add_parser(
         "wedges", help="feet trapped by the height field, and failures, per 100 m at fixed speeds"
     )
@@ -207,6 +209,12 @@ def add_wedges(bench) -> None:
         "--report", type=Path, default=None, help="write wedges.json/.md here (runs/ inside: resume)"
     )
     wd.add_argument("--json", action="store_true")
+    wd.add_argument(
+        "--foot-contact",
+        choices=FOOT_CONTACT_MODES,
+        default="hfield",
+        help="what the feet stand on: the height field's prisms, or the continuous ground surface",
+    )
     add_profile_option(wd)
     wd.set_defaults(run=_run_wedges)
 
@@ -222,7 +230,14 @@ def _run_wedges(args) -> int:
         )
 
     report = run_wedge_bench(
-        args.trail, args.speeds, args.seeds, args.workers, args.report, progress, profile=args.profile
+        args.trail,
+        args.speeds,
+        args.seeds,
+        args.workers,
+        args.report,
+        progress,
+        profile=args.profile,
+        foot_contact=args.foot_contact,
     )
     print(json.dumps(report.to_json()) if args.json else format_wedges(report))
     return 0

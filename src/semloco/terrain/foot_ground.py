@@ -1,0 +1,157 @@
+"""`FootGround`: each foot stands on the continuous ground surface, not on the height field's prisms.
+
+MuJoCo collides a geom with a height field one triangular prism at a time. Where a 2 cm foot
+sphere sinks about its radius into a steep cell, the nearest way out of a single prism is
+through its vertical side wall, although the neighbouring prism closes that way: contacts
+with horizontal normals on both sides then squeeze the foot with hundreds of newtons and hold
+it while the leg is meant to swing (`semloco.bench.wedges` counts these). Real stones have no
+such walls inside them.
+
+With ``WorldConfig(foot_contact="surface")`` every foot collides with a plate of its own
+instead: a box whose top face is the tangent plane of the ground's continuous height function
+(`semloco.terrain.heights.TerrainHeights`, the function the height field samples) at the
+point under the foot, re-placed before every physics substep (or every ``refresh_every``)
+with the grip of the tile under the foot. A foot therefore meets the surface the terrain
+describes, with the normal of its slope: a swing foot driven into a stone's face is pushed up
+and back by that face (it trips, as on real ground), and it is never held by a wall that is
+not there. The trunk, hips, thighs and calves still collide with the height field, so falls
+and shin strikes stay as they were. The plates sit in geom group `PLATE_GROUP`, which no
+camera draws, and are transparent.
+"""
+
+from __future__ import annotations
+
+from typing import TYPE_CHECKING
+
+import mujoco
+import numpy as np
+
+from semloco.robot import a1
+from semloco.robot.a1 import GROUND_PRIORITY
+
+if TYPE_CHECKING:
+    from semloco.terrain.world import TerrainWorld
+
+FOOT_CONTACT_MODES = ("hfield", "surface")
+"""``hfield``: feet collide with the height field's prisms (MuJoCo's own); ``surface``: with
+their `FootGround` plates on the continuous ground."""
+
+PLATE_GROUP = 5
+"""Geom group of the plates: MuJoCo's renderer draws groups 0 to 2 by default, so cameras skip them."""
+
+PLATE_HALF_SIZE_M = (0.12, 0.12, 0.05)
+"""Half extents of a plate (box): wider than a foot moves in one substep, thick enough that a
+foot pressed hard into it is still above its bottom."""
+
+SLOPE_STEP_M = 0.003
+"""Step of the finite differences that give the surface's slope under a foot."""
+
+TILE_BIT = 2
+"""Collision bit (contype/conaffinity) of the height-field tiles and of the robot's non-foot geoms."""
+
+ROBOT_BIT = 1
+"""Collision bit the robot's geoms share with each other (feet included), as in the shipped model."""
+
+
+def plate_bit(leg: int) -> int:
+    """The collision bit that pairs foot ``leg`` with its own plate only."""
+    return 1 << (2 + leg)
+
+
+def add_plates(spec: mujoco.MjSpec, friction: float, solref, solimp) -> None:
+    """Add one mocap plate per foot to ``spec`` and re-wire collisions so that feet touch only
+    their plates (and the robot), and the rest of the robot the height-field tiles.
+
+    The tiles must already carry `TILE_BIT` (`TerrainWorld` adds them with it); the plates get
+    the tiles' contact softness (``solref``, ``solimp``) and start with grip ``friction``.
+    """
+    robot_bodies = _robot_body_names(spec)
+    feet = {f"{leg}_foot": i for i, leg in enumerate(a1.LEG_NAMES)}
+    for geom in spec.geoms:
+        body = geom.parent.name
+        if body not in robot_bodies or (geom.contype == 0 and geom.conaffinity == 0):
+            continue  # not the robot's, or visual only
+        if body in feet:
+            geom.contype = ROBOT_BIT
+            geom.conaffinity = ROBOT_BIT | plate_bit(feet[body])
+        else:
+            geom.contype = ROBOT_BIT | TILE_BIT
+            geom.conaffinity = ROBOT_BIT | TILE_BIT
+    for i, leg in enumerate(a1.LEG_NAMES):
+        body = spec.worldbody.add_body(name=f"{leg}_ground", mocap=True, pos=[0.0, 0.0, -10.0])
+        body.add_geom(
+            name=f"{leg}_ground",
+            type=mujoco.mjtGeom.mjGEOM_BOX,
+            size=list(PLATE_HALF_SIZE_M),
+            pos=[0.0, 0.0, -PLATE_HALF_SIZE_M[2]],  # top face through the body's origin
+            contype=plate_bit(i),
+            conaffinity=0,
+            priority=GROUND_PRIORITY,  # the tile's friction, not the foot's
+            friction=[friction, 0.02, 0.01],
+            solref=list(solref),
+            solimp=list(solimp),
+            group=PLATE_GROUP,
+            rgba=[0.0, 0.0, 0.0, 0.0],
+        )
+
+
+def _robot_body_names(spec: mujoco.MjSpec) -> set[str]:
+    trunk = spec.body(a1.TRUNK_BODY)
+    names, stack = set(), [trunk]
+    while stack:
+        body = stack.pop()
+        names.add(body.name)
+        stack.extend(body.bodies)
+    return names
+
+
+class FootGround:
+    """Places each foot's plate on the tangent plane of the ground under it, before a substep.
+
+    Parameters
+    ----------
+    world : the terrain world (its height function and tile grip).
+    model : the world's MuJoCo model, built with ``foot_contact="surface"``.
+    refresh_every : substeps between re-placements (1: every substep; a stance foot does not
+        move, and a swing foot covers a few millimetres per 2.5 ms tick).
+    """
+
+    def __init__(self, world: TerrainWorld, model: mujoco.MjModel, refresh_every: int = 1):
+        self.world = world
+        self.refresh_every = max(int(refresh_every), 1)
+        self.feet = np.array([mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, n) for n in a1.FOOT_BODIES])
+        bodies = [mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, f"{leg}_ground") for leg in a1.LEG_NAMES]
+        if min(bodies) < 0:
+            raise ValueError("the model has no foot plates: build the world with foot_contact='surface'")
+        self.mocap = np.array([model.body_mocapid[b] for b in bodies])
+        self.plates = np.array(
+            [mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_GEOM, f"{leg}_ground") for leg in a1.LEG_NAMES]
+        )
+        self._offsets = np.array([[0.0, 0.0], [SLOPE_STEP_M, 0.0], [0.0, SLOPE_STEP_M]])
+        self._calls = 0
+
+    def reset(self) -> None:
+        """Re-place the plates at the next call."""
+        self._calls = 0
+
+    def place(self, model: mujoco.MjModel, data: mujoco.MjData) -> None:
+        """Put every plate under its foot now (tangent plane and grip of the ground there)."""
+        xy = data.xpos[self.feet, :2]
+        pts = xy[:, None, :] + self._offsets[None, :, :]  # (4 feet, centre / +x / +y, 2)
+        h = self.world.heights(pts[..., 0], pts[..., 1])
+        dhdx = (h[:, 1] - h[:, 0]) / SLOPE_STEP_M
+        dhdy = (h[:, 2] - h[:, 0]) / SLOPE_STEP_M
+        data.mocap_pos[self.mocap, 0] = xy[:, 0]
+        data.mocap_pos[self.mocap, 1] = xy[:, 1]
+        data.mocap_pos[self.mocap, 2] = h[:, 0]
+        # unit normal (−h_x, −h_y, 1)/‖·‖; the quaternion turning z onto it is ∝ (1 + n_z, −n_y, n_x, 0)
+        norm = np.sqrt(dhdx * dhdx + dhdy * dhdy + 1.0)
+        nx, ny, nz = -dhdx / norm, -dhdy / norm, 1.0 / norm
+        quat = np.stack([1.0 + nz, -ny, nx, np.zeros_like(nz)], axis=1)
+        data.mocap_quat[self.mocap] = quat / np.linalg.norm(quat, axis=1, keepdims=True)
+        model.geom_friction[self.plates, 0] = self.world.grip_at(xy[:, 0])
+
+    def __call__(self, model: mujoco.MjModel, data: mujoco.MjData) -> None:
+        if self._calls % self.refresh_every == 0:
+            self.place(model, data)
+        self._calls += 1
