@@ -33,7 +33,32 @@ def test_wedge_bench_refuses_an_unknown_trail_and_bad_speeds_before_walking(tmp_
         run_wedge_bench("no_such_trail", [0.9], out=tmp_path)
     with pytest.raises(ValueError, match="speed"):
         run_wedge_bench("course_gravel", [3.0])
+    with pytest.raises(ValueError, match="foot_contact"):
+        run_wedge_bench("course_gravel", [0.9], out=tmp_path, foot_contact="mesh")
+    with pytest.raises(ValueError, match="cannot read terrain catalogue"):
+        run_wedge_bench("course_gravel", [0.9], out=tmp_path, catalogue_path=str(tmp_path / "none.toml"))
     assert not (tmp_path / "runs").exists()
+
+
+def test_a_wedge_run_on_the_continuous_surface_is_stored_apart_from_one_on_the_height_field():
+    from semloco.bench.wedges import WedgeRun
+
+    prisms = WedgeRun("course_gravel", 0.95, 0)
+    plates = WedgeRun("course_gravel", 0.95, 0, foot_contact="surface")
+    assert prisms.slug != plates.slug and "surface" in plates.slug
+
+
+def test_a_wedge_run_on_another_catalogue_is_keyed_by_that_catalogues_physics(tmp_path):
+    from semloco.bench.trail import physics_digest
+    from semloco.resources import data_path
+
+    text = (data_path("envs") / "terrains.toml").read_text()
+    other = tmp_path / "terrains.toml"
+    other.write_text(text.replace("roughness_m = 0.035", "roughness_m = 0.02", 1))
+    assert physics_digest("course_gravel", str(other)) != physics_digest("course_gravel")
+    assert physics_digest("course_gravel", str(data_path("envs") / "terrains.toml")) == physics_digest(
+        "course_gravel"
+    )
 
 
 def test_bench_wedges_cli_rejects_zero_seeds(capsys):

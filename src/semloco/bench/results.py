@@ -315,6 +315,7 @@ class WedgeResult(JsonRecord):
         default=None, metadata={_OMIT_NONE: True}
     )  # None: stored before profiles (ideal)
     foot_contact: str = "hfield"  # what the feet stood on (`semloco.terrain.world.WorldConfig`)
+    catalogue: str | None = field(default=None, metadata={_OMIT_NONE: True})  # None: the shipped one
     distance_m: float
     wedges: int
     failures: int
@@ -351,6 +352,7 @@ class WedgeReport(JsonRecord):
         default=None, metadata={_OMIT_NONE: True}
     )  # None: stored before profiles (ideal)
     foot_contact: str = "hfield"
+    catalogue: str | None = field(default=None, metadata={_OMIT_NONE: True})  # None: the shipped one
     seeds: int
     force_n: float
     hold_s: float

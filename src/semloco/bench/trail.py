@@ -82,12 +82,13 @@ class TrailRun:
         return f"{name}-{Path(self.trail).stem}{profile_suffix(self.profile)}-seed{self.seed}"
 
 
-def physics_digest(trail: str) -> str:
-    """Digest of the trail's terrain classes (safe speeds included) for stored-run keys."""
+def physics_digest(trail: str, catalogue_path: str | None = None) -> str:
+    """Digest of the trail's terrain classes (safe speeds included) for stored-run keys, from
+    the catalogue at ``catalogue_path`` (None: the shipped one)."""
     from semloco.terrain import load_catalogue, load_trail
     from semloco.terrain.catalogue import catalogue_digest
 
-    catalogue = load_catalogue()
+    catalogue = load_catalogue(catalogue_path)
     return catalogue_digest([catalogue[name] for name in load_trail(trail, catalogue).terrains()])
 
 

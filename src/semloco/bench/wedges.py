@@ -49,6 +49,7 @@ class WedgeRun:
     terrain_seed: int | None = None  # None: the calibration range's seed of ``seed``
     profile: str = DEFAULT_PROFILE  # the simulated robot (`semloco.robot.profiles`)
     foot_contact: str = "hfield"  # what the feet stand on (`semloco.terrain.world.WorldConfig`)
+    catalogue: str | None = None  # terrain catalogue TOML (None: the shipped one; `physics` keys it)
 
     def __post_init__(self):
         if self.terrain_seed is None:
@@ -107,6 +108,7 @@ def run_one(run: WedgeRun, force_n: float = WEDGE_FORCE_N, hold_s: float = WEDGE
         camera=policy.needs_image,
         profile=run.profile,
         world_config=WorldConfig(foot_contact=run.foot_contact),
+        catalogue_path=run.catalogue,
     )
     env = RecoverFromFailures(base, max_failures=50)
     detector = WedgeDetector(base.robot.model, base.robot.config.sim_dt_s, force_n, hold_s)
@@ -144,11 +146,13 @@ def run_wedge_bench(
     hold_s: float = WEDGE_HOLD_S,
     profile: str = DEFAULT_PROFILE,
     foot_contact: str = "hfield",
+    catalogue_path: str | None = None,
 ) -> WedgeReport:
     """Every speed × ``seeds`` terrain instances on ``trail``; the report (runs + summary).
 
     ``profile`` is the simulated robot (`semloco.robot.profiles`), ``foot_contact`` what the
-    feet stand on (`semloco.terrain.world.WorldConfig`); both are part of every run's key.
+    feet stand on (`semloco.terrain.world.WorldConfig`); both are part of every run's key, and
+    so is the digest of the trail's classes in ``catalogue_path`` (None: the shipped catalogue).
     """
     from semloco.bench.trail import physics_digest
     from semloco.terrain import load_trail
@@ -159,12 +163,15 @@ def run_wedge_bench(
     for v in speeds:
         if not 0.0 < v <= 2.0:
             raise ValueError(f"speed {v} m/s outside (0, 2]")
-    load_trail(trail)  # an unknown trail fails before any walking
+    from semloco.terrain import load_catalogue
+
+    load_trail(trail, load_catalogue(catalogue_path))  # an unknown trail or class fails before any walking
     robot_profile(profile)
     WorldConfig(foot_contact=foot_contact)  # so does an unknown foot contact
-    physics = physics_digest(trail)
+    physics = physics_digest(trail, catalogue_path)
+    catalogue = None if catalogue_path is None else str(catalogue_path)
     specs = [
-        WedgeRun(trail, float(v), s, physics, profile=profile, foot_contact=foot_contact)
+        WedgeRun(trail, float(v), s, physics, profile=profile, foot_contact=foot_contact, catalogue=catalogue)
         for v in speeds
         for s in range(seeds)
     ]
@@ -181,6 +188,7 @@ def run_wedge_bench(
         trail=trail,
         profile=profile,
         foot_contact=foot_contact,
+        catalogue=catalogue,
         seeds=seeds,
         force_n=force_n,
         hold_s=hold_s,

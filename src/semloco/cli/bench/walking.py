@@ -215,6 +215,7 @@ def add_wedges(bench) -> None:
         default="hfield",
         help="what the feet stand on: the height field's prisms, or the continuous ground surface",
     )
+    wd.add_argument("--catalogue", default=None, help="terrain catalogue TOML (default: the shipped one)")
     add_profile_option(wd)
     wd.set_defaults(run=_run_wedges)
 
@@ -238,6 +239,7 @@ def _run_wedges(args) -> int:
         progress,
         profile=args.profile,
         foot_contact=args.foot_contact,
+        catalogue_path=args.catalogue,
     )
     print(json.dumps(report.to_json()) if args.json else format_wedges(report))
     return 0
