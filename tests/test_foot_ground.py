@@ -8,6 +8,7 @@ import pytest
 from semloco.envs import A1TerrainEnv
 from semloco.robot import a1
 from semloco.terrain import Segment, TrailSpec, load_catalogue
+from semloco.terrain.drag import FOOT_RADIUS_M
 from semloco.terrain.foot_ground import PLATE_GROUP
 from semloco.terrain.world import TerrainWorld, WorldConfig
 
@@ -63,30 +64,26 @@ def test_on_flat_ground_the_plates_carry_the_robot_as_the_height_field_does():
         env_h.close()
 
 
-def test_each_plate_lies_on_the_tangent_plane_of_the_ground_under_its_foot(catalogue):
+def test_each_plate_is_the_tangent_plane_where_its_foot_would_touch_the_ground(catalogue):
     env, touched, _ = _walk("surface", "rock", 6)
     try:
-        fg, d, m = env.world.foot_ground, env.robot.data, env.robot.model
+        fg, d, m, heights = env.world.foot_ground, env.robot.data, env.robot.model, env.world.heights
         fg.place(m, d)
         feet = d.xpos[fg.feet]
         for leg in range(a1.NUM_LEGS):
-            x, y = feet[leg, :2]
-            top = d.mocap_pos[fg.mocap[leg]]
-            assert top[:2] == pytest.approx([x, y]) and top[2] == pytest.approx(
-                float(env.world.heights(x, y))
-            )
+            x, y = d.mocap_pos[fg.mocap[leg], :2]
+            assert d.mocap_pos[fg.mocap[leg], 2] == pytest.approx(float(heights(x, y)))  # on the ground
             rot = np.zeros(9)
             mujoco.mju_quat2Mat(rot, d.mocap_quat[fg.mocap[leg]])
             normal = rot.reshape(3, 3)[:, 2]
             e = 1e-4  # the slope by a finer difference than the plate's own
-            slope = [
-                (env.world.heights(x + e, y) - env.world.heights(x - e, y)) / (2 * e),
-                (env.world.heights(x, y + e) - env.world.heights(x, y - e)) / (2 * e),
-            ]
-            want = np.array([-float(slope[0]), -float(slope[1]), 1.0])
+            slope_x = float(heights(x + e, y) - heights(x - e, y)) / (2 * e)
+            slope_y = float(heights(x, y + e) - heights(x, y - e)) / (2 * e)
+            want = np.array([-slope_x, -slope_y, 1.0])
             np.testing.assert_allclose(normal, want / np.linalg.norm(want), atol=0.02)
-            grip = m.geom_friction[fg.plates[leg], 0]
-            assert grip == pytest.approx(env.world.grip_at(np.array([x]))[0])
+            # the touching point lies a foot radius from the centre, against the normal
+            np.testing.assert_allclose(feet[leg, :2] - [x, y], FOOT_RADIUS_M * normal[:2], atol=2e-3)
+            assert m.geom_friction[fg.plates[leg], 0] == pytest.approx(env.world.grip_at(np.array([x]))[0])
         assert not any(name.startswith("tile") for name in touched)  # feet never meet a prism
     finally:
         env.close()

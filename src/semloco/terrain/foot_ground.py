@@ -10,7 +10,7 @@ such walls inside them.
 With ``WorldConfig(foot_contact="surface")`` every foot collides with a plate of its own
 instead: a box whose top face is the tangent plane of the ground's continuous height function
 (`semloco.terrain.heights.TerrainHeights`, the function the height field samples) at the
-point under the foot, re-placed before every physics substep (or every ``refresh_every``)
+point where the foot would touch it, re-placed before every physics substep (or every ``refresh_every``)
 with the grip of the tile under the foot. A foot therefore meets the surface the terrain
 describes, with the normal of its slope: a swing foot driven into a stone's face is pushed up
 and back by that face (it trips, as on real ground), and it is never held by a wall that is
@@ -28,6 +28,7 @@ import numpy as np
 
 from semloco.robot import a1
 from semloco.robot.a1 import GROUND_PRIORITY
+from semloco.terrain.drag import FOOT_RADIUS_M
 
 if TYPE_CHECKING:
     from semloco.terrain.world import TerrainWorld
@@ -135,21 +136,31 @@ class FootGround:
         self._calls = 0
 
     def place(self, model: mujoco.MjModel, data: mujoco.MjData) -> None:
-        """Put every plate under its foot now (tangent plane and grip of the ground there)."""
-        xy = data.xpos[self.feet, :2]
-        pts = xy[:, None, :] + self._offsets[None, :, :]  # (4 feet, centre / +x / +y, 2)
+        """Put every plate under its foot now: the tangent plane and grip of the ground at the
+        point the foot sphere would touch (its centre less a radius along the normal there)."""
+        centre = data.xpos[self.feet, :2]
+        _, normal = self._surface(centre)
+        # one fixed-point step from the point below the centre to the touching point: exact on
+        # a plane, and on a stone's face it is the face the foot meets, not the ground beside it
+        touch = centre - FOOT_RADIUS_M * normal[:, :2]
+        h, normal = self._surface(touch)
+        data.mocap_pos[self.mocap, 0] = touch[:, 0]
+        data.mocap_pos[self.mocap, 1] = touch[:, 1]
+        data.mocap_pos[self.mocap, 2] = h
+        # the quaternion turning z onto the unit normal n is ∝ (1 + n_z, −n_y, n_x, 0)
+        nx, ny, nz = normal.T
+        quat = np.stack([1.0 + nz, -ny, nx, np.zeros_like(nz)], axis=1)
+        data.mocap_quat[self.mocap] = quat / np.linalg.norm(quat, axis=1, keepdims=True)
+        model.geom_friction[self.plates, 0] = self.world.grip_at(touch[:, 0])
+
+    def _surface(self, xy: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Ground height at the points ``xy`` (n, 2) and the unit normals there (n, 3)."""
+        pts = xy[:, None, :] + self._offsets[None, :, :]  # (n, here / +x / +y, 2)
         h = self.world.heights(pts[..., 0], pts[..., 1])
         dhdx = (h[:, 1] - h[:, 0]) / SLOPE_STEP_M
         dhdy = (h[:, 2] - h[:, 0]) / SLOPE_STEP_M
-        data.mocap_pos[self.mocap, 0] = xy[:, 0]
-        data.mocap_pos[self.mocap, 1] = xy[:, 1]
-        data.mocap_pos[self.mocap, 2] = h[:, 0]
-        # unit normal (−h_x, −h_y, 1)/‖·‖; the quaternion turning z onto it is ∝ (1 + n_z, −n_y, n_x, 0)
-        norm = np.sqrt(dhdx * dhdx + dhdy * dhdy + 1.0)
-        nx, ny, nz = -dhdx / norm, -dhdy / norm, 1.0 / norm
-        quat = np.stack([1.0 + nz, -ny, nx, np.zeros_like(nz)], axis=1)
-        data.mocap_quat[self.mocap] = quat / np.linalg.norm(quat, axis=1, keepdims=True)
-        model.geom_friction[self.plates, 0] = self.world.grip_at(xy[:, 0])
+        normal = np.stack([-dhdx, -dhdy, np.ones_like(dhdx)], axis=1)
+        return h[:, 0], normal / np.linalg.norm(normal, axis=1, keepdims=True)
 
     def __call__(self, model: mujoco.MjModel, data: mujoco.MjData) -> None:
         if self._calls % self.refresh_every == 0:
