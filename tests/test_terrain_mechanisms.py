@@ -124,3 +124,41 @@ def test_stones_never_rise_above_the_class_stone_height(catalogue):
 
 def test_a_zero_stone_height_leaves_the_ground_bit_for_bit(catalogue):
     np.testing.assert_array_equal(_rock_heights(catalogue, stone_height_m=0.0), _rock_heights(catalogue))
+
+
+def _cobbled(catalogue, seed=11, **cobbles):
+    gravel = dataclasses.replace(catalogue["gravel"], roughness_m=0.0, **cobbles)
+    trail = TrailSpec("g", (Segment("gravel", 12.0),))
+    heights = TerrainHeights(trail, dict(catalogue, gravel=gravel), seed=seed)
+    X, Y = np.meshgrid(np.arange(0.5, 11.5, 0.01), np.arange(-1.0, 1.0, 0.01))
+    return heights(X, Y) - trail.altitude(X)
+
+
+COBBLES = {"cobble_height_m": 0.05, "cobble_radius_m": 0.12, "cobble_spacing_m": 0.6}
+
+
+def test_cobbles_stand_one_per_cell_no_taller_than_the_class_allows_and_repeat_for_a_seed(catalogue):
+    z = _cobbled(catalogue, **COBBLES)
+    assert 0.04 < z.max() <= 0.05
+    assert z.min() == 0.0  # flat ground between the stones
+    covered = float(np.mean(z > 0.0))
+    # one bell of radius 0.12 m per 0.6 m cell covers π·0.12²/0.6² ≈ 12.6 % (less where bells overlap)
+    assert 0.09 < covered < 0.14
+    np.testing.assert_array_equal(z, _cobbled(catalogue, **COBBLES))
+    assert not np.array_equal(z, _cobbled(catalogue, seed=12, **COBBLES))
+
+
+def test_a_class_without_cobbles_keeps_its_ground_bit_for_bit(catalogue):
+    off = dict(COBBLES, cobble_height_m=0.0)
+    np.testing.assert_array_equal(_cobbled(catalogue, **off), _cobbled(catalogue))
+
+
+def test_cobbles_the_height_field_cannot_hold_or_wider_than_their_cell_are_refused(catalogue):
+    from semloco.terrain.heights import check_resolved
+    from semloco.terrain.world import WorldConfig
+
+    with pytest.raises(ValueError, match="cobble_radius_m ≤ cobble_spacing_m"):
+        dataclasses.replace(catalogue["gravel"], **dict(COBBLES, cobble_radius_m=0.8))
+    small = dataclasses.replace(catalogue["gravel"], **dict(COBBLES, cobble_radius_m=0.05))
+    with pytest.raises(ValueError, match=r"cobble_radius_m = 0\.05 is finer"):
+        check_resolved(small, WorldConfig())

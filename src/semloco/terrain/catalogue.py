@@ -23,14 +23,16 @@ class TerrainClass:
     field; ``layer_height_m`` / ``layer_drag_nspm2`` → the drag on feet moving through
     vegetation or mud (`semloco.terrain.drag.LayerDrag`), which is how soft ground is felt.
     Contact softness is the same stiff one on every class (`semloco.terrain.world.HFIELD_SOLIMP`
-    says why). Three keys are optional (0 = off), so catalogues written before them still load:
+    says why). Six keys are optional (0 = off), so catalogues written before them still load:
     ``friction_spread`` → each height-field tile's friction is ``friction · (1 − spread · u)``
     with ``u`` uniform in [0, 1) per tile and terrain seed (wet or dusty patches);
     ``layer_catch_npm2`` → the pull of the stems a foot gathers while it sweeps through the
     layer below its top, ``k · d²`` for ``d`` swept (`semloco.terrain.drag.LayerDrag`: a
     foot swung over the top sheds them); ``stone_height_m`` → the tallest a bump rises above the mean
     ground: higher bumps saturate smoothly there (`semloco.terrain.heights.TerrainHeights`),
-    so a class can have many mid-sized stones without rare outliers taller than any swing.
+    so a class can have many mid-sized stones without rare outliers taller than any swing;
+    ``cobble_height_m`` / ``cobble_radius_m`` / ``cobble_spacing_m`` → sparse single stones on
+    top of the bumps, one per ``spacing`` cell (`semloco.terrain.cobbles`).
     """
 
     name: str
@@ -47,6 +49,9 @@ class TerrainClass:
     friction_spread: float = 0.0
     layer_catch_npm2: float = 0.0
     stone_height_m: float = 0.0
+    cobble_height_m: float = 0.0
+    cobble_radius_m: float = 0.0
+    cobble_spacing_m: float = 0.0
 
     def __post_init__(self):
         def bad(msg):
@@ -70,14 +75,29 @@ class TerrainClass:
             "friction_spread": (0.0, 0.9),
             "layer_catch_npm2": (0.0, 100000.0),
             "stone_height_m": (0.0, 0.3),
+            "cobble_height_m": (0.0, 0.2),
+            "cobble_radius_m": (0.0, 1.0),
+            "cobble_spacing_m": (0.0, 5.0),
         }
         for key, (lo, hi) in ranges.items():
             value = getattr(self, key)
             if not (isinstance(value, int | float) and math.isfinite(value) and lo <= value <= hi):
                 raise bad(f"{key} = {value!r} outside [{lo}, {hi}]")
+        if self.cobble_height_m > 0 and not 0 < self.cobble_radius_m <= self.cobble_spacing_m:
+            raise bad(
+                f"cobbles need 0 < cobble_radius_m ≤ cobble_spacing_m, got radius {self.cobble_radius_m} "
+                f"and spacing {self.cobble_spacing_m}"
+            )
 
 
-OPTIONAL_KEYS = ("friction_spread", "layer_catch_npm2", "stone_height_m")
+OPTIONAL_KEYS = (
+    "friction_spread",
+    "layer_catch_npm2",
+    "stone_height_m",
+    "cobble_height_m",
+    "cobble_radius_m",
+    "cobble_spacing_m",
+)
 """Catalogue keys that may be left out (they default to 0: no effect)."""
 
 RETIRED_KEYS = ("contact_timeconst_s", "sinkage_m")

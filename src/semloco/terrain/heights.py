@@ -13,6 +13,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from semloco.terrain.catalogue import TerrainClass
+from semloco.terrain.cobbles import cobble_heights
 from semloco.terrain.trail import TrailSpec
 
 if TYPE_CHECKING:
@@ -32,12 +33,18 @@ def check_resolved(cls: TerrainClass, config: WorldConfig) -> None:
 
     The shortest bump component (``roughness_wavelength_m / 1.6``) needs at least two samples
     per wavelength along both axes. Finer bumps alias into one-sample spikes and crevices
-    narrower than the foot, where it wedges between the height field's prisms.
+    narrower than the foot, where it wedges between the height field's prisms. A cobble's
+    bell needs a radius of at least 1.5 samples for the same reason.
     """
+    spacing = max(config.resolution_x_m, config.resolution_y_m)
+    if cls.cobble_height_m > 0.0 and cls.cobble_radius_m < 1.5 * spacing - 1e-12:
+        raise ValueError(
+            f"terrain {cls.name!r}: cobble_radius_m = {cls.cobble_radius_m} is finer than the height "
+            f"field resolves (1.5 samples of {spacing} m); use cobble_radius_m ≥ {1.5 * spacing:.3f}"
+        )
     if cls.roughness_m == 0.0:
         return
     shortest = cls.roughness_wavelength_m / WAVELENGTH_SPREAD[1]
-    spacing = max(config.resolution_x_m, config.resolution_y_m)
     if shortest < 2.0 * spacing - 1e-12:
         raise ValueError(
             f"terrain {cls.name!r}: roughness_wavelength_m = {cls.roughness_wavelength_m} gives bumps "
@@ -57,6 +64,8 @@ class TerrainHeights:
         self.amplitude = np.empty(n)
         self.stones = np.empty(n)
         self.stone_cap = np.empty(n)
+        self.seed = int(seed)
+        self.cobbles = np.zeros((3, n))  # per segment: height, radius, spacing (m)
         self.kx = np.empty((n, COMPONENTS))
         self.ky = np.empty((n, COMPONENTS))
         self.phase = np.empty((n, COMPONENTS))
@@ -69,8 +78,10 @@ class TerrainHeights:
             self.amplitude[i] = cls.roughness_m
             self.stones[i] = cls.stones
             self.stone_cap[i] = cls.stone_height_m
+            self.cobbles[:, i] = (cls.cobble_height_m, cls.cobble_radius_m, cls.cobble_spacing_m)
         self.bounds = np.array([trail.segment_start(i) for i in range(n)] + [trail.length_m])
         self._capped = bool(np.any(self.stone_cap > 0.0))  # any class with a stone_height_m
+        self._cobbled = bool(np.any(self.cobbles[0] > 0.0))
 
     def __call__(self, x: np.ndarray, y: np.ndarray) -> np.ndarray:
         """Ground height at points (x, y) (any matching shapes)."""
@@ -93,6 +104,9 @@ class TerrainHeights:
             cap = self.stone_cap[i]
             safe = np.where(cap > 0.0, cap, 1.0)
             bump = np.where((cap > 0.0) & (bump > 0.0), safe * np.tanh(bump / safe), bump)
+        if self._cobbled:
+            h, r, sp = self.cobbles[:, i]
+            bump = bump + cobble_heights(x, y, self.seed, i, h, r, sp)
         return self.trail.altitude(x) + bump * blend
 
     def tile(self, tile: int, config: WorldConfig) -> np.ndarray:
