@@ -107,7 +107,7 @@ def _robot_body_names(spec: mujoco.MjSpec) -> set[str]:
 
 
 class FootGround:
-    """Places each foot's plate on the tangent plane of the ground under it, before a substep.
+    """Lays each foot's plate on the tangent plane of the ground where it would touch, before a substep.
 
     Parameters
     ----------
