@@ -296,6 +296,8 @@ def failure_causes(results: Sequence[TrailResult]) -> dict[str, int]:
 
 def _causes_table(report: TrailReport, paper_trail: bool) -> list[str]:
     """The failure causes per policy beside the paper's (empty when nothing failed)."""
+    from semloco.envs.config import EnvConfig
+
     if not any(r.failure_causes for r in report.summary):
         return []
     rows = [
@@ -306,8 +308,6 @@ def _causes_table(report: TrailReport, paper_trail: bool) -> list[str]:
         ]
         for r in report.summary
     ]
-    from semloco.envs.config import EnvConfig
-
     rule = EnvConfig()
     stuck = f"below {rule.stuck_progress_m / rule.stuck_window_s:g} m/s for {rule.stuck_window_s:g} s"
     return [

@@ -155,7 +155,6 @@ def run_wedge_bench(
     so is the digest of the trail's classes in ``catalogue_path`` (None: the shipped catalogue).
     """
     from semloco.bench.trail import physics_digest
-    from semloco.terrain import load_trail
     from semloco.terrain.world import WorldConfig
 
     if seeds < 1 or workers < 1:
@@ -163,12 +162,10 @@ def run_wedge_bench(
     for v in speeds:
         if not 0.0 < v <= 2.0:
             raise ValueError(f"speed {v} m/s outside (0, 2]")
-    from semloco.terrain import load_catalogue
-
-    load_trail(trail, load_catalogue(catalogue_path))  # an unknown trail or class fails before any walking
-    robot_profile(profile)
-    WorldConfig(foot_contact=foot_contact)  # so does an unknown foot contact
+    # an unreadable catalogue, an unknown trail or class, profile or foot contact fails before any walking
     physics = physics_digest(trail, catalogue_path)
+    robot_profile(profile)
+    WorldConfig(foot_contact=foot_contact)
     catalogue = None if catalogue_path is None else str(catalogue_path)
     specs = [
         WedgeRun(trail, float(v), s, physics, profile=profile, foot_contact=foot_contact, catalogue=catalogue)

@@ -10,8 +10,8 @@ such walls inside them.
 With ``WorldConfig(foot_contact="surface")`` every foot collides with a plate of its own
 instead: a box whose top face is the tangent plane of the ground's continuous height function
 (`semloco.terrain.heights.TerrainHeights`, the function the height field samples) at the
-point where the foot would touch it, re-placed before every physics substep (or every ``refresh_every``)
-with the grip of the tile under the foot. A foot therefore meets the surface the terrain
+point where the foot would touch it, re-placed before every physics substep with the grip
+of the tile under the foot. A foot therefore meets the surface the terrain
 describes, with the normal of its slope: a swing foot driven into a stone's face is pushed up
 and back by that face (it trips, as on real ground), and it is never held by a wall that is
 not there. The trunk, hips, thighs and calves still collide with the height field, so falls
@@ -113,13 +113,10 @@ class FootGround:
     ----------
     world : the terrain world (its height function and tile grip).
     model : the world's MuJoCo model, built with ``foot_contact="surface"``.
-    refresh_every : substeps between re-placements (1: every substep; a stance foot does not
-        move, and a swing foot covers a few millimetres per 2.5 ms tick).
     """
 
-    def __init__(self, world: TerrainWorld, model: mujoco.MjModel, refresh_every: int = 1):
+    def __init__(self, world: TerrainWorld, model: mujoco.MjModel):
         self.world = world
-        self.refresh_every = max(int(refresh_every), 1)
         self.feet = np.array([mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, n) for n in a1.FOOT_BODIES])
         bodies = [mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, f"{leg}_ground") for leg in a1.LEG_NAMES]
         if min(bodies) < 0:
@@ -129,11 +126,6 @@ class FootGround:
             [mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_GEOM, f"{leg}_ground") for leg in a1.LEG_NAMES]
         )
         self._offsets = np.array([[0.0, 0.0], [SLOPE_STEP_M, 0.0], [0.0, SLOPE_STEP_M]])
-        self._calls = 0
-
-    def reset(self) -> None:
-        """Re-place the plates at the next call."""
-        self._calls = 0
 
     def place(self, model: mujoco.MjModel, data: mujoco.MjData) -> None:
         """Put every plate under its foot now: the tangent plane and grip of the ground at the
@@ -163,6 +155,4 @@ class FootGround:
         return h[:, 0], normal / np.linalg.norm(normal, axis=1, keepdims=True)
 
     def __call__(self, model: mujoco.MjModel, data: mujoco.MjData) -> None:
-        if self._calls % self.refresh_every == 0:
-            self.place(model, data)
-        self._calls += 1
+        self.place(model, data)

@@ -192,7 +192,7 @@ class TerrainWorld:
             ]
         )
         self.tile_index = np.full(cfg.tiles, -1)  # trail tile number held by each slot
-        self._grip: dict[int, float] = {}  # trail tile number → its sliding friction
+        self._grip: dict[int, float] = {}  # trail tile number → its sliding friction (`_tile_grip`)
         self.foot_ground = FootGround(self, m) if cfg.foot_contact == "surface" else None
         """The feet's plates (a ``before_substep`` callback), or None on ``foot_contact="hfield"``."""
         self.hfield_versions = np.zeros(m.nhfield, dtype=np.int64)  # bumped on every rewrite
@@ -363,9 +363,7 @@ class TerrainWorld:
         g = self._tile_geoms[slot]
         m.body_pos[self._tile_bodies[slot]] = [x0 + cfg.tile_length_m / 2, 0.0, base]
         cls = self.catalogue[self.trail.terrain_at(x0 + cfg.tile_length_m / 2)]
-        grip = tile_friction(cls, self.seed, tile)
-        m.geom_friction[g] = [grip, 0.02, 0.01]
-        self._grip[tile] = grip
+        m.geom_friction[g] = [self._tile_grip(tile), 0.02, 0.01]
         # one texture variant per segment: a stretch looks uniform, two stretches differ
         segment = int(self.trail.segment_index(x0 + cfg.tile_length_m / 2))
         variant = (segment * 7919 + self.seed) % cfg.texture_variants
@@ -383,16 +381,18 @@ class TerrainWorld:
         return self.heights(x_m, y_m)
 
     def grip_at(self, x_m: np.ndarray) -> np.ndarray:
-        """Sliding friction of the ground at trail positions ``x_m`` (the tiles' `tile_friction`)."""
+        """Sliding friction of the ground at trail positions ``x_m`` (their tiles' `tile_friction`)."""
         tile_m = self.config.tile_length_m
-        out = np.empty(len(x_m))
-        for i, x in enumerate(np.asarray(x_m, float).tolist()):
-            tile = math.floor(x / tile_m)
-            grip = self._grip.get(tile)
-            if grip is None:  # outside the window: the tile's value, computed afresh
-                grip = tile_friction(self.terrain_at(x), self.seed, tile)
-            out[i] = grip
-        return out
+        return np.array([self._tile_grip(math.floor(x / tile_m)) for x in np.asarray(x_m, float).tolist()])
+
+    def _tile_grip(self, tile: int) -> float:
+        """The friction of trail tile ``tile`` (its class at the tile's centre), computed once:
+        `tile_friction` draws a generator per call, too slow for every physics substep."""
+        grip = self._grip.get(tile)
+        if grip is None:
+            centre_m = (tile + 0.5) * self.config.tile_length_m
+            grip = self._grip[tile] = tile_friction(self.terrain_at(centre_m), self.seed, tile)
+        return grip
 
     def background_label(self) -> int:
         return RUGD_SKY
