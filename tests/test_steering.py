@@ -74,3 +74,25 @@ def test_the_sim_env_documents_every_odometry_key(key):
     import semloco.envs.a1_terrain as module
 
     assert f"``{key}``" in module.__doc__
+
+
+def test_a_put_back_on_stones_restarts_the_heading_from_the_trail_not_from_the_settled_pose():
+    # settling on gravel turns the robot by a few degrees; steering from that pose as heading 0
+    # walked it off the trail, so the put-back counts heading and offset from the trail itself
+    env = A1TerrainEnv(trail="falls_gravel", action_mode="skill", camera=False, terrain_seed=1001)
+    try:
+        env.reset(seed=0)
+        turns = []
+        for x_m in (9.5, 27.7, 55.0):
+            env.robot.data.qpos[0] = x_m
+            obs, odometry = env.recover()
+            state = env.robot.privileged_state()
+            w, qx, qy, qz = state.base_quat_wxyz
+            true_yaw = np.arctan2(2 * (w * qz + qx * qy), 1 - 2 * (qy * qy + qz * qz))
+            turns.append(abs(true_yaw))
+            assert abs(odometry["odom_heading_rad"] - true_yaw) < 2e-3
+            assert odometry["odom_y_m"] == pytest.approx(state.base_pos_m[1], abs=1e-6)
+            np.testing.assert_array_equal(obs["proprio"], env._proprio)  # the standing robot's
+    finally:
+        env.close()
+    assert max(turns) > 0.02  # the stones did turn it (the case the rule is for)

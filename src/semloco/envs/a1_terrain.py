@@ -66,9 +66,11 @@ key                        here (simulator)                            on the ro
 =========================  ==========================================  ====================
 
 After `recover` (``RecoverFromFailures``) the robot stands on the centre line facing along
-the trail, and the odometry restarts there: ``odom_y_m`` and ``odom_heading_rad`` from 0,
-``odom_x_m`` going on from its estimate. The odometry starts from the settled pose of each
-placement and, like the whole episode, repeats exactly for a seed.
+the trail, and the odometry restarts from the trail, as the operator who put it back knows it:
+``odom_y_m`` and ``odom_heading_rad`` from the settled robot's offset and turn from the centre
+line (a few cm and up to ~3° on stones), ``odom_x_m`` going on from its estimate. At `reset`
+the odometry starts from the settled pose (on the flat start). Like the whole episode, it
+repeats exactly for a seed.
 """
 
 from __future__ import annotations
@@ -280,16 +282,31 @@ class A1TerrainEnv(gym.Env):
             self._viewer = None
 
     # --- recovery (used by RecoverFromFailures) ------------------------------------------------
-    def recover(self) -> None:
-        """Put the robot back on its feet where it failed, facing along the trail."""
+    def recover(self) -> tuple[dict, dict]:
+        """Put the robot back on its feet where it failed, facing along the trail.
+
+        Returns
+        -------
+        observation : the observation of the robot standing again (the failure step's one
+            shows it fallen).
+        odometry : the ``odom_*`` info keys restarted by the put-back.
+        """
         x = min(max(float(self.robot.data.qpos[0]), 0.5), self.trail.length_m - 1.5)
         placed = self._place_robot(x, yaw=0.0)
         self._failure = None
         self._last_x = x
         self._progress_log = [(self._time_s, x)]
-        # put back on the centre line facing along the trail, as the operator knows: the
-        # lateral odometry and the heading restart there, the distance walked goes on
-        self.odometry.reset(float(self.odometry.xy_m[0]), 0.0, _yaw_of(placed))
+        # The operator who put it back tells it where the trail is: the lateral odometry and
+        # the heading restart from the trail's centre line and direction, the distance walked
+        # goes on. Settling on stones turns the robot by up to ~3°; counting heading 0 from
+        # the settled pose instead walked it off the trail at 2-6 cm per metre.
+        settled = self.robot.privileged_state()
+        w, qx, qy, qz = (float(v) for v in settled.base_quat_wxyz)
+        true_yaw = math.atan2(2 * (w * qz + qx * qy), 1 - 2 * (qy * qy + qz * qz))
+        trail_yaw_on_imu = _yaw_of(placed) - true_yaw
+        self.odometry.reset(float(self.odometry.xy_m[0]), float(settled.base_pos_m[1]), trail_yaw_on_imu)
+        obs = self._observation(render=True)
+        return obs, self.odometry.info(self._proprio)
 
     # --- internals --------------------------------------------------------------------------------
     def _place_robot(self, x: float, yaw: float) -> RobotState:

@@ -10,8 +10,10 @@ class RecoverFromFailures(gym.Wrapper):
     feet where it failed and the episode goes on; failures are counted.
 
     ``info["failures"]`` is the count so far and ``info["failure_log"]`` the list of failure
-    dicts; the failure step still carries the env's failure penalty. After ``max_failures``
-    the failure terminates the episode as usual.
+    dicts; the failure step still carries the env's failure penalty and the failure's place,
+    but its observation and ``odom_*`` keys are those of the robot standing again, which the
+    next action is chosen from. After ``max_failures`` the failure terminates the episode as
+    usual.
     """
 
     def __init__(self, env: gym.Env, max_failures: int = 50):
@@ -32,7 +34,9 @@ class RecoverFromFailures(gym.Wrapper):
             self.failures += 1
             self.failure_log.append(dict(info["failure"]))
             if self.failures <= self.max_failures:
-                self.env.unwrapped.recover()
+                # the next action is chosen from the robot standing again, not from the fall
+                obs, odometry = self.env.unwrapped.recover()
+                info = {**info, **odometry}
                 terminated = False
         return (
             obs,
