@@ -293,7 +293,7 @@ def test_report_redraw_command_lists_the_files_it_wrote(tmp_path, capsys):
 
 
 def test_the_trail_report_counts_failure_causes_per_policy_by_kind_and_terrain():
-    grass_fall = Failure("fall", "trunk tipped over", 8.0, t_s=10.0, terrain="grass")
+    grass_fall = Failure("fall", "trunk tipped over", 8.0, t_s=10.0, terrain="grass", cause="bump")
     stuck = Failure("stuck", "gained 0.9 m in 6 s", 12.0, t_s=20.0, terrain="deep_grass")
     runs = (
         a_run("fixed-fast", 0, (stuck, grass_fall, stuck)),
@@ -304,14 +304,16 @@ def test_the_trail_report_counts_failure_causes_per_policy_by_kind_and_terrain()
     assert fast.failure_causes == {"stuck on deep_grass": 3, "fall on grass": 1}
     assert list(fast.failure_causes) == ["stuck on deep_grass", "fall on grass"]  # most first
     assert slow.failure_causes == {}
+    assert fast.fall_causes == {"bump on grass": 1} and slow.fall_causes is None
     report = TrailReport(
         trail="paper_test_trail", repeats=2, workers=1, wall_s=2.0, summary=(fast, slow), runs=runs
     )
     text = format_trail(report)
     assert (
-        "| fixed-fast | stuck on deep_grass: 3, fall on grass: 1 | bumps at speed (grass, gravel) |" in text
+        "| fixed-fast | stuck on deep_grass: 3, fall on grass: 1 | bump on grass: 1 "
+        "| bumps at speed (grass, gravel) |" in text
     )
-    assert "| fixed-slow | none | none |" in text
+    assert "| fixed-slow | none | — | none |" in text
     assert TrailReport.from_json(report.to_json()) == report
 
 

@@ -127,7 +127,11 @@ def test_a_zero_stone_height_leaves_the_ground_bit_for_bit(catalogue):
 
 
 def _cobbled(catalogue, seed=11, **cobbles):
-    gravel = dataclasses.replace(catalogue["gravel"], roughness_m=0.0, **cobbles)
+    # from the shipped gravel with its cobble keys at their defaults (off), then ``cobbles``
+    defaults = {
+        f.name: f.default for f in dataclasses.fields(catalogue["gravel"]) if f.name.startswith("cobble_")
+    }
+    gravel = dataclasses.replace(catalogue["gravel"], roughness_m=0.0, **{**defaults, **cobbles})
     trail = TrailSpec("g", (Segment("gravel", 12.0),))
     heights = TerrainHeights(trail, dict(catalogue, gravel=gravel), seed=seed)
     X, Y = np.meshgrid(np.arange(0.5, 11.5, 0.01), np.arange(-1.0, 1.0, 0.01))

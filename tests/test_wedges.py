@@ -54,7 +54,7 @@ def test_a_wedge_run_on_another_catalogue_is_keyed_by_that_catalogues_physics(tm
 
     text = (data_path("envs") / "terrains.toml").read_text()
     other = tmp_path / "terrains.toml"
-    other.write_text(text.replace("roughness_m = 0.035", "roughness_m = 0.02", 1))
+    other.write_text(text.replace("cobble_height_m = 0.1", "cobble_height_m = 0.08", 1))
     assert physics_digest("course_gravel", str(other)) != physics_digest("course_gravel")
     assert physics_digest("course_gravel", str(data_path("envs") / "terrains.toml")) == physics_digest(
         "course_gravel"

@@ -168,7 +168,8 @@ class TrailSummary(JsonRecord):
     ``paper_time_min`` is None where the paper writes ∞ (or has no row: then
     ``paper_failures`` is None too); ``paper_failures`` may be a text such as ``"10+"``.
     ``failure_causes`` counts the failures of every seed by kind and terrain class, e.g.
-    ``{"stuck on deep_grass": 7, "fall on gravel": 1}``.
+    ``{"stuck on deep_grass": 7, "fall on gravel": 1}``; ``fall_causes`` counts the falls by
+    cause and class, e.g. ``{"bump on gravel": 1}`` (`semloco.sim.failures.FALL_CAUSES`).
     """
 
     policy: str
@@ -187,6 +188,8 @@ class TrailSummary(JsonRecord):
     paper_failures: int | str | None
     # "<kind> on <terrain>" → count over every seed; absent in reports written before it
     failure_causes: dict[str, int] | None = field(default=None, metadata={_OMIT_NONE: True})
+    # "<slip|bump> on <terrain>" → count of falls; absent where no fall recorded a cause
+    fall_causes: dict[str, int] | None = field(default=None, metadata={_OMIT_NONE: True})
 
     def __post_init__(self) -> None:
         if not 0 <= self.completed <= self.runs:

@@ -31,7 +31,7 @@ from semloco.bench.report import csv_text, markdown_table, profile_note, profile
 from semloco.bench.results import TrailPath, TrailReport, TrailResult, TrailSummary
 from semloco.bench.runner import run_specs
 from semloco.robot.profiles import DEFAULT_PROFILE, robot_profile
-from semloco.sim.failures import Failure
+from semloco.sim.failures import SLIP_LOOKBACK_S, SLIP_SPEED_MPS, Failure
 from semloco.terrain.seeds import EVALUATION
 
 if TYPE_CHECKING:
@@ -279,6 +279,7 @@ def summarize(results: Sequence[TrailResult]) -> tuple[TrailSummary, ...]:
                 paper_time_min=None if paper is None else paper[0],
                 paper_failures=None if paper is None else paper[1],
                 failure_causes=failure_causes(rs),
+                fall_causes=fall_causes(rs) or None,
             )
         )
     return tuple(rows)
@@ -286,11 +287,20 @@ def summarize(results: Sequence[TrailResult]) -> tuple[TrailSummary, ...]:
 
 def failure_causes(results: Sequence[TrailResult]) -> dict[str, int]:
     """Failures of the runs counted by kind and terrain class, most frequent first."""
+    return _count(f"{f.kind} on {f.terrain or 'unknown terrain'}" for r in results for f in r.failure_log)
+
+
+def fall_causes(results: Sequence[TrailResult]) -> dict[str, int]:
+    """Falls of the runs counted by cause (``slip``/``bump``, `semloco.sim.failures.SlipWatch`)
+    and terrain class, most frequent first; falls recorded without a cause are left out."""
+    falls = (f for r in results for f in r.failure_log if f.kind == "fall" and f.cause)
+    return _count(f"{f.cause} on {f.terrain or 'unknown terrain'}" for f in falls)
+
+
+def _count(labels) -> dict[str, int]:
     counts: dict[str, int] = {}
-    for r in results:
-        for f in r.failure_log:
-            cause = f"{f.kind} on {f.terrain or 'unknown terrain'}"
-            counts[cause] = counts.get(cause, 0) + 1
+    for label in labels:
+        counts[label] = counts.get(label, 0) + 1
     return dict(sorted(counts.items(), key=lambda kv: (-kv[1], kv[0])))
 
 
@@ -304,6 +314,7 @@ def _causes_table(report: TrailReport, paper_trail: bool) -> list[str]:
         [
             display_name(r.policy),
             ", ".join(f"{c}: {n}" for c, n in (r.failure_causes or {}).items()) or "none",
+            ", ".join(f"{c}: {n}" for c, n in (r.fall_causes or {}).items()) or "—",
             PAPER_CAUSES.get(paper_key(r.policy), "—") if paper_trail else "—",
         ]
         for r in report.summary
@@ -312,10 +323,11 @@ def _causes_table(report: TrailReport, paper_trail: bool) -> list[str]:
     stuck = f"below {rule.stuck_progress_m / rule.stuck_window_s:g} m/s for {rule.stuck_window_s:g} s"
     return [
         "",
-        f"Failure causes, all seeds (`stuck`: trapped, {stuck}; `fall`: trunk down "
-        "or tipped, a bump and a slip are not told apart):",
+        f"Failure causes, all seeds (`stuck`: trapped, {stuck}; `fall`: trunk down or tipped, "
+        f"a `slip` when a loaded foot slid faster than {SLIP_SPEED_MPS:g} m/s within "
+        f"{SLIP_LOOKBACK_S:g} s before it, else a `bump`):",
         "",
-        markdown_table(["policy", "failures by cause", "paper's causes"], rows),
+        markdown_table(["policy", "failures by cause", "falls: slip or bump", "paper's causes"], rows),
     ]
 
 

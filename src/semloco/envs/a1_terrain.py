@@ -94,7 +94,7 @@ from semloco.envs.spaces import (
 from semloco.robot import MotorCommand, MujocoRobot, MujocoRobotConfig, RobotState
 from semloco.robot.a1 import FRONT_CAMERA
 from semloco.sensors import MujocoCamera
-from semloco.sim.failures import Failure, fall_reason
+from semloco.sim.failures import Failure, SlipWatch, fall_reason
 from semloco.sim.pairing import matched_controller
 from semloco.terrain import TrailSpec, load_catalogue, load_trail
 from semloco.terrain.drag import LayerDrag
@@ -178,6 +178,7 @@ class A1TerrainEnv(gym.Env):
         self._start_x = self.world.config.start_x_m
         self._step_energy_j = 0.0
         self.odometry = Odometry()
+        self._slips = SlipWatch()  # tells a slip from a bump in each fall's record
         self._proprio = np.zeros(38, np.float32)
 
     @property
@@ -317,6 +318,7 @@ class A1TerrainEnv(gym.Env):
         quat = (math.cos(yaw / 2), 0.0, 0.0, math.sin(yaw / 2))
         state = self.robot.reset(base_pos_m=(x, 0.0, z + 0.29), base_quat_wxyz=quat)
         self.drag.reset()
+        self._slips.reset()
         self.controller.reset(state, standing=True)
         for _ in range(round(self.timing.settle_s / self.timing.control_dt_s)):
             state = self.robot.read_state()
@@ -338,10 +340,13 @@ class A1TerrainEnv(gym.Env):
             robot.apply(cmd)
             if k % 20 == 19 or k == ticks - 1:
                 world.update(float(robot.data.qpos[0]))
-                reason = fall_reason(robot.privileged_state())
+                truth = robot.privileged_state()
+                t_s = self._time_s + (k + 1) * self.timing.control_dt_s
+                self._slips.sample(truth, t_s)
+                reason = fall_reason(truth)
                 if reason is not None:
-                    t_s = self._time_s + (k + 1) * self.timing.control_dt_s
-                    self._failure = self._failure_record("fall", reason, float(robot.data.qpos[0]), t_s)
+                    x_m = float(robot.data.qpos[0])
+                    self._failure = self._failure_record("fall", reason, x_m, t_s, self._slips.cause(t_s))
                     break
         self._time_s += ticks * self.timing.control_dt_s
         self._step_energy_j = robot.energy_j - energy0
@@ -361,10 +366,13 @@ class A1TerrainEnv(gym.Env):
                 return self._failure_record("stuck", reason, x, self._time_s)
         return None
 
-    def _failure_record(self, kind: str, reason: str, x_m: float, t_s: float) -> dict:
+    def _failure_record(
+        self, kind: str, reason: str, x_m: float, t_s: float, cause: str | None = None
+    ) -> dict:
         # place and time to 1 µm / 1 µs (no one needs the last bits of a fall's place)
         terrain = self.world.terrain_at(x_m).name
-        return Failure(kind, reason, x_m=round(x_m, 6), t_s=round(t_s, 6), terrain=terrain).to_json()
+        failure = Failure(kind, reason, x_m=round(x_m, 6), t_s=round(t_s, 6), terrain=terrain, cause=cause)
+        return failure.to_json()
 
     def _observation(self, render: bool) -> dict:
         if render and self._camera_on:

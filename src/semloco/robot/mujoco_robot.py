@@ -415,4 +415,5 @@ class MujocoRobot:
             foot_pos_world_m=d.xpos[self._foot_bodies].copy(),
             foot_ground_geoms=tuple(feet),
             trunk_ground_contact=upper_contact,
+            foot_force_n=d.sensordata[self._ff_adr].copy(),
         )

@@ -76,6 +76,8 @@ class PrivilegedState:
     foot_pos_world_m : (4, 3) foot centres in the world frame.
     foot_ground_geoms : (4,) names of the geoms each foot touches ("" when in the air).
     trunk_ground_contact : bool, whether the trunk, a hip or a thigh touches the environment.
+    foot_force_n : (4,) true normal force on each foot (the touch sensors, no noise); None
+        where a source cannot tell.
     """
 
     base_pos_m: np.ndarray
@@ -85,3 +87,4 @@ class PrivilegedState:
     foot_pos_world_m: np.ndarray
     foot_ground_geoms: tuple[str, ...]
     trunk_ground_contact: bool
+    foot_force_n: np.ndarray | None = None

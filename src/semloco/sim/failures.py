@@ -23,6 +23,26 @@ MIN_UP_Z = 0.5
 MIN_TRUNK_CLEARANCE_M = 0.12
 """Trunk height above the lowest foot (less 2 cm) below which the trunk is down."""
 
+FALL_CAUSES = ("slip", "bump")
+"""Why a fall happened: ``slip``, a foot on the ground slid within `SLIP_LOOKBACK_S` before it;
+``bump``, none did (the ground's shape or a caught swing tipped the robot)."""
+
+SLIP_SPEED_MPS = 0.5
+"""A loaded foot (`SLIP_LOAD_N`) at two samples that moved faster than this along the ground
+slid. On asphalt a loaded foot moves under 0.29 m/s in 999 of 1000 samples (it rolls on its
+sphere); on rock at 1.1 m/s 18 % of the samples exceed 0.3 m/s and 7 % 0.6 m/s."""
+
+SLIP_LOAD_N = 40.0
+"""Normal force above which a foot carries the robot (a trotting A1 puts ~60 N on each stance
+foot); a swing foot that brushes a stone carries far less and only scuffs."""
+
+SLIP_LOOKBACK_S = 0.5
+"""How long before a fall a slide still counts as its cause."""
+
+SLIP_UPRIGHT_Z = 0.87
+"""World-z of the trunk's z axis (tilt under ~30°) above which a slide can be a cause; feet
+that slide while the trunk is already tumbling are the fall, not its cause."""
+
 
 def fall_reason(truth: PrivilegedState) -> str | None:
     """Why the robot has fallen, or None while it has not.
@@ -57,6 +77,8 @@ class Failure:
         Episode time of the failure; None in results stored before it was recorded.
     terrain : str or None
         Terrain class under the robot; None where unknown (a real robot, old results).
+    cause : str or None
+        For a fall, one of `FALL_CAUSES` (`SlipWatch`); None for other kinds and old results.
     """
 
     kind: str
@@ -64,10 +86,13 @@ class Failure:
     x_m: float
     t_s: float | None = None
     terrain: str | None = None
+    cause: str | None = None
 
     def __post_init__(self) -> None:
         if self.kind not in FAILURE_KINDS:
             raise ValueError(f"unknown failure kind {self.kind!r}; expected one of {FAILURE_KINDS}")
+        if self.cause is not None and (self.kind != "fall" or self.cause not in FALL_CAUSES):
+            raise ValueError(f"cause {self.cause!r} needs kind 'fall' and one of {FALL_CAUSES}")
 
     def to_json(self) -> dict[str, Any]:
         """A JSON-able dict; the keys left unknown (None) are omitted."""
@@ -83,6 +108,53 @@ class Failure:
                 x_m=float(data["x_m"]),
                 t_s=None if data.get("t_s") is None else float(data["t_s"]),
                 terrain=None if data.get("terrain") is None else str(data["terrain"]),
+                cause=None if data.get("cause") is None else str(data["cause"]),
             )
         except KeyError as err:
             raise ValueError(f"a failure record needs kind, reason and x_m; missing {err}") from err
+
+
+class SlipWatch:
+    """Tells a slip from a bump: did a foot on the ground slide shortly before the fall?
+
+    `sample` is fed the ground truth at the env's fall checks (every 50 ms). A foot loaded
+    above `SLIP_LOAD_N` at two consecutive samples whose horizontal position moved faster
+    than `SLIP_SPEED_MPS` between them, with the trunk still upright (`SLIP_UPRIGHT_Z`), slid;
+    a planted foot only rolls on its sphere (a few cm/s).
+    `cause` calls a fall at ``t_s`` a ``"slip"`` when a slide ended within `SLIP_LOOKBACK_S`
+    before it, else a ``"bump"``. It only watches: nothing in the physics or the failure rule
+    depends on it.
+    """
+
+    def __init__(self) -> None:
+        self.reset()
+
+    def reset(self) -> None:
+        """Forget the samples (a new placement of the robot)."""
+        self._t_s: float | None = None
+        self._feet_xy = np.zeros((4, 2))
+        self._touching = np.zeros(4, bool)
+        self.last_slide_s: float | None = None
+        """Time of the last sample that ended a slide; None when none has yet."""
+
+    def sample(self, truth: PrivilegedState, t_s: float) -> None:
+        """Compare the feet with the previous sample (at most 0.2 s old)."""
+        if truth.foot_force_n is not None:
+            touching = truth.foot_force_n > SLIP_LOAD_N
+        else:
+            touching = np.array([g != "" for g in truth.foot_ground_geoms])
+        feet_xy = truth.foot_pos_world_m[:, :2]
+        _, qx, qy, _ = truth.base_quat_wxyz
+        upright = 1.0 - 2.0 * (qx * qx + qy * qy) >= SLIP_UPRIGHT_Z
+        if upright and self._t_s is not None and 0.0 < t_s - self._t_s <= 0.2:
+            planted = touching & self._touching
+            speed = np.linalg.norm(feet_xy - self._feet_xy, axis=1) / (t_s - self._t_s)
+            if np.any(speed[planted] > SLIP_SPEED_MPS):
+                self.last_slide_s = t_s
+        self._t_s, self._touching = t_s, touching
+        self._feet_xy = feet_xy.copy()
+
+    def cause(self, t_s: float) -> str:
+        """``"slip"`` or ``"bump"`` for a fall at ``t_s``."""
+        slid = self.last_slide_s is not None and t_s - self.last_slide_s <= SLIP_LOOKBACK_S
+        return "slip" if slid else "bump"
