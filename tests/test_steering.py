@@ -96,3 +96,34 @@ def test_a_put_back_on_stones_restarts_the_heading_from_the_trail_not_from_the_s
     finally:
         env.close()
     assert max(turns) > 0.02  # the stones did turn it (the case the rule is for)
+
+
+def test_the_operator_steers_by_the_true_pose_and_leaves_speed_and_gait_to_the_policy():
+    from semloco.bench.trail import _operator_steers
+    from semloco.policies import steer_to_centre_line
+    from semloco.robot.types import PrivilegedState
+
+    yaw = 0.1  # the robot is 0.3 m left of the centre line, turned 0.1 rad further left
+    truth = PrivilegedState(
+        base_pos_m=np.array([12.0, 0.3, 0.28]),
+        base_quat_wxyz=np.array([np.cos(yaw / 2), 0.0, 0.0, np.sin(yaw / 2)]),
+        base_lin_vel_world_mps=np.zeros(3),
+        base_ang_vel_world_radps=np.zeros(3),
+        foot_pos_world_m=np.zeros((4, 3)),
+        foot_ground_geoms=("", "", "", ""),
+        trunk_ground_contact=False,
+    )
+    policy = make_policy("fixed-slow")
+    action = policy(OBS, {**TRUTH_A, **ODOM, "odom_y_m": -0.5})  # its odometry says: right of it
+    steered = _operator_steers(action, truth)
+    assert steered[1] == pytest.approx(steer_to_centre_line(0.3, yaw)) and steered[1] < 0 < action[1]
+    np.testing.assert_array_equal(np.delete(steered, 1), np.delete(action, 1))
+
+
+def test_an_unknown_steering_is_refused_before_any_walking():
+    from semloco.bench.trail import TrailRun, run_trail_bench
+
+    with pytest.raises(ValueError, match="steering"):
+        run_trail_bench(["fixed-slow"], "mixed_short", steering="autopilot")
+    with pytest.raises(ValueError, match="steering"):
+        TrailRun("fixed-slow", "mixed_short", 0, steering="autopilot")

@@ -62,7 +62,15 @@ def steer(obs: dict, info: dict, gain_y: float = 0.8, gain_yaw: float = 1.5, lim
     """
     heading = info.get("odom_heading_rad")
     heading = heading_of(obs["proprio"]) if heading is None else float(heading)
-    yaw = -gain_y * float(info.get("odom_y_m", 0.0)) - gain_yaw * heading
+    return steer_to_centre_line(float(info.get("odom_y_m", 0.0)), heading, gain_y, gain_yaw, limit)
+
+
+def steer_to_centre_line(
+    y_m: float, heading_rad: float, gain_y: float = 0.8, gain_yaw: float = 1.5, limit: float = 0.5
+) -> float:
+    """The steering law of `steer`: yaw rate (rad/s) from an offset and heading off the centre
+    line, whoever measures them (the robot's odometry, or an operator who sees the robot)."""
+    yaw = -gain_y * y_m - gain_yaw * heading_rad
     return float(np.clip(yaw, -limit, limit))
 
 

@@ -26,6 +26,14 @@ def profile_note(profile: str | None) -> str:
     return "" if profile is None else f", robot profile {profile!r}"
 
 
+def steering_note(steering: str | None) -> str:
+    """``", steered by the operator"`` for a report's heading; "" for reports stored before
+    the steering was chosen (the policies steered by odometry), so their Markdown stays."""
+    if steering is None:
+        return ""
+    return ", steered by the operator" if steering == "operator" else ", steered by the policies' odometry"
+
+
 def profile_suffix(profile: str) -> str:
     """``"-ideal"`` in a stored run's file name for a non-default robot profile, so runs of
     two robots can share a folder; "" for the default one."""

@@ -122,7 +122,7 @@ class TrailPath(JsonRecord):
 class TrailResult(JsonRecord):
     """One policy on one trail instance (`semloco.bench.trail.run_one`).
 
-    The first six fields are the run's spec (`semloco.bench.trail.TrailRun`; ``terrain_seed``,
+    The first eight fields are the run's spec (`semloco.bench.trail.TrailRun`; ``terrain_seed``,
     the terrain seed the run walked, is None in runs stored before it was kept). ``failures`` is
     the count of ``failure_log``; ``speed_by_terrain_mps`` the mean speed over each class, in
     the order the classes were first walked; ``energy_j`` the motor work Σ|τ·q̇|·dt;
@@ -138,6 +138,8 @@ class TrailResult(JsonRecord):
     profile: str | None = field(
         default=None, metadata={_OMIT_NONE: True}
     )  # None: stored before profiles (ideal)
+    # who steered (`semloco.bench.trail.STEERING`); None: stored before it was chosen (odometry)
+    steering: str | None = field(default=None, metadata={_OMIT_NONE: True})
     trail_length_m: float
     completed: bool
     traversal_time_s: float
@@ -201,13 +203,15 @@ class TrailReport(JsonRecord):
     """``semloco bench trail``'s report (``trail.json``): every run and one row per policy.
 
     ``profile`` is the simulated robot every run walked (reports written before profiles
-    existed walked the ``"ideal"`` one).
+    existed walked the ``"ideal"`` one); ``steering`` who steered them.
     """
 
     trail: str
     profile: str | None = field(
         default=None, metadata={_OMIT_NONE: True}
     )  # None: stored before profiles (ideal)
+    # who steered every run (`semloco.bench.trail.STEERING`); None: before it was chosen (odometry)
+    steering: str | None = field(default=None, metadata={_OMIT_NONE: True})
     repeats: int
     workers: int
     wall_s: float
@@ -416,6 +420,8 @@ class UnseenReport(JsonRecord):
     """``semloco bench unseen``'s report (``unseen.json``)."""
 
     profile: str
+    # who steered (`semloco.bench.trail.STEERING`); None: before it was chosen (odometry)
+    steering: str | None = field(default=None, metadata={_OMIT_NONE: True})
     repeats: int
     rows: tuple[UnseenRow, ...]
     wall_s: float

@@ -17,6 +17,7 @@ do not depend on the number of workers.
 
 from __future__ import annotations
 
+import math
 import re
 import sys
 import time
@@ -27,7 +28,14 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from semloco.bench.report import csv_text, markdown_table, profile_note, profile_suffix, write_report
+from semloco.bench.report import (
+    csv_text,
+    markdown_table,
+    profile_note,
+    profile_suffix,
+    steering_note,
+    write_report,
+)
 from semloco.bench.results import TrailPath, TrailReport, TrailResult, TrailSummary
 from semloco.bench.runner import run_specs
 from semloco.robot.profiles import DEFAULT_PROFILE, robot_profile
@@ -62,6 +70,15 @@ PAPER_CAUSES = {
 }
 
 
+STEERING = ("operator", "odometry")
+"""Who steers a trail run. ``operator``: as in the paper, where a person steered and the
+policy chose speed and gait, the benchmark replaces the policy's yaw rate with the same
+steering law (`semloco.policies.steer_to_centre_line`) applied to the robot's true offset
+and heading, for every policy alike; the policy never sees them. ``odometry``: the policy's
+own yaw rate from its odometry, which drifts (dead reckoning: feet sliding on gravel, the
+IMU's yaw drift) and can walk the robot off the trail."""
+
+
 @dataclass(frozen=True)
 class TrailRun:
     policy: str
@@ -71,10 +88,13 @@ class TrailRun:
     checkpoint: str = ""  # digest of the policy's checkpoint file, if it has one
     terrain_seed: int | None = None  # None: the evaluation range's seed of ``seed``
     profile: str = DEFAULT_PROFILE  # the simulated robot (`semloco.robot.profiles`)
+    steering: str = "operator"  # who steers (`STEERING`)
 
     def __post_init__(self):
         if self.terrain_seed is None:
             object.__setattr__(self, "terrain_seed", EVALUATION.seed(self.seed))
+        if self.steering not in STEERING:
+            raise ValueError(f"steering must be one of {STEERING}, got {self.steering!r}")
 
     @property
     def slug(self) -> str:
@@ -149,6 +169,8 @@ def run_one(run: TrailRun, max_failures: int = 50, max_episode_s: float | None =
         done = False
         while not done:
             action = policy(obs, info)
+            if run.steering == "operator":
+                action = _operator_steers(action, base.robot.privileged_state())
             commands.append(float(action[0]))
             obs, _, terminated, truncated, info = env.step(action)
             xs.append(info["x_m"])
@@ -186,6 +208,17 @@ def run_one(run: TrailRun, max_failures: int = 50, max_episode_s: float | None =
     )
 
 
+def _operator_steers(action, truth) -> np.ndarray:
+    """``action`` with its yaw rate (index 1) from the true pose: the operator's steering."""
+    from semloco.policies import steer_to_centre_line
+
+    w, qx, qy, qz = (float(v) for v in truth.base_quat_wxyz)
+    heading = math.atan2(2 * (w * qz + qx * qy), 1 - 2 * (qy * qy + qz * qz))
+    steered = np.array(action, np.float32)
+    steered[1] = steer_to_centre_line(float(truth.base_pos_m[1]), heading)
+    return steered
+
+
 def run_trail_bench(
     policies: list[str],
     trail: str = "paper_test_trail",
@@ -197,11 +230,13 @@ def run_trail_bench(
     max_episode_s: float | None = None,
     ray_address: str | None = None,
     profile: str = DEFAULT_PROFILE,
+    steering: str = "operator",
 ) -> TrailReport:
     """Every policy × ``repeats`` seeds on ``trail``; returns the report (runs + summary table).
 
     ``profile`` is the simulated robot (`semloco.robot.profiles`: ``"a1"``, the real one's
-    actuators and sensing, or ``"ideal"``); it is part of every stored run's key.
+    actuators and sensing, or ``"ideal"``); ``steering`` who steers (`STEERING`). Both are
+    part of every stored run's key.
 
     ``ray_address`` (``"auto"``, ``"local"`` or ``"ray://HOST:PORT"``) runs the runs as Ray tasks
     instead of local processes (``pip install 'semloco[ray]'``); each run is the same function
@@ -217,12 +252,14 @@ def run_trail_bench(
         raise ValueError(f"repeats and workers must be ≥ 1, got {repeats}, {workers}")
     load_trail(trail)  # an unknown trail fails here
     robot_profile(profile)  # an unknown profile too
+    if steering not in STEERING:
+        raise ValueError(f"steering must be one of {STEERING}, got {steering!r}")
     for spec in policies:
         make_policy(spec)  # an unknown name or a bad checkpoint fails here
     physics = physics_digest(trail)
     checkpoints = {p: checkpoint_digest(p) for p in policies}
     specs = [
-        TrailRun(p, trail, seed, physics, checkpoints[p], profile=profile)
+        TrailRun(p, trail, seed, physics, checkpoints[p], profile=profile, steering=steering)
         for p in policies
         for seed in range(repeats)
     ]
@@ -239,6 +276,7 @@ def run_trail_bench(
     report = TrailReport(
         trail=trail,
         profile=profile,
+        steering=steering,
         repeats=repeats,
         workers=workers,
         wall_s=round(runs.wall_s, 1),
@@ -369,8 +407,8 @@ def format_trail(report: TrailReport) -> str:
         for r in report.summary
     ]
     lines = [
-        f"Trail benchmark: {report.trail}{profile_note(report.profile)}, {report.repeats} "
-        "repeat(s) per policy. Time is the "
+        f"Trail benchmark: {report.trail}{profile_note(report.profile)}{steering_note(report.steering)}, "
+        f"{report.repeats} repeat(s) per policy. Time is the "
         "traversal time with failed robots put back on their feet; the paper writes ∞ for any run "
         "with a failure.",
         "",

@@ -20,7 +20,7 @@ from pathlib import Path
 
 import numpy as np
 
-from semloco.bench.report import markdown_table, profile_note, write_report
+from semloco.bench.report import markdown_table, profile_note, steering_note, write_report
 from semloco.bench.results import TrailReport, UnseenReport, UnseenRow
 from semloco.robot.profiles import DEFAULT_PROFILE
 
@@ -72,9 +72,11 @@ def run_unseen_bench(
     progress=None,
     ray_address: str | None = None,
     profile: str = DEFAULT_PROFILE,
+    steering: str = "operator",
 ) -> UnseenReport:
     """Every policy × ``repeats`` seeds on each trail; with ``out``, each trail's runs and
-    report go to ``out/<trail>/`` (resumable) and the summary to ``out/unseen.{json,md}``."""
+    report go to ``out/<trail>/`` (resumable) and the summary to ``out/unseen.{json,md}``.
+    ``steering``: who steers (`semloco.bench.trail.STEERING`)."""
     from semloco.bench.trail import run_trail_bench
     from semloco.terrain import load_trail
 
@@ -93,11 +95,13 @@ def run_unseen_bench(
             progress,
             ray_address=ray_address,
             profile=profile,
+            steering=steering,
         )
         for trail in trails
     }
     report = UnseenReport(
         profile=profile,
+        steering=steering,
         repeats=repeats,
         rows=unseen_rows(reports),
         wall_s=round(time.perf_counter() - started, 1),
@@ -151,7 +155,8 @@ def format_unseen(report: UnseenReport) -> str:
         ],
     )
     head = (
-        f"Unseen trails{profile_note(report.profile)}, {report.repeats} seed(s) of the evaluation "
+        f"Unseen trails{profile_note(report.profile)}{steering_note(report.steering)}, "
+        f"{report.repeats} seed(s) of the evaluation "
         "range per trail and policy; failures over all seeds."
     )
     return f"{head}\n\n{table}\n\n{by_terrain}\n"

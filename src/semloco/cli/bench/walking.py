@@ -347,6 +347,13 @@ def _add_run_options(p, repeats: int, repeats_help: str, out: str, out_help: str
     )
     p.add_argument("--json", action="store_true")
     add_profile_option(p)
+    p.add_argument(
+        "--steering",
+        choices=("operator", "odometry"),
+        default="operator",
+        help="who steers: 'operator' (as in the paper, a person: the same law on the true pose for "
+        "every policy) or 'odometry' (each policy's own yaw rate from its drifting odometry)",
+    )
 
 
 def _policy_list(text: str) -> list[str]:
@@ -371,6 +378,7 @@ def _run_trail(args) -> int:
         args.max_failures,
         ray_address=args.ray,
         profile=args.profile,
+        steering=args.steering,
     )
     print(
         json.dumps(report.to_json()) if args.json else format_trail(report) + f"\nreport: {args.out}/trail.md"
@@ -409,6 +417,7 @@ def _run_unseen(args) -> int:
         None if args.json else progress_line,
         ray_address=args.ray,
         profile=args.profile,
+        steering=args.steering,
     )
     print(
         json.dumps(report.to_json())
