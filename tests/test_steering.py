@@ -99,7 +99,7 @@ def test_a_put_back_on_stones_restarts_the_heading_from_the_trail_not_from_the_s
 
 
 def test_the_operator_steers_by_the_true_pose_and_leaves_speed_and_gait_to_the_policy():
-    from semloco.bench.trail import _operator_steers
+    from semloco.bench.steering import operator_steers
     from semloco.policies import steer_to_centre_line
     from semloco.robot.types import PrivilegedState
 
@@ -115,7 +115,7 @@ def test_the_operator_steers_by_the_true_pose_and_leaves_speed_and_gait_to_the_p
     )
     policy = make_policy("fixed-slow")
     action = policy(OBS, {**TRUTH_A, **ODOM, "odom_y_m": -0.5})  # its odometry says: right of it
-    steered = _operator_steers(action, truth)
+    steered = operator_steers(action, truth)
     assert steered[1] == pytest.approx(steer_to_centre_line(0.3, yaw)) and steered[1] < 0 < action[1]
     np.testing.assert_array_equal(np.delete(steered, 1), np.delete(action, 1))
 

@@ -17,7 +17,6 @@ do not depend on the number of workers.
 
 from __future__ import annotations
 
-import math
 import re
 import sys
 import time
@@ -38,6 +37,7 @@ from semloco.bench.report import (
 )
 from semloco.bench.results import TrailPath, TrailReport, TrailResult, TrailSummary
 from semloco.bench.runner import run_specs
+from semloco.bench.steering import STEERING, operator_steers
 from semloco.robot.profiles import DEFAULT_PROFILE, robot_profile
 from semloco.sim.failures import SLIP_LOOKBACK_S, SLIP_SPEED_MPS, Failure
 from semloco.terrain.seeds import EVALUATION
@@ -68,15 +68,6 @@ PAPER_CAUSES = {
     "learned": "none",
     "demonstrator": "none",
 }
-
-
-STEERING = ("operator", "odometry")
-"""Who steers a trail run. ``operator``: as in the paper, where a person steered and the
-policy chose speed and gait, the benchmark replaces the policy's yaw rate with the same
-steering law (`semloco.policies.steer_to_centre_line`) applied to the robot's true offset
-and heading, for every policy alike; the policy never sees them. ``odometry``: the policy's
-own yaw rate from its odometry, which drifts (dead reckoning: feet sliding on gravel, the
-IMU's yaw drift) and can walk the robot off the trail."""
 
 
 @dataclass(frozen=True)
@@ -170,7 +161,7 @@ def run_one(run: TrailRun, max_failures: int = 50, max_episode_s: float | None =
         while not done:
             action = policy(obs, info)
             if run.steering == "operator":
-                action = _operator_steers(action, base.robot.privileged_state())
+                action = operator_steers(action, base.robot.privileged_state())
             commands.append(float(action[0]))
             obs, _, terminated, truncated, info = env.step(action)
             xs.append(info["x_m"])
@@ -206,17 +197,6 @@ def run_one(run: TrailRun, max_failures: int = 50, max_episode_s: float | None =
         path=TrailPath(x_m=tuple(round(xs[i], 3) for i in keep), y_m=tuple(round(ys[i], 3) for i in keep)),
         wall_s=round(time.perf_counter() - t0, 1),
     )
-
-
-def _operator_steers(action, truth) -> np.ndarray:
-    """``action`` with its yaw rate (index 1) from the true pose: the operator's steering."""
-    from semloco.policies import steer_to_centre_line
-
-    w, qx, qy, qz = (float(v) for v in truth.base_quat_wxyz)
-    heading = math.atan2(2 * (w * qz + qx * qy), 1 - 2 * (qy * qy + qz * qz))
-    steered = np.array(action, np.float32)
-    steered[1] = steer_to_centre_line(float(truth.base_pos_m[1]), heading)
-    return steered
 
 
 def run_trail_bench(
