@@ -7,8 +7,6 @@ the trail benchmarks: the policies' own steering law applied to the true pose.
 
 from __future__ import annotations
 
-import math
-
 import numpy as np
 
 STEERING = ("operator", "odometry")
@@ -24,10 +22,9 @@ def operator_steers(action, truth) -> np.ndarray:
     """``action`` (a skill action) with its yaw rate, index 1, from the true pose ``truth``
     (a `semloco.robot.types.PrivilegedState`): the operator's steering. Speed and gait stay
     the policy's."""
+    from semloco.envs.odometry import quat_yaw_rad
     from semloco.policies import steer_to_centre_line
 
-    w, qx, qy, qz = (float(v) for v in truth.base_quat_wxyz)
-    heading = math.atan2(2 * (w * qz + qx * qy), 1 - 2 * (qy * qy + qz * qz))
     steered = np.array(action, np.float32)
-    steered[1] = steer_to_centre_line(float(truth.base_pos_m[1]), heading)
+    steered[1] = steer_to_centre_line(float(truth.base_pos_m[1]), quat_yaw_rad(truth.base_quat_wxyz))
     return steered

@@ -231,9 +231,7 @@ def run_trail_bench(
     if repeats < 1 or workers < 1:
         raise ValueError(f"repeats and workers must be ≥ 1, got {repeats}, {workers}")
     load_trail(trail)  # an unknown trail fails here
-    robot_profile(profile)  # an unknown profile too
-    if steering not in STEERING:
-        raise ValueError(f"steering must be one of {STEERING}, got {steering!r}")
+    robot_profile(profile)  # an unknown profile too (an unknown steering: building the specs)
     for spec in policies:
         make_policy(spec)  # an unknown name or a bad checkpoint fails here
     physics = physics_digest(trail)

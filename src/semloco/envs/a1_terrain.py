@@ -83,7 +83,7 @@ import numpy as np
 
 from semloco.control import ControllerConfig, GaitSelector, Skill
 from semloco.envs.config import STUCK_MIN_ASKED_MPS, EnvConfig, EnvTiming
-from semloco.envs.odometry import Odometry, imu_yaw_rad
+from semloco.envs.odometry import Odometry, imu_yaw_rad, quat_yaw_rad
 from semloco.envs.spaces import (
     action_space,
     check_action,
@@ -302,9 +302,7 @@ class A1TerrainEnv(gym.Env):
         # goes on. Settling on stones turns the robot by up to ~3°; counting heading 0 from
         # the settled pose instead walked it off the trail at 2-6 cm per metre.
         settled = self.robot.privileged_state()
-        w, qx, qy, qz = (float(v) for v in settled.base_quat_wxyz)
-        true_yaw = math.atan2(2 * (w * qz + qx * qy), 1 - 2 * (qy * qy + qz * qz))
-        trail_yaw_on_imu = _yaw_of(placed) - true_yaw
+        trail_yaw_on_imu = _yaw_of(placed) - quat_yaw_rad(settled.base_quat_wxyz)
         self.odometry.reset(float(self.odometry.xy_m[0]), float(settled.base_pos_m[1]), trail_yaw_on_imu)
         obs = self._observation(render=True)
         return obs, self.odometry.info(self._proprio)

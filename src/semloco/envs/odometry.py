@@ -18,10 +18,15 @@ QUAT_SLICE = slice(24, 28)
 """Where ``proprio`` holds the IMU quaternion (w, x, y, z)."""
 
 
+def quat_yaw_rad(q_wxyz) -> float:
+    """Yaw angle (rad) of a (w, x, y, z) quaternion."""
+    w, x, y, z = (float(v) for v in q_wxyz)
+    return math.atan2(2 * (w * z + x * y), 1 - 2 * (y * y + z * z))
+
+
 def imu_yaw_rad(proprio: np.ndarray) -> float:
     """Yaw angle (rad) of the IMU quaternion (w, x, y, z at ``proprio[24:28]``)."""
-    w, x, y, z = (float(v) for v in proprio[QUAT_SLICE])
-    return math.atan2(2 * (w * z + x * y), 1 - 2 * (y * y + z * z))
+    return quat_yaw_rad(proprio[QUAT_SLICE])
 
 
 class Odometry:

@@ -139,10 +139,8 @@ class SlipWatch:
 
     def sample(self, truth: PrivilegedState, t_s: float) -> None:
         """Compare the feet with the previous sample (at most 0.2 s old)."""
-        if truth.foot_force_n is not None:
-            touching = truth.foot_force_n > SLIP_LOAD_N
-        else:
-            touching = np.array([g != "" for g in truth.foot_ground_geoms])
+        # a source without foot forces cannot tell a loaded foot: it reports no slide
+        touching = np.zeros(4, bool) if truth.foot_force_n is None else truth.foot_force_n > SLIP_LOAD_N
         feet_xy = truth.foot_pos_world_m[:, :2]
         _, qx, qy, _ = truth.base_quat_wxyz
         upright = 1.0 - 2.0 * (qx * qx + qy * qy) >= SLIP_UPRIGHT_Z
