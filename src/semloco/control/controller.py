@@ -33,11 +33,12 @@ from semloco.control.estimation import GroundEstimator, StateEstimator, Velocity
 from semloco.control.foot_targets import FootPlanner
 from semloco.control.gait import LegMode, Skill, TrotScheduler
 from semloco.control.geometry import quat_to_matrix
-from semloco.control.kinematics import A1Kinematics
+from semloco.control.kinematics import A1Kinematics, ik_kernel
 from semloco.control.mpc import ConvexMpc, MpcSolution
 from semloco.control.qp_backend import select_qp_backend
 from semloco.control.stages import FootTargets, MotionTarget, Schedule, Sensed, TickEstimate
 from semloco.control.stance_qp import LockedBody, ReferenceIntegrators, StancePlan, StanceQp
+from semloco.jit import kernel
 from semloco.robot import a1
 from semloco.robot.actuator import ACTUATOR_PRESETS
 from semloco.robot.types import MotorCommand, RobotState
@@ -260,18 +261,16 @@ class LocomotionController:
         self, sensed: Sensed, loaded: np.ndarray, feet: FootTargets, forces_b: np.ndarray
     ) -> MotorCommand:
         """Joint targets from the foot targets (IK, J⁻¹), torques from the stance forces (Jᵀ)."""
-        cfg = self.config
-        state, jac = sensed.state, sensed.leg_jacobians_b
-        q_des = self.kin.ik_all(feet.position_b_m)
-        dq_des = _solve_legs(jac, feet.velocity_b_mps)
+        state = sensed.state
         loaded_j, kp, kd = self._gains(loaded)
-        # the foot pushes the ground with −f, so τ = Jᵀ(−f); swing legs have f = 0
-        tau_ff = -np.einsum("lji,lj->li", jac, forces_b).reshape(-1)
-        if cfg.leg_gravity_compensation:
-            tau_ff += self.kin.leg_gravity_torques(state.q, sensed.R_wb)
-        # cancel the description's passive joint damping: measured velocity in stance (it would
-        # otherwise brake the trunk and lift it), planned velocity in swing
-        tau_ff += self._damping_compensation * np.where(loaded_j, state.dq, dq_des)
+        if self.config.leg_gravity_compensation:
+            gravity_tau = self.kin.leg_gravity_torques(state.q, sensed.R_wb)
+        else:
+            gravity_tau = np.zeros(a1.NUM_JOINTS)
+        q_des, dq_des, tau_ff = _joint_command(
+            self.kin.stacked_legs, feet.position_b_m, feet.velocity_b_mps, sensed.leg_jacobians_b,
+            forces_b, loaded_j, state.dq, gravity_tau, self._damping_compensation,
+        )  # fmt: skip
         return MotorCommand(q_des=q_des, dq_des=dq_des, kp=kp.copy(), kd=kd.copy(), tau_ff=tau_ff)
 
     def _gains(self, loaded: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -312,39 +311,83 @@ def stand_up_on(
 _STANCE, _EARLY = int(LegMode.STANCE), int(LegMode.EARLY_CONTACT)
 
 
-def _solve_legs(jac: np.ndarray, foot_vel: np.ndarray) -> np.ndarray:
-    """Joint velocities (12,) that give each foot velocity, ``J⁻¹ v``; zero at singularities.
+@kernel
+def _joint_command(legs, foot_pos, foot_vel, jac, forces_b, loaded_j, dq, gravity_tau, damping_compensation):
+    """Joint targets (IK), joint velocities (J⁻¹ v) and feed-forward torques: Jᵀ(−f), the
+    legs' gravity torques and the damping compensation (measured velocity in stance, planned
+    in swing)."""
+    q_des = ik_kernel(legs, foot_pos)
+    dq_des = solve_legs(jac, foot_vel)
+    tau = np.empty(dq.shape[0])
+    for leg in range(jac.shape[0]):
+        for i in range(3):
+            # the foot pushes the ground with −f, so τ = Jᵀ(−f); swing legs have f = 0
+            t = (
+                jac[leg, 0, i] * forces_b[leg, 0]
+                + jac[leg, 1, i] * forces_b[leg, 1]
+                + jac[leg, 2, i] * forces_b[leg, 2]
+            )
+            j = 3 * leg + i
+            # cancel the description's passive joint damping (it would brake the trunk and lift it)
+            tau[j] = -t + gravity_tau[j] + damping_compensation[j] * (dq[j] if loaded_j[j] else dq_des[j])
+    return q_des, dq_des, tau
 
-    Cramer's rule on Python floats: `numpy.linalg.solve` costs ~10 µs on four 3 × 3 systems.
-    As with an exactly singular LU pivot before, an exactly singular leg zeroes every leg
-    whose determinant is within 1e-9 of zero.
+
+@kernel
+def solve_legs(jac: np.ndarray, foot_vel: np.ndarray) -> np.ndarray:
+    """Joint velocities (3n,) that give each foot velocity, ``J⁻¹ v``; zero at singularities.
+
+    Cramer's rule per leg. An exactly singular leg zeroes every leg whose determinant is
+    within 1e-9 of zero.
     """
-    out, dets = [], []
-    for J, (v0, v1, v2) in zip(jac.tolist(), foot_vel.tolist(), strict=True):
-        (a, b, c), (d, e, f), (g, h, i) = J
+    legs = jac.shape[0]
+    out = np.zeros(3 * legs)
+    dets = np.empty(legs)
+    singular = False
+    for leg in range(legs):
+        J = jac[leg]
+        a, b, c, d, e, f, g, h, i = (
+            J[0, 0],
+            J[0, 1],
+            J[0, 2],
+            J[1, 0],
+            J[1, 1],
+            J[1, 2],
+            J[2, 0],
+            J[2, 1],
+            J[2, 2],
+        )
+        v0, v1, v2 = foot_vel[leg, 0], foot_vel[leg, 1], foot_vel[leg, 2]
         m0, m1, m2 = e * i - f * h, d * i - f * g, d * h - e * g
         det = a * m0 - b * m1 + c * m2
-        dets.append(det)
+        dets[leg] = det
         if det == 0.0:
-            out += (0.0, 0.0, 0.0)
+            singular = True
             continue
-        out += (
-            (m0 * v0 - (b * i - c * h) * v1 + (b * f - c * e) * v2) / det,
-            (-m1 * v0 + (a * i - c * g) * v1 - (a * f - c * d) * v2) / det,
-            (m2 * v0 - (a * h - b * g) * v1 + (a * e - b * d) * v2) / det,
-        )
-    if 0.0 in dets:
-        for leg, det in enumerate(dets):
-            if abs(det) <= 1e-9:
-                out[3 * leg : 3 * leg + 3] = (0.0, 0.0, 0.0)
-    return np.array(out)
+        out[3 * leg] = (m0 * v0 - (b * i - c * h) * v1 + (b * f - c * e) * v2) / det
+        out[3 * leg + 1] = (-m1 * v0 + (a * i - c * g) * v1 - (a * f - c * d) * v2) / det
+        out[3 * leg + 2] = (m2 * v0 - (a * h - b * g) * v1 + (a * e - b * d) * v2) / det
+    if singular:
+        for leg in range(legs):
+            if abs(dets[leg]) <= 1e-9:
+                out[3 * leg : 3 * leg + 3] = 0.0
+    return out
+
+
+_STATE_SHAPES = ((a1.NUM_JOINTS,), (a1.NUM_JOINTS,), (4,), (3,), (3,), (a1.NUM_LEGS,))
 
 
 def _check_state(state: RobotState) -> None:
     fields = ("q", "dq", "quat_wxyz", "gyro_radps", "acc_mps2", "foot_force_n")
     # one finite sum is cheaper than six element-wise checks; a NaN or inf anywhere shows in it
-    total = sum(float(getattr(state, name).sum()) for name in fields) + state.t_s
-    if math.isfinite(total):
+    arrays = (state.q, state.dq, state.quat_wxyz, state.gyro_radps, state.acc_mps2, state.foot_force_n)
+    shapes = tuple(np.shape(value) for value in arrays)
+    if shapes != _STATE_SHAPES:  # the compiled stages index these arrays without bounds checks
+        got = dict(zip(fields, shapes, strict=True))
+        raise ValueError(
+            f"RobotState fields must have shapes {dict(zip(fields, _STATE_SHAPES, strict=True))}, got {got}"
+        )
+    if math.isfinite(_total(*arrays) + state.t_s):
         return
     for name in fields:
         value = getattr(state, name)
@@ -353,3 +396,8 @@ def _check_state(state: RobotState) -> None:
     if not math.isfinite(state.t_s):
         raise ValueError(f"RobotState.t_s is not finite: {state.t_s}")
     # else: finite values whose sum overflowed — nothing wrong
+
+
+@kernel
+def _total(a, b, c, d, e, f) -> float:
+    return a.sum() + b.sum() + c.sum() + d.sum() + e.sum() + f.sum()

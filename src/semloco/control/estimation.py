@@ -13,10 +13,9 @@ import numpy as np
 
 from semloco.control.gait import LegMode
 from semloco.control.stages import Schedule, Sensed, TickEstimate
-from semloco.robot.a1 import NUM_LEGS
+from semloco.jit import as_array, kernel
 
 GRAVITY_WORLD = np.array([0.0, 0.0, -9.81])
-_GRAVITY = tuple(GRAVITY_WORLD.tolist())
 
 
 def fit_ground_normal(contact_pos_base: np.ndarray) -> tuple[np.ndarray, float]:
@@ -29,28 +28,39 @@ def fit_ground_normal(contact_pos_base: np.ndarray) -> tuple[np.ndarray, float]:
     up : (3,) unit normal pointing away from the ground (towards the base), base frame.
     height_m : distance of the base-frame origin from the plane.
     """
-    n0, n1, n2 = _plane_floats(contact_pos_base)
-    norm = math.sqrt(n0 * n0 + n1 * n1 + n2 * n2)
+    n = _plane_normal(as_array("contact_pos_base", contact_pos_base, (None, 3)))
+    norm = math.sqrt(float(n @ n))
     # the origin (base) is on the side nᵀp < 1, i.e. the normal n points from the base to the ground
-    return np.array([-n0 / norm, -n1 / norm, -n2 / norm]), 1.0 / norm
+    return -n / norm, 1.0 / norm
 
 
-def _plane_floats(P: np.ndarray) -> tuple[float, float, float]:
+@kernel
+def _plane_normal(P: np.ndarray) -> np.ndarray:
     """``n`` of the plane ``nᵀp = 1`` through the rows of ``P`` (least squares), by Cramer's rule.
 
     The normal equations' 3 × 3 matrix PᵀP is well conditioned (the feet span a plane that
-    does not pass through the base), and `numpy.linalg.solve` costs ~5 µs on it.
+    does not pass through the base).
     """
-    (a00, a01, a02), (a10, a11, a12), (a20, a21, a22) = (P.T @ P).tolist()
-    b0, b1, b2 = P.sum(axis=0).tolist()
-    c00, c01, c02 = a11 * a22 - a12 * a21, a12 * a20 - a10 * a22, a10 * a21 - a11 * a20
-    c11, c12, c22 = a00 * a22 - a02 * a20, a01 * a20 - a00 * a21, a00 * a11 - a01 * a10
-    det = a00 * c00 + a01 * c01 + a02 * c02
-    return (
-        (c00 * b0 + c01 * b1 + c02 * b2) / det,
-        (c01 * b0 + c11 * b1 + c12 * b2) / det,
-        (c02 * b0 + c12 * b1 + c22 * b2) / det,
+    A = np.zeros((3, 3))
+    b = np.zeros(3)
+    for row in range(P.shape[0]):
+        for i in range(3):
+            b[i] += P[row, i]
+            for j in range(3):
+                A[i, j] += P[row, i] * P[row, j]
+    c00, c01, c02 = (
+        A[1, 1] * A[2, 2] - A[1, 2] * A[2, 1],
+        A[1, 2] * A[2, 0] - A[1, 0] * A[2, 2],
+        A[1, 0] * A[2, 1] - A[1, 1] * A[2, 0],
     )
+    c11, c12 = A[0, 0] * A[2, 2] - A[0, 2] * A[2, 0], A[0, 1] * A[2, 0] - A[0, 0] * A[2, 1]
+    c22 = A[0, 0] * A[1, 1] - A[0, 1] * A[1, 0]
+    det = A[0, 0] * c00 + A[0, 1] * c01 + A[0, 2] * c02
+    n = np.empty(3)
+    n[0] = (c00 * b[0] + c01 * b[1] + c02 * b[2]) / det
+    n[1] = (c01 * b[0] + c11 * b[1] + c12 * b[2]) / det
+    n[2] = (c02 * b[0] + c12 * b[1] + c22 * b[2]) / det
+    return n
 
 
 @dataclass(frozen=True)
@@ -91,37 +101,70 @@ class GroundEstimator:
 
     def update(self, R_wb: np.ndarray, foot_pos_base: np.ndarray, in_contact: np.ndarray) -> np.ndarray:
         """Record contact positions and return the filtered ground normal in the world frame."""
-        np.copyto(self.contact_pos_base, foot_pos_base, where=in_contact[:, None])
-        # contacts were recorded in the base frame at different times; rotate all with the
-        # current attitude, which is exact on rigid ground while the feet stay put
-        n = _plane_floats(self.contact_pos_base)
-        norm = -math.sqrt(n[0] * n[0] + n[1] * n[1] + n[2] * n[2])
-        up_base = [n[0] / norm, n[1] / norm, n[2] / norm]
-        a = self.config.smoothing
-        f = [
-            (1.0 - a) * u + a * (r0 * up_base[0] + r1 * up_base[1] + r2 * up_base[2])
-            for u, (r0, r1, r2) in zip(self.up_world.tolist(), R_wb.tolist(), strict=True)
-        ]
-        norm = math.sqrt(f[0] * f[0] + f[1] * f[1] + f[2] * f[2])
-        f = [x / norm for x in f] if norm > 0.0 else f
-        max_tilt = self.config.max_tilt_rad
-        if f[2] < math.cos(max_tilt):
-            horiz = max(math.hypot(f[0], f[1]), 1e-9)
-            f = [math.sin(max_tilt) * (f[0] / horiz), math.sin(max_tilt) * (f[1] / horiz), math.cos(max_tilt)]
-        self.up_world = np.array(f)
+        cfg = self.config
+        legs = self.contact_pos_base.shape[0]
+        in_contact = np.asarray(in_contact, bool)
+        if in_contact.shape != (legs,):
+            raise ValueError(f"in_contact must have shape ({legs},), got {in_contact.shape}")
+        self.up_world = _ground_update(
+            self.contact_pos_base,
+            self.up_world,
+            as_array("R_wb", R_wb, (3, 3)),
+            as_array("foot_pos_base", foot_pos_base, (legs, 3)),
+            in_contact,
+            cfg.smoothing,
+            cfg.max_tilt_rad,
+        )
         return self.up_world
 
     def ground_frame(self, R_wb: np.ndarray) -> np.ndarray:
         """Rotation ``R_wg`` of the yaw-aligned ground frame: z = ground normal, x = heading."""
-        z0, z1, z2 = self.up_world.tolist()
-        h0, h1, h2 = R_wb[:, 0].tolist()
-        along = h0 * z0 + h1 * z1 + h2 * z2
-        x0, x1, x2 = h0 - along * z0, h1 - along * z1, h2 - along * z2
-        norm = math.sqrt(x0 * x0 + x1 * x1 + x2 * x2)
-        if norm > 0.0:
-            x0, x1, x2 = x0 / norm, x1 / norm, x2 / norm
-        y0, y1, y2 = z1 * x2 - z2 * x1, z2 * x0 - z0 * x2, z0 * x1 - z1 * x0
-        return np.array([[x0, y0, z0], [x1, y1, z1], [x2, y2, z2]])
+        return _ground_frame(self.up_world, as_array("R_wb", R_wb, (3, 3)))
+
+
+@kernel
+def _ground_update(contact_pos, up_world, R_wb, feet, in_contact, smoothing, max_tilt) -> np.ndarray:
+    """`GroundEstimator.update`: records contacts in ``contact_pos`` in place, returns the new normal."""
+    for leg in range(contact_pos.shape[0]):
+        if in_contact[leg]:
+            contact_pos[leg] = feet[leg]
+    # contacts were recorded in the base frame at different times; rotate all with the
+    # current attitude, which is exact on rigid ground while the feet stay put
+    n = _plane_normal(contact_pos)
+    norm = -math.sqrt(n[0] * n[0] + n[1] * n[1] + n[2] * n[2])
+    u0, u1, u2 = n[0] / norm, n[1] / norm, n[2] / norm
+    f = np.empty(3)
+    for i in range(3):
+        f[i] = (1.0 - smoothing) * up_world[i] + smoothing * (
+            R_wb[i, 0] * u0 + R_wb[i, 1] * u1 + R_wb[i, 2] * u2
+        )
+    norm = math.sqrt(f[0] * f[0] + f[1] * f[1] + f[2] * f[2])
+    if norm > 0.0:
+        f /= norm
+    if f[2] < math.cos(max_tilt):
+        horiz = max(math.sqrt(f[0] * f[0] + f[1] * f[1]), 1e-9)
+        f[0], f[1], f[2] = (
+            math.sin(max_tilt) * (f[0] / horiz),
+            math.sin(max_tilt) * (f[1] / horiz),
+            math.cos(max_tilt),
+        )
+    return f
+
+
+@kernel
+def _ground_frame(up_world, R_wb) -> np.ndarray:
+    z0, z1, z2 = up_world[0], up_world[1], up_world[2]
+    h0, h1, h2 = R_wb[0, 0], R_wb[1, 0], R_wb[2, 0]
+    along = h0 * z0 + h1 * z1 + h2 * z2
+    x0, x1, x2 = h0 - along * z0, h1 - along * z1, h2 - along * z2
+    norm = math.sqrt(x0 * x0 + x1 * x1 + x2 * x2)
+    if norm > 0.0:
+        x0, x1, x2 = x0 / norm, x1 / norm, x2 / norm
+    R = np.empty((3, 3))
+    R[0, 0], R[1, 0], R[2, 0] = x0, x1, x2
+    R[0, 1], R[1, 1], R[2, 1] = z1 * x2 - z2 * x1, z2 * x0 - z0 * x2, z0 * x1 - z1 * x0
+    R[0, 2], R[1, 2], R[2, 2] = z0, z1, z2
+    return R
 
 
 @dataclass(frozen=True)
@@ -153,12 +196,26 @@ class VelocityEstimator:
         self.reset()
 
     def reset(self, velocity_world: np.ndarray | None = None) -> None:
-        self.v_world = np.zeros(3) if velocity_world is None else np.array(velocity_world, float)
-        self.variance = 0.01
-        self._window = np.tile(self.v_world, (self.config.window, 1))
-        self._sum = self._window.sum(axis=0)
-        self._k = 0
-        self.filtered_world = self.v_world.copy()
+        v = np.zeros(3) if velocity_world is None else np.array(velocity_world, float)
+        # the filter's whole state in one array, which the kernel updates in place:
+        # velocity (3), variance, ring-buffer position, running sum (3), then the ring buffer
+        window = self.config.window
+        self._state = np.zeros(_RING + 3 * window)
+        self._state[0:3] = v
+        self._state[3] = 0.01
+        self._state[_RING:] = np.tile(v, window)
+        self._state[5:8] = self._state[_RING:].reshape(window, 3).sum(axis=0)
+        self.filtered_world = v.copy()
+
+    @property
+    def v_world(self) -> np.ndarray:
+        """The filter's velocity (world frame), before the moving average."""
+        return self._state[0:3].copy()
+
+    @property
+    def variance(self) -> float:
+        """The filter's variance per axis ((m/s)²)."""
+        return float(self._state[3])
 
     def update(
         self,
@@ -176,45 +233,67 @@ class VelocityEstimator:
         ``trust`` (4,) in [0, 1] weighs each leg's measurement (0 for swing legs; low right
         after touchdown, while the foot still settles, as in MIT Cheetah 3's estimator).
         """
-        return self._update_floats(
-            dt_s,
-            R_wb.tolist(),
-            np.asarray(acc_base, float).tolist(),
-            np.asarray(gyro_base, float).tolist(),
-            np.asarray(foot_pos_base, float).tolist(),
-            np.asarray(foot_vel_base, float).tolist(),
-            np.asarray(trust, float).tolist(),
-        )
-
-    def _update_floats(self, dt_s, R, acc, gyro, foot_pos, foot_vel, trust) -> np.ndarray:
-        """`update` on Python floats (3-lists, rows): numpy costs ~1 µs per call on 3-vectors."""
+        trust = as_array("trust", trust, (None,))
+        legs = trust.shape[0]
         cfg = self.config
-        v = [
-            x + (r0 * acc[0] + r1 * acc[1] + r2 * acc[2] + g) * dt_s
-            for x, (r0, r1, r2), g in zip(self.v_world.tolist(), R, _GRAVITY, strict=True)
-        ]
-        self.variance += cfg.process_noise_mps**2
-        total = sum(trust)
-        if total > 1e-3:
-            w0, w1, w2 = gyro
-            m0 = m1 = m2 = 0.0
-            for w, (p0, p1, p2), (u0, u1, u2) in zip(trust, foot_pos, foot_vel, strict=True):
-                if w > 0:  # a static foot: v = −(J q̇ + ω × p), and ω × p = −p × ω
-                    m0 += w * -(u0 - (p1 * w2 - p2 * w1))
-                    m1 += w * -(u1 - (p2 * w0 - p0 * w2))
-                    m2 += w * -(u2 - (p0 * w1 - p1 * w0))
-            m0, m1, m2 = m0 / total, m1 / total, m2 / total
-            r = cfg.leg_noise_mps**2 / total
-            gain = self.variance / (self.variance + r)
-            v = [x + gain * ((r0 * m0 + r1 * m1 + r2 * m2) - x) for x, (r0, r1, r2) in zip(v, R, strict=True)]
-            self.variance *= 1.0 - gain
-        self.v_world = np.array(v)
-        # moving average as a running sum over a ring buffer
-        self._sum += self.v_world - self._window[self._k]
-        self._window[self._k] = self.v_world
-        self._k = (self._k + 1) % len(self._window)
-        self.filtered_world = self._sum / len(self._window)
+        self.filtered_world = _velocity_update(
+            self._state,
+            float(dt_s),
+            as_array("R_wb", R_wb, (3, 3)),
+            as_array("acc_base", acc_base, (3,)),
+            as_array("gyro_base", gyro_base, (3,)),
+            as_array("foot_pos_base", foot_pos_base, (legs, 3)),
+            as_array("foot_vel_base", foot_vel_base, (legs, 3)),
+            trust,
+            cfg.process_noise_mps,
+            cfg.leg_noise_mps,
+        )
         return self.filtered_world
+
+
+_RING = 8  # where the ring buffer starts in `VelocityEstimator._state`
+
+
+@kernel
+def _velocity_update(state, dt_s, R, acc, gyro, foot_pos, foot_vel, trust, process_noise, leg_noise):
+    """`VelocityEstimator.update` on its state array (in place); returns the moving average."""
+    v = np.empty(3)
+    for i in range(3):
+        g = GRAVITY_WORLD[i]
+        v[i] = state[i] + (R[i, 0] * acc[0] + R[i, 1] * acc[1] + R[i, 2] * acc[2] + g) * dt_s
+    variance = state[3] + process_noise * process_noise
+    total = 0.0
+    for leg in range(trust.shape[0]):
+        total += trust[leg]
+    if total > 1e-3:
+        w0, w1, w2 = gyro[0], gyro[1], gyro[2]
+        m0 = m1 = m2 = 0.0
+        for leg in range(trust.shape[0]):
+            w = trust[leg]
+            if w > 0:  # a static foot: v = −(J q̇ + ω × p), and ω × p = −p × ω
+                p0, p1, p2 = foot_pos[leg, 0], foot_pos[leg, 1], foot_pos[leg, 2]
+                m0 += w * -(foot_vel[leg, 0] - (p1 * w2 - p2 * w1))
+                m1 += w * -(foot_vel[leg, 1] - (p2 * w0 - p0 * w2))
+                m2 += w * -(foot_vel[leg, 2] - (p0 * w1 - p1 * w0))
+        m0, m1, m2 = m0 / total, m1 / total, m2 / total
+        r = leg_noise * leg_noise / total
+        gain = variance / (variance + r)
+        for i in range(3):
+            v[i] = v[i] + gain * ((R[i, 0] * m0 + R[i, 1] * m1 + R[i, 2] * m2) - v[i])
+        variance *= 1.0 - gain
+    state[0:3] = v
+    state[3] = variance
+    # moving average as a running sum over a ring buffer
+    k = int(state[4])
+    window = (state.shape[0] - _RING) // 3
+    slot = _RING + 3 * k
+    filtered = np.empty(3)
+    for i in range(3):
+        state[5 + i] += v[i] - state[slot + i]
+        state[slot + i] = v[i]
+        filtered[i] = state[5 + i] / window
+    state[4] = (k + 1) % window
+    return filtered
 
 
 def stance_trust(progress: np.ndarray, settle: float = 0.25, release: float = 0.1) -> np.ndarray:
@@ -243,47 +322,100 @@ class StateEstimator:
     def update(self, dt_s: float, sensed: Sensed, schedule: Schedule, walking: bool) -> TickEstimate:
         """Advance both filters by one tick; ``walking`` weighs stance feet by their progress."""
         R_wb, feet = sensed.R_wb, sensed.feet_b_m
-        support = schedule.loaded & sensed.contact
-        up_world = self.ground.update(R_wb, feet, support)
-        R_wg = self.ground.ground_frame(R_wb)
-        R_bw = R_wb.T
-        up_b = R_bw @ up_world
-        if walking:
-            trust = np.where(support & (schedule.modes == _STANCE), stance_trust(schedule.progress), 0.0)
-        else:
-            trust = support.astype(float)
-        # a rolling foot sphere's centre moves although its contact point does not:
-        # v_contact = v_centre + ω_foot × (−r·up), so take the rolling part out
         state = sensed.state
-        twist = np.einsum("lij,lj->li", sensed.foot_jacobians6_b, state.dq.reshape(NUM_LEGS, 3))  # (v, ω)
-        gyro = state.gyro_radps.tolist()
-        r = self.foot_radius_m
-        c0, c1, c2 = (r * u for u in up_b.tolist())
-        contact_vel = []
-        for v0, v1, v2, w0, w1, w2 in twist.tolist():
-            w0, w1, w2 = gyro[0] + w0, gyro[1] + w1, gyro[2] + w2
-            contact_vel.append([v0 - (w1 * c2 - w2 * c1), v1 - (w2 * c0 - w0 * c2), v2 - (w0 * c1 - w1 * c0)])
-        feet_rows = feet.tolist()
-        v_world = self.velocity._update_floats(
-            dt_s, R_wb.tolist(), state.acc_mps2.tolist(), gyro, feet_rows, contact_vel, trust.tolist()
+        ground, velocity = self.ground, self.velocity
+        ground_cfg, velocity_cfg = ground.config, velocity.config
+        up_world, v_world, frames, height = _estimate(
+            float(dt_s),
+            R_wb,
+            feet,
+            schedule.loaded & sensed.contact,
+            schedule.modes,
+            schedule.progress,
+            walking,
+            sensed.foot_jacobians6_b,
+            state.dq,
+            state.gyro_radps,
+            state.acc_mps2,
+            self.foot_radius_m,
+            ground.contact_pos_base,
+            ground.up_world,
+            ground_cfg.smoothing,
+            ground_cfg.max_tilt_rad,
+            velocity._state,
+            velocity_cfg.process_noise_mps,
+            velocity_cfg.leg_noise_mps,
         )
-        u0, u1, u2 = up_b.tolist()
-        heights = [p0 * u0 + p1 * u1 + p2 * u2 for p0, p1, p2 in feet_rows]
-        on_ground = [h for h, s in zip(heights, support.tolist(), strict=True) if s] or heights
-        height = self.foot_radius_m - sum(on_ground) / len(on_ground)
-        R_gw = R_wg.T
+        ground.up_world = up_world
+        velocity.filtered_world = v_world
         return TickEstimate(
             R_wb=R_wb,
-            R_wg=R_wg,
-            R_gb=R_gw @ R_wb,
+            R_wg=frames[0],
+            R_gb=frames[1],
             up_world=up_world,
-            up_b=up_b,
+            up_b=frames[2, 0],
             gravity_b=-R_wb[2],
             height_m=height,
             v_world_mps=v_world,
-            v_base_mps=R_bw @ v_world,
-            v_ground_mps=R_gw @ v_world,
+            v_base_mps=frames[2, 1],
+            v_ground_mps=frames[2, 2],
         )
+
+
+@kernel
+def _estimate(
+    dt_s, R_wb, feet, support, modes, progress, walking, jac6, dq, gyro, acc, radius,
+    contact_pos, up_prev, smoothing, max_tilt, velocity_state, process_noise, leg_noise,
+):  # fmt: skip
+    """`StateEstimator.update`: the new ground normal and velocity (both world frame), the
+    frames ``(R_wg, R_gb, rows (up_b, v_base, v_ground))`` stacked (3, 3, 3), and the height."""
+    up_world = _ground_update(contact_pos, up_prev, R_wb, feet, support, smoothing, max_tilt)
+    R_wg = _ground_frame(up_world, R_wb)
+    frames = np.empty((3, 3, 3))
+    frames[0] = R_wg
+    up_b = frames[2, 0]
+    for i in range(3):
+        up_b[i] = R_wb[0, i] * up_world[0] + R_wb[1, i] * up_world[1] + R_wb[2, i] * up_world[2]
+    legs = feet.shape[0]
+    trust = np.zeros(legs)
+    for leg in range(legs):
+        if walking:
+            if support[leg] and modes[leg] == _STANCE:
+                s = progress[leg]
+                trust[leg] = min(max(min(s / 0.25, (1.0 - s) / 0.1), 0.0), 1.0)
+        elif support[leg]:
+            trust[leg] = 1.0
+    # a rolling foot sphere's centre moves although its contact point does not:
+    # v_contact = v_centre + ω_foot × (−r·up), so take the rolling part out
+    c0, c1, c2 = radius * up_b[0], radius * up_b[1], radius * up_b[2]
+    contact_vel = np.empty((legs, 3))
+    for leg in range(legs):
+        twist = np.zeros(6)  # the foot's (v, ω) relative to the trunk
+        for row in range(6):
+            for j in range(3):
+                twist[row] += jac6[leg, row, j] * dq[3 * leg + j]
+        w0, w1, w2 = gyro[0] + twist[3], gyro[1] + twist[4], gyro[2] + twist[5]
+        contact_vel[leg, 0] = twist[0] - (w1 * c2 - w2 * c1)
+        contact_vel[leg, 1] = twist[1] - (w2 * c0 - w0 * c2)
+        contact_vel[leg, 2] = twist[2] - (w0 * c1 - w1 * c0)
+    v_world = _velocity_update(
+        velocity_state, dt_s, R_wb, acc, gyro, feet, contact_vel, trust, process_noise, leg_noise
+    )
+    total, count, all_total = 0.0, 0, 0.0
+    for leg in range(legs):
+        h = feet[leg, 0] * up_b[0] + feet[leg, 1] * up_b[1] + feet[leg, 2] * up_b[2]
+        all_total += h
+        if support[leg]:
+            total += h
+            count += 1
+    height = radius - (total / count if count else all_total / legs)
+    R_gb = frames[1]
+    for i in range(3):
+        for j in range(3):
+            R_gb[i, j] = R_wg[0, i] * R_wb[0, j] + R_wg[1, i] * R_wb[1, j] + R_wg[2, i] * R_wb[2, j]
+        frames[2, 1, i] = R_wb[0, i] * v_world[0] + R_wb[1, i] * v_world[1] + R_wb[2, i] * v_world[2]
+        frames[2, 2, i] = R_wg[0, i] * v_world[0] + R_wg[1, i] * v_world[1] + R_wg[2, i] * v_world[2]
+    return up_world, v_world, frames, height
 
 
 _STANCE = int(LegMode.STANCE)

@@ -15,7 +15,8 @@ import numpy as np
 from semloco.control.controller_config import ControllerConfig
 from semloco.control.gait import LegMode
 from semloco.control.stages import FootTargets, MotionTarget, Schedule, TickEstimate
-from semloco.control.swing import STANDARD_GRAVITY_MPS2, raibert_floats, swing_floats
+from semloco.control.swing import STANDARD_GRAVITY_MPS2, raibert_foothold, swing_kernel
+from semloco.jit import kernel
 from semloco.robot.a1 import NUM_LEGS
 
 
@@ -55,111 +56,115 @@ class FootPlanner:
 
     def track_events(self, dt_s: float, schedule: Schedule, feet_b_m: np.ndarray) -> None:
         """Record lift-off positions, reset stance references at touchdown, time lost contact."""
-        modes, loaded = schedule.modes, schedule.loaded
-        prev = self.prev_modes
-        was_loaded = (prev == _STANCE) | (prev == _EARLY)
-        lifted = ~loaded & was_loaded & (modes == _SWING)
-        touched = loaded & ~was_loaded
-        self.lift_off_b_m[lifted] = feet_b_m[lifted]
-        self.p_ref_b_m[touched] = feet_b_m[touched]
-        lost = modes == _LOST
-        self.lost_for_s[lost & (prev != _LOST)] = 0.0
-        self.lost_for_s[lost] += dt_s
-        self.prev_modes = modes
+        _track_events(
+            float(dt_s), schedule.modes, schedule.loaded, feet_b_m,
+            self.prev_modes, self.lift_off_b_m, self.p_ref_b_m, self.lost_for_s,
+        )  # fmt: skip
+        self.prev_modes = schedule.modes
 
     def plan(
         self, dt_s: float, est: TickEstimate, target: MotionTarget, schedule: Schedule, feet_b_m: np.ndarray
     ) -> FootTargets:
-        """This tick's foot targets; updates the planned landings and the stance references.
+        """This tick's foot targets; updates the planned landings and the stance references."""
+        cfg = self.config
+        height_des = target.base_height_m
+        settings = np.array(
+            [
+                0.5 / target.stepping_frequency_hz,  # stance duration
+                target.yaw_rate_radps,
+                height_des,
+                target.swing_height_m,
+                cfg.raibert_feedback_gain * math.sqrt(height_des / STANDARD_GRAVITY_MPS2),
+                # onto the ground plane, a little below it so the foot lands firmly in time
+                est.height_m - cfg.foot_radius_m + cfg.touchdown_depth_m,
+                height_des - cfg.foot_radius_m,
+                cfg.lost_contact_reach_mps,
+                cfg.lost_contact_reach_max_m,
+                cfg.swing_vertical_speed_mps,
+            ]
+        )
+        pos, vel = _foot_targets(
+            float(dt_s), settings, target.velocity_mps, est.up_b, est.v_base_mps, est.gravity_b,
+            schedule.modes, schedule.loaded, schedule.progress, feet_b_m, self.hip_neutral_b_m,
+            self.lift_off_b_m, self.landing_b_m, self.p_ref_b_m, self.lost_for_s,
+        )  # fmt: skip
+        return FootTargets(pos, vel)
 
-        Worked on Python floats leg by leg: numpy costs ~1 µs per call on 3-vectors.
-        """
-        pos: list[list[float]] = [[]] * NUM_LEGS
-        vel: list[list[float]] = [[]] * NUM_LEGS
-        loaded = schedule.loaded.tolist()
-        up = est.up_b.tolist()
-        if not all(loaded):
-            self._airborne(est, target, schedule, up, pos, vel)
-        v0, v1, v2 = target.velocity_mps.tolist()
-        yaw_rate = target.yaw_rate_radps
-        u0, u1, u2 = up
-        p_refs, feet = self.p_ref_b_m.tolist(), feet_b_m.tolist()
-        for leg in range(NUM_LEGS):
-            if not loaded[leg]:
-                continue
+
+@kernel
+def _track_events(dt_s, modes, loaded, feet, prev, lift_off, p_ref, lost_for_s) -> None:
+    """`FootPlanner.track_events` on its arrays, in place."""
+    for leg in range(modes.shape[0]):
+        was_loaded = prev[leg] == _STANCE or prev[leg] == _EARLY
+        if not loaded[leg] and was_loaded and modes[leg] == _SWING:
+            lift_off[leg] = feet[leg]
+        if loaded[leg] and not was_loaded:
+            p_ref[leg] = feet[leg]
+        if modes[leg] == _LOST:
+            if prev[leg] != _LOST:
+                lost_for_s[leg] = 0.0
+            lost_for_s[leg] += dt_s
+
+
+@kernel
+def _foot_targets(
+    dt_s, settings, v_des, up, v_base, gravity, modes, loaded, progress, feet, hip_neutral,
+    lift_off, landing, p_ref, lost_for_s,
+):  # fmt: skip
+    """`FootPlanner.plan`: targets (4, 3) and their velocities; updates ``landing`` and ``p_ref``.
+
+    ``settings``: stance duration, yaw rate, desired height, swing height, Raibert gain,
+    landing plane depth, neutral depth, lost-contact reach speed and limit, swing vertical
+    speed (the order `FootPlanner.plan` packs them in).
+    """
+    stance_s, yaw_rate, swing_h, gain = settings[0], settings[1], settings[3], settings[4]
+    plane, depth, reach_mps, reach_max, vertical_mps = (
+        settings[5],
+        settings[6],
+        settings[7],
+        settings[8],
+        settings[9],
+    )
+    legs = modes.shape[0]
+    pos, vel = np.empty((legs, 3)), np.empty((legs, 3))
+    u0, u1, u2 = up[0], up[1], up[2]
+    for leg in range(legs):
+        if loaded[leg]:
             # where a non-slipping foot would be, p_ref ← p_ref − v̄ Δt, along the ground only
             # (the height belongs to the MPC)
-            p0, p1, p2 = p_refs[leg]
-            r0, r1, r2 = -(v0 + -yaw_rate * p1), -(v1 + yaw_rate * p0), -(v2 + 0.0)
+            p0, p1, p2 = p_ref[leg, 0], p_ref[leg, 1], p_ref[leg, 2]
+            r0, r1, r2 = -(v_des[0] + -yaw_rate * p1), -(v_des[1] + yaw_rate * p0), -(v_des[2] + 0.0)
             along = r0 * u0 + r1 * u1 + r2 * u2
             r0, r1, r2 = r0 - along * u0, r1 - along * u1, r2 - along * u2
             p0, p1, p2 = p0 + r0 * dt_s, p1 + r1 * dt_s, p2 + r2 * dt_s
-            f0, f1, f2 = feet[leg]
-            along = (f0 - p0) * u0 + (f1 - p1) * u1 + (f2 - p2) * u2
-            pos[leg] = [p0 + along * u0, p1 + along * u1, p2 + along * u2]
-            vel[leg] = [r0, r1, r2]
-            self.p_ref_b_m[leg] = pos[leg]
-        return FootTargets(np.array(pos), np.array(vel))
-
-    def _airborne(
-        self,
-        est: TickEstimate,
-        target: MotionTarget,
-        schedule: Schedule,
-        up: list[float],
-        pos: list[list[float]],
-        vel: list[list[float]],
-    ) -> None:
-        """Swing curves towards the Raibert landing; lost legs reach down below theirs."""
-        cfg = self.config
-        stance_duration = 0.5 / target.stepping_frequency_hz
-        v_des, yaw_rate, height_des = (
-            target.velocity_mps.tolist(),
-            target.yaw_rate_radps,
-            target.base_height_m,
-        )
-        gain = cfg.raibert_feedback_gain * math.sqrt(height_des / STANDARD_GRAVITY_MPS2)
-        v_base, gravity = est.v_base_mps.tolist(), est.gravity_b.tolist()
-        depth = height_des - cfg.foot_radius_m
-        # onto the ground plane, a little below it so the foot lands firmly in time
-        plane = est.height_m - cfg.foot_radius_m + cfg.touchdown_depth_m
-        modes, loaded, progress = (
-            schedule.modes.tolist(),
-            schedule.loaded.tolist(),
-            schedule.progress.tolist(),
-        )
-        for leg in range(NUM_LEGS):
-            if loaded[leg]:
-                continue
-            if modes[leg] != _SWING:  # LOST_CONTACT: keep reaching down below the planned landing
-                reach = min(
-                    cfg.lost_contact_reach_mps * float(self.lost_for_s[leg]), cfg.lost_contact_reach_max_m
-                )
-                pos[leg] = [p - reach * u for p, u in zip(self.landing_b_m[leg].tolist(), up, strict=True)]
-                vel[leg] = [-cfg.lost_contact_reach_mps * u for u in up]
-                continue
-            neutral = [
-                h + depth * g for h, g in zip(self.hip_neutral_b_m[leg].tolist(), gravity, strict=True)
-            ]
-            landing = raibert_floats(neutral, v_base, v_des, yaw_rate, stance_duration, gain)
-            drop = -plane - (landing[0] * up[0] + landing[1] * up[1] + landing[2] * up[2])
-            landing = [p + drop * u for p, u in zip(landing, up, strict=True)]
-            self.landing_b_m[leg] = landing
-            ground_vel = [
-                -(v_des[0] + -yaw_rate * landing[1]),
-                -(v_des[1] + yaw_rate * landing[0]),
-                -(v_des[2] + 0.0),
-            ]
-            pos[leg], vel[leg] = swing_floats(
-                self.lift_off_b_m[leg].tolist(),
-                landing,
-                target.swing_height_m,
-                up,
-                progress[leg],
-                stance_duration,
-                ground_vel,
-                cfg.swing_vertical_speed_mps,
+            along = (feet[leg, 0] - p0) * u0 + (feet[leg, 1] - p1) * u1 + (feet[leg, 2] - p2) * u2
+            pos[leg, 0], pos[leg, 1], pos[leg, 2] = p0 + along * u0, p1 + along * u1, p2 + along * u2
+            vel[leg, 0], vel[leg, 1], vel[leg, 2] = r0, r1, r2
+            p_ref[leg] = pos[leg]
+        elif modes[leg] != _SWING:  # LOST_CONTACT: keep reaching down below the planned landing
+            reach = min(reach_mps * lost_for_s[leg], reach_max)
+            for i in range(3):
+                pos[leg, i] = landing[leg, i] - reach * up[i]
+                vel[leg, i] = -reach_mps * up[i]
+        else:  # swing towards the Raibert landing, dropped onto the ground plane
+            neutral = np.empty(3)
+            for i in range(3):
+                neutral[i] = hip_neutral[leg, i] + depth * gravity[i]
+            land = raibert_foothold(neutral, v_base, v_des, yaw_rate, stance_s, gain)
+            drop = -plane - (land[0] * u0 + land[1] * u1 + land[2] * u2)
+            for i in range(3):
+                land[i] = land[i] + drop * up[i]
+            landing[leg] = land
+            ground_vel = np.empty(3)
+            ground_vel[0] = -(v_des[0] + -yaw_rate * land[1])
+            ground_vel[1] = -(v_des[1] + yaw_rate * land[0])
+            ground_vel[2] = -(v_des[2] + 0.0)
+            p, v = swing_kernel(
+                lift_off[leg], land, swing_h, up, progress[leg], stance_s, ground_vel, vertical_mps
             )
+            pos[leg] = p
+            vel[leg] = v
+    return pos, vel
 
 
 _SWING, _STANCE, _EARLY, _LOST = (

@@ -8,6 +8,7 @@ from enum import IntEnum
 
 import numpy as np
 
+from semloco.jit import kernel
 from semloco.robot.a1 import NUM_LEGS
 
 
@@ -159,8 +160,7 @@ class TrotScheduler:
 
     def _set_phase(self, phase_fr_rad: float) -> None:
         self.phase_fr_rad = float(phase_fr_rad) % (2.0 * np.pi)
-        self._phases = self.phases(self.phase_fr_rad)
-        self._progress = (self._phases % np.pi) / np.pi
+        self._phases, self._progress = _leg_phases(self.phase_fr_rad)
 
     def reset(self, phase_rad: float = 0.0) -> None:
         self._set_phase(phase_rad)
@@ -188,10 +188,7 @@ class TrotScheduler:
 
         Row 0 is replaced by the current contact-refined modes.
         """
-        fr = self.phase_fr_rad + 2.0 * np.pi * frequency_hz * dt_s * np.arange(steps)
-        stance = self.scheduled_stance(self.phases(fr))
-        stance[0] = self.in_contact_modes()
-        return stance
+        return _predicted_stance(self.phase_fr_rad, float(frequency_hz), float(dt_s), int(steps), self.modes)
 
     def in_contact_modes(self) -> np.ndarray:
         """Legs the stance controller should load now."""
@@ -203,20 +200,53 @@ class TrotScheduler:
         Returns the new `LegMode` per leg; ``lift_off`` and ``touch_down`` events can be read
         by comparing with the previous modes.
         """
-        before = self.scheduled_stance(self._phases)
+        before = self._phases >= np.pi
         self._set_phase(self.phase_fr_rad + 2.0 * np.pi * frequency_hz * dt_s)
-        stance = self.scheduled_stance(self._phases)
-        progress = self._progress
-        changed = stance != before
-        self._touched[changed] = False
         cfg = self.config
+        self.modes = _refine_modes(
+            before, self._phases, self._progress, np.asarray(foot_contact, bool), self._touched,
+            cfg.early_contact_after, cfg.lost_contact_before,
+        )  # fmt: skip
+        return self.modes.copy()
+
+
+@kernel
+def _leg_phases(phase_fr_rad: float) -> tuple[np.ndarray, np.ndarray]:
+    """Each leg's phase in ``[0, 2π)`` and its progress through the current half."""
+    phases, progress = np.empty(4), np.empty(4)
+    for leg in range(4):
+        phases[leg] = (phase_fr_rad + TROT_OFFSETS_RAD[leg]) % (2.0 * np.pi)
+        progress[leg] = (phases[leg] % np.pi) / np.pi
+    return phases, progress
+
+
+@kernel
+def _predicted_stance(phase_fr_rad, frequency_hz, dt_s, steps, modes) -> np.ndarray:
+    stance = np.empty((steps, 4), np.bool_)
+    for k in range(steps):
+        fr = phase_fr_rad + 2.0 * np.pi * frequency_hz * dt_s * k
+        for leg in range(4):
+            stance[k, leg] = (fr + TROT_OFFSETS_RAD[leg]) % (2.0 * np.pi) >= np.pi
+    for leg in range(4):  # row 0: the contact-refined modes of now
+        stance[0, leg] = modes[leg] == _STANCE or modes[leg] == _EARLY
+    return stance
+
+
+@kernel
+def _refine_modes(before, phases, progress, contact, touched, early_after, lost_before) -> np.ndarray:
+    """`TrotScheduler.update`'s modes from the scheduled stance and measured contact; updates
+    ``touched`` in place."""
+    modes = np.empty(4, np.int64)
+    for leg in range(4):
+        stance = phases[leg] >= np.pi
+        if stance != before[leg]:
+            touched[leg] = False
         # a swinging foot only counts as touching down late in the swing: right after
         # lift-off its force sensor still reads the load it just carried
-        self._touched |= foot_contact & (stance | (progress > cfg.early_contact_after))
-        lost = ~self._touched & (progress < cfg.lost_contact_before)
-        early = self._touched & (progress > cfg.early_contact_after)
-        modes = np.where(stance, _STANCE, _SWING)
-        modes[stance & lost] = _LOST
-        modes[~stance & early] = _EARLY
-        self.modes = modes
-        return self.modes.copy()
+        if contact[leg] and (stance or progress[leg] > early_after):
+            touched[leg] = True
+        if stance:
+            modes[leg] = _LOST if not touched[leg] and progress[leg] < lost_before else _STANCE
+        else:
+            modes[leg] = _EARLY if touched[leg] and progress[leg] > early_after else _SWING
+    return modes

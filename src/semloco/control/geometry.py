@@ -10,6 +10,8 @@ import math
 
 import numpy as np
 
+from semloco.jit import kernel
+
 
 def cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     """``a × b`` of two 3-vectors."""
@@ -54,14 +56,18 @@ def normalized(v: np.ndarray) -> np.ndarray:
 
 def quat_to_matrix(q_wxyz: np.ndarray) -> np.ndarray:
     """Rotation matrix (base → world) of a quaternion (w, x, y, z); normalises it first."""
-    w, x, y, z = q_wxyz / math.sqrt(float(q_wxyz @ q_wxyz))
-    return np.array(
-        [
-            [1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y)],
-            [2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x)],
-            [2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)],
-        ]
-    )
+    return _quat_to_matrix(np.asarray(q_wxyz, float))
+
+
+@kernel
+def _quat_to_matrix(q) -> np.ndarray:
+    norm = math.sqrt(q[0] * q[0] + q[1] * q[1] + q[2] * q[2] + q[3] * q[3])
+    w, x, y, z = q[0] / norm, q[1] / norm, q[2] / norm, q[3] / norm
+    R = np.empty((3, 3))
+    R[0, 0], R[0, 1], R[0, 2] = 1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y)
+    R[1, 0], R[1, 1], R[1, 2] = 2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x)
+    R[2, 0], R[2, 1], R[2, 2] = 2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)
+    return R
 
 
 def matrix_to_rpy(R: np.ndarray) -> np.ndarray:

@@ -14,6 +14,7 @@ from pathlib import Path
 import numpy as np
 import pinocchio as pin
 
+from semloco.jit import as_array, kernel
 from semloco.resources import a1_model_path
 from semloco.robot import a1
 
@@ -54,48 +55,102 @@ def leg_ik(geom: LegGeometry, foot_pos: np.ndarray) -> np.ndarray:
     Knee-backward solution (calf angle negative), foot below the hip. Unreachable targets
     are projected onto the workspace boundary rather than producing NaN.
     """
-    fx, fy, fz = np.asarray(foot_pos, float).tolist()
-    return np.array(_ik_floats(_leg_constants(geom), fx, fy, fz))
+    feet = np.ascontiguousarray(np.reshape(foot_pos, (1, 3)), float)
+    return legs_ik(stack_geometry((geom,)), feet)
 
 
-def _leg_constants(geom: LegGeometry) -> tuple[float, ...]:
-    hx, hy, hz = np.asarray(geom.hip_pos, float).tolist()
-    return hx, hy, hz, float(geom.hip_offset_y), float(geom.thigh_length), float(geom.calf_length)
+def stack_geometry(geoms: tuple[LegGeometry, ...]) -> np.ndarray:
+    """Leg geometries as rows ``(hip x, y, z, hip_offset_y, thigh, calf)``, one per leg: (n, 6)."""
+    return np.array(
+        [
+            [*np.asarray(g.hip_pos, float).tolist(), g.hip_offset_y, g.thigh_length, g.calf_length]
+            for g in geoms
+        ],
+        float,
+    )
 
 
-def _ik_floats(leg: tuple[float, ...], fx: float, fy: float, fz: float) -> tuple[float, float, float]:
-    # Python floats: numpy costs ~1 µs per call on scalars, and the IK runs every tick
-    hx, hy, hz, d, l2, l3 = leg
-    x, y, z = fx - hx, fy - hy, fz - hz
-    # knee from the distance thigh-joint→foot: |p|² = d² + l2² + l3² + 2 l2 l3 cos q2
-    cos_knee = (x * x + y * y + z * z - d * d - l2 * l2 - l3 * l3) / (2.0 * l2 * l3)
-    q2 = -math.acos(min(max(cos_knee, -1.0), 1.0))
-    # sagittal chain: x = −(a sin q1 + b cos q1) with a = l2 + l3 cos q2, b = l3 sin q2
-    a, b = l2 + l3 * math.cos(q2), l3 * math.sin(q2)
-    r = math.hypot(a, b)
-    # r = 0 only with the foot on the thigh joint (l2 = l3): numpy's ±inf / NaN there
-    ratio = -x / r if r > 0.0 else (math.copysign(math.inf, -x) if x else math.nan)
-    q1 = math.asin(min(max(ratio, -1.0), 1.0)) - math.atan2(b, a)
-    # abduction rotates (d, zs) in the y-z plane onto (y, z); zs < 0 is the sagittal height
-    zs = -math.sqrt(max(y * y + z * z - d * d, 0.0))
-    q0 = (math.atan2(z, y) - math.atan2(zs, d) + math.pi) % (2.0 * math.pi) - math.pi
-    return q0, q1, q2
-
-
-def stack_geometry(geoms: tuple[LegGeometry, ...]) -> tuple[tuple[float, ...], ...]:
-    """Leg geometries as float tuples ``(hip x, y, z, hip_offset_y, thigh, calf)``, one per leg."""
-    return tuple(_leg_constants(g) for g in geoms)
-
-
-def legs_ik(geometry: tuple[tuple[float, ...], ...], foot_pos: np.ndarray) -> np.ndarray:
+def legs_ik(geometry: np.ndarray, foot_pos: np.ndarray) -> np.ndarray:
     """`leg_ik` for all legs at once: ``foot_pos`` (n, 3) → joint angles (3n,).
 
     ``geometry`` is `stack_geometry` of the legs.
     """
-    rows = np.asarray(foot_pos, float).tolist()
-    return np.array(
-        [q for leg, (fx, fy, fz) in zip(geometry, rows, strict=True) for q in _ik_floats(leg, fx, fy, fz)]
-    )
+    geometry = as_array("geometry", geometry, (None, 6))
+    return ik_kernel(geometry, as_array("foot_pos", foot_pos, (geometry.shape[0], 3)))
+
+
+@kernel
+def ik_kernel(geometry, foot_pos) -> np.ndarray:
+    """`legs_ik` on arrays: geometry (n, 6), foot positions (n, 3) → angles (3n,)."""
+    q = np.empty(3 * foot_pos.shape[0])
+    for leg in range(foot_pos.shape[0]):
+        hx, hy, hz, d, l2, l3 = (
+            geometry[leg, 0],
+            geometry[leg, 1],
+            geometry[leg, 2],
+            geometry[leg, 3],
+            geometry[leg, 4],
+            geometry[leg, 5],
+        )
+        x, y, z = foot_pos[leg, 0] - hx, foot_pos[leg, 1] - hy, foot_pos[leg, 2] - hz
+        # knee from the distance thigh-joint→foot: |p|² = d² + l2² + l3² + 2 l2 l3 cos q2
+        cos_knee = (x * x + y * y + z * z - d * d - l2 * l2 - l3 * l3) / (2.0 * l2 * l3)
+        q2 = -math.acos(min(max(cos_knee, -1.0), 1.0))
+        # sagittal chain: x = −(a sin q1 + b cos q1) with a = l2 + l3 cos q2, b = l3 sin q2
+        a, b = l2 + l3 * math.cos(q2), l3 * math.sin(q2)
+        r = math.hypot(a, b)
+        # r = 0 only with the foot on the thigh joint (l2 = l3): numpy's ±inf / NaN there
+        if r > 0.0:
+            ratio = -x / r
+        elif x != 0.0:
+            ratio = math.copysign(math.inf, -x)
+        else:
+            ratio = math.nan
+        q1 = math.asin(min(max(ratio, -1.0), 1.0)) - math.atan2(b, a)
+        # abduction rotates (d, zs) in the y-z plane onto (y, z); zs < 0 is the sagittal height
+        zs = -math.sqrt(max(y * y + z * z - d * d, 0.0))
+        q[3 * leg] = (math.atan2(z, y) - math.atan2(zs, d) + math.pi) % (2.0 * math.pi) - math.pi
+        q[3 * leg + 1] = q1
+        q[3 * leg + 2] = q2
+    return q
+
+
+@kernel
+def legs_fk_jacobians(geometry, q, jac6) -> np.ndarray:
+    """Foot positions (n, 3) of `leg_fk` for all legs, and their 6-D Jacobians written into
+    ``jac6`` (n, 6, 3): linear rows, then angular rows, base frame, relative to the trunk.
+
+    The abduction axis is x; thigh and calf turn about the abducted y axis ``Rx(q0) e_y``.
+    """
+    legs = geometry.shape[0]
+    pos = np.empty((legs, 3))
+    for leg in range(legs):
+        hx, hy, hz, d, l2, l3 = (
+            geometry[leg, 0],
+            geometry[leg, 1],
+            geometry[leg, 2],
+            geometry[leg, 3],
+            geometry[leg, 4],
+            geometry[leg, 5],
+        )
+        q0, q1, q2 = q[3 * leg], q[3 * leg + 1], q[3 * leg + 2]
+        s1, c1, s12, c12 = np.sin(q1), np.cos(q1), np.sin(q1 + q2), np.cos(q1 + q2)
+        x = -l2 * s1 - l3 * s12
+        zs = -l2 * c1 - l3 * c12
+        c, s = np.cos(q0), np.sin(q0)
+        ry, rz = c * d - s * zs, s * d + c * zs
+        pos[leg, 0], pos[leg, 1], pos[leg, 2] = hx + x, hy + ry, hz + rz
+        J = jac6[leg]
+        # hip: e_x × (p − hip)
+        J[0, 0], J[1, 0], J[2, 0] = 0.0, -rz, ry
+        # thigh and calf: Rx(q0) applied to the sagittal derivatives (zs, 0, −x) and (−l3 c12, 0, l3 s12)
+        J[0, 1], J[1, 1], J[2, 1] = zs, -s * -x, c * -x
+        a, b = -l3 * c12, l3 * s12
+        J[0, 2], J[1, 2], J[2, 2] = a, -s * b, c * b
+        J[3, 0], J[4, 0], J[5, 0] = 1.0, 0.0, 0.0
+        for col in range(1, 3):
+            J[3, col], J[4, col], J[5, col] = 0.0, c, s
+    return pos
 
 
 _LOCAL_WORLD_ALIGNED = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
@@ -162,7 +217,9 @@ class A1Kinematics:
         self.joint_damping = np.array(self.model.damping)[self._joint_v]
         """Passive viscous damping of each joint in the description (Nm·s/rad)."""
         self.legs = tuple(self._leg_geometry(leg) for leg in range(a1.NUM_LEGS))
-        self._stacked_legs = stack_geometry(self.legs)
+        self.stacked_legs = stack_geometry(self.legs)
+        """The legs' geometry as `stack_geometry` rows (4, 6), what `ik_kernel` takes."""
+        self._check_closed_form(path)
 
     def _leg_geometry(self, leg: int) -> LegGeometry:
         names = a1.JOINT_NAMES[3 * leg : 3 * leg + 3]
@@ -191,17 +248,42 @@ class A1Kinematics:
         velocity relative to the trunk, expressed in the base frame. The full 6-D Jacobians
         (linear rows, then angular rows: the foot's twist relative to the trunk) are kept in
         ``self.foot_jacobians6`` (4, 6, 3).
+
+        Closed form (`legs_fk_jacobians`), which the constructor checked against Pinocchio.
         """
-        self._q[self._q_ix] = q_joints
+        q = as_array("q_joints", q_joints, (a1.NUM_JOINTS,))
+        pos = legs_fk_jacobians(self.stacked_legs, q, self.foot_jacobians6)
+        return pos, self.foot_jacobians6[:, :3, :].copy()
+
+    def pinocchio_update(self, q_joints: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """`update` computed by Pinocchio from the model (the reference the closed form is
+        checked against): foot positions (4, 3) and 6-D foot Jacobians (4, 6, 3)."""
+        q = self._q.copy()
+        q[self._q_ix] = q_joints
         model, data = self.model, self.data
-        pin.computeJointJacobians(model, data, self._q)
+        pin.computeJointJacobians(model, data, q)
         pin.updateFramePlacements(model, data)
         pos = np.empty((a1.NUM_LEGS, 3))
-        jac6, oMf, frame_jacobian = self.foot_jacobians6, data.oMf, pin.getFrameJacobian
+        jac6 = np.empty((a1.NUM_LEGS, 6, 3))
         for leg, frame in enumerate(self._foot_frames):
-            pos[leg] = oMf[frame].translation
-            jac6[leg] = frame_jacobian(model, data, frame, _LOCAL_WORLD_ALIGNED)[:, self._leg_v_ix[leg]]
-        return pos, jac6[:, :3, :].copy()
+            pos[leg] = data.oMf[frame].translation
+            jac6[leg] = pin.getFrameJacobian(model, data, frame, _LOCAL_WORLD_ALIGNED)[:, self._leg_v_ix[leg]]
+        return pos, jac6
+
+    def _check_closed_form(self, path: str) -> None:
+        """Refuse a model whose legs the closed-form kinematics (and so the IK) misdescribe."""
+        rng = np.random.default_rng(0)
+        scratch = np.zeros((a1.NUM_LEGS, 6, 3))
+        for _ in range(3):
+            q = a1.STAND_POSE_RAD + rng.uniform(-0.4, 0.4, a1.NUM_JOINTS)
+            pos_ref, jac_ref = self.pinocchio_update(q)
+            pos = legs_fk_jacobians(self.stacked_legs, q, scratch)
+            error = max(float(np.abs(pos - pos_ref).max()), float(np.abs(scratch - jac_ref).max()))
+            if error > 1e-9:
+                raise ValueError(
+                    f"{path}: the legs are not an A1-like chain (abduction about x, then thigh and "
+                    f"calf about y): closed-form kinematics differ from Pinocchio's by {error:.3g}"
+                )
 
     def leg_gravity_torques(self, q_joints: np.ndarray, R_wb: np.ndarray) -> np.ndarray:
         """Joint torques (12,) that hold the leg links against gravity at base attitude ``R_wb``.
@@ -230,7 +312,7 @@ class A1Kinematics:
 
     def ik_all(self, foot_pos: np.ndarray) -> np.ndarray:
         """Closed-form IK of all legs (see `legs_ik`): (4, 3) foot positions → (12,) angles."""
-        return legs_ik(self._stacked_legs, foot_pos)
+        return legs_ik(self.stacked_legs, foot_pos)
 
     def fk(self, leg: int, q_leg: np.ndarray) -> np.ndarray:
         """Closed-form leg FK (see `leg_fk`) for one leg."""

@@ -31,7 +31,9 @@ from typing import NamedTuple
 
 import numpy as np
 
+from semloco.control.condensing import condense, fill_dynamics
 from semloco.control.qp_backend import DenseProxQp, qpsolvers_module, select_qp_backend
+from semloco.jit import as_array
 from semloco.robot.a1 import NUM_LEGS
 
 STATE_DIM = 13
@@ -217,22 +219,18 @@ class ConvexMpc:
         n = cfg.horizon_steps
         w = cfg.weights.as_array()
         self._rows = np.flatnonzero(w)  # only weighted states enter the cost
-        self._w = np.tile(w[self._rows], n)[:, None]
+        self._w = np.tile(w[self._rows], n)
         steps = np.arange(n + 1, dtype=float)
-        self._k1 = steps[:, None]
-        self._k2 = (steps * (steps - 1) / 2.0)[:, None]
         M = np.zeros((STATE_DIM, STATE_DIM))
         M[0:3, 6:9] = np.eye(3) * cfg.dt_s
         M[3:6, 9:12] = np.eye(3) * cfg.dt_s
-        self._powers = np.eye(STATE_DIM) + self._k1[:, :, None] * M  # gravity column filled per tick
+        self._powers = np.eye(STATE_DIM) + steps[:, None, None] * M  # gravity column filled per tick
         # B's rows 0–5 are zero and A^k (below its gravity column) adds to a state k·dt times
         # its rate (Θ←ω, p←v), so row r of A^k B is one row of B, scaled: the block product is
         # one broadcast multiply, and equals the matrix product exactly (one term per entry)
         self._block_src = np.where(self._rows < 6, self._rows + 6, self._rows)
         self._block_coef = self._powers[:n, self._rows, self._block_src][:, :, None]
         self._B = np.zeros((STATE_DIM, 3 * NUM_LEGS))
-        self._unit_forces = np.tile(np.eye(3), NUM_LEGS)  # v̇ = Σ fᵢ / m
-        self._skew_map = _skew_map()
         i, j = np.meshgrid(np.arange(n), np.arange(n), indexing="ij")
         self._lag = np.where(i >= j, i - j, n)  # index n selects a zero block
         self._pyramid = friction_pyramid(cfg.friction_coef)
@@ -240,7 +238,6 @@ class ConvexMpc:
         self._constraints: dict[int, tuple[np.ndarray, np.ndarray]] = {}
         self._patterns: dict[bytes, _Pattern] = {}
         self._blocks = np.zeros((n + 1, self._rows.size, 3 * NUM_LEGS))  # last block stays zero
-        self._blocks_flat = self._blocks.reshape(-1)
         # last primal and dual solution in the full (step, leg, axis|row) layout, so that the
         # next tick can warm-start although its set of stance variables shifts
         self._warm = np.zeros(n * NUM_LEGS * 3)
@@ -293,42 +290,30 @@ class ConvexMpc:
         ``A^k = I + k M + k(k−1)/2 M²`` exactly; only the gravity column depends on the tick.
         The arrays are reused: the next call overwrites them.
         """
-        dt = self.config.dt_s
-        powers = self._powers
-        g = problem.gravity_dir
-        powers[:, 9:12, 12] = self._k1 * (g * dt)
-        powers[:, 3:6, 12] = self._k2 * (g * dt * dt)
-        B = self._B
-        # ω̇ = I⁻¹ Σ rᵢ × fᵢ for all legs at once: I⁻¹ [r₁]× … I⁻¹ [r₄]× side by side
-        skews = (problem.foot_pos_rel_com @ self._skew_map).reshape(NUM_LEGS, 3, 3)
-        angular = np.linalg.inv(problem.inertia) @ skews
-        B[6:9] = angular.transpose(1, 0, 2).reshape(3, 3 * NUM_LEGS) * dt
-        B[9:12] = self._unit_forces * (dt / problem.mass_kg)
-        return powers, B
+        fill_dynamics(
+            self._powers,
+            self._B,
+            self.config.dt_s,
+            as_array("gravity_dir", problem.gravity_dir, (3,)),
+            as_array("foot_pos_rel_com", problem.foot_pos_rel_com, (NUM_LEGS, 3)),
+            as_array("inertia", problem.inertia, (3, 3)),
+            float(problem.mass_kg),
+        )
+        return self._powers, self._B
 
     def condensed_cost(self, problem: MpcProblem) -> tuple[np.ndarray, np.ndarray]:
         """This tick's QP cost ``(H, g)`` over its stance variables, scaled to unit curvature."""
         return self._condensed_cost(problem, self._pattern(problem.stance))
 
     def _condensed_cost(self, problem: MpcProblem, pattern: _Pattern) -> tuple[np.ndarray, np.ndarray]:
-        n, rows = self.config.horizon_steps, self._rows
         powers, B = self.dynamics(problem)
-        # Γ block (i, j) = A^(i−j) B for i ≥ j, restricted to weighted rows and active columns:
-        # one gather from the stacked blocks (the last one zero, for i < j)
-        np.multiply(self._block_coef, B[self._block_src], out=self._blocks[:n])
-        gamma = self._blocks_flat[pattern.gamma_index]
-        free = (powers[1:] @ problem.x0)[:, rows].reshape(-1)
-        err = free - problem.x_ref[:, rows].reshape(-1)
-        wg = self._w * gamma
-        H = gamma.T @ wg
-        H.flat[:: pattern.n_var + 1] += self.config.force_regularization
-        g = wg.T @ err
-        # the cost is tiny in newtons (dt²/m² ~ 1e-5); scale it to unit curvature so ProxQP's
-        # absolute tolerance means the same thing whatever the weights (same minimiser)
-        scale = 1.0 / float(H.diagonal().max())
-        H *= scale
-        g *= scale
-        return H, g
+        # Γ block (i, j) = A^(i−j) B for i ≥ j, restricted to weighted rows and active columns
+        return condense(
+            self._blocks, self._block_coef, B, self._block_src, pattern.gamma_index,
+            powers, as_array("x0", problem.x0, (STATE_DIM,)),
+            as_array("x_ref", problem.x_ref, (self.config.horizon_steps, STATE_DIM)),
+            self._rows, self._w, self.config.force_regularization,
+        )  # fmt: skip
 
     def solve(self, problem: MpcProblem) -> MpcSolution:
         """Solve this tick's QP and return the step-0 foot forces."""
@@ -376,15 +361,6 @@ class ConvexMpc:
             return False, np.zeros(g.shape[0]), np.zeros(h.shape[0])
         z = result.z if result.z is not None else np.zeros(h.shape[0])
         return True, result.x, z
-
-
-def _skew_map() -> np.ndarray:
-    """(3, 9): ``v @ map`` is the flattened cross-product matrix ``[v]×`` (exact: ±1 entries)."""
-    E = np.zeros((3, 3, 3))
-    E[2, 0, 1], E[1, 0, 2] = -1.0, 1.0
-    E[2, 1, 0], E[0, 1, 2] = 1.0, -1.0
-    E[1, 2, 0], E[0, 2, 1] = -1.0, 1.0
-    return E.reshape(3, 9)
 
 
 def __getattr__(name: str):

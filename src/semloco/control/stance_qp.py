@@ -7,14 +7,16 @@ and solves it with `ConvexMpc`.
 
 from __future__ import annotations
 
+import math
 from typing import NamedTuple
 
 import numpy as np
 
 from semloco.control.controller_config import ControllerConfig
-from semloco.control.geometry import matrix_to_rpy, wrap_angle, yaw_of
+from semloco.control.geometry import wrap_angle, yaw_of
 from semloco.control.mpc import GRAVITY_MPS2, STATE_DIM, ConvexMpc, MpcProblem, MpcSolution
 from semloco.control.stages import MotionTarget, TickEstimate
+from semloco.jit import kernel
 
 
 class LockedBody(NamedTuple):
@@ -121,15 +123,11 @@ class StanceQp:
         self, est: TickEstimate, target: MotionTarget, refs: ReferenceIntegrators, plan: StancePlan
     ) -> MpcSolution:
         """Solve this tick's QP: track ``target`` (shifted by ``refs``) from the state ``est``."""
-        R_gb = est.R_gb
-        x0 = np.zeros(STATE_DIM)
-        x0[0:2] = matrix_to_rpy(R_gb)[0:2]
-        # heading error (the frame's yaw is the robot's)
-        x0[2] = wrap_angle(yaw_of(est.R_wb) - refs.yaw_des_rad)
-        x0[5] = est.height_m
-        x0[6:9] = R_gb @ plan.gyro_radps
-        x0[9:12] = est.v_ground_mps
-        x0[12] = GRAVITY_MPS2
+        body = self.body
+        x0, foot_rel, inertia = _ground_frame_inputs(
+            est.R_gb, est.R_wb, refs.yaw_des_rad, est.height_m, plan.gyro_radps, est.v_ground_mps,
+            plan.feet_b_m, body.com_b_m, body.inertia_b_kgm2,
+        )  # fmt: skip
         yaw_rate = target.yaw_rate_radps
         vx_ref = target.velocity_mps[0] + (refs.speed_offset_mps if target.walking else 0.0)
         x_ref = self._x_ref
@@ -138,15 +136,48 @@ class StanceQp:
         x_ref[:, 5] = target.base_height_m + refs.height_offset_m
         x_ref[:, 8] = yaw_rate
         x_ref[:, 9] = vx_ref
-        body = self.body
         return self.mpc.solve(
             MpcProblem(
                 x0=x0,
                 x_ref=x_ref,
-                foot_pos_rel_com=(plan.feet_b_m - body.com_b_m) @ R_gb.T,
+                foot_pos_rel_com=foot_rel,
                 stance=plan.stance,
-                inertia=R_gb @ body.inertia_b_kgm2 @ R_gb.T,
+                inertia=inertia,
                 mass_kg=body.mass_kg,
                 gravity_dir=-est.R_wg[2],
             )
         )
+
+
+@kernel
+def _ground_frame_inputs(R_gb, R_wb, yaw_des, height, gyro, v_ground, feet, com, inertia_b):
+    """The MPC state ``x0`` (13,), the feet relative to the COM (4, 3) and the locked inertia,
+    all in the ground frame."""
+    x0 = np.zeros(STATE_DIM)
+    x0[0] = math.atan2(R_gb[2, 1], R_gb[2, 2])
+    x0[1] = math.asin(min(max(-R_gb[2, 0], -1.0), 1.0))
+    # heading error (the frame's yaw is the robot's)
+    x0[2] = (math.atan2(R_wb[1, 0], R_wb[0, 0]) - yaw_des + math.pi) % (2.0 * math.pi) - math.pi
+    x0[5] = height
+    for i in range(3):
+        x0[6 + i] = R_gb[i, 0] * gyro[0] + R_gb[i, 1] * gyro[1] + R_gb[i, 2] * gyro[2]
+        x0[9 + i] = v_ground[i]
+    x0[12] = GRAVITY_MPS2
+    foot_rel = np.empty((feet.shape[0], 3))
+    for leg in range(feet.shape[0]):
+        r0, r1, r2 = feet[leg, 0] - com[0], feet[leg, 1] - com[1], feet[leg, 2] - com[2]
+        for i in range(3):
+            foot_rel[leg, i] = r0 * R_gb[i, 0] + r1 * R_gb[i, 1] + r2 * R_gb[i, 2]
+    rotated = np.zeros((3, 3))  # R I
+    for i in range(3):
+        for j in range(3):
+            rotated[i, j] = (
+                R_gb[i, 0] * inertia_b[0, j] + R_gb[i, 1] * inertia_b[1, j] + R_gb[i, 2] * inertia_b[2, j]
+            )
+    inertia = np.empty((3, 3))  # R I Rᵀ
+    for i in range(3):
+        for j in range(3):
+            inertia[i, j] = (
+                rotated[i, 0] * R_gb[j, 0] + rotated[i, 1] * R_gb[j, 1] + rotated[i, 2] * R_gb[j, 2]
+            )
+    return x0, foot_rel, inertia

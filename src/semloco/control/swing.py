@@ -1,4 +1,8 @@
-"""Swing-leg trajectory: lift-off → apex at SH → Raibert landing (pure functions)."""
+"""Swing-leg trajectory: lift-off → apex at SH → Raibert landing (pure functions).
+
+The per-leg arithmetic is in compiled kernels (`semloco.jit`): the foot-target stage
+calls them for each swinging leg on every tick.
+"""
 
 from __future__ import annotations
 
@@ -6,9 +10,10 @@ import math
 
 import numpy as np
 
+from semloco.jit import as_array, kernel
+
 RAIBERT_CLIP_M = np.array([0.15, 0.1, 0.05])
 """Largest landing offset from the neutral foothold per axis (authors' controller)."""
-_RAIBERT_CLIP = tuple(RAIBERT_CLIP_M.tolist())
 STANDARD_GRAVITY_MPS2 = 9.81
 """Gravity the Raibert feedback term scales with (m/s²)."""
 
@@ -32,29 +37,32 @@ def raibert_landing(
     """
     neutral = np.asarray(neutral_pos, float)
     k = feedback_gain * math.sqrt(base_height_m / gravity_mps2)
-    vb, vd = np.asarray(base_vel, float).tolist(), np.asarray(desired_vel, float).tolist()
+    vb, vd = as_array("base_vel", base_vel, (3,)), as_array("desired_vel", desired_vel, (3,))
     rows = [
-        raibert_floats(row, vb, vd, yaw_rate_radps, stance_duration_s, k)
-        for row in neutral.reshape(-1, 3).tolist()
+        raibert_foothold(row, vb, vd, float(yaw_rate_radps), float(stance_duration_s), k)
+        for row in as_array("neutral_pos", neutral.reshape(-1, 3), (None, 3))
     ]
     return np.array(rows).reshape(neutral.shape)
 
 
-def raibert_floats(
-    neutral: list[float], vb: list[float], vd: list[float], yaw_rate: float, stance_s: float, gain: float
-) -> list[float]:
-    """`raibert_landing` of one foothold on Python floats; ``gain`` is ``k √(h/g)``."""
-    n0, n1, n2 = neutral
+@kernel
+def raibert_foothold(neutral, vb, vd, yaw_rate, stance_s, gain) -> np.ndarray:
+    """`raibert_landing` of one foothold (3,); ``gain`` is ``k √(h/g)``."""
     half = 0.5 * stance_s
     # v̄_hip = v̄ + ω × p_neutral; the turning part is common to v and v̄, so the feedback
     # sees the base velocity error only
-    o0 = half * (vd[0] + -yaw_rate * n1) + gain * (vb[0] - vd[0])
-    o1 = half * (vd[1] + yaw_rate * n0) + gain * (vb[1] - vd[1])
-    c0, c1, _ = _RAIBERT_CLIP
-    return [n0 + min(max(o0, -c0), c0), n1 + min(max(o1, -c1), c1), n2 + 0.0]
+    o0 = half * (vd[0] + -yaw_rate * neutral[1]) + gain * (vb[0] - vd[0])
+    o1 = half * (vd[1] + yaw_rate * neutral[0]) + gain * (vb[1] - vd[1])
+    c0, c1 = RAIBERT_CLIP_M[0], RAIBERT_CLIP_M[1]
+    out = np.empty(3)
+    out[0] = neutral[0] + min(max(o0, -c0), c0)
+    out[1] = neutral[1] + min(max(o1, -c1), c1)
+    out[2] = neutral[2] + 0.0
+    return out
 
 
-def _hermite_basis(s: float) -> tuple[float, ...]:
+@kernel
+def _hermite_basis(s: float) -> tuple[float, float, float, float, float, float, float, float]:
     s2, s3 = s * s, s * s * s
     return (
         2 * s3 - 3 * s2 + 1,
@@ -68,11 +76,12 @@ def _hermite_basis(s: float) -> tuple[float, ...]:
     )
 
 
-def hermite(p0: np.ndarray | float, v0, p1, v1, s: float, duration_s: float):
+@kernel
+def hermite(p0, v0, p1, v1, s: float, duration_s: float):
     """Cubic Hermite curve from ``(p0, v0)`` to ``(p1, v1)`` over ``duration_s``.
 
     Returns the position and time derivative at progress ``s ∈ [0, 1]``; ``v0``, ``v1`` are
-    time derivatives at the ends.
+    time derivatives at the ends. The ends are floats or arrays of one shape.
     """
     T = duration_s
     h00, h10, h01, h11, d00, d10, d01, d11 = _hermite_basis(s)
@@ -100,39 +109,31 @@ def swing_point(
     Along ``up`` two Hermite halves rise at ``vertical_speed_mps`` off the ground, stop at
     the apex, and come down to meet the ground at that same speed: firm but not slamming.
     """
-    pos, vel = swing_floats(
-        *(np.asarray(v, float).tolist() for v in (lift_off, landing)),
-        apex_height_m,
-        np.asarray(up, float).tolist(),
+    return swing_kernel(
+        as_array("lift_off", lift_off, (3,)),
+        as_array("landing", landing, (3,)),
+        float(apex_height_m),
+        as_array("up", up, (3,)),
         float(s),
-        duration_s,
-        np.asarray(end_vel, float).tolist(),
-        vertical_speed_mps,
+        float(duration_s),
+        as_array("end_vel", end_vel, (3,)),
+        float(vertical_speed_mps),
     )
-    return np.array(pos), np.array(vel)
 
 
-def swing_floats(
-    lift_off: list[float],
-    landing: list[float],
-    apex_height_m: float,
-    up: list[float],
-    s: float,
-    duration_s: float,
-    end_vel: list[float],
-    vertical_speed_mps: float,
-) -> tuple[list[float], list[float]]:
-    """`swing_point` on Python floats (3-lists): numpy costs ~1 µs per call on 3-vectors."""
+@kernel
+def swing_kernel(lift_off, landing, apex_height_m, up, s, duration_s, end_vel, vertical_speed_mps):
+    """`swing_point` on (3,) float arrays: returns new position and velocity arrays."""
     s = min(max(s, 0.0), 1.0)
     T = duration_s
     h00, h10, h01, h11, d00, d10, d01, d11 = _hermite_basis(s)
-    horizontal, dhorizontal = [], []
-    for p0, p1, v in zip(lift_off, landing, end_vel, strict=True):
-        horizontal.append(h00 * p0 + h10 * T * v + h01 * p1 + h11 * T * v)
-        dhorizontal.append((d00 * p0 + d10 * T * v + d01 * p1 + d11 * T * v) / T)
-    u0, u1, u2 = up
-    h0 = u0 * lift_off[0] + u1 * lift_off[1] + u2 * lift_off[2]
-    h1 = u0 * landing[0] + u1 * landing[1] + u2 * landing[2]
+    pos, vel = np.empty(3), np.empty(3)
+    for i in range(3):
+        p0, p1, v = lift_off[i], landing[i], end_vel[i]
+        pos[i] = h00 * p0 + h10 * T * v + h01 * p1 + h11 * T * v
+        vel[i] = (d00 * p0 + d10 * T * v + d01 * p1 + d11 * T * v) / T
+    h0 = up[0] * lift_off[0] + up[1] * lift_off[1] + up[2] * lift_off[2]
+    h1 = up[0] * landing[0] + up[1] * landing[1] + up[2] * landing[2]
     apex = h1 + apex_height_m
     half = 0.5 * duration_s
     if s < 0.5:
@@ -140,8 +141,9 @@ def swing_floats(
     else:
         height, dheight = hermite(apex, 0.0, h1, -vertical_speed_mps, 2.0 * s - 1.0, half)
     # replace the horizontal curve's component along `up` by the vertical profile
-    along = height - (u0 * horizontal[0] + u1 * horizontal[1] + u2 * horizontal[2])
-    dalong = dheight - (u0 * dhorizontal[0] + u1 * dhorizontal[1] + u2 * dhorizontal[2])
-    return [x + along * u for x, u in zip(horizontal, up, strict=True)], [
-        x + dalong * u for x, u in zip(dhorizontal, up, strict=True)
-    ]
+    along = height - (up[0] * pos[0] + up[1] * pos[1] + up[2] * pos[2])
+    dalong = dheight - (up[0] * vel[0] + up[1] * vel[1] + up[2] * vel[2])
+    for i in range(3):
+        pos[i] += along * up[i]
+        vel[i] += dalong * up[i]
+    return pos, vel

@@ -16,6 +16,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from semloco.jit import kernel
 from semloco.robot import a1
 from semloco.robot.udp.wire import KD_SCALE, KP_SCALE, TAU_SCALE
 
@@ -102,13 +103,7 @@ class ActuatorModel:
         """
         if not self.wire_quantized:
             return q_des, dq_des, kp, kd, tau_ff
-        return (
-            q_des.astype(np.float32).astype(float),
-            dq_des.astype(np.float32).astype(float),
-            np.trunc(kp * KP_SCALE) / KP_SCALE,
-            np.trunc(kd * KD_SCALE) / KD_SCALE,
-            np.trunc(tau_ff * TAU_SCALE) / TAU_SCALE,
-        )
+        return _wire_quantized(q_des, dq_des, kp, kd, tau_ff)
 
     def set_joint_friction(self, model, dof_index: np.ndarray) -> None:
         """Write the friction terms into ``model``'s ``dof_frictionloss``/``dof_damping`` at ``dof_index``.
@@ -144,20 +139,54 @@ class TorqueEnvelope:
         if self._clip_only:
             # two ufuncs instead of `np.clip`, whose Python wrapper costs as much again
             return np.minimum(np.maximum(tau, -self._y2, out=tau), self._y2, out=out)
-        limit, sign = self._limit, self._sign
-        # motion-aligned limit min(Y1, max(0, slope (X2 - |dq|)))
-        np.abs(dq, out=limit)
-        np.subtract(self._x2, limit, out=limit)
-        np.multiply(limit, self._slope, out=limit)
-        np.minimum(limit, self._y1, out=limit)
-        np.maximum(limit, 0.0, out=limit)
-        # in the frame where the motion is positive (±1, exact): aligned torque ≤ limit,
-        # braking torque ≥ -Y2
-        np.copysign(1.0, dq, out=sign)
-        np.multiply(tau, sign, out=tau)
-        np.maximum(tau, -self._y2, out=tau)
-        np.minimum(tau, limit, out=tau)
-        return np.multiply(tau, sign, out=out)
+        _envelope(tau, np.ascontiguousarray(dq, float), self._x2, self._slope, self._y1, self._y2, out)
+        return out
+
+    def motor_torque(self, q_des, dq_des, kp, kd, tau_ff, q, dq, out) -> np.ndarray:
+        """The motor law ``kp (q_des − q) + kd (dq_des − dq) + tau_ff`` through the envelope,
+        written into ``out`` (what the A1's motor driver delivers every physics step)."""
+        if self._clip_only:
+            tau = kp * (q_des - q) + kd * (dq_des - dq) + tau_ff
+            return self(tau, dq, out)
+        _motor_law(q_des, dq_des, kp, kd, tau_ff, q, dq, self._x2, self._slope, self._y1, self._y2, out)
+        return out
+
+
+@kernel
+def _wire_quantized(q_des, dq_des, kp, kd, tau_ff):
+    n = q_des.shape[0]
+    q, dq, kp_out, kd_out, tau = np.empty(n), np.empty(n), np.empty(n), np.empty(n), np.empty(n)
+    for j in range(n):
+        q[j] = np.float64(np.float32(q_des[j]))
+        dq[j] = np.float64(np.float32(dq_des[j]))
+        kp_out[j] = np.trunc(kp[j] * KP_SCALE) / KP_SCALE
+        kd_out[j] = np.trunc(kd[j] * KD_SCALE) / KD_SCALE
+        tau[j] = np.trunc(tau_ff[j] * TAU_SCALE) / TAU_SCALE
+    return q, dq, kp_out, kd_out, tau
+
+
+@kernel
+def _envelope(tau, dq, x2, slope, y1, y2, out) -> None:
+    for j in range(tau.shape[0]):
+        out[j] = _enveloped(tau[j], dq[j], x2, slope, y1, y2)
+
+
+@kernel
+def _motor_law(q_des, dq_des, kp, kd, tau_ff, q, dq, x2, slope, y1, y2, out) -> None:
+    for j in range(q_des.shape[0]):
+        tau = kp[j] * (q_des[j] - q[j]) + kd[j] * (dq_des[j] - dq[j]) + tau_ff[j]
+        out[j] = _enveloped(tau, dq[j], x2, slope, y1, y2)
+
+
+@kernel
+def _enveloped(tau, dq, x2, slope, y1, y2) -> float:
+    """One joint's delivered torque: aligned with the motion at most
+    ``min(Y1, max(0, slope (X2 − |dq|)))``, braking at most ``Y2``."""
+    limit = max(min((x2 - abs(dq)) * slope, y1), 0.0)
+    # in the frame where the motion is positive (±1, exact): aligned torque ≤ limit,
+    # braking torque ≥ -Y2
+    sign = math.copysign(1.0, dq)
+    return min(max(tau * sign, -y2), limit) * sign
 
 
 ACTUATOR_PRESETS: dict[str, ActuatorModel] = {

@@ -23,7 +23,7 @@ from semloco.robot.sensing import RECORD_Q as _Q
 from semloco.robot.sensing import RECORD_QUAT as _QUAT
 from semloco.robot.sensing import RECORD_SIZE as _RECORD
 from semloco.robot.sensing import RECORD_TAU as _TAU
-from semloco.robot.sensing import SensorModel, SensorProfile
+from semloco.robot.sensing import SensorModel, SensorProfile, record_into, record_sources
 from semloco.robot.types import MotorCommand, PrivilegedState, RobotState
 
 SubstepCallback = Callable[[mujoco.MjModel, mujoco.MjData], None]
@@ -222,17 +222,11 @@ class MujocoRobot:
         self._gyro_adr = sensor_adr(a1.IMU_GYRO_SENSOR)
         self._acc_adr = sensor_adr(a1.IMU_ACC_SENSOR)
         self._ff_adr = np.array([sensor_adr(n) for n in a1.FOOT_FORCE_SENSORS])
-        self._foot_bodies = np.array(
-            [mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, n) for n in a1.FOOT_BODIES]
+        # where each entry of a measurement record comes from (`sensing.record_into`)
+        self._record_src = record_sources(
+            self._qadr, self._vadr, self._quat_adr, self._gyro_adr, self._acc_adr, self._ff_adr
         )
-        robot_bodies = [b for b in range(model.nbody) if model.body_rootid[b] == self._trunk]
-        self._is_robot_geom = np.isin(model.geom_bodyid, robot_bodies)
-        self._foot_of_body = {int(b): i for i, b in enumerate(self._foot_bodies)}
-        body_names = {mujoco.mj_id2name(model, mujoco.mjtObj.mjOBJ_BODY, b) for b in robot_bodies}
-        upper = {a1.TRUNK_BODY, *a1.THIGH_BODIES, *(f"{leg}_hip" for leg in a1.LEG_NAMES)}
-        self._upper_bodies = {
-            mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, n) for n in upper & body_names
-        }
+        self._index_contacts(model)
         self._actuator = self.config.actuator_model
         self._envelope = TorqueEnvelope(self._actuator)
         self._check_torque_range(self._actuator)
@@ -256,6 +250,25 @@ class MujocoRobot:
         self._acting = self._motor_inputs(self._cmd)  # the inputs the drivers act on now
         self._substep = 0
         self.reset()
+
+    def _index_contacts(self, model: mujoco.MjModel) -> None:
+        """Lookup arrays for `privileged_state`: robot geoms, each body's foot (or -1), the
+        trunk-and-upper-leg bodies, and every geom's name."""
+        self._foot_bodies = np.array(
+            [mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, n) for n in a1.FOOT_BODIES]
+        )
+        robot_bodies = [b for b in range(model.nbody) if model.body_rootid[b] == self._trunk]
+        self._is_robot_geom = np.isin(model.geom_bodyid, robot_bodies)
+        body_names = {mujoco.mj_id2name(model, mujoco.mjtObj.mjOBJ_BODY, b) for b in robot_bodies}
+        upper = {a1.TRUNK_BODY, *a1.THIGH_BODIES, *(f"{leg}_hip" for leg in a1.LEG_NAMES)}
+        upper_bodies = [mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, n) for n in upper & body_names]
+        self._leg_of_body = np.full(model.nbody, -1)
+        self._leg_of_body[self._foot_bodies] = np.arange(a1.NUM_LEGS)
+        self._is_upper_body = np.zeros(model.nbody, bool)
+        self._is_upper_body[upper_bodies] = True
+        self._geom_names = [
+            mujoco.mj_id2name(model, mujoco.mjtObj.mjOBJ_GEOM, g) or f"geom{g}" for g in range(model.ngeom)
+        ]
 
     # --- simulation control -------------------------------------------------------------
     def reset(
@@ -305,9 +318,7 @@ class MujocoRobot:
                 q_des, dq_des, kp, kd, tau_ff = self._acting
             for callback in self.before_substep:
                 callback(self.model, data)
-            dq = data.qvel[vadr]
-            tau = kp * (q_des - data.qpos[qadr]) + kd * (dq_des - dq) + tau_ff
-            envelope(tau, dq, self._tau)  # the delivered torque
+            envelope.motor_torque(q_des, dq_des, kp, kd, tau_ff, data.qpos[qadr], data.qvel[vadr], self._tau)
             data.ctrl[act] = self._tau
             mujoco.mj_step(self.model, data)
             if self.track_energy:  # motor work Σ|τ·q̇|·dt, for benchmarks (off in the plain walk)
@@ -352,15 +363,8 @@ class MujocoRobot:
     # --- measurements ---------------------------------------------------------------------
     def _record(self) -> None:
         self._head = (self._head + 1) % len(self._history)
-        r = self._history[self._head]
         d = self.data
-        r[_Q] = d.qpos[self._qadr]
-        r[_DQ] = d.qvel[self._vadr]
-        r[_TAU] = self._tau
-        r[_QUAT] = d.sensordata[self._quat_adr : self._quat_adr + 4]
-        r[_GYRO] = d.sensordata[self._gyro_adr : self._gyro_adr + 3]
-        r[_ACC] = d.sensordata[self._acc_adr : self._acc_adr + 3]
-        r[_FF] = d.sensordata[self._ff_adr]
+        record_into(self._history[self._head], d.qpos, d.qvel, self._tau, d.sensordata, self._record_src)
 
     def read_state(self) -> RobotState:
         """The A1's own measurements, ``latency_s`` old, with noise (or as the profile says)."""
@@ -390,19 +394,17 @@ class MujocoRobot:
         d, m = self.data, self.model
         feet = [""] * a1.NUM_LEGS
         upper_contact = False
-        for c in d.contact[: d.ncon]:
-            g1, g2 = c.geom1, c.geom2
-            r1, r2 = self._is_robot_geom[g1], self._is_robot_geom[g2]
-            if r1 == r2:
-                continue
-            robot_geom, other = (g1, g2) if r1 else (g2, g1)
-            body = m.geom_bodyid[robot_geom]
-            if body in self._foot_of_body:
-                feet[self._foot_of_body[body]] = (
-                    mujoco.mj_id2name(m, mujoco.mjtObj.mjOBJ_GEOM, other) or f"geom{other}"
-                )
-            elif body in self._upper_bodies:
-                upper_contact = True
+        if d.ncon:
+            # contacts between a robot geom and anything else, robot side first
+            g1, g2 = d.contact.geom1, d.contact.geom2
+            r1 = self._is_robot_geom[g1]
+            across = r1 != self._is_robot_geom[g2]
+            robot, other = np.where(r1, g1, g2)[across], np.where(r1, g2, g1)[across]
+            body = m.geom_bodyid[robot]
+            leg = self._leg_of_body[body]
+            for i in np.flatnonzero(leg >= 0).tolist():  # in contact order: the last one names it
+                feet[leg[i]] = self._geom_names[other[i]]
+            upper_contact = bool(self._is_upper_body[body[leg < 0]].any())
         rq, rv = self._root_q, self._root_v
         quat = d.qpos[rq + 3 : rq + 7].copy()
         rot = np.zeros(9)

@@ -7,6 +7,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from semloco.jit import kernel
 from semloco.robot import a1
 from semloco.robot.types import MotorCommand
 
@@ -45,27 +46,49 @@ def clamp_command(cmd: MotorCommand, limits: SafetyLimits) -> MotorCommand:
     UnsafeCommandError
         If any field is non-finite or a gain is negative.
     """
+    n = limits.joint_lower_rad.shape
     fields = (cmd.q_des, cmd.dq_des, cmd.kp, cmd.kd, cmd.tau_ff)
-    # one finite sum is cheaper than five element-wise checks; a NaN or inf anywhere shows in
-    # it (the stop sentinels are finite; a sum that merely overflowed finds nothing below)
-    if not math.isfinite(sum(float(value.sum()) for value in fields)):
-        for name, value in zip(("q_des", "dq_des", "kp", "kd", "tau_ff"), fields, strict=True):
-            bad = np.flatnonzero(~np.isfinite(value))
-            if bad.size:
-                raise UnsafeCommandError(f"MotorCommand.{name} is not finite at joints {bad.tolist()}")
-    q_stop = cmd.q_des == a1.POS_STOP_F
-    if min(cmd.kp.min(), cmd.kd.min()) < 0:
-        raise UnsafeCommandError("MotorCommand gains kp and kd must be non-negative")
-    position_loop = (cmd.kp > 0) & ~q_stop
-    clipped = np.minimum(np.maximum(cmd.q_des, limits.joint_lower_rad), limits.joint_upper_rad)
-    q_des = np.where(position_loop, clipped, cmd.q_des)
-    return MotorCommand(
-        q_des=q_des,
-        dq_des=cmd.dq_des.copy(),
-        kp=np.minimum(cmd.kp, limits.kp_max),
-        kd=np.minimum(cmd.kd, limits.kd_max),
-        tau_ff=np.minimum(np.maximum(cmd.tau_ff, -limits.torque_limit_nm), limits.torque_limit_nm),
-    )
+    if any(np.shape(value) != n for value in fields):
+        shapes = {name: np.shape(v) for name, v in zip(_FIELDS, fields, strict=True)}
+        raise UnsafeCommandError(f"MotorCommand fields must have shape {n}, got {shapes}")
+    q_des, kp, kd, tau_ff, safe = _clamped(
+        cmd.q_des, cmd.dq_des, cmd.kp, cmd.kd, cmd.tau_ff, limits.joint_lower_rad, limits.joint_upper_rad,
+        float(limits.kp_max), float(limits.kd_max), float(limits.torque_limit_nm),
+    )  # fmt: skip
+    if not safe:
+        _raise_unsafe(cmd)
+    return MotorCommand(q_des=q_des, dq_des=cmd.dq_des.copy(), kp=kp, kd=kd, tau_ff=tau_ff)
+
+
+_FIELDS = ("q_des", "dq_des", "kp", "kd", "tau_ff")
+
+
+def _raise_unsafe(cmd: MotorCommand) -> None:
+    fields = (cmd.q_des, cmd.dq_des, cmd.kp, cmd.kd, cmd.tau_ff)
+    for name, value in zip(_FIELDS, fields, strict=True):
+        bad = np.flatnonzero(~np.isfinite(value))
+        if bad.size:
+            raise UnsafeCommandError(f"MotorCommand.{name} is not finite at joints {bad.tolist()}")
+    raise UnsafeCommandError("MotorCommand gains kp and kd must be non-negative")
+
+
+@kernel
+def _clamped(q_des, dq_des, kp, kd, tau_ff, lower, upper, kp_max, kd_max, torque_limit):
+    """`clamp_command`'s arithmetic, and whether every field is finite and the gains ≥ 0."""
+    n = q_des.shape[0]
+    q, kp_out, kd_out, tau = np.empty(n), np.empty(n), np.empty(n), np.empty(n)
+    safe = True
+    for j in range(n):
+        values = (q_des[j], dq_des[j], kp[j], kd[j], tau_ff[j])
+        for value in values:  # the stop sentinels are finite
+            safe = safe and math.isfinite(value)
+        safe = safe and kp[j] >= 0 and kd[j] >= 0
+        position_loop = kp[j] > 0 and q_des[j] != a1.POS_STOP_F
+        q[j] = min(max(q_des[j], lower[j]), upper[j]) if position_loop else q_des[j]
+        kp_out[j] = min(kp[j], kp_max)
+        kd_out[j] = min(kd[j], kd_max)
+        tau[j] = min(max(tau_ff[j], -torque_limit), torque_limit)
+    return q, kp_out, kd_out, tau, safe
 
 
 def effective_targets(cmd: MotorCommand) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
@@ -73,8 +96,15 @@ def effective_targets(cmd: MotorCommand) -> tuple[np.ndarray, np.ndarray, np.nda
 
     Returns ``(q_des, dq_des, kp, kd)`` ready for the motor law.
     """
-    q_stop = cmd.q_des == a1.POS_STOP_F
-    dq_stop = cmd.dq_des == a1.VEL_STOP_F
-    kp = np.where(q_stop, 0.0, cmd.kp)
-    kd = np.where(dq_stop, 0.0, cmd.kd)
-    return np.where(q_stop, 0.0, cmd.q_des), np.where(dq_stop, 0.0, cmd.dq_des), kp, kd
+    return _effective(cmd.q_des, cmd.dq_des, cmd.kp, cmd.kd)
+
+
+@kernel
+def _effective(q_des, dq_des, kp, kd):
+    n = q_des.shape[0]
+    q, dq, kp_out, kd_out = np.empty(n), np.empty(n), np.empty(n), np.empty(n)
+    for j in range(n):
+        q_stop, dq_stop = q_des[j] == a1.POS_STOP_F, dq_des[j] == a1.VEL_STOP_F
+        q[j], kp_out[j] = (0.0, 0.0) if q_stop else (q_des[j], kp[j])
+        dq[j], kd_out[j] = (0.0, 0.0) if dq_stop else (dq_des[j], kd[j])
+    return q, dq, kp_out, kd_out

@@ -19,6 +19,7 @@ from dataclasses import dataclass, fields, replace
 
 import numpy as np
 
+from semloco.jit import kernel
 from semloco.robot import a1
 from semloco.robot.types import RobotState
 
@@ -150,8 +151,9 @@ SENSOR_PRESETS: dict[str, SensorProfile] = {
 """Named sensing profiles: ``"a1"`` (the real robot) and ``"ideal"`` (exact and immediate)."""
 
 
+@kernel
 def _quat_mul(p, q) -> tuple[float, float, float, float]:
-    """Hamilton product ``p ⊗ q`` of (w, x, y, z) quaternions, as plain floats."""
+    """Hamilton product ``p ⊗ q`` of (w, x, y, z) quaternions (4-tuples)."""
     pw, px, py, pz = p
     qw, qx, qy, qz = q
     return (
@@ -168,11 +170,35 @@ def estimated_quaternion(quat_wxyz, yaw_error_rad: float, roll_error_rad: float,
     ``q_yaw(ψ) ⊗ q ⊗ q_x(φ) ⊗ q_y(θ)``: the heading error ψ turns about the world vertical,
     the roll/pitch errors φ, θ about the base axes.
     """
+    w, x, y, z = (float(v) for v in quat_wxyz)
+    return _estimated_quaternion(
+        w, x, y, z, float(yaw_error_rad), float(roll_error_rad), float(pitch_error_rad)
+    )
+
+
+@kernel
+def _estimated_quaternion(w, x, y, z, yaw_error_rad, roll_error_rad, pitch_error_rad) -> np.ndarray:
     hy, hr, hp = 0.5 * yaw_error_rad, 0.5 * roll_error_rad, 0.5 * pitch_error_rad
     cr, sr, cp, sp = math.cos(hr), math.sin(hr), math.cos(hp), math.sin(hp)
     tilt = (cr * cp, sr * cp, cr * sp, sr * sp)  # q_x(φ) ⊗ q_y(θ)
-    q = _quat_mul((math.cos(hy), 0.0, 0.0, math.sin(hy)), _quat_mul(quat_wxyz, tilt))
-    return np.array(q) if q[0] >= 0.0 else -np.array(q)
+    q = _quat_mul((math.cos(hy), 0.0, 0.0, math.sin(hy)), _quat_mul((w, x, y, z), tilt))
+    out = np.empty(4)
+    sign = 1.0 if q[0] >= 0.0 else -1.0
+    for i in range(4):
+        out[i] = sign * q[i]
+    return out
+
+
+@kernel
+def _measured(record, offset, noise, encoder_resolution_rad, q_start, q_stop, ff_start, ff_stop):
+    """``record + offset + noise`` with the encoders' rounding and the foot forces' floor at 0."""
+    m = record + offset + noise
+    if encoder_resolution_rad:
+        for j in range(q_start, q_stop):
+            m[j] = np.rint(m[j] / encoder_resolution_rad) * encoder_resolution_rad
+    for j in range(ff_start, ff_stop):
+        m[j] = max(m[j], 0.0)
+    return m
 
 
 class SensorModel:
@@ -192,6 +218,7 @@ class SensorModel:
         std[RECORD_FF] = p.foot_force_noise_n
         self._white_std = std
         self._has_white = bool(std.any())
+        self._no_noise = np.zeros(RECORD_SIZE)
         self.offset = np.zeros(RECORD_SIZE)
         """Per-episode constant added to the record (gyro and accelerometer bias, foot offsets)."""
         self.yaw_rate_radps = 0.0
@@ -239,22 +266,56 @@ class SensorModel:
     def measure(self, record: np.ndarray, t_s: float, rng: np.random.Generator) -> RobotState:
         """The `RobotState` the A1 reports for the true measurement ``record`` taken at ``t_s``."""
         p = self.profile
-        m = record + self.offset
-        if self._has_white:
-            m += self._white_std * rng.standard_normal(RECORD_SIZE)
-        q = m[RECORD_Q]
-        if p.encoder_resolution_rad:
-            q = np.round(q / p.encoder_resolution_rad) * p.encoder_resolution_rad
+        noise = self._white_std * rng.standard_normal(RECORD_SIZE) if self._has_white else self._no_noise
         self._advance_tilt(t_s, rng)
         roll, pitch = self.tilt_rad + self.tilt_bias_rad
-        quat = estimated_quaternion(record[RECORD_QUAT].tolist(), self.yaw_error_rad(t_s), roll, pitch)
+        m = _measured(
+            record, self.offset, noise, float(p.encoder_resolution_rad),
+            RECORD_Q.start, RECORD_Q.stop, RECORD_FF.start, RECORD_FF.stop,
+        )  # fmt: skip
+        w, x, y, z = record[RECORD_QUAT].tolist()
+        quat = _estimated_quaternion(w, x, y, z, self.yaw_error_rad(t_s), float(roll), float(pitch))
         return RobotState(
             t_s=t_s,
-            q=q,
+            q=m[RECORD_Q],
             dq=m[RECORD_DQ],
             tau_est=m[RECORD_TAU],
             quat_wxyz=quat,
             gyro_radps=m[RECORD_GYRO],
             acc_mps2=m[RECORD_ACC],
-            foot_force_n=np.maximum(m[RECORD_FF], 0.0),
+            foot_force_n=m[RECORD_FF],
         )
+
+
+def record_sources(qadr, vadr, quat_adr, gyro_adr, acc_adr, ff_adr) -> np.ndarray:
+    """(RECORD_SIZE, 2) ``(source, index)`` of each record entry, for `record_into`: source 0
+    is ``qpos``, 1 ``qvel``, 2 the delivered torque, 3 ``sensordata``."""
+    src = np.zeros((RECORD_SIZE, 2), np.int64)
+    parts = (
+        (RECORD_Q, 0, qadr),
+        (RECORD_DQ, 1, vadr),
+        (RECORD_TAU, 2, np.arange(a1.NUM_JOINTS)),
+        (RECORD_QUAT, 3, quat_adr + np.arange(4)),
+        (RECORD_GYRO, 3, gyro_adr + np.arange(3)),
+        (RECORD_ACC, 3, acc_adr + np.arange(3)),
+        (RECORD_FF, 3, ff_adr),
+    )
+    for where, source, index in parts:
+        src[where, 0] = source
+        src[where, 1] = index
+    return src
+
+
+@kernel
+def record_into(row, qpos, qvel, tau, sensordata, sources) -> None:
+    """One true-measurement record: each entry gathered from its source (`record_sources`)."""
+    for i in range(sources.shape[0]):
+        source, index = sources[i, 0], sources[i, 1]
+        if source == 0:
+            row[i] = qpos[index]
+        elif source == 1:
+            row[i] = qvel[index]
+        elif source == 2:
+            row[i] = tau[index]
+        else:
+            row[i] = sensordata[index]

@@ -1,0 +1,137 @@
+"""Cost of each stage of the control tick, in a reference commit (old) and this checkout (new).
+
+Run it from the repository with the project's venv python::
+
+    python benchmarks/stage_costs.py [--ref 96b0be5] [--repeats 3] [--out build/stage-costs.json]
+
+It answers "does each compiled kernel pay on its own?": every stage of a tick (sensing and
+kinematics, the trot scheduler, the estimator, the foot targets, the MPC's condensed cost,
+the QP, the joint command, the simulated robot's motor law and sensors) is timed in both
+trees by the same wrapper, on the same 10 s walk at 1 m/s, in fresh subprocesses that take
+turns (old, new, old, ...), as in `compare.py`, whose worktree helpers it uses. The figures
+are microseconds per control tick (the wrapper's own ~0.3 µs per call included, alike in
+both trees) and new/old ratios.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+from compare import ROOT, Tree, checkout_sha, machine_info, ref_worktree, resolve_ref, tree_env
+
+DEFAULT_REF = "96b0be5"  # the last commit before the compiled kernels
+
+# (label, module, class, method): present under these names in both trees
+STAGES = (
+    ("tick (controller step)", "semloco.control.controller", "LocomotionController", "step"),
+    ("sense: attitude, leg kinematics", "semloco.control.controller", "LocomotionController", "_sense"),
+    ("schedule: trot scheduler", "semloco.control.controller", "LocomotionController", "_schedule"),
+    ("estimate: ground and velocity", "semloco.control.estimation", "StateEstimator", "update"),
+    ("foot events", "semloco.control.foot_targets", "FootPlanner", "track_events"),
+    ("foot targets: swing, stance", "semloco.control.foot_targets", "FootPlanner", "plan"),
+    ("stance plan: horizon contacts", "semloco.control.controller", "LocomotionController", "_stance_plan"),
+    ("stance QP stage (all below)", "semloco.control.stance_qp", "StanceQp", "solve"),
+    ("MPC condensed cost", "semloco.control.mpc", "ConvexMpc", "_condensed_cost"),
+    ("ProxQP solve", "semloco.control.qp_backend", "DenseProxQp", "solve"),
+    ("command: IK, J⁻¹, Jᵀf", "semloco.control.controller", "LocomotionController", "_compose"),
+    ("robot: clamp, motor law, physics", "semloco.robot.mujoco_robot", "MujocoRobot", "apply"),
+    ("robot: sensors", "semloco.robot.mujoco_robot", "MujocoRobot", "read_state"),
+)
+
+SNIPPET = """
+import importlib, json, sys, time
+stages = json.loads(sys.argv[1])
+spent = [0.0] * len(stages)
+def timed(k, f):
+    def wrapper(*args, **kwargs):
+        t0 = time.perf_counter()
+        try:
+            return f(*args, **kwargs)
+        finally:
+            spent[k] += time.perf_counter() - t0
+    return wrapper
+for k, (_, module, cls, method) in enumerate(stages):
+    owner = getattr(importlib.import_module(module), cls)
+    setattr(owner, method, timed(k, getattr(owner, method)))
+from semloco.control.controller import LocomotionController
+from semloco.sim.walk import WalkConfig, run_walk
+ticks = [0]
+step = LocomotionController.step
+def counted(self, *args, **kwargs):
+    ticks[0] += 1
+    return step(self, *args, **kwargs)
+LocomotionController.step = counted
+run_walk(WalkConfig(speed_mps=1.0, duration_s=2.0, seed=0))  # compile and warm up
+spent[:] = [0.0] * len(stages)
+ticks[0] = 0
+run_walk(WalkConfig(speed_mps=1.0, duration_s=10.0, seed=0))
+print(json.dumps({"ticks": ticks[0], "us_per_tick": [1e6 * s / ticks[0] for s in spent]}))
+"""
+
+
+def run_tree(python: str, tree: Tree) -> dict:
+    out = subprocess.run(
+        [python, "-c", SNIPPET, json.dumps(STAGES)],
+        env=tree_env(tree),
+        cwd=tree.root,
+        capture_output=True,
+        text=True,
+        check=True,
+    )
+    return json.loads(out.stdout.strip().splitlines()[-1])
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    parser.add_argument("--ref", default=DEFAULT_REF, help="the old commit (default: %(default)s)")
+    parser.add_argument("--repeats", type=int, default=3, help="runs per tree (median taken)")
+    parser.add_argument("--out", type=Path, default=ROOT / "build" / "stage-costs.json")
+    parser.add_argument("--python", default=sys.executable)
+    args = parser.parse_args(argv)
+    if args.repeats < 1:
+        parser.error("--repeats must be ≥ 1")
+    sha = resolve_ref(ROOT, args.ref)
+    old = Tree("old", ref_worktree(ROOT, sha, ROOT / "build"), sha)
+    new = Tree("new", ROOT, checkout_sha(ROOT))
+    started = time.perf_counter()
+    raw: dict[str, list[list[float]]] = {"old": [], "new": []}
+    for _ in range(args.repeats):
+        for tree in (old, new):
+            raw[tree.label].append(run_tree(args.python, tree)["us_per_tick"])
+    rows = []
+    for k, (label, *_) in enumerate(STAGES):
+        old_us = float(np.median([r[k] for r in raw["old"]]))
+        new_us = float(np.median([r[k] for r in raw["new"]]))
+        rows.append({"stage": label, "old_us": old_us, "new_us": new_us, "ratio": new_us / old_us})
+    report = {
+        "command": [Path(args.python).name, "benchmarks/stage_costs.py", *(argv or sys.argv[1:])],
+        "ref": args.ref,
+        "ref_sha": sha,
+        "new_sha": new.sha,
+        "machine": machine_info(),
+        "repeats": args.repeats,
+        "unit": "µs per control tick (median of the repeats)",
+        "stages": rows,
+        "raw": raw,
+        "wall_s": time.perf_counter() - started,
+    }
+    args.out.parent.mkdir(parents=True, exist_ok=True)
+    args.out.write_text(json.dumps(report, indent=2, ensure_ascii=False) + "\n")
+    width = max(len(r["stage"]) for r in rows)
+    print(f"{'stage':{width}}  old µs  new µs  new/old")
+    for r in rows:
+        print(f"{r['stage']:{width}}  {r['old_us']:6.1f}  {r['new_us']:6.1f}  {r['ratio']:7.2f}")
+    print(f"wrote {args.out}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
