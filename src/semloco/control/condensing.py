@@ -1,4 +1,5 @@
-"""The compiled arithmetic of `semloco.control.mpc.ConvexMpc`: the dynamics and the condensed cost.
+"""The compiled arithmetic of `semloco.control.mpc.ConvexMpc`: the dynamics, the condensed
+cost, and the warm start carried from tick to tick.
 
 Each tick fills in ``A^k``'s gravity column and ``B`` for this tick's feet and inertia, then
 gathers Γ for the tick's contact pattern and forms ``H = Γᵀ W Γ + α I`` and
@@ -94,3 +95,39 @@ def condense(blocks, block_coef, B, block_src, gamma_index, powers, x0, x_ref, r
     # absolute tolerance means the same thing whatever the weights (same minimiser)
     scale = 1.0 / largest
     return H * scale, g * scale
+
+
+@kernel
+def warm_start(warm, warm_dual, cols, dual_cols, cold_fz):
+    """The last tick's primal and dual solution for this tick's variables and constraints
+    (both kept in the full (step, leg, axis|row) layout); a normal force that was zero starts
+    at ``cold_fz``."""
+    x_init = np.empty(cols.shape[0])
+    for i in range(cols.shape[0]):
+        x_init[i] = warm[cols[i]]
+        if cols[i] % 3 == 2 and x_init[i] == 0.0:
+            x_init[i] = cold_fz
+    z_init = np.empty(dual_cols.shape[0])
+    for i in range(dual_cols.shape[0]):
+        z_init[i] = warm_dual[dual_cols[i]]
+    return x_init, z_init
+
+
+@kernel
+def keep_solution(found, x, z, warm, warm_dual, cols, dual_cols, n_step0, forces) -> bool:
+    """Store a finite solution as the next warm start and its step-0 forces in ``forces``
+    (4, 3); anything else clears the warm start. Returns whether the solution was kept."""
+    if found:
+        for i in range(x.shape[0]):
+            found = found and np.isfinite(x[i])
+    warm[:] = 0.0
+    warm_dual[:] = 0.0
+    if found:
+        flat = forces.reshape(-1)
+        for i in range(cols.shape[0]):
+            warm[cols[i]] = x[i]
+            if i < n_step0:
+                flat[cols[i]] = x[i]
+        for i in range(dual_cols.shape[0]):
+            warm_dual[dual_cols[i]] = z[i]
+    return found

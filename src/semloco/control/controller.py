@@ -379,15 +379,20 @@ _STATE_SHAPES = ((a1.NUM_JOINTS,), (a1.NUM_JOINTS,), (4,), (3,), (3,), (a1.NUM_L
 
 def _check_state(state: RobotState) -> None:
     fields = ("q", "dq", "quat_wxyz", "gyro_radps", "acc_mps2", "foot_force_n")
-    # one finite sum is cheaper than six element-wise checks; a NaN or inf anywhere shows in it
     arrays = (state.q, state.dq, state.quat_wxyz, state.gyro_radps, state.acc_mps2, state.foot_force_n)
-    shapes = tuple(np.shape(value) for value in arrays)
-    if shapes != _STATE_SHAPES:  # the compiled stages index these arrays without bounds checks
-        got = dict(zip(fields, shapes, strict=True))
-        raise ValueError(
-            f"RobotState fields must have shapes {dict(zip(fields, _STATE_SHAPES, strict=True))}, got {got}"
-        )
-    if math.isfinite(_total(*arrays) + state.t_s):
+    try:
+        total, shaped = _total_if_shaped(*arrays)
+    except Exception:  # numba refuses what is not an array: the message below says what came
+        shaped = False
+    if not shaped:  # the compiled stages index these arrays without bounds checks
+        want = dict(zip(fields, _STATE_SHAPES, strict=True))
+        got = {
+            k: v.shape if isinstance(v, np.ndarray) else type(v).__name__
+            for k, v in zip(fields, arrays, strict=True)
+        }
+        raise ValueError(f"RobotState fields must be numpy arrays of shapes {want}, got {got}")
+    # one finite sum is cheaper than six element-wise checks; a NaN or inf anywhere shows in it
+    if math.isfinite(total + state.t_s):
         return
     for name in fields:
         value = getattr(state, name)
@@ -399,5 +404,8 @@ def _check_state(state: RobotState) -> None:
 
 
 @kernel
-def _total(a, b, c, d, e, f) -> float:
-    return a.sum() + b.sum() + c.sum() + d.sum() + e.sum() + f.sum()
+def _total_if_shaped(q, dq, quat, gyro, acc, force) -> tuple[float, bool]:
+    """The sum of every entry, and whether each field has its `RobotState` shape."""
+    shaped = (q.shape, dq.shape, quat.shape, gyro.shape, acc.shape, force.shape) == _STATE_SHAPES
+    total = q.sum() + dq.sum() + quat.sum() + gyro.sum() + acc.sum() + force.sum()
+    return total, shaped

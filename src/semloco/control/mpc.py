@@ -31,7 +31,7 @@ from typing import NamedTuple
 
 import numpy as np
 
-from semloco.control.condensing import condense, fill_dynamics
+from semloco.control.condensing import condense, fill_dynamics, keep_solution, warm_start
 from semloco.control.qp_backend import DenseProxQp, qpsolvers_module, select_qp_backend
 from semloco.jit import as_array
 from semloco.robot.a1 import NUM_LEGS
@@ -199,7 +199,6 @@ class _Pattern(NamedTuple):
 
     n_var: int
     cols: np.ndarray  # each QP variable's index in the full (step, leg, axis) layout
-    fz: np.ndarray  # the QP variables that are normal forces
     dual_cols: np.ndarray  # each constraint's index in the full (step, leg, row) layout
     n_step0: int  # variables at step 0: the first ones
     n_stance_now: int
@@ -269,7 +268,6 @@ class ConvexMpc:
         return _Pattern(
             n_var=cols.size,
             cols=cols,
-            fz=np.flatnonzero(cols % 3 == 2),
             dual_cols=np.flatnonzero(np.repeat(legs.reshape(-1), len(self._h_block))),
             n_step0=int(np.count_nonzero(cols < m)),
             n_stance_now=max(int(legs[0].sum()), 1),
@@ -326,22 +324,16 @@ class ConvexMpc:
         G, h = self._constraint_rows(pattern.n_var // 3)
         x_init = z_init = None
         if self.config.warm_start:
-            x_init = self._warm[pattern.cols]
-            cold = pattern.fz[x_init[pattern.fz] == 0.0]  # no force last tick: start at m g / n
-            x_init[cold] = problem.mass_kg * GRAVITY_MPS2 / pattern.n_stance_now
-            z_init = self._warm_dual[pattern.dual_cols]
+            # no force last tick: start at m g / n
+            cold_fz = problem.mass_kg * GRAVITY_MPS2 / pattern.n_stance_now
+            x_init, z_init = warm_start(self._warm, self._warm_dual, pattern.cols, pattern.dual_cols, cold_fz)
         if self._qp is not None:
             found, x, z = self._qp.solve(H, g, G, h, x_init, z_init)
         else:
             found, x, z = self._solve_with_qpsolvers(H, g, G, h, x_init, z_init)
-        found = found and bool(np.isfinite(x).all())
-        self._warm[:] = 0.0
-        self._warm_dual[:] = 0.0
-        if found:
-            self._warm[pattern.cols] = x
-            self._warm_dual[pattern.dual_cols] = z
-            n0 = pattern.n_step0
-            forces.reshape(-1)[pattern.cols[:n0]] = x[:n0]
+        found = keep_solution(
+            found, x, z, self._warm, self._warm_dual, pattern.cols, pattern.dual_cols, pattern.n_step0, forces
+        )
         self.last_solution = MpcSolution(found, forces, pattern.n_var, G.shape[0])
         return self.last_solution
 

@@ -201,6 +201,7 @@ class A1TerrainEnv(gym.Env):
             geom_labels=self.world.geom_labels,
             background_label=self.world.background_label(),
             hfield_versions=self.world.hfield_versions,
+            samples=self.config.camera_samples,
         )
 
     # --- gym API -------------------------------------------------------------------------------

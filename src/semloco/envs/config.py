@@ -80,6 +80,10 @@ class EnvConfig:
     camera : render the front camera (False leaves ``image`` black and builds neither the
         renderer nor the terrain textures: physics-only benchmarks and policies that read no
         image; ``env.camera`` still builds them on first use).
+    camera_samples : multisampling (MSAA) samples of the front camera's offscreen buffer.
+        0 (default since issue 13) renders a frame in 0.4× the time of MuJoCo's 4 samples on a
+        CPU renderer, with images that differ from them by 0.2 grey levels in the mean, at
+        edges only (`docs/env.md`); 4 gives the images of earlier releases.
     segmentation : also render the front camera's RUGD label image, as ``info["labels"]``
         ((H, W) uint8) — for recording demonstrations; costs a second render per skill period.
     profile : the simulated A1 (`semloco.robot.profiles`): ``"a1"`` (default: the real one's
@@ -102,6 +106,7 @@ class EnvConfig:
     robot_config: MujocoRobotConfig | None = None
     model_path: str | Path | None = None
     camera: bool = True
+    camera_samples: int = 0
     segmentation: bool = False
     profile: str = DEFAULT_PROFILE
 
@@ -124,6 +129,8 @@ class EnvConfig:
             raise ValueError(f"stuck_window_s must be positive, got {self.stuck_window_s}")
         if not (math.isfinite(self.stuck_progress_m) and self.stuck_progress_m >= 0):
             raise ValueError(f"stuck_progress_m must be ≥ 0, got {self.stuck_progress_m}")
+        if not (isinstance(self.camera_samples, int) and 0 <= self.camera_samples <= 16):
+            raise ValueError(f"camera_samples must be an integer in 0...16, got {self.camera_samples!r}")
         robot_profile(self.profile)  # an unknown name fails here, listing the known ones
         explicit = self.robot_config is not None and self.profile != DEFAULT_PROFILE
         if explicit and self.robot_config.profile_name != self.profile:

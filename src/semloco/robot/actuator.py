@@ -203,3 +203,12 @@ ACTUATOR_PRESETS: dict[str, ActuatorModel] = {
 }
 """``"a1"``: the sourced A1 joint motor (the realistic default); ``"ideal"``: the former
 robot, a ±33.5 Nm clip with the MJCF's passive joint terms unchanged."""
+
+
+@kernel
+def absolute_power_w(tau, dq) -> float:
+    """``Σ |τ · q̇|``: the motors' mechanical power, counting braking as work too (W)."""
+    total = 0.0
+    for j in range(tau.shape[0]):
+        total += abs(tau[j] * dq[j])
+    return total

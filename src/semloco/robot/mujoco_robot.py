@@ -11,7 +11,7 @@ import mujoco
 import numpy as np
 
 from semloco.robot import a1
-from semloco.robot.actuator import ActuatorModel, TorqueEnvelope
+from semloco.robot.actuator import ActuatorModel, TorqueEnvelope, absolute_power_w
 from semloco.robot.model_check import check_model
 from semloco.robot.profiles import DEFAULT_PROFILE, RobotProfile, robot_profile
 from semloco.robot.safety import SafetyLimits, clamp_command, effective_targets
@@ -322,7 +322,7 @@ class MujocoRobot:
             data.ctrl[act] = self._tau
             mujoco.mj_step(self.model, data)
             if self.track_energy:  # motor work Σ|τ·q̇|·dt, for benchmarks (off in the plain walk)
-                self.energy_j += float(np.abs(self._tau * data.qvel[vadr]).sum()) * self._dt
+                self.energy_j += absolute_power_w(self._tau, data.qvel[vadr]) * self._dt
             self._substep += 1
             if self._lag_steps:
                 self._record()

@@ -48,9 +48,12 @@ def clamp_command(cmd: MotorCommand, limits: SafetyLimits) -> MotorCommand:
     """
     n = limits.joint_lower_rad.shape
     fields = (cmd.q_des, cmd.dq_des, cmd.kp, cmd.kd, cmd.tau_ff)
-    if any(np.shape(value) != n for value in fields):
-        shapes = {name: np.shape(v) for name, v in zip(_FIELDS, fields, strict=True)}
-        raise UnsafeCommandError(f"MotorCommand fields must have shape {n}, got {shapes}")
+    if not all(isinstance(v, np.ndarray) and v.shape == n for v in fields):
+        got = {
+            k: v.shape if isinstance(v, np.ndarray) else type(v).__name__
+            for k, v in zip(_FIELDS, fields, strict=True)
+        }
+        raise UnsafeCommandError(f"MotorCommand fields must be numpy arrays of shape {n}, got {got}")
     q_des, kp, kd, tau_ff, safe = _clamped(
         cmd.q_des, cmd.dq_des, cmd.kp, cmd.kd, cmd.tau_ff, limits.joint_lower_rad, limits.joint_upper_rad,
         float(limits.kp_max), float(limits.kd_max), float(limits.torque_limit_nm),

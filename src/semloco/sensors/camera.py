@@ -110,6 +110,9 @@ class MujocoCamera:
     geom_labels : (ngeom,) RUGD id of each geom, for label images.
     background_label : label of pixels that hit no geom (the sky).
     hfield_versions : per-hfield rewrite counters (from `TerrainWorld`), to know what to upload.
+    samples : multisampling (MSAA) samples of the offscreen buffer; None keeps the model's
+        ``visual/quality/offsamples`` (MuJoCo's default 4). On a CPU renderer 4 samples cost
+        2.5× the frame (`docs/env.md`).
     """
 
     def __init__(
@@ -122,8 +125,12 @@ class MujocoCamera:
         geom_labels: np.ndarray | None = None,
         background_label: int = 7,
         hfield_versions: np.ndarray | None = None,
+        samples: int | None = None,
     ):
         import mujoco
+
+        if samples is not None and not (isinstance(samples, int) and 0 <= samples <= 16):
+            raise ValueError(f"camera samples must be an integer in 0...16 (or None), got {samples!r}")
 
         if not (16 <= width <= model.vis.global_.offwidth and 16 <= height <= model.vis.global_.offheight):
             raise ValueError(
@@ -135,10 +142,15 @@ class MujocoCamera:
         self._mujoco = mujoco
         self.model, self.data, self.camera = model, data, camera
         self.width, self.height = width, height
+        model_samples = model.vis.quality.offsamples
+        if samples is not None:  # read when the renderer's context is made, then restored
+            model.vis.quality.offsamples = samples
         try:
             self._renderer = mujoco.Renderer(model, height=height, width=width)
         except Exception as err:  # GL back ends fail with many exception types
             raise RenderBackendError(f"{_render_hint()} ({type(err).__name__}: {err})") from err
+        finally:
+            model.vis.quality.offsamples = model_samples
         flags = self._renderer.scene.flags
         flags[mujoco.mjtRndFlag.mjRND_SHADOW] = False
         flags[mujoco.mjtRndFlag.mjRND_REFLECTION] = False

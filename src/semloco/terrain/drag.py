@@ -1,10 +1,9 @@
 """`LayerDrag`: vegetation and mud resist a foot moving through their layer, every physics substep.
 
-The callback runs before each substep (two per 2.5 ms control tick), so it works on the four
-feet as plain Python floats: on arrays of four, numpy's per-call overhead costs more than the
-arithmetic. It computes the same IEEE operations, in the same order, as the array form
-``F = −c · clip(top − (z − r), 0, h)² / max(h, 10⁻⁶) · Δp / dt``, so the forces are bit for bit
-those of an array implementation.
+The callback runs before each substep (two per 2.5 ms control tick), so its per-foot
+arithmetic is a compiled kernel (`semloco.jit`): on arrays of four, numpy's per-call overhead
+costs more than the arithmetic. It computes the same IEEE operations, in the same order, as
+the array form ``F = −c · clip(top − (z − r), 0, h)² / max(h, 10⁻⁶) · Δp / dt``.
 """
 
 from __future__ import annotations
@@ -16,6 +15,7 @@ from typing import TYPE_CHECKING
 import mujoco
 import numpy as np
 
+from semloco.jit import kernel
 from semloco.robot import a1
 
 if TYPE_CHECKING:
@@ -62,7 +62,6 @@ class LayerDrag:
         self.world = world
         self.refresh_every = max(int(refresh_every), 1)
         self.feet = np.array([mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, n) for n in a1.FOOT_BODIES])
-        self._feet = [int(b) for b in self.feet]
         trail = world.trail
         seg_terrain = [world.catalogue[s.terrain] for s in trail.segments]
         self._layer = [float(t.layer_height_m) for t in seg_terrain]
@@ -79,72 +78,82 @@ class LayerDrag:
 
     def reset(self) -> None:
         """Forget the previous foot positions and forces (after the robot is placed anew)."""
-        self._prev: list[list[float]] | None = None
+        self._prev: np.ndarray | None = None
         self._calls = 0
         self._layered = False  # any foot over a class with a layer, as of the last refresh
         # per foot: c, h, max(h, 1e-6), top, catch
-        self._under: list[tuple[float, float, float, float, float]] = []
-        self._force: list[list[float]] | None = None
-        # where each caught foot went into the layer (None: free)
-        self._anchor: list[tuple[float, float] | None] = [None] * a1.NUM_LEGS
+        self._under = np.zeros((a1.NUM_LEGS, 5))
+        self._force: np.ndarray | None = None
+        # where each caught foot went into the layer (valid where `_caught` is set)
+        self._anchor = np.zeros((a1.NUM_LEGS, 2))
+        self._caught = np.zeros(a1.NUM_LEGS, bool)
 
     @property
     def last_force_n(self) -> np.ndarray:
         """(4, 3) force (N, world frame) applied to each foot before the last substep."""
-        return np.zeros((a1.NUM_LEGS, 3)) if self._force is None else np.array(self._force)
+        return np.zeros((a1.NUM_LEGS, 3)) if self._force is None else self._force.copy()
 
-    def _refresh(self, pos: list[list[float]]) -> None:
-        under = []
-        for x, _, _ in pos:
+    def _refresh(self, pos: np.ndarray) -> None:
+        under = self._under
+        for leg, x in enumerate(pos[:, 0].tolist()):
             i = bisect.bisect_right(self._inner, x)
             x_in = min(max(x, 0.0), self._length_m)
             # the layer follows the slope profile; its bumps (≤ 1.5 cm on layered classes)
             # are small against the layer and cost 40 µs a query, so they are left out
             top = self._base[i] + self._slopes[i] * (x_in - self._starts[i]) + self._layer[i]
-            under.append((self._coef[i], self._layer[i], self._layer_div[i], top, self._catch[i]))
-        self._under = under
-        self._layered = any(c > 0 or k > 0 for c, _, _, _, k in under)
+            under[leg] = (self._coef[i], self._layer[i], self._layer_div[i], top, self._catch[i])
+        self._layered = bool((under[:, 0] > 0).any() or (under[:, 4] > 0).any())
 
     def __call__(self, model: mujoco.MjModel, data: mujoco.MjData) -> None:
         if not self._any_layer:
             return
-        pos = data.xpos[self.feet].tolist()
+        pos = data.xpos[self.feet]
         if self._calls % self.refresh_every == 0:
             self._refresh(pos)
         self._calls += 1
         prev, self._prev = self._prev, pos
-        xfrc = data.xfrc_applied
         if prev is None or not self._layered:
             if self._force is not None:
                 # leaving the layered ground (the last substep pushed): feet and stems let go
-                for b in self._feet:
-                    xfrc[b, 0] = xfrc[b, 1] = xfrc[b, 2] = 0.0
+                data.xfrc_applied[self.feet, :3] = 0.0
                 self._force = None
-                self._anchor = [None] * a1.NUM_LEGS
+                self._caught[:] = False
             return
-        dt = model.opt.timestep
-        force = []
-        feet = zip(self._feet, pos, prev, self._under, strict=True)
-        for j, (b, (x, y, z), (px, py, _), (c, h, h_div, top, catch)) in enumerate(feet):
-            depth = min(max(top - (z - FOOT_RADIUS_M), 0.0), h)
-            # denser lower down: the resistance grows with the square of the depth in the layer
-            scale = c * depth * depth / h_div
-            fx, fy = -scale * ((x - px) / dt), -scale * ((y - py) / dt)
-            if catch > 0.0 and depth > 0.0 and depth < h - TREAD_BAND_M:
-                cx, cy = self._caught(j, x, y, catch)
-                fx, fy = fx + cx, fy + cy
-            else:  # above the top (free) or treading the ground (the stems stay under the foot)
-                self._anchor[j] = None
-            # stems resist a foot sweeping through them, not one sliding along them: no z force
-            xfrc[b, 0], xfrc[b, 1], xfrc[b, 2] = fx, fy, 0.0
-            force.append([fx, fy, 0.0])
-        self._force = force
+        self._force = _layer_forces(
+            pos,
+            prev,
+            self._under,
+            self._anchor,
+            self._caught,
+            model.opt.timestep,
+            data.xfrc_applied,
+            self.feet,
+        )
 
-    def _caught(self, leg: int, x: float, y: float, catch_npm2: float) -> tuple[float, float]:
-        """The gathered stems' pull on a foot below the top: ``−k · |d| · d`` from where it went in."""
-        anchor = self._anchor[leg]
-        if anchor is None:
-            self._anchor[leg] = anchor = (x, y)
-        dx, dy = x - anchor[0], y - anchor[1]
-        pull = catch_npm2 * math.hypot(dx, dy)
-        return -pull * dx, -pull * dy
+
+@kernel
+def _layer_forces(pos, prev, under, anchor, caught, dt, xfrc, feet) -> np.ndarray:
+    """Each foot's layer force (4, 3), also written into ``xfrc``; updates the catch anchors."""
+    force = np.zeros((pos.shape[0], 3))
+    for j in range(pos.shape[0]):
+        x, y, z = pos[j, 0], pos[j, 1], pos[j, 2]
+        c, h, h_div, top, catch = under[j, 0], under[j, 1], under[j, 2], under[j, 3], under[j, 4]
+        depth = min(max(top - (z - FOOT_RADIUS_M), 0.0), h)
+        # denser lower down: the resistance grows with the square of the depth in the layer
+        scale = c * depth * depth / h_div
+        fx, fy = -scale * ((x - prev[j, 0]) / dt), -scale * ((y - prev[j, 1]) / dt)
+        if catch > 0.0 and depth > 0.0 and depth < h - TREAD_BAND_M:
+            # the gathered stems' pull on a foot below the top: −k · |d| · d from where it went in
+            if not caught[j]:
+                caught[j] = True
+                anchor[j, 0], anchor[j, 1] = x, y
+            dx, dy = x - anchor[j, 0], y - anchor[j, 1]
+            pull = catch * math.hypot(dx, dy)
+            fx, fy = fx + -pull * dx, fy + -pull * dy
+        else:  # above the top (free) or treading the ground (the stems stay under the foot)
+            caught[j] = False
+        # stems resist a foot sweeping through them, not one sliding along them: no z force
+        b = feet[j]
+        xfrc[b, 0], xfrc[b, 1], xfrc[b, 2] = fx, fy, 0.0
+        force[j, 0], force[j, 1] = fx, fy
+    return force
