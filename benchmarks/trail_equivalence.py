@@ -115,7 +115,7 @@ def main(argv: list[str] | None = None) -> int:
     for r in rows:
         print(
             f"{r['policy']:12s} seed {r['seed']}: {r['time_s']['old']} → {r['time_s']['new']} s "
-            f"(×{r['time_ratio']}), failures {len(r['failures']['old'])} → {len(r['failures']['new'])}"
+            f"(ratio {r['time_ratio']}), failures {len(r['failures']['old'])} → {len(r['failures']['new'])}"
         )
     print(f"wall {old_wall:.0f} s → {new_wall:.0f} s; wrote {args.out}")
     return 0
