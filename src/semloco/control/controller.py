@@ -254,7 +254,7 @@ class LocomotionController:
         else:
             stance = np.ones((n, a1.NUM_LEGS), bool)
         # swinging legs push at their planned landing once they touch down within the horizon
-        planned = np.where(schedule.loaded[:, None], sensed.feet_b_m, self._feet.landing_b_m)
+        planned = _pushing_feet(schedule.loaded, sensed.feet_b_m, self._feet.landing_b_m)
         return StancePlan(stance=stance, feet_b_m=planned, gyro_radps=sensed.state.gyro_radps)
 
     def _compose(
@@ -309,6 +309,15 @@ def stand_up_on(
 
 
 _STANCE, _EARLY = int(LegMode.STANCE), int(LegMode.EARLY_CONTACT)
+
+
+@kernel
+def _pushing_feet(loaded, feet, landing) -> np.ndarray:
+    """Where each foot pushes: a loaded one where it is, a swinging one at its landing."""
+    out = np.empty_like(feet)
+    for leg in range(feet.shape[0]):
+        out[leg] = feet[leg] if loaded[leg] else landing[leg]
+    return out
 
 
 @kernel

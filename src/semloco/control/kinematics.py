@@ -163,28 +163,32 @@ def _as_slice(index: np.ndarray) -> slice | np.ndarray:
     return index
 
 
-def _quaternion_xyzw(R: np.ndarray) -> tuple[float, float, float, float]:
+@kernel
+def _quaternion_xyzw(R) -> np.ndarray:
     """Unit quaternion ``(x, y, z, w)`` of a rotation matrix, by Eigen's branch on the largest
     diagonal term (what ``pin.Quaternion(R)`` computes, without its ~3 µs of binding overhead)."""
-    (r00, r01, r02), (r10, r11, r12), (r20, r21, r22) = R.tolist()
-    trace = r00 + r11 + r22
+    out = np.empty(4)
+    trace = R[0, 0] + R[1, 1] + R[2, 2]
     if trace > 0.0:
         t = math.sqrt(trace + 1.0)
         w, t = 0.5 * t, 0.5 / t
-        return (r21 - r12) * t, (r02 - r20) * t, (r10 - r01) * t, w
-    diag = (r00, r11, r22)
-    i = 0 if r00 >= r11 else 1
-    i = 2 if r22 > diag[i] else i
+        out[0], out[1], out[2], out[3] = (
+            (R[2, 1] - R[1, 2]) * t,
+            (R[0, 2] - R[2, 0]) * t,
+            (R[1, 0] - R[0, 1]) * t,
+            w,
+        )
+        return out
+    i = 0 if R[0, 0] >= R[1, 1] else 1
+    i = 2 if R[2, 2] > R[i, i] else i
     j, k = (i + 1) % 3, (i + 2) % 3
-    m = ((r00, r01, r02), (r10, r11, r12), (r20, r21, r22))
-    t = math.sqrt(m[i][i] - m[j][j] - m[k][k] + 1.0)
-    v = [0.0, 0.0, 0.0]
-    v[i] = 0.5 * t
+    t = math.sqrt(R[i, i] - R[j, j] - R[k, k] + 1.0)
+    out[i] = 0.5 * t
     t = 0.5 / t
-    w = (m[k][j] - m[j][k]) * t
-    v[j] = (m[j][i] + m[i][j]) * t
-    v[k] = (m[k][i] + m[i][k]) * t
-    return v[0], v[1], v[2], w
+    out[3] = (R[k, j] - R[j, k]) * t
+    out[j] = (R[j, i] + R[i, j]) * t
+    out[k] = (R[k, i] + R[i, k]) * t
+    return out
 
 
 class A1Kinematics:
@@ -293,7 +297,7 @@ class A1Kinematics:
         """
         q = self._gravity_q
         q[self._q_ix] = q_joints
-        q[3:7] = _quaternion_xyzw(R_wb)  # Pinocchio stores (x, y, z, w)
+        q[3:7] = _quaternion_xyzw(as_array("R_wb", R_wb, (3, 3)))  # Pinocchio stores (x, y, z, w)
         g = pin.computeGeneralizedGravity(self.model, self._gravity_data, q)
         return g[self._v_ix]
 

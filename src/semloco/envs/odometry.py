@@ -14,6 +14,8 @@ import math
 
 import numpy as np
 
+from semloco.jit import kernel
+
 QUAT_SLICE = slice(24, 28)
 """Where ``proprio`` holds the IMU quaternion (w, x, y, z)."""
 
@@ -48,7 +50,10 @@ class Odometry:
 
     def advance(self, velocity_world_mps: np.ndarray, dt_s: float) -> None:
         """Integrate one tick of the estimated velocity (only x, y are used)."""
-        self.xy_m += (self._to_start @ np.asarray(velocity_world_mps, float)[:2]) * dt_s
+        v = np.asarray(velocity_world_mps, float)
+        if v.shape != (3,):
+            raise ValueError(f"velocity_world_mps must have shape (3,), got {v.shape}")
+        _advance(self.xy_m, self._to_start, v, float(dt_s))
 
     def heading_rad(self, proprio: np.ndarray) -> float:
         """The IMU yaw relative to the yaw at `reset`, wrapped to (−π, π]."""
@@ -62,3 +67,12 @@ class Odometry:
             "odom_y_m": round(float(self.xy_m[1]), 9),
             "odom_heading_rad": round(self.heading_rad(proprio), 9),
         }
+
+
+@kernel
+def _advance(xy, to_start, v, dt_s) -> None:
+    """``xy += (R v[:2]) dt`` in place."""
+    dx = to_start[0, 0] * v[0] + to_start[0, 1] * v[1]
+    dy = to_start[1, 0] * v[0] + to_start[1, 1] * v[1]
+    xy[0] += dx * dt_s
+    xy[1] += dy * dt_s

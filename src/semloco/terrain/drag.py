@@ -8,7 +8,6 @@ the array form ``F = −c · clip(top − (z − r), 0, h)² / max(h, 10⁻⁶) 
 
 from __future__ import annotations
 
-import bisect
 import math
 from typing import TYPE_CHECKING
 
@@ -64,16 +63,17 @@ class LayerDrag:
         self.feet = np.array([mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, n) for n in a1.FOOT_BODIES])
         trail = world.trail
         seg_terrain = [world.catalogue[s.terrain] for s in trail.segments]
-        self._layer = [float(t.layer_height_m) for t in seg_terrain]
-        self._coef = [float(t.layer_drag_nspm2) for t in seg_terrain]
-        self._catch = [float(t.layer_catch_npm2) if t.layer_height_m > 0 else 0.0 for t in seg_terrain]
-        self._layer_div = [max(h, 1e-6) for h in self._layer]
-        self._any_layer = any(c > 0 or k > 0 for c, k in zip(self._coef, self._catch, strict=True))
+        layer = np.array([float(t.layer_height_m) for t in seg_terrain])
+        coef = np.array([float(t.layer_drag_nspm2) for t in seg_terrain])
+        catch = np.array([float(t.layer_catch_npm2) if t.layer_height_m > 0 else 0.0 for t in seg_terrain])
+        self._any_layer = bool((coef > 0).any() or (catch > 0).any())
         # the trail's slope profile (`TrailSpec.altitude`), per segment: start, altitude there, slope
         starts, base, slopes = trail.altitude_profile()
-        self._starts, self._base, self._slopes = starts.tolist(), base.tolist(), slopes.tolist()
-        self._inner = self._starts[1:]  # bisect on the inner boundaries = the clamped segment index
-        self._length_m = trail.length_m
+        # per segment: c, h, max(h, 1e-6), altitude at its start, slope, catch, start
+        self._segments = np.column_stack(
+            [coef, layer, np.maximum(layer, 1e-6), base, slopes, catch, starts]
+        ).astype(float)
+        self._length_m = float(trail.length_m)
         self.reset()
 
     def reset(self) -> None:
@@ -94,15 +94,7 @@ class LayerDrag:
         return np.zeros((a1.NUM_LEGS, 3)) if self._force is None else self._force.copy()
 
     def _refresh(self, pos: np.ndarray) -> None:
-        under = self._under
-        for leg, x in enumerate(pos[:, 0].tolist()):
-            i = bisect.bisect_right(self._inner, x)
-            x_in = min(max(x, 0.0), self._length_m)
-            # the layer follows the slope profile; its bumps (≤ 1.5 cm on layered classes)
-            # are small against the layer and cost 40 µs a query, so they are left out
-            top = self._base[i] + self._slopes[i] * (x_in - self._starts[i]) + self._layer[i]
-            under[leg] = (self._coef[i], self._layer[i], self._layer_div[i], top, self._catch[i])
-        self._layered = bool((under[:, 0] > 0).any() or (under[:, 4] > 0).any())
+        self._layered = _under_feet(pos, self._segments, self._length_m, self._under)
 
     def __call__(self, model: mujoco.MjModel, data: mujoco.MjData) -> None:
         if not self._any_layer:
@@ -129,6 +121,29 @@ class LayerDrag:
             data.xfrc_applied,
             self.feet,
         )
+
+
+@kernel
+def _under_feet(pos, segments, length_m, under) -> bool:
+    """The layer under each foot into ``under`` (c, h, max(h, 1e-6), top, catch); whether any
+    foot is over a class with a layer.
+
+    The layer follows the slope profile; its bumps (≤ 1.5 cm on layered classes) are small
+    against the layer and cost 40 µs a query, so they are left out.
+    """
+    layered = False
+    for leg in range(pos.shape[0]):
+        x = pos[leg, 0]
+        i = 0  # the segment whose start is the last one at or before x (clamped to the ends)
+        while i + 1 < segments.shape[0] and segments[i + 1, 6] <= x:
+            i += 1
+        x_in = min(max(x, 0.0), length_m)
+        c, h, h_div, base, slope, catch, start = segments[i]
+        under[leg, 0], under[leg, 1], under[leg, 2] = c, h, h_div
+        under[leg, 3] = base + slope * (x_in - start) + h
+        under[leg, 4] = catch
+        layered = layered or c > 0 or catch > 0
+    return layered
 
 
 @kernel
