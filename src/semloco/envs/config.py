@@ -81,9 +81,9 @@ class EnvConfig:
         renderer nor the terrain textures: physics-only benchmarks and policies that read no
         image; ``env.camera`` still builds them on first use).
     camera_samples : multisampling (MSAA) samples of the front camera's offscreen buffer.
-        0 (default since issue 13) renders a frame in 0.4× the time of MuJoCo's 4 samples on a
-        CPU renderer, with images that differ from them by 0.2 grey levels in the mean, at
-        edges only (`docs/env.md`); 4 gives the images of earlier releases.
+        0 (default since issue 13) renders a frame in about half the time of MuJoCo's 4
+        samples on a CPU renderer, with images that differ from them by 0.3 grey levels in
+        the mean, at edges (`docs/env.md`); 4 gives the images of earlier releases.
     segmentation : also render the front camera's RUGD label image, as ``info["labels"]``
         ((H, W) uint8) — for recording demonstrations; costs a second render per skill period.
     profile : the simulated A1 (`semloco.robot.profiles`): ``"a1"`` (default: the real one's

@@ -112,7 +112,7 @@ class MujocoCamera:
     hfield_versions : per-hfield rewrite counters (from `TerrainWorld`), to know what to upload.
     samples : multisampling (MSAA) samples of the offscreen buffer; None keeps the model's
         ``visual/quality/offsamples`` (MuJoCo's default 4). On a CPU renderer 4 samples cost
-        2.5× the frame (`docs/env.md`).
+        1.9× the frame (`docs/env.md`).
     """
 
     def __init__(
