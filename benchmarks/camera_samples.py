@@ -15,8 +15,6 @@ the RGB frames (grey levels of 255) and the share of pixels that differ.
 from __future__ import annotations
 
 import argparse
-import json
-import platform
 import sys
 import time
 from pathlib import Path
@@ -24,6 +22,9 @@ from pathlib import Path
 import numpy as np
 
 from semloco.envs import A1TerrainEnv, EnvConfig
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+from compare import machine_info, write_report
 
 
 def measure(trail: str, samples: int, frames: int, places: int) -> tuple[float, list[np.ndarray]]:
@@ -73,16 +74,10 @@ def main(argv: list[str] | None = None) -> int:
         "trail": args.trail,
         "frames_per_place": args.frames,
         "places": args.places,
-        "machine": {
-            "node": platform.node(),
-            "processor": platform.processor(),
-            "python": platform.python_version(),
-        },
+        "machine": machine_info(),
         "rows": rows,
     }
-    args.out.parent.mkdir(parents=True, exist_ok=True)
-    args.out.write_text(json.dumps(report, indent=2) + "\n")
-    print(f"wrote {args.out}")
+    write_report(args.out, report)
     return 0
 
 

@@ -235,6 +235,26 @@ def run_group(python: str, tree: Tree, group: str, settings: Settings) -> dict:
     return raw
 
 
+def run_cli_json(python: str, tree: Tree, cli_args: list[str], scratch_prefix: str) -> tuple[dict, float]:
+    """Run ``python -m semloco.cli CLI_ARGS --out SCRATCH/out --json`` in ``tree`` (a fresh
+    scratch folder, so nothing resumes); its last stdout line as JSON, and the wall time."""
+    with tempfile.TemporaryDirectory(prefix=scratch_prefix) as scratch:
+        argv = [python, "-m", "semloco.cli", *cli_args, "--out", str(Path(scratch) / "out"), "--json"]
+        t0 = time.perf_counter()
+        done = subprocess.run(argv, capture_output=True, text=True, env=tree_env(tree), cwd=tree.root)
+        wall_s = time.perf_counter() - t0
+    if done.returncode != 0:
+        raise RuntimeError(f"{tree.label} tree: exit {done.returncode}\n{done.stderr.strip()[-2000:]}")
+    return json.loads([line for line in done.stdout.splitlines() if line.strip()][-1]), wall_s
+
+
+def write_report(path: Path, report: dict) -> None:
+    """Write ``report`` as indented JSON at ``path`` (folders made) and say where."""
+    path.parent.mkdir(parents=True, exist_ok=True)
+    path.write_text(json.dumps(report, indent=2, ensure_ascii=False) + "\n")
+    print(f"wrote {path}")
+
+
 def measure(
     python: str,
     trees: tuple[Tree, Tree],

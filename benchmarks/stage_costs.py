@@ -25,7 +25,7 @@ from pathlib import Path
 import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-from compare import ROOT, Tree, checkout_sha, machine_info, ref_worktree, resolve_ref, tree_env
+from compare import ROOT, Tree, checkout_sha, machine_info, ref_worktree, resolve_ref, tree_env, write_report
 
 DEFAULT_REF = "96b0be5"  # the last commit before the compiled kernels
 
@@ -123,13 +123,11 @@ def main(argv: list[str] | None = None) -> int:
         "raw": raw,
         "wall_s": time.perf_counter() - started,
     }
-    args.out.parent.mkdir(parents=True, exist_ok=True)
-    args.out.write_text(json.dumps(report, indent=2, ensure_ascii=False) + "\n")
+    write_report(args.out, report)
     width = max(len(r["stage"]) for r in rows)
     print(f"{'stage':{width}}  old µs  new µs  new/old")
     for r in rows:
         print(f"{r['stage']:{width}}  {r['old_us']:6.1f}  {r['new_us']:6.1f}  {r['ratio']:7.2f}")
-    print(f"wrote {args.out}")
     return 0
 
 

@@ -14,31 +14,18 @@ same whatever the worker count.
 from __future__ import annotations
 
 import argparse
-import json
-import subprocess
 import sys
-import tempfile
-import time
 from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-from compare import ROOT, Tree, checkout_sha, machine_info, tree_env
+from compare import ROOT, Tree, checkout_sha, machine_info, run_cli_json, write_report
 
 TIMING_KEYS = {"wall_s"}  # what may differ between worker counts
 
 
 def run_bench(python: str, tree: Tree, trail: str, policies: str, workers: int) -> tuple[dict, float]:
-    with tempfile.TemporaryDirectory(prefix="throughput-") as scratch:
-        argv = [
-            *(python, "-m", "semloco.cli", "bench", "trail", "--trail", trail, "--policies", policies),
-            *("--workers", str(workers), "--out", str(Path(scratch) / "trail"), "--json"),
-        ]
-        t0 = time.perf_counter()
-        done = subprocess.run(argv, capture_output=True, text=True, env=tree_env(tree), cwd=tree.root)
-        wall_s = time.perf_counter() - t0
-    if done.returncode != 0:
-        raise RuntimeError(f"--workers {workers}: exit {done.returncode}\n{done.stderr.strip()[-2000:]}")
-    return json.loads([line for line in done.stdout.splitlines() if line.strip()][-1]), wall_s
+    args = ["bench", "trail", "--trail", trail, "--policies", policies, "--workers", str(workers)]
+    return run_cli_json(python, tree, args, "throughput-")
 
 
 def results_of(report: dict) -> list[dict]:
@@ -80,9 +67,8 @@ def main(argv: list[str] | None = None) -> int:
         "results_identical_across_worker_counts": identical,
         "runs": first,
     }
-    args.out.parent.mkdir(parents=True, exist_ok=True)
-    args.out.write_text(json.dumps(out, indent=2) + "\n")
-    print(f"identical across worker counts: {identical}; wrote {args.out}")
+    write_report(args.out, out)
+    print(f"identical across worker counts: {identical}")
     return 0
 
 

@@ -15,33 +15,31 @@ new/old ratio, the failures' kinds and places, motor work, and the wall time of 
 from __future__ import annotations
 
 import argparse
-import json
-import subprocess
 import sys
-import tempfile
-import time
 from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-from compare import ROOT, Tree, checkout_sha, machine_info, ref_worktree, resolve_ref, tree_env
+from compare import (
+    ROOT,
+    Tree,
+    checkout_sha,
+    machine_info,
+    ref_worktree,
+    resolve_ref,
+    run_cli_json,
+    write_report,
+)
 
 DEFAULT_REF = "96b0be5"  # the last commit before the compiled kernels
 
 
 def run_trail(python: str, tree: Tree, args: argparse.Namespace) -> tuple[list[dict], float]:
     """The runs of one tree's trail benchmark (policy, seed, time, failures) and its wall time."""
-    with tempfile.TemporaryDirectory(prefix="trail-equivalence-") as scratch:
-        argv = [
-            *(python, "-m", "semloco.cli", "bench", "trail", "--trail", args.trail),
-            *("--policies", args.policies, "--repeats", str(args.repeats)),
-            *("--workers", str(args.workers), "--out", str(Path(scratch) / "trail"), "--json"),
-        ]
-        t0 = time.perf_counter()
-        done = subprocess.run(argv, capture_output=True, text=True, env=tree_env(tree), cwd=tree.root)
-        wall_s = time.perf_counter() - t0
-    if done.returncode != 0:
-        raise RuntimeError(f"{tree.label} tree: exit {done.returncode}\n{done.stderr.strip()[-2000:]}")
-    report = json.loads([line for line in done.stdout.splitlines() if line.strip()][-1])
+    cli_args = [
+        *("bench", "trail", "--trail", args.trail, "--policies", args.policies),
+        *("--repeats", str(args.repeats), "--workers", str(args.workers)),
+    ]
+    report, wall_s = run_cli_json(python, tree, cli_args, "trail-equivalence-")
     runs = [
         {
             "policy": run["policy"],
@@ -110,14 +108,13 @@ def main(argv: list[str] | None = None) -> int:
         },
         "runs": rows,
     }
-    args.out.parent.mkdir(parents=True, exist_ok=True)
-    args.out.write_text(json.dumps(report, indent=2) + "\n")
+    write_report(args.out, report)
     for r in rows:
         print(
             f"{r['policy']:12s} seed {r['seed']}: {r['time_s']['old']} → {r['time_s']['new']} s "
             f"(ratio {r['time_ratio']}), failures {len(r['failures']['old'])} → {len(r['failures']['new'])}"
         )
-    print(f"wall {old_wall:.0f} s → {new_wall:.0f} s; wrote {args.out}")
+    print(f"wall {old_wall:.0f} s → {new_wall:.0f} s")
     return 0
 
 

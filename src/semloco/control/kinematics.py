@@ -84,14 +84,7 @@ def ik_kernel(geometry, foot_pos) -> np.ndarray:
     """`legs_ik` on arrays: geometry (n, 6), foot positions (n, 3) → angles (3n,)."""
     q = np.empty(3 * foot_pos.shape[0])
     for leg in range(foot_pos.shape[0]):
-        hx, hy, hz, d, l2, l3 = (
-            geometry[leg, 0],
-            geometry[leg, 1],
-            geometry[leg, 2],
-            geometry[leg, 3],
-            geometry[leg, 4],
-            geometry[leg, 5],
-        )
+        hx, hy, hz, d, l2, l3 = geometry[leg]
         x, y, z = foot_pos[leg, 0] - hx, foot_pos[leg, 1] - hy, foot_pos[leg, 2] - hz
         # knee from the distance thigh-joint→foot: |p|² = d² + l2² + l3² + 2 l2 l3 cos q2
         cos_knee = (x * x + y * y + z * z - d * d - l2 * l2 - l3 * l3) / (2.0 * l2 * l3)
@@ -125,14 +118,7 @@ def legs_fk_jacobians(geometry, q, jac6) -> np.ndarray:
     legs = geometry.shape[0]
     pos = np.empty((legs, 3))
     for leg in range(legs):
-        hx, hy, hz, d, l2, l3 = (
-            geometry[leg, 0],
-            geometry[leg, 1],
-            geometry[leg, 2],
-            geometry[leg, 3],
-            geometry[leg, 4],
-            geometry[leg, 5],
-        )
+        hx, hy, hz, d, l2, l3 = geometry[leg]
         q0, q1, q2 = q[3 * leg], q[3 * leg + 1], q[3 * leg + 2]
         s1, c1, s12, c12 = np.sin(q1), np.cos(q1), np.sin(q1 + q2), np.cos(q1 + q2)
         x = -l2 * s1 - l3 * s12
