@@ -114,6 +114,7 @@ class LocomotionController:
         damping = np.array(cfg.joint_damping_nms if cfg.joint_damping_nms is not None else _A1_JOINT_DAMPING)
         self._damping_compensation = cfg.joint_damping_compensation * damping
         self._gains_by_pattern: dict[bytes, tuple[np.ndarray, np.ndarray, np.ndarray]] = {}
+        self._trot_of: tuple[Skill | None, MotionTarget | None] = (None, None)
         self._blend_from = a1.STAND_POSE_RAD.copy()
         self._blend_to = a1.STAND_POSE_RAD.copy()
         self._blend_t = 0.0
@@ -238,12 +239,13 @@ class LocomotionController:
         """The tick's target and contact schedule: the trot under a skill, else four legs down."""
         if skill is not None:
             modes = self.scheduler.update(dt, skill.gait.stepping_frequency_hz, contact)
-            target = MotionTarget.trot(skill)
+            if skill is not self._trot_of[0]:  # a skill is frozen: its target too (one per skill period)
+                self._trot_of = (skill, MotionTarget.trot(skill))
+            target = self._trot_of[1]
         else:
             target = MotionTarget.balance(self.stand_height_m)
             modes = np.full(a1.NUM_LEGS, _STANCE)
-        loaded = (modes == _STANCE) | (modes == _EARLY)
-        return target, Schedule(modes, loaded, self.scheduler.progress())
+        return target, Schedule(modes, _loaded(modes), self.scheduler.progress())
 
     def _stance_plan(self, sensed: Sensed, target: MotionTarget, schedule: Schedule) -> StancePlan:
         """Which legs the MPC may load over its horizon, and at which foot positions."""
@@ -309,6 +311,15 @@ def stand_up_on(
 
 
 _STANCE, _EARLY = int(LegMode.STANCE), int(LegMode.EARLY_CONTACT)
+
+
+@kernel
+def _loaded(modes) -> np.ndarray:
+    """The legs the MPC loads: in stance or in early contact."""
+    loaded = np.empty(modes.shape[0], np.bool_)
+    for leg in range(modes.shape[0]):
+        loaded[leg] = modes[leg] == _STANCE or modes[leg] == _EARLY
+    return loaded
 
 
 @kernel

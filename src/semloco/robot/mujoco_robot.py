@@ -319,7 +319,7 @@ class MujocoRobot:
             for callback in self.before_substep:
                 callback(self.model, data)
             envelope.motor_torque(q_des, dq_des, kp, kd, tau_ff, data.qpos[qadr], data.qvel[vadr], self._tau)
-            data.ctrl[act] = self._tau
+            data.ctrl[act] = self._tau  # the delivered torque
             mujoco.mj_step(self.model, data)
             if self.track_energy:  # motor work Σ|τ·q̇|·dt, for benchmarks (off in the plain walk)
                 self.energy_j += absolute_power_w(self._tau, data.qvel[vadr]) * self._dt

@@ -78,12 +78,13 @@ class LayerDrag:
 
     def reset(self) -> None:
         """Forget the previous foot positions and forces (after the robot is placed anew)."""
-        self._prev: np.ndarray | None = None
-        self._calls = 0
-        self._layered = False  # any foot over a class with a layer, as of the last refresh
+        # substeps so far, any foot over a class with a layer (as of the last refresh), whether
+        # a previous position and a force are held: the kernel's scalars
+        self._state = np.zeros(4, np.int64)
+        self._prev = np.zeros((a1.NUM_LEGS, 3))
         # per foot: c, h, max(h, 1e-6), top, catch
         self._under = np.zeros((a1.NUM_LEGS, 5))
-        self._force: np.ndarray | None = None
+        self._force = np.zeros((a1.NUM_LEGS, 3))
         # where each caught foot went into the layer (valid where `_caught` is set)
         self._anchor = np.zeros((a1.NUM_LEGS, 2))
         self._caught = np.zeros(a1.NUM_LEGS, bool)
@@ -91,36 +92,45 @@ class LayerDrag:
     @property
     def last_force_n(self) -> np.ndarray:
         """(4, 3) force (N, world frame) applied to each foot before the last substep."""
-        return np.zeros((a1.NUM_LEGS, 3)) if self._force is None else self._force.copy()
-
-    def _refresh(self, pos: np.ndarray) -> None:
-        self._layered = _under_feet(pos, self._segments, self._length_m, self._under)
+        return self._force.copy() if self._state[_HOLDS_FORCE] else np.zeros((a1.NUM_LEGS, 3))
 
     def __call__(self, model: mujoco.MjModel, data: mujoco.MjData) -> None:
-        if not self._any_layer:
-            return
-        pos = data.xpos[self.feet]
-        if self._calls % self.refresh_every == 0:
-            self._refresh(pos)
-        self._calls += 1
-        prev, self._prev = self._prev, pos
-        if prev is None or not self._layered:
-            if self._force is not None:
-                # leaving the layered ground (the last substep pushed): feet and stems let go
-                data.xfrc_applied[self.feet, :3] = 0.0
-                self._force = None
-                self._caught[:] = False
-            return
-        self._force = _layer_forces(
-            pos,
-            prev,
-            self._under,
-            self._anchor,
-            self._caught,
-            model.opt.timestep,
-            data.xfrc_applied,
-            self.feet,
-        )
+        if self._any_layer:
+            _drag_substep(
+                data.xpos, self.feet, self._segments, self._length_m, self.refresh_every,
+                model.opt.timestep, data.xfrc_applied, self._state, self._prev, self._under,
+                self._anchor, self._caught, self._force,
+            )  # fmt: skip
+
+
+_CALLS, _LAYERED, _HOLDS_PREV, _HOLDS_FORCE = range(4)
+
+
+@kernel
+def _drag_substep(
+    xpos, feet, segments, length_m, refresh_every, dt, xfrc, state, prev, under, anchor, caught, force
+):  # fmt: skip
+    """One substep of `LayerDrag`: refresh what is under the feet every ``refresh_every`` calls,
+    then push each foot (or let go when off the layered ground), all in place."""
+    pos = np.empty((feet.shape[0], 3))
+    for j in range(feet.shape[0]):
+        pos[j] = xpos[feet[j]]
+    if state[_CALLS] % refresh_every == 0:
+        state[_LAYERED] = _under_feet(pos, segments, length_m, under)
+    state[_CALLS] += 1
+    held_prev = state[_HOLDS_PREV]
+    state[_HOLDS_PREV] = 1
+    if not held_prev or not state[_LAYERED]:
+        if state[_HOLDS_FORCE]:
+            # leaving the layered ground (the last substep pushed): feet and stems let go
+            for j in range(feet.shape[0]):
+                xfrc[feet[j], 0] = xfrc[feet[j], 1] = xfrc[feet[j], 2] = 0.0
+            state[_HOLDS_FORCE] = 0
+            caught[:] = False
+    else:
+        force[:] = _layer_forces(pos, prev, under, anchor, caught, dt, xfrc, feet)
+        state[_HOLDS_FORCE] = 1
+    prev[:] = pos
 
 
 @kernel
