@@ -18,6 +18,8 @@ import numpy as np
 
 from semloco.jit import kernel
 from semloco.robot import a1
+from semloco.robot.safety import sentinels_applied
+from semloco.robot.types import MotorCommand
 from semloco.robot.udp.wire import KD_SCALE, KP_SCALE, TAU_SCALE
 
 
@@ -105,6 +107,13 @@ class ActuatorModel:
             return q_des, dq_des, kp, kd, tau_ff
         return _wire_quantized(q_des, dq_des, kp, kd, tau_ff)
 
+    def driver_inputs(
+        self, cmd: MotorCommand
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """``(q_des, dq_des, kp, kd, tau_ff)`` of a clamped ``cmd`` as the motor drivers receive
+        them: `semloco.robot.safety.effective_targets`, then `quantize_command`, in one kernel."""
+        return _driver_inputs(cmd.q_des, cmd.dq_des, cmd.kp, cmd.kd, cmd.tau_ff, self.wire_quantized)
+
     def set_joint_friction(self, model, dof_index: np.ndarray) -> None:
         """Write the friction terms into ``model``'s ``dof_frictionloss``/``dof_damping`` at ``dof_index``.
 
@@ -150,6 +159,14 @@ class TorqueEnvelope:
             return self(tau, dq, out)
         _motor_law(q_des, dq_des, kp, kd, tau_ff, q, dq, self._x2, self._slope, self._y1, self._y2, out)
         return out
+
+
+@kernel
+def _driver_inputs(q_des, dq_des, kp, kd, tau_ff, quantized):
+    q, dq, kp_on, kd_on = sentinels_applied(q_des, dq_des, kp, kd)
+    if quantized:
+        return _wire_quantized(q, dq, kp_on, kd_on, tau_ff)
+    return q, dq, kp_on, kd_on, tau_ff
 
 
 @kernel

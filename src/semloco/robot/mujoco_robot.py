@@ -14,7 +14,7 @@ from semloco.robot import a1
 from semloco.robot.actuator import ActuatorModel, TorqueEnvelope, absolute_power_w
 from semloco.robot.model_check import check_model
 from semloco.robot.profiles import DEFAULT_PROFILE, RobotProfile, robot_profile
-from semloco.robot.safety import SafetyLimits, clamp_command, effective_targets
+from semloco.robot.safety import SafetyLimits, clamp_command
 from semloco.robot.sensing import RECORD_ACC as _ACC
 from semloco.robot.sensing import RECORD_DQ as _DQ
 from semloco.robot.sensing import RECORD_FF as _FF
@@ -331,8 +331,7 @@ class MujocoRobot:
 
     def _motor_inputs(self, cmd: MotorCommand) -> tuple[np.ndarray, ...]:
         """``(q_des, dq_des, kp, kd, tau_ff)`` of ``cmd`` as the motor drivers receive them."""
-        q_des, dq_des, kp, kd = effective_targets(cmd)
-        return self._actuator.quantize_command(q_des, dq_des, kp, kd, cmd.tau_ff)
+        return self._actuator.driver_inputs(cmd)
 
     def _check_torque_range(self, actuator: ActuatorModel) -> None:
         """Raise if the model's actuator ``ctrlrange`` would silently clip the envelope's torque."""

@@ -99,11 +99,12 @@ def effective_targets(cmd: MotorCommand) -> tuple[np.ndarray, np.ndarray, np.nda
 
     Returns ``(q_des, dq_des, kp, kd)`` ready for the motor law.
     """
-    return _effective(cmd.q_des, cmd.dq_des, cmd.kp, cmd.kd)
+    return sentinels_applied(cmd.q_des, cmd.dq_des, cmd.kp, cmd.kd)
 
 
 @kernel
-def _effective(q_des, dq_des, kp, kd):
+def sentinels_applied(q_des, dq_des, kp, kd):
+    """`effective_targets` on the four arrays (a kernel other kernels call)."""
     n = q_des.shape[0]
     q, dq, kp_out, kd_out = np.empty(n), np.empty(n), np.empty(n), np.empty(n)
     for j in range(n):

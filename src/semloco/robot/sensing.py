@@ -190,15 +190,18 @@ def _estimated_quaternion(w, x, y, z, yaw_error_rad, roll_error_rad, pitch_error
 
 
 @kernel
-def _measured(record, offset, noise, encoder_resolution_rad, q_start, q_stop, ff_start, ff_stop):
-    """``record + offset + noise`` with the encoders' rounding and the foot forces' floor at 0."""
-    m = record + offset + noise
+def _measurement(record, offset, white_std, normals, encoder_resolution_rad, tilt, tilt_bias, yaw_error):
+    """``record + offset + std · normals`` with the encoders' rounding and the foot forces'
+    floor at 0, and the attitude filter's quaternion for the record's true one."""
+    m = record + offset + white_std * normals
     if encoder_resolution_rad:
-        for j in range(q_start, q_stop):
+        for j in range(RECORD_Q.start, RECORD_Q.stop):
             m[j] = np.rint(m[j] / encoder_resolution_rad) * encoder_resolution_rad
-    for j in range(ff_start, ff_stop):
+    for j in range(RECORD_FF.start, RECORD_FF.stop):
         m[j] = max(m[j], 0.0)
-    return m
+    w, x, y, z = record[RECORD_QUAT.start : RECORD_QUAT.stop]
+    quat = _estimated_quaternion(w, x, y, z, yaw_error, tilt[0] + tilt_bias[0], tilt[1] + tilt_bias[1])
+    return m, quat
 
 
 class SensorModel:
@@ -265,16 +268,12 @@ class SensorModel:
 
     def measure(self, record: np.ndarray, t_s: float, rng: np.random.Generator) -> RobotState:
         """The `RobotState` the A1 reports for the true measurement ``record`` taken at ``t_s``."""
-        p = self.profile
-        noise = self._white_std * rng.standard_normal(RECORD_SIZE) if self._has_white else self._no_noise
+        normals = rng.standard_normal(RECORD_SIZE) if self._has_white else self._no_noise
         self._advance_tilt(t_s, rng)
-        roll, pitch = self.tilt_rad + self.tilt_bias_rad
-        m = _measured(
-            record, self.offset, noise, float(p.encoder_resolution_rad),
-            RECORD_Q.start, RECORD_Q.stop, RECORD_FF.start, RECORD_FF.stop,
+        m, quat = _measurement(
+            record, self.offset, self._white_std, normals, float(self.profile.encoder_resolution_rad),
+            self.tilt_rad, self.tilt_bias_rad, self.yaw_error_rad(t_s),
         )  # fmt: skip
-        w, x, y, z = record[RECORD_QUAT].tolist()
-        quat = _estimated_quaternion(w, x, y, z, self.yaw_error_rad(t_s), float(roll), float(pitch))
         return RobotState(
             t_s=t_s,
             q=m[RECORD_Q],
