@@ -224,6 +224,22 @@ def test_an_env_without_camera_builds_no_renderer_and_no_textures_until_asked():
         e.close()
 
 
+def test_camera_samples_change_the_edges_of_a_frame_and_leave_the_model_as_it_was():
+    frames = []
+    for samples in (0, 4):
+        e = A1TerrainEnv(trail=SHORT, action_mode="skill", image_size=(96, 64), camera_samples=samples)
+        try:
+            e.reset(seed=0)
+            frames.append(e.camera.read().rgb.astype(int))
+            assert e.world.model.vis.quality.offsamples == 4  # set only while the renderer was made
+        finally:
+            e.close()
+    diff = np.abs(frames[0] - frames[1])
+    assert 0 < np.count_nonzero(diff.max(axis=-1)) < 0.5 * diff.shape[0] * diff.shape[1]
+    with pytest.raises(ValueError, match="camera_samples"):
+        EnvConfig(camera_samples=-1)
+
+
 def test_the_physics_does_not_depend_on_rendering():
     runs = []
     for camera in (True, False):
