@@ -31,7 +31,7 @@ from threadpoolctl import threadpool_limits
 from semloco.control.controller_config import ControllerConfig
 from semloco.control.estimation import GroundEstimator, StateEstimator, VelocityEstimator
 from semloco.control.foot_targets import FootPlanner
-from semloco.control.gait import LegMode, Skill, TrotScheduler
+from semloco.control.gait import LegMode, Skill, TrotScheduler, loaded_legs
 from semloco.control.geometry import quat_to_matrix
 from semloco.control.kinematics import A1Kinematics, ik_kernel
 from semloco.control.mpc import ConvexMpc, MpcSolution
@@ -245,7 +245,7 @@ class LocomotionController:
         else:
             target = MotionTarget.balance(self.stand_height_m)
             modes = np.full(a1.NUM_LEGS, _STANCE)
-        return target, Schedule(modes, _loaded(modes), self.scheduler.progress())
+        return target, Schedule(modes, loaded_legs(modes), self.scheduler.progress())
 
     def _stance_plan(self, sensed: Sensed, target: MotionTarget, schedule: Schedule) -> StancePlan:
         """Which legs the MPC may load over its horizon, and at which foot positions."""
@@ -310,16 +310,7 @@ def stand_up_on(
     return controller.mode is ControllerMode.STAND
 
 
-_STANCE, _EARLY = int(LegMode.STANCE), int(LegMode.EARLY_CONTACT)
-
-
-@kernel
-def _loaded(modes) -> np.ndarray:
-    """The legs the MPC loads: in stance or in early contact."""
-    loaded = np.empty(modes.shape[0], np.bool_)
-    for leg in range(modes.shape[0]):
-        loaded[leg] = modes[leg] == _STANCE or modes[leg] == _EARLY
-    return loaded
+_STANCE = int(LegMode.STANCE)
 
 
 @kernel

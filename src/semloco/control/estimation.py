@@ -296,13 +296,25 @@ def _velocity_update(state, dt_s, R, acc, gyro, foot_pos, foot_vel, trust, proce
     return filtered
 
 
-def stance_trust(progress: np.ndarray, settle: float = 0.25, release: float = 0.1) -> np.ndarray:
+STANCE_SETTLE, STANCE_RELEASE = 0.25, 0.1
+"""Defaults of `stance_trust`: the shares of a stance spent landing and pushing off."""
+
+
+def stance_trust(
+    progress: np.ndarray, settle: float = STANCE_SETTLE, release: float = STANCE_RELEASE
+) -> np.ndarray:
     """Weight of a stance foot's kinematic velocity by stance progress ``s ∈ [0, 1)``.
 
     Ramps from 0 to 1 over the first ``settle`` of stance (the foot is still landing) and
     back to 0 over the last ``release`` (it starts to push off).
     """
-    return np.clip(np.minimum(progress / settle, (1.0 - progress) / release), 0.0, 1.0)
+    s = np.asarray(progress, float)
+    return np.array([_trust_at(v, float(settle), float(release)) for v in s.reshape(-1)]).reshape(s.shape)
+
+
+@kernel
+def _trust_at(s: float, settle: float, release: float) -> float:
+    return min(max(min(s / settle, (1.0 - s) / release), 0.0), 1.0)
 
 
 class StateEstimator:
@@ -381,8 +393,7 @@ def _estimate(
     for leg in range(legs):
         if walking:
             if support[leg] and modes[leg] == _STANCE:
-                s = progress[leg]
-                trust[leg] = min(max(min(s / 0.25, (1.0 - s) / 0.1), 0.0), 1.0)
+                trust[leg] = _trust_at(progress[leg], STANCE_SETTLE, STANCE_RELEASE)
         elif support[leg]:
             trust[leg] = 1.0
     # a rolling foot sphere's centre moves although its contact point does not:

@@ -13,7 +13,7 @@ import math
 import numpy as np
 
 from semloco.control.controller_config import ControllerConfig
-from semloco.control.gait import LegMode
+from semloco.control.gait import LegMode, is_loaded
 from semloco.control.stages import FootTargets, MotionTarget, Schedule, TickEstimate
 from semloco.control.swing import STANDARD_GRAVITY_MPS2, raibert_foothold, swing_kernel
 from semloco.jit import kernel
@@ -72,7 +72,6 @@ class FootPlanner:
             [
                 0.5 / target.stepping_frequency_hz,  # stance duration
                 target.yaw_rate_radps,
-                height_des,
                 target.swing_height_m,
                 cfg.raibert_feedback_gain * math.sqrt(height_des / STANDARD_GRAVITY_MPS2),
                 # onto the ground plane, a little below it so the foot lands firmly in time
@@ -95,7 +94,7 @@ class FootPlanner:
 def _track_events(dt_s, modes, loaded, feet, prev, lift_off, p_ref, lost_for_s) -> None:
     """`FootPlanner.track_events` on its arrays, in place."""
     for leg in range(modes.shape[0]):
-        was_loaded = prev[leg] == _STANCE or prev[leg] == _EARLY
+        was_loaded = is_loaded(prev[leg])
         if not loaded[leg] and was_loaded and modes[leg] == _SWING:
             lift_off[leg] = feet[leg]
         if loaded[leg] and not was_loaded:
@@ -113,18 +112,11 @@ def _foot_targets(
 ):  # fmt: skip
     """`FootPlanner.plan`: targets (4, 3) and their velocities; updates ``landing`` and ``p_ref``.
 
-    ``settings``: stance duration, yaw rate, desired height, swing height, Raibert gain,
+    ``settings``: stance duration, yaw rate, swing height, Raibert gain,
     landing plane depth, neutral depth, lost-contact reach speed and limit, swing vertical
     speed (the order `FootPlanner.plan` packs them in).
     """
-    stance_s, yaw_rate, swing_h, gain = settings[0], settings[1], settings[3], settings[4]
-    plane, depth, reach_mps, reach_max, vertical_mps = (
-        settings[5],
-        settings[6],
-        settings[7],
-        settings[8],
-        settings[9],
-    )
+    stance_s, yaw_rate, swing_h, gain, plane, depth, reach_mps, reach_max, vertical_mps = settings
     legs = modes.shape[0]
     pos, vel = np.empty((legs, 3)), np.empty((legs, 3))
     u0, u1, u2 = up[0], up[1], up[2]
@@ -167,6 +159,4 @@ def _foot_targets(
     return pos, vel
 
 
-_SWING, _STANCE, _EARLY, _LOST = (
-    int(m) for m in (LegMode.SWING, LegMode.STANCE, LegMode.EARLY_CONTACT, LegMode.LOST_CONTACT)
-)
+_SWING, _LOST = int(LegMode.SWING), int(LegMode.LOST_CONTACT)

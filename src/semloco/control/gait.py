@@ -192,7 +192,7 @@ class TrotScheduler:
 
     def in_contact_modes(self) -> np.ndarray:
         """Legs the stance controller should load now."""
-        return (self.modes == _STANCE) | (self.modes == _EARLY)
+        return loaded_legs(self.modes)
 
     def update(self, dt_s: float, frequency_hz: float, foot_contact: np.ndarray) -> np.ndarray:
         """Advance the phase by one control period and refine modes with measured contact.
@@ -200,7 +200,7 @@ class TrotScheduler:
         Returns the new `LegMode` per leg; ``lift_off`` and ``touch_down`` events can be read
         by comparing with the previous modes.
         """
-        before = self._phases >= np.pi
+        before = self.scheduled_stance(self._phases)
         self._set_phase(self.phase_fr_rad + 2.0 * np.pi * frequency_hz * dt_s)
         cfg = self.config
         self.modes = _refine_modes(
@@ -211,11 +211,31 @@ class TrotScheduler:
 
 
 @kernel
+def is_loaded(mode: int) -> bool:
+    """Whether a leg in ``mode`` is loaded by the MPC: in stance or in early contact."""
+    return mode in (_STANCE, _EARLY)
+
+
+@kernel
+def loaded_legs(modes: np.ndarray) -> np.ndarray:
+    """`is_loaded` of each leg's mode."""
+    loaded = np.empty(modes.shape[0], np.bool_)
+    for leg in range(modes.shape[0]):
+        loaded[leg] = is_loaded(modes[leg])
+    return loaded
+
+
+@kernel
+def _leg_phase(phase_fr_rad: float, leg: int) -> float:
+    return (phase_fr_rad + TROT_OFFSETS_RAD[leg]) % (2.0 * np.pi)
+
+
+@kernel
 def _leg_phases(phase_fr_rad: float) -> tuple[np.ndarray, np.ndarray]:
     """Each leg's phase in ``[0, 2π)`` and its progress through the current half."""
     phases, progress = np.empty(4), np.empty(4)
     for leg in range(4):
-        phases[leg] = (phase_fr_rad + TROT_OFFSETS_RAD[leg]) % (2.0 * np.pi)
+        phases[leg] = _leg_phase(phase_fr_rad, leg)
         progress[leg] = (phases[leg] % np.pi) / np.pi
     return phases, progress
 
@@ -226,9 +246,9 @@ def _predicted_stance(phase_fr_rad, frequency_hz, dt_s, steps, modes) -> np.ndar
     for k in range(steps):
         fr = phase_fr_rad + 2.0 * np.pi * frequency_hz * dt_s * k
         for leg in range(4):
-            stance[k, leg] = (fr + TROT_OFFSETS_RAD[leg]) % (2.0 * np.pi) >= np.pi
+            stance[k, leg] = _leg_phase(fr, leg) >= np.pi
     for leg in range(4):  # row 0: the contact-refined modes of now
-        stance[0, leg] = modes[leg] == _STANCE or modes[leg] == _EARLY
+        stance[0, leg] = is_loaded(modes[leg])
     return stance
 
 

@@ -70,22 +70,23 @@ def _quat_to_matrix(q) -> np.ndarray:
     return R
 
 
+@kernel
 def matrix_to_rpy(R: np.ndarray) -> np.ndarray:
     """Roll, pitch, yaw (ZYX convention) of a rotation matrix."""
-    return np.array(
-        [
-            math.atan2(R[2, 1], R[2, 2]),
-            math.asin(min(max(-R[2, 0], -1.0), 1.0)),
-            math.atan2(R[1, 0], R[0, 0]),
-        ]
-    )
+    rpy = np.empty(3)
+    rpy[0] = math.atan2(R[2, 1], R[2, 2])
+    rpy[1] = math.asin(min(max(-R[2, 0], -1.0), 1.0))
+    rpy[2] = math.atan2(R[1, 0], R[0, 0])
+    return rpy
 
 
+@kernel
 def yaw_of(R_wb: np.ndarray) -> float:
     """Heading (rad) of a rotation matrix: the angle of its x axis in the world's xy plane."""
     return math.atan2(R_wb[1, 0], R_wb[0, 0])
 
 
+@kernel
 def wrap_angle(angle_rad: float) -> float:
     """``angle_rad`` wrapped into ``[−π, π)``."""
     return (angle_rad + math.pi) % (2.0 * math.pi) - math.pi

@@ -41,12 +41,8 @@ def leg_fk(geom: LegGeometry, q_leg: np.ndarray) -> np.ndarray:
 
     ``p = hip_pos + Rx(q0) · (−l2 sin q1 − l3 sin(q1+q2),  d,  −l2 cos q1 − l3 cos(q1+q2))``
     """
-    q0, q1, q2 = q_leg
-    l2, l3, d = geom.thigh_length, geom.calf_length, geom.hip_offset_y
-    x = -l2 * np.sin(q1) - l3 * np.sin(q1 + q2)
-    zs = -l2 * np.cos(q1) - l3 * np.cos(q1 + q2)
-    c, s = np.cos(q0), np.sin(q0)
-    return geom.hip_pos + np.array([x, c * d - s * zs, s * d + c * zs])
+    q = as_array("q_leg", q_leg, (3,))
+    return legs_fk_jacobians(stack_geometry((geom,)), q, np.empty((1, 6, 3)))[0]
 
 
 def leg_ik(geom: LegGeometry, foot_pos: np.ndarray) -> np.ndarray:

@@ -7,13 +7,12 @@ and solves it with `ConvexMpc`.
 
 from __future__ import annotations
 
-import math
 from typing import NamedTuple
 
 import numpy as np
 
 from semloco.control.controller_config import ControllerConfig
-from semloco.control.geometry import wrap_angle, yaw_of
+from semloco.control.geometry import matrix_to_rpy, wrap_angle, yaw_of
 from semloco.control.mpc import GRAVITY_MPS2, STATE_DIM, ConvexMpc, MpcProblem, MpcSolution
 from semloco.control.stages import MotionTarget, TickEstimate
 from semloco.jit import kernel
@@ -154,10 +153,9 @@ def _ground_frame_inputs(R_gb, R_wb, yaw_des, height, gyro, v_ground, feet, com,
     """The MPC state ``x0`` (13,), the feet relative to the COM (4, 3) and the locked inertia,
     all in the ground frame."""
     x0 = np.zeros(STATE_DIM)
-    x0[0] = math.atan2(R_gb[2, 1], R_gb[2, 2])
-    x0[1] = math.asin(min(max(-R_gb[2, 0], -1.0), 1.0))
+    x0[0:2] = matrix_to_rpy(R_gb)[0:2]
     # heading error (the frame's yaw is the robot's)
-    x0[2] = (math.atan2(R_wb[1, 0], R_wb[0, 0]) - yaw_des + math.pi) % (2.0 * math.pi) - math.pi
+    x0[2] = wrap_angle(yaw_of(R_wb) - yaw_des)
     x0[5] = height
     for i in range(3):
         x0[6 + i] = R_gb[i, 0] * gyro[0] + R_gb[i, 1] * gyro[1] + R_gb[i, 2] * gyro[2]

@@ -141,8 +141,6 @@ class TorqueEnvelope:
         self._y1, self._y2 = float(model.peak_torque_nm), float(model.braking_torque_nm)
         self._x2 = float(model.no_load_speed_radps)
         self._slope = 0.0 if self._clip_only else self._y1 / (self._x2 - model.corner_speed_radps)
-        self._limit = np.empty(n)
-        self._sign = np.empty(n)
 
     def __call__(self, tau: np.ndarray, dq: np.ndarray, out: np.ndarray) -> np.ndarray:
         if self._clip_only:
