@@ -115,6 +115,20 @@ def test_scripted_demonstrator_is_careful_late_and_seeded():
         DemonstratorConfig(caution=3.0)
 
 
+def test_scripted_demonstrator_is_more_cautious_on_the_classes_it_is_told_of():
+    safe = lambda x: 1.0  # noqa: E731
+    terrain = lambda x: "gravel" if x >= 5 else "asphalt"  # noqa: E731
+    quiet = DemonstratorConfig(noise_mps=0.0, drift_mps=0.0, over_caution_rate_hz=0.0, reaction_delay_s=0.0)
+    demo = ScriptedDemonstrator(safe, dt_s=0.33, config=quiet, look_ahead_m=1.0, seed=0, class_at=terrain)
+    speeds = [demo(x, 0.0, 0.0)[0] for x in (0.0, 1.0, 2.0, 3.0, 4.0, 5.0, 6.0, 7.0)]
+    assert speeds[:3] == pytest.approx([0.8, 0.8, 0.8])  # asphalt ahead: the default caution
+    assert speeds[-1] == pytest.approx(0.6)  # gravel ahead (x + 1 m ≥ 5), reached at the stick's rate
+    blind = ScriptedDemonstrator(safe, dt_s=0.33, config=quiet, look_ahead_m=1.0, seed=0)
+    assert blind(6.0, 0.0, 0.0)[0] == pytest.approx(0.8)  # told no class: caution everywhere
+    with pytest.raises(ValueError, match="gravel"):
+        DemonstratorConfig(caution_by_class=(("gravel", 0.0),))
+
+
 def test_teleop_keys_change_the_command_within_limits():
     c = TeleopCommand(speed_mps=1.9)
     c.on_key(KEY_UP)

@@ -188,6 +188,7 @@ class Demonstrator(SkillPolicy):
             base.timing.skill_dt_s,
             self.config,
             seed=self.seed,
+            class_at=lambda x: base.world.terrain_at(x).name,
         )
 
     def speed_of(self, obs, info):

@@ -185,6 +185,7 @@ def _operator(env, walk: _Walk):
             walk.config,
             look_ahead_m=LOOK_AHEAD_M,
             seed=walk.seed * 31 + walk.walk_id,
+            class_at=lambda x, env=env: env.world.terrain_at(x).name,
         )
     from semloco.demos.teleop import GamepadTeleop, KeyboardTeleop
 

@@ -1,7 +1,8 @@
 """A scripted demonstrator that chooses speeds the way a careful human operator does.
 
 It reads the privileged class of the ground ahead (where the speed policy's region looks) and
-asks for a fraction ``caution`` of that class's ``max_safe_speed_mps``. Like a person with a
+asks for a fraction ``caution`` of that class's ``max_safe_speed_mps`` (a smaller one on the
+classes named in ``caution_by_class``). Like a person with a
 joystick it reacts late (``reaction_delay_s``), moves the stick smoothly (``stick_rate_mps2``),
 is a little noisy (``noise_mps`` white + a slowly wandering ``drift_mps`` bias), and now and
 then is over-cautious for a few seconds (``over_caution_*``). It steers back to the trail's
@@ -31,6 +32,12 @@ class DemonstratorConfig:
 
     caution: float = 0.8
     """Asked speed as a fraction of the ahead class's max safe speed."""
+    caution_by_class: tuple[tuple[str, float], ...] = (("gravel", 0.6), ("grass", 0.6))
+    """``(class, fraction)`` pairs that replace ``caution`` on those classes. The paper's
+    operator left "a slightly larger gap between the maximum safety speed and the speed
+    selected" on pebble and grass (Sec. 6.4) and stepped "slow and cautious" on heavy pebbles
+    (Sec. 1); 0.6 (twice the gap of 0.8) is our reading of "slightly larger", not a figure of
+    the paper. Used only when the demonstrator is told the class ahead (``class_at``)."""
     reaction_delay_s: float = 0.6
     """Time from the class ahead changing to the operator starting to react."""
     stick_rate_mps2: float = 0.6
@@ -53,8 +60,13 @@ class DemonstratorConfig:
     max_yaw_rate_rps: float = 0.5
 
     def __post_init__(self):
-        if not 0.1 <= self.caution <= 1.5:
-            raise ValueError(f"caution must be within [0.1, 1.5], got {self.caution}")
+        for name, fraction in (("default", self.caution), *self.caution_by_class):
+            if not 0.1 <= fraction <= 1.5:
+                raise ValueError(f"caution ({name}) must be within [0.1, 1.5], got {fraction}")
+
+    def caution_for(self, terrain: str | None) -> float:
+        """The fraction of the max safe speed asked for on class ``terrain`` (None: default)."""
+        return dict(self.caution_by_class).get(terrain, self.caution) if terrain else self.caution
         for name in ("reaction_delay_s", "stick_rate_mps2", "noise_mps", "drift_mps", "over_caution_s"):
             if getattr(self, name) < 0 or not math.isfinite(getattr(self, name)):
                 raise ValueError(f"{name} must be finite and ≥ 0, got {getattr(self, name)}")
@@ -75,6 +87,8 @@ class ScriptedDemonstrator:
     dt_s : the skill period (the env's ``timing.skill_dt_s``).
     look_ahead_m : where on the ground it looks (the speed region is about 1 m ahead).
     seed : seeds all randomness.
+    class_at : ``x_m -> class name`` at trail position ``x_m``; with it the operator applies
+        ``config.caution_by_class``, without it ``config.caution`` everywhere.
     """
 
     def __init__(
@@ -84,9 +98,11 @@ class ScriptedDemonstrator:
         config: DemonstratorConfig | None = None,
         look_ahead_m: float = 1.0,
         seed: int = 0,
+        class_at: Callable[[float], str] | None = None,
     ):
         self.cfg = config or DemonstratorConfig()
         self.safe_speed_at, self.dt_s, self.look_ahead_m = safe_speed_at, float(dt_s), look_ahead_m
+        self.class_at = class_at
         self.rng = np.random.default_rng(seed)
         self.reset()
 
@@ -99,7 +115,9 @@ class ScriptedDemonstrator:
 
     def __call__(self, x_m: float, y_m: float, heading_rad: float) -> tuple[float, float]:
         c = self.cfg
-        self._seen.append(c.caution * float(self.safe_speed_at(x_m + self.look_ahead_m)))
+        ahead_m = x_m + self.look_ahead_m
+        caution = c.caution_for(self.class_at(ahead_m) if self.class_at else None)
+        self._seen.append(caution * float(self.safe_speed_at(ahead_m)))
         target = self._seen[0]  # what it saw reaction_delay_s ago
         if self._spell_left_s > 0:
             self._spell_left_s -= self.dt_s
