@@ -63,13 +63,13 @@ class DemonstratorConfig:
         for name, fraction in (("default", self.caution), *self.caution_by_class):
             if not 0.1 <= fraction <= 1.5:
                 raise ValueError(f"caution ({name}) must be within [0.1, 1.5], got {fraction}")
+        for name in ("reaction_delay_s", "stick_rate_mps2", "noise_mps", "drift_mps", "over_caution_s"):
+            if getattr(self, name) < 0 or not math.isfinite(getattr(self, name)):
+                raise ValueError(f"{name} must be finite and ≥ 0, got {getattr(self, name)}")
 
     def caution_for(self, terrain: str | None) -> float:
         """The fraction of the max safe speed asked for on class ``terrain`` (None: default)."""
         return dict(self.caution_by_class).get(terrain, self.caution) if terrain else self.caution
-        for name in ("reaction_delay_s", "stick_rate_mps2", "noise_mps", "drift_mps", "over_caution_s"):
-            if getattr(self, name) < 0 or not math.isfinite(getattr(self, name)):
-                raise ValueError(f"{name} must be finite and ≥ 0, got {getattr(self, name)}")
 
 
 def heading_of(proprio: np.ndarray) -> float:
