@@ -1,7 +1,9 @@
-"""``semloco terrains`` and ``semloco render``: the terrain catalogue, and pictures of a trail.
+"""``semloco terrains`` and ``semloco render``: the terrain catalogue, and pictures of a trail
+or a field.
 
 semloco terrains [--catalogue TOML] [--json]
 semloco render --trail NAME --out FILE.png [--x M] [--seed K] [--labels]
+semloco render --field NAME --out FILE.png [--x M --y M] [--heading-deg D] [--seed K] [--labels]
 """
 
 from __future__ import annotations
@@ -43,9 +45,26 @@ def _run_terrains(args) -> int:
 def add_render(sub) -> None:
     """Add ``semloco render``."""
     p = sub.add_parser("render", help="render a chase view and the robot camera view side by side")
-    p.add_argument("--trail", default="paper_test_trail", help="trail name, terrain name or TOML path")
+    where = p.add_mutually_exclusive_group()
+    where.add_argument(
+        "--trail", default=None, help="trail name, terrain name or TOML path (default: paper_test_trail)"
+    )
+    where.add_argument(
+        "--field",
+        default=None,
+        help="field name or TOML path: draw its map and the camera views (PNG and SVG)",
+    )
     p.add_argument("--out", type=Path, required=True, help="PNG file to write")
-    p.add_argument("--x", type=finite("--x"), default=None, help="position along the trail (m)")
+    p.add_argument(
+        "--x", type=finite("--x"), default=None, help="position along the trail, or x on the field (m)"
+    )
+    p.add_argument("--y", type=finite("--y"), default=None, help="y on the field (m; default: the start's)")
+    p.add_argument(
+        "--heading-deg",
+        type=finite("--heading-deg"),
+        default=None,
+        help="heading on the field (default: the start's)",
+    )
     p.add_argument("--seed", type=int, default=0, help="terrain seed")
     p.add_argument("--labels", action="store_true", help="add the RUGD label image of the robot camera")
     p.set_defaults(run=_run_render)
@@ -61,7 +80,11 @@ def _run_render(args) -> int:
 
     if args.out.suffix.lower() != ".png":
         raise ValueError(f"--out must be a .png file, got {args.out}")
-    env = A1TerrainEnv(trail=args.trail, terrain_seed=args.seed)
+    if args.field is not None:
+        return _render_field(args)
+    if args.y is not None or args.heading_deg is not None:
+        raise ValueError("--y and --heading-deg place the robot on a field: give --field")
+    env = A1TerrainEnv(trail=args.trail or "paper_test_trail", terrain_seed=args.seed)
     try:
         options = {"x_m": args.x} if args.x is not None else None
         env.reset(seed=args.seed, options=options)
@@ -82,4 +105,53 @@ def _run_render(args) -> int:
         env.close()
     path = write_png(args.out, np.concatenate(panels, axis=1))
     print(f"wrote {path}")
+    return 0
+
+
+def _render_field(args) -> int:
+    """``semloco render --field``: the field's map, and the chase and robot camera views of the
+    A1 standing at the start (or at ``--x``/``--y``/``--heading-deg``)."""
+    import math
+
+    from semloco.bench.figures import save_figure
+    from semloco.bench.figures.fields import field_map_figure
+    from semloco.robot import MujocoRobot
+    from semloco.robot.a1 import FRONT_CAMERA
+    from semloco.sensors import MujocoCamera
+    from semloco.terrain import colorize_labels, load_catalogue
+    from semloco.terrain.field import load_field
+    from semloco.terrain.field_world import FieldWorld
+
+    catalogue = load_catalogue()
+    field = load_field(args.field, catalogue)
+    x = field.start_xy_m[0] if args.x is None else args.x
+    y = field.start_xy_m[1] if args.y is None else args.y
+    if not field.contains(x, y, margin_m=0.5):
+        raise ValueError(
+            f"--x {x} --y {y} must lie 0.5 m inside field {field.name!r} (size {field.size_m} m)"
+        )
+    yaw = field.start_heading_rad if args.heading_deg is None else math.radians(args.heading_deg)
+    world = FieldWorld(field, catalogue, seed=args.seed)
+    world.reset(x, y)
+    robot = MujocoRobot(world.model)
+    ground = float(world.ground_height([x - 0.2, x, x + 0.2], [y, y, y]).max())
+    robot.reset(
+        base_pos_m=(x, y, ground + 0.29), base_quat_wxyz=(math.cos(yaw / 2), 0.0, 0.0, math.sin(yaw / 2))
+    )
+    views = []
+    for name, title in (("chase", "chase view"), (FRONT_CAMERA, "robot camera")):
+        camera = MujocoCamera(
+            world.model, robot.data, name, geom_labels=world.geom_labels,
+            background_label=world.background_label(), hfield_versions=world.hfield_versions,
+        )  # fmt: skip
+        try:
+            frame = camera.read(labels=args.labels and name == FRONT_CAMERA)
+        finally:
+            camera.close()
+        views.append((title, frame.rgb))
+        if frame.labels is not None:
+            views.append(("RUGD labels", colorize_labels(frame.labels)))
+    fig = field_map_figure(field, views=views)
+    png, svg = save_figure(fig, args.out)
+    print(f"wrote {png} and {svg}")
     return 0

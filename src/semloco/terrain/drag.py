@@ -52,7 +52,8 @@ class LayerDrag:
 
     Parameters
     ----------
-    world : the terrain world (its trail's segments and catalogue give each class's layer).
+    world : the terrain world: a `TerrainWorld` (its trail's segments and catalogue give each
+        class's layer) or a `semloco.terrain.field_world.FieldWorld` (its field's class cells).
     model : the world's MuJoCo model (for the foot body ids).
     refresh_every : substeps between refreshes of the class and layer top under each foot.
     """
@@ -61,19 +62,30 @@ class LayerDrag:
         self.world = world
         self.refresh_every = max(int(refresh_every), 1)
         self.feet = np.array([mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, n) for n in a1.FOOT_BODIES])
-        trail = world.trail
-        seg_terrain = [world.catalogue[s.terrain] for s in trail.segments]
-        layer = np.array([float(t.layer_height_m) for t in seg_terrain])
-        coef = np.array([float(t.layer_drag_nspm2) for t in seg_terrain])
-        catch = np.array([float(t.layer_catch_npm2) if t.layer_height_m > 0 else 0.0 for t in seg_terrain])
+        field = getattr(world, "field", None)
+        if field is None:
+            trail = world.trail
+            classes = [world.catalogue[s.terrain] for s in trail.segments]
+            # the trail's slope profile (`TrailSpec.altitude`), per segment: start, altitude there, slope
+            starts, base, slopes = trail.altitude_profile()
+            self._length_m = float(trail.length_m)
+            self._grid, self._cell_m = np.zeros((0, 0, 5)), 1.0
+        else:  # a level field: one row per class cell, looked up by (x, y)
+            classes = [world.catalogue[name] for row in field.cells for name in row]
+            starts = base = slopes = np.zeros(len(classes))
+            self._length_m, self._cell_m = 0.0, float(field.cell_m)
+        layer = np.array([float(t.layer_height_m) for t in classes])
+        coef = np.array([float(t.layer_drag_nspm2) for t in classes])
+        catch = np.array([float(t.layer_catch_npm2) if t.layer_height_m > 0 else 0.0 for t in classes])
         self._any_layer = bool((coef > 0).any() or (catch > 0).any())
-        # the trail's slope profile (`TrailSpec.altitude`), per segment: start, altitude there, slope
-        starts, base, slopes = trail.altitude_profile()
         # per segment: c, h, max(h, 1e-6), altitude at its start, slope, catch, start
         self._segments = np.column_stack(
             [coef, layer, np.maximum(layer, 1e-6), base, slopes, catch, starts]
         ).astype(float)
-        self._length_m = float(trail.length_m)
+        if field is not None:
+            # per cell: c, h, max(h, 1e-6), layer top, catch
+            self._grid = np.ascontiguousarray(self._segments[:, [0, 1, 2, 1, 5]].reshape(*field.shape, 5))
+            self._segments = np.zeros((1, 7))
         self.reset()
 
     def reset(self) -> None:
@@ -97,9 +109,9 @@ class LayerDrag:
     def __call__(self, model: mujoco.MjModel, data: mujoco.MjData) -> None:
         if self._any_layer:
             _drag_substep(
-                data.xpos, self.feet, self._segments, self._length_m, self.refresh_every,
-                model.opt.timestep, data.xfrc_applied, self._state, self._prev, self._under,
-                self._anchor, self._caught, self._force,
+                data.xpos, self.feet, self._segments, self._length_m, self._grid, self._cell_m,
+                self.refresh_every, model.opt.timestep, data.xfrc_applied, self._state, self._prev,
+                self._under, self._anchor, self._caught, self._force,
             )  # fmt: skip
 
 
@@ -108,7 +120,8 @@ _CALLS, _LAYERED, _HOLDS_PREV, _HOLDS_FORCE = range(4)
 
 @kernel
 def _drag_substep(
-    xpos, feet, segments, length_m, refresh_every, dt, xfrc, state, prev, under, anchor, caught, force
+    xpos, feet, segments, length_m, grid, cell_m, refresh_every, dt, xfrc, state, prev, under, anchor,
+    caught, force,
 ):  # fmt: skip
     """One substep of `LayerDrag`: refresh what is under the feet every ``refresh_every`` calls,
     then push each foot (or let go when off the layered ground), all in place."""
@@ -116,7 +129,10 @@ def _drag_substep(
     for j in range(feet.shape[0]):
         pos[j] = xpos[feet[j]]
     if state[_CALLS] % refresh_every == 0:
-        state[_LAYERED] = _under_feet(pos, segments, length_m, under)
+        if grid.shape[0] > 0:
+            state[_LAYERED] = _under_feet_on_field(pos, grid, cell_m, under)
+        else:
+            state[_LAYERED] = _under_feet(pos, segments, length_m, under)
     state[_CALLS] += 1
     held_prev = state[_HOLDS_PREV]
     state[_HOLDS_PREV] = 1
@@ -153,6 +169,21 @@ def _under_feet(pos, segments, length_m, under) -> bool:
         under[leg, 3] = base + slope * (x_in - start) + h
         under[leg, 4] = catch
         layered = layered or c > 0 or catch > 0
+    return layered
+
+
+@kernel
+def _under_feet_on_field(pos, grid, cell_m, under) -> bool:
+    """`_under_feet` on a level field: the layer of the class cell under each foot (the
+    nearest edge cell's outside the field)."""
+    layered = False
+    ny, nx = grid.shape[0], grid.shape[1]
+    for leg in range(pos.shape[0]):
+        i = min(max(int(pos[leg, 0] // cell_m), 0), nx - 1)
+        j = min(max(int(pos[leg, 1] // cell_m), 0), ny - 1)
+        for k in range(5):
+            under[leg, k] = grid[j, i, k]
+        layered = layered or grid[j, i, 0] > 0 or grid[j, i, 4] > 0
     return layered
 
 

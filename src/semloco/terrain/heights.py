@@ -90,20 +90,14 @@ class TerrainHeights:
         i = self.trail.segment_index(x)
         arg = self.kx[i] * x[..., None] + self.ky[i] * y[..., None] + self.phase[i]
         noise = np.sin(arg).sum(axis=-1) / math.sqrt(COMPONENTS / 2)  # ~unit variance
-        s = self.stones[i]
-        # stony classes: sharp-topped bumps; smooth classes: rolling ones
-        shaped = (1 - s) * noise + s * (2.0 * np.maximum(noise, 0.0) ** 1.5 - 0.5)
         to_edge = np.minimum(x - self.bounds[i], self.bounds[i + 1] - x)
         first, last = i == 0, i == len(self.bounds) - 2
         to_edge = np.where(first & (x - self.bounds[i] < to_edge), self.bounds[i + 1] - x, to_edge)
         to_edge = np.where(last, np.minimum(x - self.bounds[i], np.inf), to_edge)
         blend = np.clip(to_edge / BLEND_M, 0.0, 1.0)
-        bump = 0.5 * self.amplitude[i] * shaped
-        if self._capped:
-            # the tallest stones of a class saturate at its stone_height_m (smoothly, tanh)
-            cap = self.stone_cap[i]
-            safe = np.where(cap > 0.0, cap, 1.0)
-            bump = np.where((cap > 0.0) & (bump > 0.0), safe * np.tanh(bump / safe), bump)
+        bump = shaped_bumps(
+            noise, self.stones[i], self.amplitude[i], self.stone_cap[i] if self._capped else None
+        )
         if self._cobbled:
             h, r, sp = self.cobbles[:, i]
             bump = bump + cobble_heights(x, y, self.seed, i, h, r, sp)
@@ -117,6 +111,20 @@ class TerrainHeights:
         ys = np.linspace(-config.width_m / 2, config.width_m / 2, config.nrow)
         X, Y = np.meshgrid(xs, ys)
         return self(X, Y)
+
+
+def shaped_bumps(noise: np.ndarray, stones, amplitude_m, stone_cap_m=None) -> np.ndarray:
+    """Bump heights (m) from unit-variance ``noise``: rolling for ``stones = 0``, sharp-topped
+    for ``stones = 1``, scaled by half the amplitude; where ``stone_cap_m`` > 0 the tallest
+    stones saturate at it (smoothly, tanh). Arguments broadcast against ``noise``."""
+    # stony classes: sharp-topped bumps; smooth classes: rolling ones
+    shaped = (1 - stones) * noise + stones * (2.0 * np.maximum(noise, 0.0) ** 1.5 - 0.5)
+    bump = 0.5 * amplitude_m * shaped
+    if stone_cap_m is not None:
+        cap = stone_cap_m
+        safe = np.where(cap > 0.0, cap, 1.0)
+        bump = np.where((cap > 0.0) & (bump > 0.0), safe * np.tanh(bump / safe), bump)
+    return bump
 
 
 def tile_friction(cls: TerrainClass, terrain_seed: int, tile: int) -> float:

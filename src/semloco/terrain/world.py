@@ -131,6 +131,82 @@ def _texture(spec: TextureSpec, seed: int, size: int) -> bytes:
     return make_texture(spec, seed, size).tobytes()
 
 
+def add_view(spec: mujoco.MjSpec, model_name: str) -> None:
+    """Name, lighting, render limits, sky and the chase camera of a terrain world's model."""
+    spec.modelname = model_name
+    spec.visual.quality.shadowsize = 0
+    spec.visual.headlight.ambient = [0.35, 0.35, 0.35]
+    spec.visual.headlight.diffuse = [0.4, 0.4, 0.4]
+    # parked tiles sit far away; keep the model's extent robot-sized, else the near clip
+    # plane (a fraction of the extent) would cut the ground just in front of the camera
+    spec.stat.extent = 1.0
+    spec.visual.map.znear = 0.02
+    spec.visual.map.zfar = 40.0
+    spec.visual.global_.offwidth = 1280
+    spec.visual.global_.offheight = 960
+    spec.add_texture(
+        name="sky",
+        type=mujoco.mjtTexture.mjTEXTURE_SKYBOX,
+        builtin=mujoco.mjtBuiltin.mjBUILTIN_GRADIENT,
+        rgb1=[0.55, 0.7, 0.9],
+        rgb2=[0.95, 0.97, 1.0],
+        width=64,
+        height=64,
+    )
+    world = spec.worldbody
+    world.add_light(
+        name="sun",
+        pos=[0, 0, 10],
+        dir=[0.3, 0.2, -1],
+        castshadow=0,
+        type=mujoco.mjtLightType.mjLIGHT_DIRECTIONAL,
+        diffuse=[0.7, 0.7, 0.7],
+    )
+    trunk = spec.body(a1.TRUNK_BODY)
+    trunk.add_camera(
+        name="chase",
+        mode=mujoco.mjtCamLight.mjCAMLIGHT_TRACKCOM,
+        pos=[-1.6, -1.0, 0.8],
+        xyaxes=[0.53, -0.85, 0.0, 0.25, 0.15, 0.96],
+        fovy=55,
+    )
+
+
+def add_class_materials(spec: mujoco.MjSpec, classes, cfg) -> None:
+    """``cfg.texture_variants`` textures and materials per class, named ``{class}_{variant}``
+    (black until `paint_class_textures`)."""
+    size = cfg.texture_size_px
+    for cls in classes:
+        for v in range(cfg.texture_variants):
+            tex = spec.add_texture(
+                name=f"{cls.name}_{v}",
+                type=mujoco.mjtTexture.mjTEXTURE_2D,
+                width=size,
+                height=size,
+                nchannel=3,
+            )
+            tex.data = bytes(size * size * 3)  # painted by `paint_textures`
+            mat = spec.add_material(
+                name=f"{cls.name}_{v}",
+                texuniform=True,
+                texrepeat=[1.0 / cfg.texture_tile_m] * 2,
+                specular=0.05,
+                shininess=0.1,
+            )
+            mat.textures[mujoco.mjtTextureRole.mjTEXROLE_RGB] = f"{cls.name}_{v}"
+
+
+def paint_class_textures(m: mujoco.MjModel, classes, seed: int, cfg) -> None:
+    """Write the textures of `add_class_materials` into a compiled model (``texture_seed``)."""
+    size = cfg.texture_size_px
+    for ci, cls in enumerate(classes):
+        for v in range(cfg.texture_variants):
+            tex = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_TEXTURE, f"{cls.name}_{v}")
+            adr = m.tex_adr[tex]
+            pixels = _texture(cls.texture, texture_seed(seed, ci, v), size)
+            m.tex_data[adr : adr + len(pixels)] = np.frombuffer(pixels, np.uint8)
+
+
 class TerrainWorld:
     """The A1 on a streamed trail: the MuJoCo model, tile bookkeeping and terrain physics.
 
@@ -211,67 +287,10 @@ class TerrainWorld:
         return spec.compile()
 
     def _add_view(self, spec: mujoco.MjSpec) -> None:
-        """Name, lighting, render limits, sky and the chase camera."""
-        spec.modelname = f"a1_{self.trail.name}"
-        spec.visual.quality.shadowsize = 0
-        spec.visual.headlight.ambient = [0.35, 0.35, 0.35]
-        spec.visual.headlight.diffuse = [0.4, 0.4, 0.4]
-        # parked tiles sit far away; keep the model's extent robot-sized, else the near clip
-        # plane (a fraction of the extent) would cut the ground just in front of the camera
-        spec.stat.extent = 1.0
-        spec.visual.map.znear = 0.02
-        spec.visual.map.zfar = 40.0
-        spec.visual.global_.offwidth = 1280
-        spec.visual.global_.offheight = 960
-        spec.add_texture(
-            name="sky",
-            type=mujoco.mjtTexture.mjTEXTURE_SKYBOX,
-            builtin=mujoco.mjtBuiltin.mjBUILTIN_GRADIENT,
-            rgb1=[0.55, 0.7, 0.9],
-            rgb2=[0.95, 0.97, 1.0],
-            width=64,
-            height=64,
-        )
-        world = spec.worldbody
-        world.add_light(
-            name="sun",
-            pos=[0, 0, 10],
-            dir=[0.3, 0.2, -1],
-            castshadow=0,
-            type=mujoco.mjtLightType.mjLIGHT_DIRECTIONAL,
-            diffuse=[0.7, 0.7, 0.7],
-        )
-        trunk = spec.body(a1.TRUNK_BODY)
-        trunk.add_camera(
-            name="chase",
-            mode=mujoco.mjtCamLight.mjCAMLIGHT_TRACKCOM,
-            pos=[-1.6, -1.0, 0.8],
-            xyaxes=[0.53, -0.85, 0.0, 0.25, 0.15, 0.96],
-            fovy=55,
-        )
+        add_view(spec, f"a1_{self.trail.name}")
 
     def _add_materials(self, spec: mujoco.MjSpec) -> None:
-        """``texture_variants`` textures and materials per class, named ``{class}_{variant}``."""
-        cfg = self.config
-        size = cfg.texture_size_px
-        for cls in self.classes:
-            for v in range(cfg.texture_variants):
-                tex = spec.add_texture(
-                    name=f"{cls.name}_{v}",
-                    type=mujoco.mjtTexture.mjTEXTURE_2D,
-                    width=size,
-                    height=size,
-                    nchannel=3,
-                )
-                tex.data = bytes(size * size * 3)  # painted by `paint_textures`
-                mat = spec.add_material(
-                    name=f"{cls.name}_{v}",
-                    texuniform=True,
-                    texrepeat=[1.0 / cfg.texture_tile_m] * 2,
-                    specular=0.05,
-                    shininess=0.1,
-                )
-                mat.textures[mujoco.mjtTextureRole.mjTEXROLE_RGB] = f"{cls.name}_{v}"
+        add_class_materials(spec, self.classes, self.config)
 
     def _add_tiles(self, spec: mujoco.MjSpec) -> None:
         """The window's height fields, one static body and geom each, parked until placed."""
@@ -307,14 +326,7 @@ class TerrainWorld:
         """Write the class textures into the model (once; before a renderer uploads them)."""
         if self.textures_painted:
             return
-        m, cfg = self.model, self.config
-        size = cfg.texture_size_px
-        for ci, cls in enumerate(self.classes):
-            for v in range(cfg.texture_variants):
-                tex = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_TEXTURE, f"{cls.name}_{v}")
-                adr = m.tex_adr[tex]
-                pixels = _texture(cls.texture, texture_seed(self.seed, ci, v), size)
-                m.tex_data[adr : adr + len(pixels)] = np.frombuffer(pixels, np.uint8)
+        paint_class_textures(self.model, self.classes, self.seed, self.config)
         self.textures_painted = True
 
     # --- streaming ----------------------------------------------------------------------------

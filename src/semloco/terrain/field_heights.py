@@ -1,0 +1,104 @@
+"""`FieldHeights`: the ground of a field as a seeded continuous function of world (x, y).
+
+The same bumps as a trail's (`semloco.terrain.heights`: seeded sinusoids at the class's
+wavelength, sharp-topped for stony classes, capped stones, cobbles), drawn once per class of
+the field, and faded out over `BLEND_M` on both sides of every cell edge or corner where the
+class changes, so neighbouring cells always meet. A field is level: its altitude is 0.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import TYPE_CHECKING
+
+import numpy as np
+
+from semloco.terrain.catalogue import TerrainClass
+from semloco.terrain.cobbles import cobble_heights
+from semloco.terrain.field import FieldSpec
+from semloco.terrain.heights import BLEND_M, COMPONENTS, WAVELENGTH_SPREAD, shaped_bumps
+
+if TYPE_CHECKING:
+    from semloco.terrain.field_world import FieldWorldConfig
+
+# neighbour offsets (di, dj) in the order of `_differing_neighbours`' last axis: the four
+# edges (−x, +x, −y, +y), then the four corners
+_NEIGHBOURS = ((-1, 0), (1, 0), (0, -1), (0, 1), (-1, -1), (1, -1), (-1, 1), (1, 1))
+
+
+def _differing_neighbours(index: np.ndarray) -> np.ndarray:
+    """``(ny, nx, 8)``: whether each neighbour of a cell holds another class (the outside of
+    the field counts as the same class: the ground does not fade at the field's edge)."""
+    ny, nx = index.shape
+    padded = np.pad(index, 1, mode="edge")
+    out = np.empty((ny, nx, len(_NEIGHBOURS)), bool)
+    for k, (di, dj) in enumerate(_NEIGHBOURS):
+        out[:, :, k] = padded[1 + dj : 1 + dj + ny, 1 + di : 1 + di + nx] != index
+    return out
+
+
+class FieldHeights:
+    """A field's ground height, a continuous seeded function of world (x, y).
+
+    Parameters
+    ----------
+    field : the field.
+    catalogue : terrain classes by name (must cover the field).
+    seed : the terrain seed; the same seed gives the same ground.
+    """
+
+    def __init__(self, field: FieldSpec, catalogue: dict[str, TerrainClass], seed: int):
+        names = field.terrains()
+        rng = np.random.default_rng(seed)
+        n = len(names)
+        self.field = field
+        self.seed = int(seed)
+        self.kx, self.ky, self.phase = (np.empty((n, COMPONENTS)) for _ in range(3))
+        classes = [catalogue[name] for name in names]
+        for c, cls in enumerate(classes):
+            k = 2 * np.pi / cls.roughness_wavelength_m * rng.uniform(*WAVELENGTH_SPREAD, COMPONENTS)
+            angle = rng.uniform(0, np.pi, COMPONENTS)
+            self.kx[c], self.ky[c] = k * np.cos(angle), k * np.sin(angle)
+            self.phase[c] = rng.uniform(0, 2 * np.pi, COMPONENTS)
+        self.amplitude = np.array([cls.roughness_m for cls in classes])
+        self.stones = np.array([cls.stones for cls in classes])
+        self.stone_cap = np.array([cls.stone_height_m for cls in classes])
+        self.cobbles = np.array(
+            [[cls.cobble_height_m, cls.cobble_radius_m, cls.cobble_spacing_m] for cls in classes]
+        ).T
+        self._index = field.class_index
+        self._differs = _differing_neighbours(self._index)
+
+    def __call__(self, x: np.ndarray, y: np.ndarray) -> np.ndarray:
+        """Ground height at points (x, y) (any matching shapes)."""
+        x, y = np.broadcast_arrays(np.asarray(x, float), np.asarray(y, float))
+        j, i = self.field.cell_of(x, y)
+        c = self._index[j, i]
+        arg = self.kx[c] * x[..., None] + self.ky[c] * y[..., None] + self.phase[c]
+        noise = np.sin(arg).sum(axis=-1) / math.sqrt(COMPONENTS / 2)  # ~unit variance
+        capped = bool(np.any(self.stone_cap > 0.0))
+        bump = shaped_bumps(noise, self.stones[c], self.amplitude[c], self.stone_cap[c] if capped else None)
+        if np.any(self.cobbles[0] > 0.0):
+            h, r, sp = self.cobbles[:, c]
+            bump = bump + cobble_heights(x, y, self.seed, c, h, r, sp)
+        return bump * self._blend(x, y, j, i)
+
+    def _blend(self, x, y, j, i) -> np.ndarray:
+        """1 inside a class, falling to 0 at a cell edge or corner where the class changes."""
+        cell = self.field.cell_m
+        u, v = x - i * cell, y - j * cell  # position inside the cell
+        edges = (u, cell - u, v, cell - v)
+        corners = (np.hypot(u, v), np.hypot(cell - u, v), np.hypot(u, cell - v), np.hypot(cell - u, cell - v))
+        differs = self._differs[j, i]
+        to_change = np.full(x.shape, np.inf)
+        for k, d in enumerate(edges + corners):
+            to_change = np.where(differs[..., k], np.minimum(to_change, d), to_change)
+        return np.clip(to_change / BLEND_M, 0.0, 1.0)
+
+    def tile(self, ix: int, iy: int, config: FieldWorldConfig) -> np.ndarray:
+        """Heights ``(n, n)`` of tile (ix, iy) at ``config``'s samples: rows along y, columns
+        along x (what `FieldWorld` writes into a height field)."""
+        x0, y0 = ix * config.tile_m, iy * config.tile_m
+        s = np.linspace(0.0, config.tile_m, config.samples)
+        X, Y = np.meshgrid(x0 + s, y0 + s)
+        return self(X, Y)
