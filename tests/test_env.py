@@ -18,8 +18,8 @@ def env():
     e.close()
 
 
-@pytest.mark.parametrize("env_id", semloco.envs.ENV_IDS)
-def test_env_checker_passes_for_both_ids(env_id):
+@pytest.mark.parametrize("env_id", [i for i in semloco.envs.ENV_IDS if "Field" not in i])
+def test_env_checker_passes_for_both_trail_ids(env_id):
     e = gym.make(env_id, trail=SHORT, image_size=(96, 64))
     check_env(e.unwrapped, skip_render_check=True)
     e.close()

@@ -127,27 +127,16 @@ class A1TerrainEnv(gym.Env):
                 f"render_mode must be one of {self.metadata['render_modes']} or None, got {render_mode!r}"
             )
         self.config = cfg
-        trail, action_mode, model_path = cfg.trail, cfg.action_mode, cfg.model_path
+        action_mode, model_path = cfg.action_mode, cfg.model_path
         self.catalogue = load_catalogue(cfg.catalogue_path)
-        self.trail = trail if isinstance(trail, TrailSpec) else load_trail(trail, self.catalogue)
-        self.trail.validate(self.catalogue)
         self.action_mode = action_mode
         self.render_mode = render_mode
         self.timing = cfg.timing or EnvTiming()
         self.failure_penalty = float(cfg.failure_penalty)
-        self.max_episode_s = (
-            cfg.max_episode_s if cfg.max_episode_s is not None else self.trail.length_m / 0.25 + 30.0
-        )
         self.stuck_window_s, self.stuck_progress_m = cfg.stuck_window_s, cfg.stuck_progress_m
-        # without the camera nothing renders: the textures and the GL context wait for first use
-        self.world = TerrainWorld(
-            self.trail,
-            self.catalogue,
-            seed=cfg.terrain_seed,
-            config=cfg.world_config,
-            model_path=model_path,
-            textures=bool(cfg.camera),
-        )
+        self.world = self._make_world(cfg)
+        limit_s = cfg.max_episode_s
+        self.max_episode_s = limit_s if limit_s is not None else self._default_max_episode_s()
         rc = cfg.robot_config or MujocoRobotConfig(control_dt_s=self.timing.control_dt_s, profile=cfg.profile)
         if rc.control_dt_s != self.timing.control_dt_s:
             raise ValueError(
@@ -175,11 +164,34 @@ class A1TerrainEnv(gym.Env):
         self._segmentation = bool(cfg.segmentation)
         self._labels = np.zeros((height, width), np.uint8)
         self._ticks_since_render = 0
-        self._start_x = self.world.config.start_x_m
+        self._start_x = 0.0  # where `reset` placed the robot
         self._step_energy_j = 0.0
         self.odometry = Odometry()
         self._slips = SlipWatch()  # tells a slip from a bump in each fall's record
         self._proprio = np.zeros(38, np.float32)
+
+    def _make_world(self, cfg: EnvConfig) -> TerrainWorld:
+        """The streamed world of the env's layout (here: ``cfg.trail``, loaded as `trail`)."""
+        trail = cfg.trail
+        self.trail = trail if isinstance(trail, TrailSpec) else load_trail(trail, self.catalogue)
+        self.trail.validate(self.catalogue)
+        # without the camera nothing renders: the textures and the GL context wait for first use
+        return TerrainWorld(
+            self.trail,
+            self.catalogue,
+            seed=cfg.terrain_seed,
+            config=cfg.world_config,
+            model_path=cfg.model_path,
+            textures=bool(cfg.camera),
+        )
+
+    def _default_max_episode_s(self) -> float:
+        """The time limit when ``max_episode_s`` is None: the trail at 0.25 m/s, plus 30 s."""
+        return self.trail.length_m / 0.25 + 30.0
+
+    def _stream_world(self) -> None:
+        """Keep the world's window of tiles around the robot."""
+        self.world.update(float(self.robot.data.qpos[0]))
 
     @property
     def camera(self) -> MujocoCamera:
@@ -326,7 +338,7 @@ class A1TerrainEnv(gym.Env):
         return state
 
     def _run_ticks(self, ticks: int, skill: Skill | None = None, command: MotorCommand | None = None) -> None:
-        robot, ctrl, world = self.robot, self.controller, self.world
+        robot, ctrl = self.robot, self.controller
         energy0 = robot.energy_j
         odom, dt_s = self.odometry, self.timing.control_dt_s
         for k in range(ticks):
@@ -338,7 +350,7 @@ class A1TerrainEnv(gym.Env):
                 cmd = command
             robot.apply(cmd)
             if k % 20 == 19 or k == ticks - 1:
-                world.update(float(robot.data.qpos[0]))
+                self._stream_world()
                 truth = robot.privileged_state()
                 t_s = self._time_s + (k + 1) * self.timing.control_dt_s
                 self._slips.sample(truth, t_s)

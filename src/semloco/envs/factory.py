@@ -1,7 +1,9 @@
-"""`make_terrain_env`: the entry point of the env ids (`semloco.envs.registration`)."""
+"""`make_terrain_env` and `make_field_env`: the entry points of the env ids
+(`semloco.envs.registration`)."""
 
 from __future__ import annotations
 
+from semloco.envs.a1_field import A1FieldEnv
 from semloco.envs.a1_robot import A1RobotEnv
 from semloco.envs.a1_terrain import A1TerrainEnv
 
@@ -18,3 +20,13 @@ def make_terrain_env(robot=None, camera=None, **kwargs):
             raise ValueError("camera= is for robot=; the simulator renders its own camera")
         return A1TerrainEnv(**kwargs) if camera is None else A1TerrainEnv(camera=camera, **kwargs)
     return A1RobotEnv(robot, camera=camera, **kwargs)
+
+
+def make_field_env(**kwargs) -> A1FieldEnv:
+    """The simulated `A1FieldEnv` (``semloco/A1Field-v0``)."""
+    if "robot" in kwargs:
+        raise ValueError(
+            "semloco/A1Field-v0 runs in the simulator only for now; on a robot, use "
+            "semloco/A1Terrain-v0 with robot= and steer by its odometry keys"
+        )
+    return A1FieldEnv(**kwargs)

@@ -6,9 +6,10 @@ and Gymnasium imports `semloco.envs.make_terrain_env` only when ``gym.make`` bui
 
 from __future__ import annotations
 
-ENV_IDS = ("semloco/A1Terrain-v0", "semloco/A1TerrainMotor-v0")
+ENV_IDS = ("semloco/A1Terrain-v0", "semloco/A1TerrainMotor-v0", "semloco/A1Field-v0")
 
 ENTRY_POINT = "semloco.envs:make_terrain_env"
+FIELD_ENTRY_POINT = "semloco.envs:make_field_env"
 
 
 def register_envs() -> None:
@@ -22,3 +23,5 @@ def register_envs() -> None:
         gymnasium.register(
             id="semloco/A1TerrainMotor-v0", entry_point=ENTRY_POINT, kwargs={"action_mode": "motor"}
         )
+    if "semloco/A1Field-v0" not in registry:
+        gymnasium.register(id="semloco/A1Field-v0", entry_point=FIELD_ENTRY_POINT)

@@ -13,9 +13,10 @@ import numpy as np
 
 from semloco.robot.types import PrivilegedState
 
-FAILURE_KINDS = ("fall", "off_trail", "stuck", "link")
+FAILURE_KINDS = ("fall", "off_trail", "stuck", "link", "off_field")
 """``fall``: trunk down or tipped; ``off_trail``: left the trail sideways; ``stuck``: no progress
-although asked to walk; ``link``: the robot's link (UDP) failed."""
+although asked to walk; ``link``: the robot's link (UDP) failed; ``off_field``: walked off the
+edge of a field (`semloco.envs.A1FieldEnv`)."""
 
 MIN_UP_Z = 0.5
 """World-z component of the trunk's z axis below which the trunk has tipped over (> 60°)."""
@@ -79,6 +80,8 @@ class Failure:
         Terrain class under the robot; None where unknown (a real robot, old results).
     cause : str or None
         For a fall, one of `FALL_CAUSES` (`SlipWatch`); None for other kinds and old results.
+    y_m : float or None
+        World y where it happened, on a field; None on a trail (its x is the place).
     """
 
     kind: str
@@ -87,6 +90,7 @@ class Failure:
     t_s: float | None = None
     terrain: str | None = None
     cause: str | None = None
+    y_m: float | None = None
 
     def __post_init__(self) -> None:
         if self.kind not in FAILURE_KINDS:
@@ -109,6 +113,7 @@ class Failure:
                 t_s=None if data.get("t_s") is None else float(data["t_s"]),
                 terrain=None if data.get("terrain") is None else str(data["terrain"]),
                 cause=None if data.get("cause") is None else str(data["cause"]),
+                y_m=None if data.get("y_m") is None else float(data["y_m"]),
             )
         except KeyError as err:
             raise ValueError(f"a failure record needs kind, reason and x_m; missing {err}") from err

@@ -21,6 +21,7 @@ FAILURE_MARKERS = {
     "fall": ("X", "#d62728"),
     "stuck": ("s", "#ff7f0e"),
     "off_trail": ("v", "#9467bd"),
+    "off_field": ("^", "#9467bd"),
     "link": ("D", "#7f7f7f"),
     "too_slow": ("o", "#8c564b"),
 }
