@@ -114,7 +114,13 @@ def test_the_window_holds_the_field_tiles_around_the_robot_with_their_class_grip
     placed = {tuple(t) for t in world.tile_index.tolist() if t[0] >= 0}
     iy, ix = int(field.start_xy_m[1] // cfg.tile_m), int(field.start_xy_m[0] // cfg.tile_m)
     r = cfg.tiles_across // 2
-    assert placed == {(j, i) for j in range(iy - r, iy + r + 1) for i in range(ix - r, ix + r + 1) if i >= 0}
+    nty, ntx = world.tiles_shape
+
+    def window(cy, cx):  # the tiles of the field within r of the centre tile
+        rows, cols = range(max(cy - r, 0), min(cy + r + 1, nty)), range(max(cx - r, 0), min(cx + r + 1, ntx))
+        return {(j, i) for j in rows for i in cols}
+
+    assert placed == window(iy, ix)
     for slot, (j, i) in enumerate(world.tile_index.tolist()):
         body, geom = world._tile_bodies[slot], world._tile_geoms[slot]
         if j < 0:
@@ -133,8 +139,8 @@ def test_the_window_holds_the_field_tiles_around_the_robot_with_their_class_grip
     versions = world.hfield_versions.copy()
     assert world.update(field.start_xy_m[0], field.start_xy_m[1] + cfg.tile_m)
     moved = {tuple(t) for t in world.tile_index.tolist() if t[0] >= 0}
-    assert max(j for j, _ in moved) == iy + 1 + r and min(j for j, _ in moved) == iy + 1 - r
-    assert (world.hfield_versions - versions).sum() == cfg.tiles_across - 1  # one new row, x < 0 parked
+    assert moved == window(iy + 1, ix)
+    assert (world.hfield_versions - versions).sum() == len(moved - placed)  # only the new row written
 
 
 def test_a_field_cell_that_is_not_a_whole_number_of_tiles_is_refused(catalogue):
@@ -194,6 +200,7 @@ def test_a_field_map_draws_each_class_a_legend_entry_and_each_path_a_line():
     )
     ax = fig.subfigs[0].axes[0]
     labels = [t.get_text() for t in ax.get_legend().get_texts()]
-    assert labels == ["grass", "asphalt", "deep_grass", "start", "goal", "by the road"]
+    assert labels == [*field.terrains(), "start", "goal", "by the road"]
+    assert set(field.terrains()) == {"grass", "asphalt", "deep_grass"}
     line = next(ln for ln in ax.get_lines() if ln.get_label() == "by the road")
     np.testing.assert_array_equal(line.get_xydata(), path)

@@ -27,10 +27,11 @@ Failures are `A1TerrainEnv`'s — a fall, being stuck (moved less than ``stuck_p
 ``stuck_window_s`` while asked to walk), and ``off_field`` (the trunk within 0.25 m of the
 field's edge) — judged by one rule for every policy. Up to ``max_failures`` of them the env
 puts the robot back itself, as an operator would: on its feet where it failed (at least 1 m
-inside the field), facing the goal. The odometry goes on from its own estimate (the put-back
-moves the robot by centimetres, an off-field one by up to a metre, which the odometry does not
-see). ``info["failures"]`` and ``info["failure_log"]`` count and list them, as
-`RecoverFromFailures` does for a trail (do not wrap this env in it).
+inside the field), facing the goal, and tells it that pose: the odometry restarts from it, as
+on a trail the operator tells the robot where the trail is (a robot trapped in deep grass keeps
+stepping, and its leg odometry runs on while it stands still). ``info["failures"]`` and
+``info["failure_log"]`` count and list them, as `RecoverFromFailures` does for a trail (do not
+wrap this env in it).
 
 The odometry (``odom_x_m``, ``odom_y_m``, ``odom_heading_rad``) is in the field's frame: it
 starts at the start pose, which the robot is told. ``info`` also has the privileged keys
@@ -55,6 +56,14 @@ from semloco.robot import RobotState
 from semloco.sim.failures import Failure
 from semloco.terrain.field import FieldSpec, load_field
 from semloco.terrain.field_world import FieldWorld, FieldWorldConfig
+
+PRIVILEGED_INFO_KEYS = (
+    "x_m", "y_m", "heading_rad", "distance_to_goal_m", "goal_reached", "path_length_m", "speed_mps",
+    "terrain", "terrain_ahead", "max_safe_speed_mps", "max_safe_speed_ahead_mps", "failure", "failures",
+    "failure_log", "energy_j", "reward_terms", "labels",
+)  # fmt: skip
+"""``info`` keys a real robot would not have (the simulator's truth and the judge's verdicts);
+a policy meant for the robot reads none of them (``odom_*`` and ``time_s`` it may)."""
 
 EDGE_MARGIN_M = 0.25
 """The trunk this close to the field's edge has walked off it (``off_field``)."""
@@ -189,13 +198,17 @@ class A1FieldEnv(A1TerrainEnv):
 
     def recover(self) -> tuple[dict, dict]:
         """Put the robot back on its feet where it failed (`PUT_BACK_MARGIN_M` inside the field),
-        facing the goal; the odometry goes on. Returns the observation and the ``odom_*`` keys."""
+        facing the goal, and tell it that pose (the odometry restarts from it). Returns the
+        observation and the ``odom_*`` keys."""
         sx, sy = self.field.size_m
         m = PUT_BACK_MARGIN_M
         x = min(max(float(self.robot.data.qpos[0]), m), sx - m)
         y = min(max(float(self.robot.data.qpos[1]), m), sy - m)
         gx, gy = self.field.goal_xy_m
-        self._place_on_field(x, y, math.atan2(gy - y, gx - x))
+        heading = math.atan2(gy - y, gx - x)
+        placed = self._place_on_field(x, y, heading)
+        # the operator who put it back tells it where it stands, as on a trail
+        self.odometry.reset(x, y, _yaw_of(placed) - heading)
         self._failure = None
         self._last_xy = np.array([x, y])
         self._progress_log = [(self._time_s, x, y)]

@@ -28,6 +28,13 @@ IMU_GYRO_SENSOR = "imu_gyro"
 IMU_ACC_SENSOR = "imu_acc"
 FOOT_FORCE_SENSORS: tuple[str, ...] = tuple(f"{leg}_foot_force" for leg in LEG_NAMES)
 FRONT_CAMERA = "front_camera"
+FRONT_CAMERA_POS_B_M = np.array([0.27, 0.0, 0.03])
+"""Where the front camera sits on the trunk (trunk frame, m; the shipped MJCF's ``pos``)."""
+FRONT_CAMERA_XYAXES_B = np.array([[0.0, -1.0, 0.0], [0.0872, 0.0, 0.9962]])
+"""The camera's image-right and image-up axes in the trunk frame (the MJCF's ``xyaxes``): it
+looks forward, pitched 5° down; MuJoCo cameras look along their -z."""
+FRONT_CAMERA_FOVY_DEG = 56.5
+"""Vertical field of view of the front camera (degrees)."""
 
 FOOT_PRIORITY = 1
 """Contact priority of the foot spheres in the shipped MJCF (``assets/a1``)."""

@@ -52,7 +52,8 @@ class FieldWorldConfig:
         number of tiles).
     tiles_across : tiles along each side of the window (odd: the robot's tile is its centre),
         so the ground reaches at least ``tile_m · (tiles_across − 1) / 2`` ahead in every
-        direction.
+        direction (6 m by default: beyond the ground the camera sees sky, which a speed map
+        must not take for ground; the trail's window reaches 13 m ahead).
     resolution_m : height-field sample spacing along x and y (the robot may head anywhere,
         so one spacing; the trail's along-track 0.05 m).
     elevation_m : height range one tile can hold.
@@ -60,7 +61,7 @@ class FieldWorldConfig:
     """
 
     tile_m: float = 2.0
-    tiles_across: int = 5
+    tiles_across: int = 7
     resolution_m: float = 0.05
     elevation_m: float = 0.6
     texture_variants: int = 3

@@ -1,15 +1,17 @@
-"""Field figures: a field's class map, with paths walked over it and camera views beside it."""
+"""Field figures: a field's class map, with paths walked over it and camera views beside it
+(``semloco render --field``), and every run of a ``semloco bench field`` report over its map."""
 
 from __future__ import annotations
 
 import math
-from collections.abc import Mapping, Sequence
+from collections.abc import Callable, Mapping, Sequence
 
 import numpy as np
 from matplotlib.axes import Axes
 from matplotlib.figure import Figure
 from matplotlib.patches import Circle, Patch
 
+from semloco.bench.field_results import FieldReport
 from semloco.bench.figures.base import new_figure, terrain_colors
 from semloco.terrain.field import FieldSpec
 
@@ -69,4 +71,30 @@ def field_map_figure(
             ax.imshow(image)
             ax.set_title(title, fontsize=9)
             ax.set_axis_off()
+    return fig
+
+
+def field_paths_figure(
+    report: FieldReport, fields: Mapping[str, FieldSpec], label: Callable[[str], str] = str
+) -> Figure:
+    """One map per field with every run's true path, one colour per policy (seed 0 solid, the
+    others dashed), and a cross where a run failed."""
+    names = list(report.fields)
+    heights = [6.0 * fields[n].size_m[1] / fields[n].size_m[0] + 0.9 for n in names]
+    fig = new_figure(8.5, sum(heights))
+    axes = fig.subplots(len(names), 1, squeeze=False, height_ratios=heights)[:, 0]
+    for ax, name in zip(axes, names, strict=True):
+        draw_field_map(ax, fields[name])
+        for k, policy in enumerate(report.policies):
+            for run in (r for r in report.runs if r.field == name and r.policy == policy):
+                style = "-" if run.seed == 0 else "--"
+                ax.plot(
+                    run.path_x_m, run.path_y_m, style, color=f"C{k}", lw=1.4,
+                    label=label(policy) if run.seed == 0 else None,
+                )  # fmt: skip
+                fx = [f.x_m for f in run.failure_log]
+                fy = [f.y_m for f in run.failure_log]
+                ax.plot(fx, fy, "x", color=f"C{k}", ms=6, mew=1.5)
+        handles, labels = ax.get_legend_handles_labels()
+        ax.legend(handles, labels, loc="upper left", bbox_to_anchor=(1.01, 1.0), fontsize=8)
     return fig

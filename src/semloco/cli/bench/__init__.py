@@ -1,12 +1,12 @@
 """``semloco bench``: every benchmark subcommand, assembled here in their listed order.
 
 The walking benchmarks are in `semloco.cli.bench.walking`, the perception ones in
-`semloco.cli.bench.perception`.
+`semloco.cli.bench.perception`, the navigation one in `semloco.cli.bench.navigation`.
 """
 
 from __future__ import annotations
 
-from semloco.cli.bench import perception, walking
+from semloco.cli.bench import navigation, perception, walking
 
 # the order of `semloco bench --help`
 _SUBCOMMANDS = (
@@ -22,6 +22,7 @@ _SUBCOMMANDS = (
     perception.add_perception,
     walking.add_trail,
     walking.add_unseen,
+    navigation.add_field,
 )
 
 

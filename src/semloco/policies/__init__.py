@@ -21,6 +21,11 @@ oracle              privileged class ahead's         selector
 demonstrator        the scripted demonstrator        selector
 ==================  ===============================  =====================================
 
+On a field (`semloco.envs.A1FieldEnv`) the policies of `semloco.policies.navigation` also
+steer: ``straight-to-goal:CKPT`` (learned speed, heading for the goal), ``navigator:CKPT``
+(`SpeedMapNavigator`, steering by the learned speed map) and the privileged ``field-planner``
+(A* over the true field).
+
 *Privileged* (ground truth a real robot lacks) are only the speed choices of the oracle (the
 true class ahead) and the demonstrator (the true class at the true ``x_m``); the other
 policies read neither ``x_m``/``y_m`` nor any other privileged key of the env's ``info``.
@@ -46,12 +51,14 @@ import numpy as np
 from semloco.control.gait import GaitParams, GaitSelector, Skill
 from semloco.demos.demonstrator import DemonstratorConfig, ScriptedDemonstrator, heading_of
 
-PRIVILEGED = ("oracle", "demonstrator")
+PRIVILEGED = ("oracle", "demonstrator", "field-planner")
 """Policies whose speed reads the simulator's ground truth (`A1TerrainEnv`'s privileged keys)."""
 
 FIXED_SPEEDS_MPS = {"fixed-slow": 0.5, "fixed-mean": 0.8, "fixed-medium": 1.0, "fixed-fast": 1.5}
 LEARNED_KINDS = ("learned", "fully-adaptive", "speed-only", "gait-only")
-NAMED = (*FIXED_SPEEDS_MPS, "oracle", "demonstrator")
+FIELD_KINDS = ("straight-to-goal", "navigator")
+"""Camera policies that steer to a field's goal (`semloco.policies.navigation`)."""
+NAMED = (*FIXED_SPEEDS_MPS, "oracle", "demonstrator", "field-planner")
 
 
 def steer(obs: dict, info: dict, gain_y: float = 0.8, gain_yaw: float = 1.5, limit: float = 0.5) -> float:
@@ -234,6 +241,10 @@ def make_policy(spec: str, seed: int = 0, device: str = "cpu") -> SkillPolicy:
         return Oracle("oracle", GaitSelector())
     if spec == "demonstrator":
         return Demonstrator(seed=seed)
+    if spec == "field-planner":
+        from semloco.policies.navigation import FieldPlanner
+
+        return FieldPlanner("field-planner", GaitSelector())
     kind, sep, arg = spec.partition(":")
     if sep and kind == "fixed":
         try:
@@ -243,14 +254,19 @@ def make_policy(spec: str, seed: int = 0, device: str = "cpu") -> SkillPolicy:
         if not 0.0 < speed <= 2.0:
             raise ValueError(f"policy {spec!r}: speed must be within (0, 2] m/s")
         return FixedSpeed(spec, speed)
-    if sep and kind in LEARNED_KINDS:
+    if sep and kind in (*LEARNED_KINDS, *FIELD_KINDS):
         from semloco.perception.policy import SpeedPolicy
 
         if not arg:
             raise ValueError(f"policy {spec!r}: give the checkpoint path after ':'")
         speed_policy = SpeedPolicy.from_checkpoint(Path(arg), device=device)
+        if kind in FIELD_KINDS:
+            from semloco.policies.navigation import SpeedMapNavigator, StraightToGoal
+
+            cls = SpeedMapNavigator if kind == "navigator" else StraightToGoal
+            return cls(spec, speed_policy)
         return LearnedSpeed(spec, speed_policy, "learned" if kind == "fully-adaptive" else kind)
     raise ValueError(
         f"unknown policy {spec!r}; known: {', '.join(NAMED)}, fixed:SPEED, "
-        + ", ".join(f"{k}:CKPT" for k in LEARNED_KINDS)
+        + ", ".join(f"{k}:CKPT" for k in (*LEARNED_KINDS, *FIELD_KINDS))
     )

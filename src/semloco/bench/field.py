@@ -1,0 +1,253 @@
+"""``semloco bench field``: reaching a goal across a field of terrains, policy by policy.
+
+Each policy walks each field (``envs/fields``, none of them seen by the demonstrations or the
+calibration) on ``repeats`` evaluation seeds (`semloco.terrain.seeds.EVALUATION`) in
+`semloco.envs.A1FieldEnv`, which puts the robot back after each failure up to
+``max_failures``. A run reports the time to the goal, the failures (one rule for every
+policy), the true path's length and the motor energy. The runs go through
+`semloco.bench.runner.run_specs` like every benchmark: local workers or Ray, stored in
+``out/runs/`` and reused on a resume. The report (``out/field.{json,md}``) has one row per
+field and policy, and ``out/field.png`` draws every run's path over each field's map.
+
+The policies to compare (`semloco.policies.navigation`): ``straight-to-goal:CKPT`` (the
+learned speed, heading straight for the goal), ``navigator:CKPT`` (`SpeedMapNavigator`) and
+``field-planner`` (privileged A* over the true per-class time cost, the upper bound).
+"""
+
+from __future__ import annotations
+
+import math
+import re
+import time
+from collections.abc import Sequence
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from semloco.bench.field_results import FieldReport, FieldResult, FieldSummary
+from semloco.bench.report import markdown_table, profile_note, profile_suffix, write_report
+from semloco.bench.runner import run_specs
+from semloco.robot.profiles import DEFAULT_PROFILE, robot_profile
+from semloco.sim.failures import Failure
+from semloco.terrain.seeds import EVALUATION
+
+FIELDS = ("road_around_deep_grass", "asphalt_beside_rock", "rock_patches_dirt", "open_meadow")
+"""The default fields: three with a faster way round, one (``open_meadow``) without."""
+
+
+@dataclass(frozen=True)
+class FieldRun:
+    policy: str
+    field: str
+    seed: int
+    physics: str = ""  # digest of the field's classes and layout: other physics is walked again
+    checkpoint: str = ""  # digest of the policy's checkpoint file, if it has one
+    terrain_seed: int | None = None  # None: the evaluation range's seed of ``seed``
+    profile: str = DEFAULT_PROFILE
+
+    def __post_init__(self):
+        if self.terrain_seed is None:
+            object.__setattr__(self, "terrain_seed", EVALUATION.seed(self.seed))
+
+    @property
+    def slug(self) -> str:
+        name = re.sub(r"[^A-Za-z0-9_.-]+", "_", self.policy.replace("/", "_"))[-80:]
+        return f"{name}-{Path(self.field).stem}{profile_suffix(self.profile)}-seed{self.seed}"
+
+
+def field_digest(field_name: str) -> str:
+    """Digest of a field's layout and of its classes (safe speeds included)."""
+    import hashlib
+
+    from semloco.terrain import load_catalogue
+    from semloco.terrain.catalogue import catalogue_digest
+    from semloco.terrain.field import load_field
+
+    catalogue = load_catalogue()
+    spec = load_field(field_name, catalogue)
+    layout = hashlib.sha256(
+        repr((spec.cells, spec.cell_m, spec.start_xy_m, spec.goal_xy_m)).encode()
+    ).hexdigest()
+    return f"{layout[:12]}-{catalogue_digest([catalogue[n] for n in spec.terrains()])}"
+
+
+def run_one(run: FieldRun, max_failures: int = 10, max_episode_s: float | None = None) -> FieldResult:
+    """Walk ``run.field`` with ``run.policy`` to its goal; the run's result."""
+    from semloco.envs import A1FieldEnv
+    from semloco.policies import make_policy
+
+    policy = make_policy(run.policy, seed=run.seed)
+    speed_fn = getattr(policy, "speed_fn", None)
+    size = getattr(speed_fn, "image_size", (424, 240)) if policy.needs_image else (424, 240)
+    env = A1FieldEnv(
+        field=run.field,
+        max_failures=max_failures,
+        action_mode="skill",
+        terrain_seed=run.terrain_seed,
+        camera=policy.needs_image,
+        image_size=size,
+        max_episode_s=max_episode_s,
+        profile=run.profile,
+    )
+    t0 = time.perf_counter()
+    try:
+        obs, info = env.reset(seed=run.seed)
+        policy.reset(env)
+        xs, ys, energy, done = [info["x_m"]], [info["y_m"]], 0.0, False
+        while not done:
+            obs, _, terminated, truncated, info = env.step(policy(obs, info))
+            xs.append(info["x_m"])
+            ys.append(info["y_m"])
+            energy += info["energy_j"]
+            done = terminated or truncated
+        spec = env.field
+    finally:
+        env.close()
+    return FieldResult(
+        field=run.field,
+        policy=run.policy,
+        seed=run.seed,
+        terrain_seed=int(run.terrain_seed),
+        profile=run.profile,
+        reached=bool(info["goal_reached"]),
+        time_s=round(float(info["time_s"]), 3),
+        failures=int(info["failures"]),
+        failure_log=tuple(Failure.from_json(f) for f in info["failure_log"]),
+        path_length_m=round(float(info["path_length_m"]), 3),
+        straight_m=round(math.dist(spec.start_xy_m, spec.goal_xy_m), 3),
+        energy_j=round(energy, 1),
+        path_x_m=tuple(round(float(x), 2) for x in xs),
+        path_y_m=tuple(round(float(y), 2) for y in ys),
+        wall_s=round(time.perf_counter() - t0, 1),
+    )
+
+
+def summarize(results: Sequence[FieldResult]) -> tuple[FieldSummary, ...]:
+    """One row per field and policy, in the order of first appearance."""
+    rows = []
+    for key in dict.fromkeys((r.field, r.policy) for r in results):
+        rs = [r for r in results if (r.field, r.policy) == key]
+        times = np.array([r.time_s for r in rs if r.reached])
+        kinds: dict[str, int] = {}
+        for r in rs:
+            for f in r.failure_log:
+                kinds[f.kind] = kinds.get(f.kind, 0) + 1
+        rows.append(
+            FieldSummary(
+                field=key[0],
+                policy=key[1],
+                runs=len(rs),
+                reached=len(times),
+                time_s_mean=round(float(times.mean()), 2) if len(times) else None,
+                time_s_std=round(float(times.std()), 2) if len(times) else None,
+                failures_per_run=tuple(r.failures for r in rs),
+                failures_total=sum(r.failures for r in rs),
+                path_length_m_mean=round(float(np.mean([r.path_length_m for r in rs])), 2),
+                energy_kj_mean=round(float(np.mean([r.energy_j for r in rs])) / 1e3, 3),
+                failure_kinds=kinds,
+            )
+        )
+    return tuple(rows)
+
+
+def run_field_bench(
+    policies: list[str],
+    fields: Sequence[str] = FIELDS,
+    repeats: int = 3,
+    workers: int = 1,
+    out: Path | str | None = None,
+    progress=None,
+    max_failures: int = 10,
+    max_episode_s: float | None = None,
+    ray_address: str | None = None,
+    profile: str = DEFAULT_PROFILE,
+) -> FieldReport:
+    """Every policy × field × ``repeats`` seeds; with ``out``, runs stored in ``out/runs/``
+    (resume) and the report and paths figure written there. Fields, policies and the profile
+    are checked before any walking."""
+    from semloco.bench.trail import checkpoint_digest
+    from semloco.policies import make_policy
+    from semloco.terrain.field import load_field
+
+    if repeats < 1 or workers < 1:
+        raise ValueError(f"repeats and workers must be ≥ 1, got {repeats}, {workers}")
+    if not fields or not policies:
+        raise ValueError("give at least one field and one policy")
+    for name in fields:
+        load_field(name)  # an unknown field fails here
+    robot_profile(profile)
+    for spec in policies:
+        make_policy(spec)  # an unknown name or a bad checkpoint fails here
+    physics = {f: field_digest(f) for f in fields}
+    checkpoints = {p: checkpoint_digest(p) for p in policies}
+    specs = [
+        FieldRun(p, f, seed, physics[f], checkpoints[p], profile=profile)
+        for f in fields
+        for p in policies
+        for seed in range(repeats)
+    ]
+    runs = run_specs(
+        run_one,
+        specs,
+        FieldResult,
+        args=(max_failures, max_episode_s),
+        workers=workers,
+        run_dir=Path(out) / "runs" if out is not None else None,
+        ray_address=ray_address,
+        progress=progress,
+    )
+    report = FieldReport(
+        profile=profile,
+        repeats=repeats,
+        fields=tuple(fields),
+        policies=tuple(policies),
+        wall_s=round(runs.wall_s, 1),
+        summary=summarize(runs.results),
+        runs=runs.results,
+    )
+    if out is not None:
+        from semloco.bench.figures.fields import field_paths_figure
+        from semloco.bench.trail import display_name
+
+        specs_by_name = {f: load_field(f) for f in fields}
+        write_report(
+            Path(out),
+            "field",
+            report.to_json(),
+            markdown=format_field(report),
+            picture=field_paths_figure(report, specs_by_name, label=display_name),
+        )
+    return report
+
+
+def format_field(report: FieldReport) -> str:
+    """The report's Markdown: one row per field and policy."""
+    from semloco.bench.trail import display_name
+
+    def time_cell(row: FieldSummary) -> str:
+        if row.time_s_mean is None:
+            return "∞ (not reached)"
+        miss = "" if row.reached == row.runs else f" ({row.runs - row.reached} not reached)"
+        return f"{row.time_s_mean:.1f} ± {row.time_s_std:.1f}{miss}"
+
+    table = markdown_table(
+        ["field", "policy", "time to goal (s)", "failures per seed", "kinds", "path (m)", "energy (kJ)"],
+        [
+            [
+                r.field,
+                display_name(r.policy),
+                time_cell(r),
+                ", ".join(str(n) for n in r.failures_per_run),
+                ", ".join(f"{n} {k}" for k, n in r.failure_kinds.items()) or "—",
+                f"{r.path_length_m_mean:.1f}",
+                f"{r.energy_kj_mean:.2f}",
+            ]
+            for r in report.summary
+        ],
+    )
+    head = (
+        f"Fields{profile_note(report.profile)}, {report.repeats} seed(s) of the evaluation range "
+        "per field and policy; time to goal over the runs that reached it."
+    )
+    return f"{head}\n\n{table}\n"

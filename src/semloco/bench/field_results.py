@@ -1,0 +1,71 @@
+"""Typed results of ``semloco bench field``: one `FieldResult` per walk, one `FieldSummary` per
+field and policy, in a `FieldReport` (the same `JsonRecord` contract as `semloco.bench.results`)."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+from semloco.bench.results import JsonRecord, _check_failure_count
+from semloco.sim.failures import Failure
+
+
+@dataclass(frozen=True, kw_only=True)
+class FieldResult(JsonRecord):
+    """One walk of a field by one policy.
+
+    ``time_s`` is the time to the goal, or the time walked when the goal was not reached
+    (``reached`` False: the failure budget or the time limit ended it). ``path_x_m``/``path_y_m``
+    are the true trunk positions once per skill period (to 1 cm).
+    """
+
+    field: str
+    policy: str
+    seed: int
+    terrain_seed: int
+    profile: str
+    reached: bool
+    time_s: float
+    failures: int
+    failure_log: tuple[Failure, ...] = ()
+    path_length_m: float
+    straight_m: float
+    energy_j: float
+    path_x_m: tuple[float, ...] = ()
+    path_y_m: tuple[float, ...] = ()
+    wall_s: float = 0.0
+
+    def __post_init__(self):
+        _check_failure_count(self)
+        if len(self.path_x_m) != len(self.path_y_m):
+            raise ValueError("FieldResult: path_x_m and path_y_m differ in length")
+
+
+@dataclass(frozen=True, kw_only=True)
+class FieldSummary(JsonRecord):
+    """One field and policy over its seeds: ``time_s_mean`` over the runs that reached the goal
+    (None when none did), failures over all runs, failure kinds counted."""
+
+    field: str
+    policy: str
+    runs: int
+    reached: int
+    time_s_mean: float | None
+    time_s_std: float | None
+    failures_per_run: tuple[int, ...]
+    failures_total: int
+    path_length_m_mean: float
+    energy_kj_mean: float
+    failure_kinds: dict[str, int] = field(default_factory=dict)
+
+
+@dataclass(frozen=True, kw_only=True)
+class FieldReport(JsonRecord):
+    """``semloco bench field``: every field × policy × seed."""
+
+    profile: str
+    repeats: int
+    fields: tuple[str, ...]
+    policies: tuple[str, ...]
+    wall_s: float
+    summary: tuple[FieldSummary, ...]
+    runs: tuple[FieldResult, ...]
