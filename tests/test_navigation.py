@@ -178,3 +178,19 @@ def test_the_privileged_planner_takes_the_road_round_the_deep_grass_and_the_stra
     length = np.hypot(*np.diff(path, axis=0).T).sum()
     assert length == pytest.approx(math.dist(meadow.start_xy_m, meadow.goal_xy_m), rel=0.02)
     assert make_policy("field-planner").needs_image is False
+
+
+def test_the_camera_constants_are_the_shipped_models():
+    import mujoco
+
+    from semloco.resources import a1_model_path
+    from semloco.robot import a1
+
+    model = mujoco.MjModel.from_xml_path(str(a1_model_path()))
+    cam = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_CAMERA, a1.FRONT_CAMERA)
+    np.testing.assert_allclose(model.cam_pos[cam], a1.FRONT_CAMERA_POS_B_M, atol=1e-9)
+    assert model.cam_fovy[cam] == pytest.approx(a1.FRONT_CAMERA_FOVY_DEG)
+    axes = np.array(model.cam_mat0[cam]).reshape(3, 3).T  # rows: the camera's x, y, z in its body
+    right, up = a1.FRONT_CAMERA_XYAXES_B
+    np.testing.assert_allclose(axes[0], right / np.linalg.norm(right), atol=1e-4)
+    np.testing.assert_allclose(axes[1], up / np.linalg.norm(up), atol=1e-4)

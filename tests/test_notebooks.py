@@ -49,5 +49,15 @@ def test_behaviour_cloning_notebook_learns_the_demonstrators_speed(tmp_path):
 
 
 def test_every_notebook_is_checked_here():
-    checked = {"01_env_and_policies.ipynb", "02_behaviour_cloning.ipynb"}
+    checked = {"01_env_and_policies.ipynb", "02_behaviour_cloning.ipynb", "03_fields_and_navigation.ipynb"}
     assert {p.name for p in NOTEBOOKS.glob("*.ipynb")} == checked
+
+
+def test_fields_notebook_builds_a_field_and_walks_it_to_the_goal(tmp_path):
+    texts = _run("03_fields_and_navigation.ipynb", tmp_path)
+    shape, classes, middle, lane = ast.literal_eval(texts[0])
+    assert shape == (4, 8) and set(classes) == {"asphalt", "deep_grass"}
+    assert (middle, lane) == ("deep_grass", "asphalt")
+    rows = re.findall(r"^(\S+): goal reached (True|False) in ([\d.]+) s, (\d+) failures", texts[2], re.M)
+    assert [r[0] for r in rows] == ["field-planner", "navigator"], texts[2]
+    assert all(r[1] == "True" for r in rows), texts[2]

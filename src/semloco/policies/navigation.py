@@ -66,6 +66,8 @@ class NavigatorConfig:
         is worth a look).
     plan_cell_m, plan_margin_m : the cost-to-go grid's spacing and how far it reaches beyond
         the box around the robot and the goal.
+    clearance_m : the cost-to-go walks each cell at the slowest speed seen within this of it:
+        the trunk a little off a slow patch still has its feet in it.
     switch_penalty_s : added to every arc but the last one chosen, against dithering.
     region_m : stretch of the chosen arc (distance along it, m) whose mean speed is commanded.
     map_cell_m, memory_frames, max_range_m : the local map's grid, how many frames it keeps a
@@ -81,6 +83,7 @@ class NavigatorConfig:
     unknown_speed_mps: float = 1.0
     plan_cell_m: float = 0.5
     plan_margin_m: float = 6.0
+    clearance_m: float = 0.5
     switch_penalty_s: float = 0.3
     region_m: tuple[float, float] = (0.4, 1.4)
     map_cell_m: float = 0.25
@@ -226,7 +229,8 @@ class CostToGo:
 
 def cost_to_go(local_map: LocalSpeedMap, robot_xy_m, goal_xy_m, config: NavigatorConfig) -> CostToGo:
     """Dijkstra from the goal over a grid around the robot and the goal (8 neighbours): each
-    cell walked at the speed the local map holds there, unseen ones at ``unknown_speed_mps``."""
+    cell walked at the speed the local map holds there (the slowest within ``clearance_m``),
+    unseen ones at ``unknown_speed_mps``."""
     cell, margin = config.plan_cell_m, config.plan_margin_m
     lo = np.minimum(robot_xy_m, goal_xy_m) - margin
     hi = np.maximum(robot_xy_m, goal_xy_m) + margin
@@ -237,6 +241,7 @@ def cost_to_go(local_map: LocalSpeedMap, robot_xy_m, goal_xy_m, config: Navigato
             seen = local_map.speed_at(lo[0] + (i + 0.5) * cell, lo[1] + (j + 0.5) * cell)
             speed = config.unknown_speed_mps if seen is None else seen
             pace[j, i] = 1.0 / float(np.clip(speed, *SPEED_CLIP_MPS))
+    pace = _widened(pace, round(config.clearance_m / cell))
     seconds = np.full((ny, nx), np.inf)
     gi = min(max(int((goal_xy_m[0] - lo[0]) // cell), 0), nx - 1)
     gj = min(max(int((goal_xy_m[1] - lo[1]) // cell), 0), ny - 1)
