@@ -2,6 +2,7 @@
 choices, its blindness to ground truth, and the privileged planner."""
 
 import copy
+import dataclasses
 import math
 
 import numpy as np
@@ -100,13 +101,15 @@ def test_the_cost_to_go_runs_round_a_slow_band_it_has_seen():
     local = LocalSpeedMap(cell_m=0.25)
     xs, ys = np.meshgrid(np.arange(2.0, 7.0, 0.1), np.arange(-3.0, 3.0, 0.1))
     local.add(np.column_stack([xs.ravel(), ys.ravel()]), np.full(xs.size, 0.5))  # a slow band across
-    to_go = cost_to_go(
-        local, (0.0, 0.0), (8.0, 0.0), NavigatorConfig(unknown_speed_mps=1.0, plan_margin_m=6.0)
-    )
+    config = NavigatorConfig(unknown_speed_mps=1.0, plan_margin_m=6.0, clearance_m=0.0)
+    to_go = cost_to_go(local, (0.0, 0.0), (8.0, 0.0), config)
     straight_through_s = 2.0 / 1.0 + 5.0 / 0.5 + 1.0 / 1.0
     assert to_go.at(8.0, 0.0) == 0.0
     assert to_go.at(0.0, 0.0) < straight_through_s  # round the band's end is faster
     assert to_go.at(0.0, 0.0) > 8.0  # but longer than the straight way at full speed
+    # keeping half a metre clear of the band makes the way round longer still
+    wide = cost_to_go(local, (0.0, 0.0), (8.0, 0.0), dataclasses.replace(config, clearance_m=0.5))
+    assert wide.at(0.0, 0.0) > to_go.at(0.0, 0.0)
 
 
 def test_the_navigator_turns_towards_the_faster_side_of_its_speed_map():
