@@ -32,8 +32,15 @@ from semloco.robot.profiles import DEFAULT_PROFILE, robot_profile
 from semloco.sim.failures import Failure
 from semloco.terrain.seeds import EVALUATION
 
-FIELDS = ("road_around_deep_grass", "asphalt_beside_rock", "rock_patches_dirt", "open_meadow")
-"""The default fields: three with a faster way round, one (``open_meadow``) without."""
+FIELDS = (
+    "road_around_deep_grass",
+    "road_beside_rock",
+    "asphalt_beside_rock",
+    "rock_patches_dirt",
+    "open_meadow",
+)
+"""The default fields: four with a faster way round (on ``asphalt_beside_rock`` it lies at the
+edge of what the camera sees from the start), one (``open_meadow``) without."""
 
 
 @dataclass(frozen=True)
@@ -66,9 +73,10 @@ def field_digest(field_name: str) -> str:
 
     catalogue = load_catalogue()
     spec = load_field(field_name, catalogue)
-    layout = hashlib.sha256(
-        repr((spec.cells, spec.cell_m, spec.start_xy_m, spec.goal_xy_m)).encode()
-    ).hexdigest()
+    layout = repr(
+        (spec.cells, spec.cell_m, spec.start_xy_m, spec.start_heading_rad, spec.goal_xy_m, spec.goal_radius_m)
+    )
+    layout = hashlib.sha256(layout.encode()).hexdigest()
     return f"{layout[:12]}-{catalogue_digest([catalogue[n] for n in spec.terrains()])}"
 
 

@@ -73,8 +73,8 @@ class NavigatorConfig:
     map_cell_m, memory_frames, max_range_m : the local map's grid, how many frames it keeps a
         cell, and how far from the trunk projected pixels still count (within the 6 m of
         ground a `semloco.terrain.field_world.FieldWorld` window always shows).
-    goal_gain, final_approach_m : within ``final_approach_m`` of the goal the navigator turns
-        straight at it with this gain (rad/s per rad).
+    goal_gain, final_approach_m : within ``final_approach_m`` of the goal the navigator walks
+        at the slowest speed straight at it, turning with this gain (rad/s per rad).
     """
 
     yaw_rates_radps: tuple[float, ...] = (-0.6, -0.4, -0.2, 0.0, 0.2, 0.4, 0.6)
@@ -150,7 +150,8 @@ class SpeedMapNavigator(SkillPolicy):
         goal = (pose[0] + c * goal_b[0] - s * goal_b[1], pose[1] + s * goal_b[0] + c * goal_b[1])
         cfg = self.config
         if math.hypot(*goal_b) <= cfg.final_approach_m:
-            speed = self._region_speed(obs, self._arc(pose, 0.0, goal)[0])
+            # slowly and straight at it: at the slowest speed the turning circle is smallest
+            speed = float(SPEED_CLIP_MPS[0])
             yaw = goal_yaw_rate(goal_b, cfg.goal_gain, max(map(abs, cfg.yaw_rates_radps)))
         else:
             to_go = cost_to_go(self.local_map, pose[:2], goal, cfg)
@@ -263,18 +264,29 @@ def cost_to_go(local_map: LocalSpeedMap, robot_xy_m, goal_xy_m, config: Navigato
 
 
 class StraightToGoal(SkillPolicy):
-    """The learned speed from the camera, heading straight for the goal (odometry only)."""
+    """The learned speed from the camera, heading straight for the goal (odometry only); within
+    ``final_approach_m`` of it, the slowest speed (as `SpeedMapNavigator`)."""
 
-    def __init__(self, name: str, speed_fn, selector: GaitSelector | None = None, gain: float = 1.5):
+    def __init__(
+        self,
+        name: str,
+        speed_fn,
+        selector: GaitSelector | None = None,
+        gain: float = 1.5,
+        final_approach_m: float = 2.0,
+    ):
         super().__init__(name, selector or GaitSelector())
-        self.speed_fn, self.gain = speed_fn, float(gain)
+        self.speed_fn, self.gain, self.final_approach_m = speed_fn, float(gain), float(final_approach_m)
 
     def speed_of(self, obs, info):
         return float(self.speed_fn(obs["image"]))
 
     def __call__(self, obs, info):
+        goal_b = np.asarray(obs["goal"], float)
         speed = float(np.clip(self.speed_of(obs, info), *SPEED_CLIP_MPS))
-        yaw = goal_yaw_rate(np.asarray(obs["goal"], float), self.gain, 0.6)
+        if math.hypot(*goal_b) <= self.final_approach_m:  # as the navigator: slowly at the end
+            speed = float(SPEED_CLIP_MPS[0])
+        yaw = goal_yaw_rate(goal_b, self.gain, 0.6)
         return skill_action(Skill(speed, yaw, self.selector.gait(speed)))
 
 
