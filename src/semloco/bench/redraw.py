@@ -9,6 +9,7 @@ and SVG (`semloco.bench.figures.save_figure`):
 | ``NAME.json`` (a `SweepReport`) | ``NAME`` |
 | ``NAME.json`` (a ``bench perf`` report) | ``NAME_tracking``, ``NAME_timing`` |
 | ``NAME.json`` (an `UnseenReport`) | ``NAME`` |
+| ``NAME.json`` (a `FieldReport`, ``bench field``) | ``NAME`` (the maps from ``envs/fields``) |
 | ``NAME.log.jsonl`` (a training log) | ``NAME_curves`` |
 
 Other JSON files are left alone, and stored runs (``runs/``, ``learned_runs/`` folders) are
@@ -27,14 +28,15 @@ _KINDS = {
     "sweep": {"speeds_mps", "trials", "terrains", "runs"},
     "perf": {"tick_ms_median", "tick_ms_p99", "speeds"},
     "unseen": {"profile", "repeats", "rows", "wall_s"},
+    "field": {"fields", "policies", "summary", "runs"},
 }
 
 LOG_SUFFIX = ".log.jsonl"
 
 
 def report_kind(data: Any) -> str | None:
-    """``"trail"``, ``"sweep"``, ``"perf"`` or ``"unseen"`` for a stored report of that
-    benchmark, else None."""
+    """``"trail"``, ``"sweep"``, ``"perf"``, ``"unseen"`` or ``"field"`` for a stored report of
+    that benchmark, else None."""
     if not isinstance(data, dict):
         return None
     return next((kind for kind, keys in _KINDS.items() if keys <= data.keys()), None)
@@ -67,6 +69,16 @@ def redraw_report(path: Path | str) -> list[Path]:
         from semloco.bench.trail import display_name
 
         fig = unseen_speeds_figure(UnseenReport.from_json(data), label=display_name)
+        return list(save_figure(fig, path.with_suffix("")))
+    if kind == "field":
+        from semloco.bench.field_results import FieldReport
+        from semloco.bench.figures.fields import field_paths_figure
+        from semloco.bench.trail import display_name
+        from semloco.terrain.field import load_field
+
+        report = FieldReport.from_json(data)
+        fields = {name: load_field(name) for name in report.fields}
+        fig = field_paths_figure(report, fields, label=display_name)
         return list(save_figure(fig, path.with_suffix("")))
     return []
 

@@ -222,16 +222,7 @@ class A1FieldEnv(A1TerrainEnv):
         ground = float(
             self.world.ground_height([x - 0.2, x, x + 0.2, x, x], [y, y, y, y - 0.2, y + 0.2]).max()
         )
-        quat = (math.cos(heading / 2), 0.0, 0.0, math.sin(heading / 2))
-        state = self.robot.reset(base_pos_m=(x, y, ground + 0.29), base_quat_wxyz=quat)
-        self.drag.reset()
-        self._slips.reset()
-        self.controller.reset(state, standing=True)
-        for _ in range(round(self.timing.settle_s / self.timing.control_dt_s)):
-            state = self.robot.read_state()
-            self.robot.apply(self.controller.step(state, None))
-        self._ticks_since_render = self.timing.ticks_per_skill
-        return state
+        return self._stand_at((x, y, ground + 0.29), heading)
 
     def _goal_distance_m(self) -> float:
         x, y = float(self.robot.data.qpos[0]), float(self.robot.data.qpos[1])

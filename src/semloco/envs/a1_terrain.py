@@ -326,8 +326,13 @@ class A1TerrainEnv(gym.Env):
         heading the odometry counts from)."""
         self.world.reset(x)
         z = float(self.world.ground_height(np.array([x - 0.2, x, x + 0.2]), np.zeros(3)).max())
+        return self._stand_at((x, 0.0, z + 0.29), yaw)
+
+    def _stand_at(self, base_pos_m: tuple[float, float, float], yaw: float) -> RobotState:
+        """Put the robot's trunk at ``base_pos_m`` facing ``yaw`` and let it settle standing;
+        the last state read."""
         quat = (math.cos(yaw / 2), 0.0, 0.0, math.sin(yaw / 2))
-        state = self.robot.reset(base_pos_m=(x, 0.0, z + 0.29), base_quat_wxyz=quat)
+        state = self.robot.reset(base_pos_m=base_pos_m, base_quat_wxyz=quat)
         self.drag.reset()
         self._slips.reset()
         self.controller.reset(state, standing=True)

@@ -22,7 +22,6 @@ from pathlib import Path
 import mujoco
 import numpy as np
 
-from semloco.robot.a1 import GROUND_PRIORITY
 from semloco.robot.model_check import load_robot_spec
 from semloco.terrain.catalogue import TerrainClass
 from semloco.terrain.field import FieldSpec
@@ -30,11 +29,10 @@ from semloco.terrain.field_heights import FieldHeights
 from semloco.terrain.heights import check_resolved, tile_friction
 from semloco.terrain.rugd import RUGD_SKY, RUGD_VOID
 from semloco.terrain.world import (
-    HFIELD_SOLIMP,
-    HFIELD_SOLREF,
     MAX_CLASSES,
     MAX_TEXTURE_VARIANTS,
     add_class_materials,
+    add_tile,
     add_view,
     paint_class_textures,
 )
@@ -181,24 +179,10 @@ class FieldWorld:
         add_class_materials(spec, self.classes, self.config)
         cfg, half = self.config, self.config.tile_m / 2
         for k in range(cfg.tiles):
-            spec.add_hfield(
-                name=f"tile{k}",
-                size=[half, half, cfg.elevation_m, 0.1],
-                nrow=cfg.samples,
-                ncol=cfg.samples,
-                userdata=[0.0] * cfg.samples**2,
-            )
-            # one static body per tile, moved through body_pos (see `TerrainWorld._add_tiles`)
-            body = spec.worldbody.add_body(name=f"tile{k}", pos=[-100.0 - k, 0, _PARKED_Z_M])
-            body.add_geom(
-                name=f"tile{k}",
-                type=mujoco.mjtGeom.mjGEOM_HFIELD,
-                hfieldname=f"tile{k}",
-                material=f"{self.classes[0].name}_0",
-                priority=GROUND_PRIORITY,  # the class's friction, not the foot's
-                solref=HFIELD_SOLREF,
-                solimp=HFIELD_SOLIMP,
-            )
+            add_tile(
+                spec, f"tile{k}", (half, half, cfg.elevation_m), (cfg.samples, cfg.samples),
+                (-100.0 - k, 0.0, _PARKED_Z_M), f"{self.classes[0].name}_0",
+            )  # fmt: skip
         return spec.compile()
 
     def paint_textures(self) -> None:

@@ -196,6 +196,39 @@ def add_class_materials(spec: mujoco.MjSpec, classes, cfg) -> None:
             mat.textures[mujoco.mjtTextureRole.mjTEXROLE_RGB] = f"{cls.name}_{v}"
 
 
+def add_tile(
+    spec: mujoco.MjSpec,
+    name: str,
+    half_size_m: tuple[float, float, float],
+    samples: tuple[int, int],
+    parked_pos_m: tuple[float, float, float],
+    material: str,
+    contact_bits: int = 1,
+) -> None:
+    """One streamed height-field tile: an hfield of ``samples`` (rows, columns) spanning
+    ``half_size_m`` (half length, half width, elevation range), and a static body ``name``
+    holding its geom, parked at ``parked_pos_m`` until placed."""
+    half_x, half_y, elevation = half_size_m
+    spec.add_hfield(
+        name=name, size=[half_x, half_y, elevation, 0.1], nrow=samples[0], ncol=samples[1],
+        userdata=[0.0] * (samples[0] * samples[1]),
+    )  # fmt: skip
+    # one static body per tile, moved through body_pos: MuJoCo precomputes each body's
+    # bounding-volume hierarchy in body coordinates, so geoms of one body must not move
+    body = spec.worldbody.add_body(name=name, pos=list(parked_pos_m))
+    body.add_geom(
+        name=name,
+        type=mujoco.mjtGeom.mjGEOM_HFIELD,
+        hfieldname=name,
+        material=material,
+        priority=GROUND_PRIORITY,  # the class's friction, not the foot's
+        solref=HFIELD_SOLREF,
+        solimp=HFIELD_SOLIMP,
+        contype=contact_bits,
+        conaffinity=contact_bits,
+    )
+
+
 def paint_class_textures(m: mujoco.MjModel, classes, seed: int, cfg) -> None:
     """Write the textures of `add_class_materials` into a compiled model (``texture_seed``)."""
     size = cfg.texture_size_px
@@ -295,32 +328,14 @@ class TerrainWorld:
     def _add_tiles(self, spec: mujoco.MjSpec) -> None:
         """The window's height fields, one static body and geom each, parked until placed."""
         cfg = self.config
-        world = spec.worldbody
-        half_l, half_w = cfg.tile_length_m / 2, cfg.width_m / 2
         # feet on plates: the tiles answer only the rest of the robot (`add_plates`)
         bits = TILE_BIT if cfg.foot_contact == "surface" else 1
         for i in range(cfg.tiles):
-            spec.add_hfield(
-                name=f"tile{i}",
-                size=[half_l, half_w, cfg.elevation_m, 0.1],
-                nrow=cfg.nrow,
-                ncol=cfg.ncol,
-                userdata=[0.0] * (cfg.nrow * cfg.ncol),
-            )
-            # one static body per tile, moved through body_pos: MuJoCo precomputes each body's
-            # bounding-volume hierarchy in body coordinates, so geoms of one body must not move
-            tile = world.add_body(name=f"tile{i}", pos=[-100.0 - i, 0, 0])
-            tile.add_geom(
-                name=f"tile{i}",
-                type=mujoco.mjtGeom.mjGEOM_HFIELD,
-                hfieldname=f"tile{i}",
-                material=f"{self.classes[0].name}_0",
-                priority=GROUND_PRIORITY,  # the class's friction, not the foot's
-                solref=HFIELD_SOLREF,
-                solimp=HFIELD_SOLIMP,
-                contype=bits,
-                conaffinity=bits,
-            )
+            half_size = (cfg.tile_length_m / 2, cfg.width_m / 2, cfg.elevation_m)
+            add_tile(
+                spec, f"tile{i}", half_size, (cfg.nrow, cfg.ncol), (-100.0 - i, 0.0, 0.0),
+                f"{self.classes[0].name}_0", bits,
+            )  # fmt: skip
 
     def paint_textures(self) -> None:
         """Write the class textures into the model (once; before a renderer uploads them)."""

@@ -39,16 +39,23 @@ def draw_field_map(ax: Axes, field: FieldSpec, paths: Mapping[str, np.ndarray] |
     for k, (label, xy) in enumerate((paths or {}).items()):
         xy = np.asarray(xy, float)
         ax.plot(xy[:, 0], xy[:, 1], lw=1.8, color=f"C{k}", label=label)
-    handles = [Patch(facecolor=colors[n], edgecolor="0.3", label=n) for n in names]
-    ax.legend(
-        handles=handles + ax.get_legend_handles_labels()[0], loc="upper left", bbox_to_anchor=(1.01, 1.0)
-    )
+    add_field_legend(ax, field)
     ax.set_xlim(0.0, sx)
     ax.set_ylim(0.0, sy)
     ax.set_aspect("equal")
     ax.set_xlabel("x (m)")
     ax.set_ylabel("y (m)")
     ax.set_title(field.name)
+
+
+def add_field_legend(ax: Axes, field: FieldSpec, fontsize: float | None = None) -> None:
+    """A legend right of ``ax``: a patch per class of ``field``, then every labelled artist."""
+    colors = terrain_colors(field.terrains())
+    handles = [Patch(facecolor=colors[n], edgecolor="0.3", label=n) for n in field.terrains()]
+    ax.legend(
+        handles=handles + ax.get_legend_handles_labels()[0], loc="upper left", bbox_to_anchor=(1.01, 1.0),
+        fontsize=fontsize,
+    )  # fmt: skip
 
 
 def field_map_figure(
@@ -95,6 +102,5 @@ def field_paths_figure(
                 fx = [f.x_m for f in run.failure_log]
                 fy = [f.y_m for f in run.failure_log]
                 ax.plot(fx, fy, "x", color=f"C{k}", ms=6, mew=1.5)
-        handles, labels = ax.get_legend_handles_labels()
-        ax.legend(handles, labels, loc="upper left", bbox_to_anchor=(1.01, 1.0), fontsize=8)
+        add_field_legend(ax, fields[name], fontsize=8)
     return fig
