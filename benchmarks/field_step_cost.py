@@ -30,7 +30,8 @@ from compare import machine_info, write_report
 
 
 def step_time_s(env, steps: int) -> float:
-    """Median wall time of one ``env.step`` walking 1 m/s ahead, after three warm-up steps."""
+    """Median wall time of one ``env.step`` walking 1 m/s ahead, after three warm-up steps (a
+    failure's reset is not timed)."""
     env.reset(seed=0)
     action = np.array([1.0, 0.0], np.float32)
     for _ in range(3):
@@ -38,8 +39,10 @@ def step_time_s(env, steps: int) -> float:
     times = []
     for _ in range(steps):
         t0 = time.perf_counter()
-        env.step(action)
+        *_, terminated, truncated, _ = env.step(action)
         times.append(time.perf_counter() - t0)
+        if terminated or truncated:  # a rare fall: stand up again, untimed, and walk on
+            env.reset(seed=1)
     env.close()
     return float(np.median(times))
 
