@@ -146,7 +146,8 @@ def test_the_navigator_turns_towards_the_faster_side_of_its_speed_map():
 
 @pytest.mark.parametrize("kind", ["navigator", "straight-to-goal"])
 def test_the_field_policies_read_no_ground_truth(kind):
-    env = A1FieldEnv(field="road_around_deep_grass", camera=True, image_size=(96, 64), action_mode="skill")
+    # the stand-in speed model ignores the pixels: no camera needed to see what the policy reads
+    env = A1FieldEnv(field="road_around_deep_grass", camera=False, image_size=(96, 64), action_mode="skill")
     cls = SpeedMapNavigator if kind == "navigator" else StraightToGoal
     try:
         policy = cls(kind, HalfSlowSpeedMap())
