@@ -179,10 +179,9 @@ class A1FieldEnv(A1TerrainEnv):
         self._last_xy = xy
         speed = step_m / (self.timing.control_dt_s * self.timing.ticks_per_skill)
         failure = self._failure or self._check_failure(action)
-        progress = before - self._goal_distance_m()
-        terms = {"progress": round(progress, 9), "failure": -self.failure_penalty if failure else 0.0}
-        reached = failure is None and self._goal_distance_m() <= self.field.goal_radius_m
-        terminated = reached
+        after = self._goal_distance_m()
+        terms = {"progress": round(before - after, 9), "failure": -self.failure_penalty if failure else 0.0}
+        terminated = failure is None and after <= self.field.goal_radius_m
         if failure is not None:
             self.failures += 1
             self.failure_log.append(dict(failure))

@@ -131,6 +131,7 @@ class SpeedMapNavigator(SkillPolicy):
             mount or CameraMount(),
         )
         self.local_map = LocalSpeedMap(self.config.map_cell_m, self.config.memory_frames)
+        self._pixels: dict[tuple[int, int], tuple[np.ndarray, np.ndarray]] = {}  # map shape → (U, V)
         self.reset(None)
 
     def reset(self, env) -> None:
@@ -170,7 +171,10 @@ class SpeedMapNavigator(SkillPolicy):
         """Project this frame's speed map onto the ground and write it into the local map."""
         speeds = np.asarray(self.speed_fn.speed_map(obs["image"]), float)
         image_size = tuple(self.speed_fn.image_size)
-        U, V = speed_map_pixels(image_size, speeds.shape, float(getattr(self.speed_fn, "crop_top_frac", 0.0)))
+        if speeds.shape not in self._pixels:  # the same for every frame of one model
+            crop = float(getattr(self.speed_fn, "crop_top_frac", 0.0))
+            self._pixels[speeds.shape] = speed_map_pixels(image_size, speeds.shape, crop)
+        U, V = self._pixels[speeds.shape]
         roll, pitch = attitude_rp(np.asarray(obs["proprio"], float)[_QUAT])
         points, valid = ground_points(
             self.mount, image_size, U, V, self._base_height_m, roll, pitch, self.config.max_range_m

@@ -63,29 +63,31 @@ class LayerDrag:
         self.refresh_every = max(int(refresh_every), 1)
         self.feet = np.array([mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, n) for n in a1.FOOT_BODIES])
         field = getattr(world, "field", None)
-        if field is None:
-            trail = world.trail
-            classes = [world.catalogue[s.terrain] for s in trail.segments]
-            # the trail's slope profile (`TrailSpec.altitude`), per segment: start, altitude there, slope
-            starts, base, slopes = trail.altitude_profile()
-            self._length_m = float(trail.length_m)
-            self._grid, self._cell_m = np.zeros((0, 0, 5)), 1.0
-        else:  # a level field: one row per class cell, looked up by (x, y)
-            classes = [world.catalogue[name] for row in field.cells for name in row]
-            starts = base = slopes = np.zeros(len(classes))
-            self._length_m, self._cell_m = 0.0, float(field.cell_m)
+        # a trail's layers per segment, a field's per class cell (row-major)
+        names = (
+            [s.terrain for s in world.trail.segments]
+            if field is None
+            else [n for r in field.cells for n in r]
+        )
+        classes = [world.catalogue[name] for name in names]
         layer = np.array([float(t.layer_height_m) for t in classes])
         coef = np.array([float(t.layer_drag_nspm2) for t in classes])
         catch = np.array([float(t.layer_catch_npm2) if t.layer_height_m > 0 else 0.0 for t in classes])
         self._any_layer = bool((coef > 0).any() or (catch > 0).any())
-        # per segment: c, h, max(h, 1e-6), altitude at its start, slope, catch, start
-        self._segments = np.column_stack(
-            [coef, layer, np.maximum(layer, 1e-6), base, slopes, catch, starts]
-        ).astype(float)
-        if field is not None:
-            # per cell: c, h, max(h, 1e-6), layer top, catch
-            self._grid = np.ascontiguousarray(self._segments[:, [0, 1, 2, 1, 5]].reshape(*field.shape, 5))
-            self._segments = np.zeros((1, 7))
+        if field is None:
+            # the trail's slope profile (`TrailSpec.altitude`), per segment: start, altitude there, slope
+            starts, base, slopes = world.trail.altitude_profile()
+            # per segment: c, h, max(h, 1e-6), altitude at its start, slope, catch, start
+            self._segments = np.column_stack(
+                [coef, layer, np.maximum(layer, 1e-6), base, slopes, catch, starts]
+            ).astype(float)
+            self._length_m = float(world.trail.length_m)
+            self._grid, self._cell_m = np.zeros((0, 0, 5)), 1.0
+        else:
+            # per cell of a level field: c, h, max(h, 1e-6), layer top (= h), catch
+            cells = np.column_stack([coef, layer, np.maximum(layer, 1e-6), layer, catch])
+            self._grid = np.ascontiguousarray(cells.reshape(*field.shape, 5))
+            self._segments, self._length_m, self._cell_m = np.zeros((1, 7)), 0.0, float(field.cell_m)
         self.reset()
 
     def reset(self) -> None:
