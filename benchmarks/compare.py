@@ -2,7 +2,7 @@
 
 Run it from the repository with the project's venv python (or ``make bench-compare REF=<commit>``)::
 
-    python benchmarks/compare.py [--ref 72f00a6] [--repeats 3] [--only tick,env,env_nocam,trail]
+    python benchmarks/compare.py [--ref 72f00a6] [--repeats 3] [--only tick,env,env_nocam,trail,field]
                                  [--quick] [--out build/bench-compare.json] [--python PATH]
                                  [--env-trail paper_test_trail]
 
@@ -22,6 +22,9 @@ env_step_ms_median_no_camera   env_nocam   `NO_CAMERA_SNIPPET`, the same code in
 trail_wall_s                   trail       ``semloco bench trail --trail mixed_short
                                            --policies fixed-slow --workers 1 --json``, a fresh
                                            folder each time (nothing resumed)
+field_step_ms_median           field       `FIELD_SNIPPET`: ``A1FieldEnv`` on
+                                           road_around_deep_grass, camera on (not run by
+                                           default: the reference must have fields)
 =============================  ==========  ======================================================
 """
 
@@ -44,7 +47,9 @@ import numpy as np
 
 ROOT = Path(__file__).resolve().parents[1]
 DEFAULT_REF = "72f00a6"
-GROUPS = ("tick", "env", "env_nocam", "trail")
+GROUPS = ("tick", "env", "env_nocam", "trail", "field")
+DEFAULT_GROUPS = ("tick", "env", "env_nocam", "trail")
+"""What runs without ``--only``: ``field`` needs a reference that has fields (issue 17 on)."""
 
 # Times steps exactly as semloco.bench.env_perf.run_env_perf does, but with camera=False, which
 # REF's `semloco bench env` cannot ask for; both trees run this same code.
@@ -54,6 +59,27 @@ import numpy as np
 from semloco.envs import A1TerrainEnv
 trail, steps = sys.argv[1], int(sys.argv[2])
 env = A1TerrainEnv(trail=trail, camera=False)
+try:
+    env.reset(seed=0)
+    action = np.array([1.0, 0.0], np.float32)
+    step_s = []
+    for _ in range(steps):
+        t0 = time.perf_counter()
+        _, _, terminated, truncated, _ = env.step(action)
+        step_s.append(time.perf_counter() - t0)
+        if terminated or truncated:
+            env.reset()
+finally:
+    env.close()
+print(json.dumps({"step_ms_median": 1e3 * float(np.median(step_s)), "steps": steps}))
+"""
+
+FIELD_SNIPPET = """
+import json, sys, time
+import numpy as np
+from semloco.envs import A1FieldEnv
+field, steps = sys.argv[1], int(sys.argv[2])
+env = A1FieldEnv(field=field)
 try:
     env.reset(seed=0)
     action = np.array([1.0, 0.0], np.float32)
@@ -89,6 +115,7 @@ FIGURES = (
     Figure("env_reset_s_median", "env", "reset_s_median", "s", "lower"),
     Figure("env_step_ms_median_no_camera", "env_nocam", "step_ms_median", "ms", "lower"),
     Figure("trail_wall_s", "trail", "wall_s", "s", "lower"),
+    Figure("field_step_ms_median", "field", "step_ms_median", "ms", "lower"),
 )
 
 
@@ -98,6 +125,7 @@ class Settings:
 
     walk_duration_s: float = 10.0
     env_trail: str = "paper_test_trail"
+    env_field: str = "road_around_deep_grass"
     env_steps: int = 30
     trail: str = "mixed_short"
     trail_policies: str = "fixed-slow"
@@ -178,6 +206,8 @@ def group_argv(group: str, settings: Settings, scratch: Path) -> list[str]:
         ]
     if group == "env_nocam":
         return ["-c", NO_CAMERA_SNIPPET, settings.env_trail, str(settings.env_steps)]
+    if group == "field":
+        return ["-c", FIELD_SNIPPET, settings.env_field, str(settings.env_steps)]
     if group == "trail":
         return [
             *(*cli, "bench", "trail", "--trail", settings.trail, "--policies", settings.trail_policies),
@@ -354,7 +384,9 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument(
         "--repeats", type=_positive_int, default=None, help="alternating repetitions per tree (3; --quick: 1)"
     )
-    p.add_argument("--only", default=",".join(GROUPS), help="comma-separated groups: " + ", ".join(GROUPS))
+    p.add_argument(
+        "--only", default=",".join(DEFAULT_GROUPS), help="comma-separated groups: " + ", ".join(GROUPS)
+    )
     p.add_argument("--quick", action="store_true", help="a smoke run: 1 repeat, 3 s walk, 5 env steps")
     p.add_argument("--out", type=Path, default=ROOT / "build" / "bench-compare.json", help="JSON report")
     p.add_argument("--python", default=sys.executable, help="the python both trees run with")

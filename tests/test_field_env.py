@@ -109,8 +109,6 @@ def test_bad_field_env_arguments_are_refused_by_name():
         A1FieldEnv(field=SMALL, trail="falls_rock")
     with pytest.raises(ValueError, match="unknown field 'atlantis'"):
         A1FieldEnv(field="atlantis")
-    with pytest.raises(ValueError, match="runs in the simulator only"):
-        gym.make("semloco/A1Field-v0", robot="udp://127.0.0.1:9")
     e = A1FieldEnv(field=SMALL, camera=False, image_size=(64, 48))
     try:
         with pytest.raises(ValueError, match=r"start \(0.5, 4.0\) must lie 1.0 m inside field 'small'"):
@@ -134,3 +132,41 @@ def test_field_envs_step_in_an_async_vector_env():
         assert obs["goal"].shape == (2, 2) and obs["image"].shape == (2, 48, 64, 3) and rewards.shape == (2,)
     finally:
         vec.close()
+
+
+def test_tiles_culled_outside_the_view_leave_every_frame_unchanged():
+    from semloco.robot.a1 import FRONT_CAMERA
+    from semloco.sensors.camera import MujocoCamera
+
+    e = A1FieldEnv(field="road_around_deep_grass", image_size=(96, 64), action_mode="skill")
+    try:
+        e.reset(seed=0)
+        w = e.world
+        plain = MujocoCamera(
+            w.model, e.robot.data, FRONT_CAMERA, 96, 64, geom_labels=w.geom_labels,
+            background_label=w.background_label(), hfield_versions=w.hfield_versions,
+            samples=e.config.camera_samples,
+        )  # fmt: skip
+        culled = []
+        for k in range(12):  # turning both ways, across tile edges (new tiles uploaded when seen)
+            e.step(np.array([1.0, 0.6 if k < 6 else -0.6, 2.95, 0.15, 0.28], np.float32))
+            a, b = e.camera.read(labels=True), plain.read(labels=True)
+            np.testing.assert_array_equal(a.rgb, b.rgb)
+            np.testing.assert_array_equal(a.labels, b.labels)
+            culled.append(len(e.camera.outside_view()))
+        assert min(culled) > 0 and max(culled) < len(w.tile_geoms)
+        plain.close()
+    finally:
+        e.close()
+
+
+def test_a_camera_refuses_cull_ids_that_are_no_geoms():
+    from semloco.robot.a1 import FRONT_CAMERA
+    from semloco.sensors.camera import MujocoCamera
+
+    e = A1FieldEnv(field=SMALL, camera=False, image_size=(64, 48))
+    try:
+        with pytest.raises(ValueError, match="cull_geoms must be geom ids"):
+            MujocoCamera(e.world.model, e.robot.data, FRONT_CAMERA, 64, 48, cull_geoms=[e.world.model.ngeom])
+    finally:
+        e.close()

@@ -122,7 +122,7 @@ def test_the_window_holds_the_field_tiles_around_the_robot_with_their_class_grip
 
     assert placed == window(iy, ix)
     for slot, (j, i) in enumerate(world.tile_index.tolist()):
-        body, geom = world._tile_bodies[slot], world._tile_geoms[slot]
+        body, geom = world._tile_bodies[slot], world.tile_geoms[slot]
         if j < 0:
             assert m.body_pos[body][2] < -10.0  # parked
             continue

@@ -8,14 +8,18 @@ import math
 import numpy as np
 import pytest
 
+from semloco.control.gait import GaitSelector
 from semloco.envs import A1FieldEnv
 from semloco.envs.a1_field import PRIVILEGED_INFO_KEYS
 from semloco.perception.ground_map import CameraMount, LocalSpeedMap, attitude_rp, ground_points
 from semloco.policies import make_policy
 from semloco.policies.navigation import (
+    FieldPlanner,
     NavigatorConfig,
+    PlannerRoute,
     SpeedMapNavigator,
     StraightToGoal,
+    approach_speed,
     cost_to_go,
     plan_fastest_path,
 )
@@ -198,3 +202,67 @@ def test_the_camera_constants_are_the_shipped_models():
     right, up = a1.FRONT_CAMERA_XYAXES_B
     np.testing.assert_allclose(axes[0], right / np.linalg.norm(right), atol=1e-4)
     np.testing.assert_allclose(axes[1], up / np.linalg.norm(up), atol=1e-4)
+
+
+def test_the_final_approach_walks_on_at_a_goal_ahead_and_slows_for_one_off_to_the_side():
+    assert approach_speed(np.array([1.5, 0.3]), 1.1, 20.0) == 1.1  # 11° off: walk on
+    assert approach_speed(np.array([1.5, 1.0]), 1.1, 20.0) == 0.5  # 34° off: slowest, tightest turn
+    assert approach_speed(np.array([-1.0, 0.0]), 1.1, 20.0) == 0.5  # passed: turn back slowly
+    with pytest.raises(ValueError, match="approach_cone_deg"):
+        NavigatorConfig(approach_cone_deg=-1.0)
+
+
+def test_the_planner_route_follows_the_planner_s_path_at_the_learned_speed():
+    env = A1FieldEnv(field="road_around_deep_grass", camera=False, image_size=(96, 64), action_mode="skill")
+    try:
+        obs, info = env.reset(seed=0)
+        planner = FieldPlanner("field-planner", GaitSelector())
+        route = PlannerRoute("planner-route", lambda image: 0.8)
+        planner.reset(env)
+        route.reset(env)
+        np.testing.assert_array_equal(route.path_xy_m, planner.path_xy_m)
+        a, b = planner(obs, info), route(obs, info)
+        assert a[1] == b[1]  # the same heading towards the same path
+        # the learned speed, not asphalt's safe one
+        assert b[0] == pytest.approx(0.8) and a[0] == pytest.approx(1.5)
+        assert route.needs_image and not planner.needs_image
+    finally:
+        env.close()
+
+
+def test_the_planner_takes_from_a_sweep_the_safe_speed_that_made_most_progress(tmp_path):
+    import json
+
+    runs = [
+        {"terrain": "grass", "speed_mps": v, "trial": k, "success": ok, "x_m": 10.0, "time_s": 10.0 / rate}
+        for v, ok, rate in ((0.5, True, 0.53), (0.75, True, 0.70), (1.0, True, 0.48), (1.25, False, 0.34))
+        for k in range(2)
+    ]
+    sweep = tmp_path / "sweep.json"
+    sweep.write_text(json.dumps({"runs": runs}))
+    planner = make_policy(f"field-planner:{sweep}")
+    assert planner.speeds_mps == {"grass": 0.75}  # 1.0 is safe, but the stems hold it to 0.48 m/s
+    env = A1FieldEnv(field="open_meadow", camera=False, image_size=(96, 64), action_mode="skill")
+    try:
+        obs, info = env.reset(seed=0)
+        planner.reset(env)
+        assert planner(obs, info)[0] == pytest.approx(0.75)
+    finally:
+        env.close()
+    (tmp_path / "bad.json").write_text("{}")
+    with pytest.raises(ValueError, match="not a safe-speed sweep report"):
+        make_policy(f"field-planner:{tmp_path / 'bad.json'}")
+    with pytest.raises(ValueError, match="give a safe-speed sweep report"):
+        make_policy("field-planner:")
+
+
+def test_the_planner_keeps_clear_of_the_field_edge():
+    catalogue = load_catalogue()
+    edge = field_from_mapping(
+        "edge",
+        {"size_m": [20.0, 8.0], "cell_m": 2.0, "default": "asphalt", "start": [2.0, 0.8]}
+        | {"goal": [18.0, 0.8]},
+    )
+    path = plan_fastest_path(edge, catalogue, edge.start_xy_m, edge.goal_xy_m, clearance_m=1.0)
+    middle = path[(path[:, 0] > 5.0) & (path[:, 0] < 15.0)]
+    assert len(middle) > 10 and middle[:, 1].min() >= 1.0  # not along the edge the start and goal lie by

@@ -149,7 +149,7 @@ def test_a_tile_gets_its_class_physics_and_label(catalogue):
         if tile < 0:
             continue
         cls = catalogue["asphalt" if tile * world.config.tile_length_m < 3.0 else "mud"]
-        g = world._tile_geoms[slot]
+        g = world.tile_geoms[slot]
         assert m.geom_friction[g, 0] == pytest.approx(cls.friction)
         assert world.geom_labels[g] == cls.rugd_id
 

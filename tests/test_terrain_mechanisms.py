@@ -36,7 +36,7 @@ def test_a_world_writes_each_tiles_own_friction(catalogue):
     cat = dict(catalogue, rock=dataclasses.replace(catalogue["rock"], friction_spread=0.5))
     world = TerrainWorld(TrailSpec("r", (Segment("rock", 20.0),)), cat, seed=3, textures=False)
     held = world.tile_index >= 0
-    got = world.model.geom_friction[world._tile_geoms[held], 0]
+    got = world.model.geom_friction[world.tile_geoms[held], 0]
     want = [tile_friction(cat["rock"], 3, int(t)) for t in world.tile_index[held]]
     np.testing.assert_allclose(got, want)
 

@@ -214,8 +214,9 @@ def test_client_safety_stops_a_position_jump():
         robot_sock.close()
 
 
-@realtime()
-def test_same_env_api_over_udp_with_a_fake_camera():
+def _env_over_udp(env_id: str, frame: np.ndarray, **options):
+    """An emulator on a free loopback port, and ``env_id`` over it: the robot from its URL, as a
+    user writes it, with the busy-machine watchdog (see above), and a camera showing ``frame``."""
     import gymnasium as gym
 
     import semloco  # noqa: F401  (registers the ids)
@@ -223,16 +224,17 @@ def test_same_env_api_over_udp_with_a_fake_camera():
 
     port = _free_port()
     emu = _emulator(port)
-    frame = np.full((48, 64, 3), 77, np.uint8)
-    # the robot from its URL, as a user writes it, with the busy-machine watchdog (see above)
     safety = ClientSafety(watchdog_s=BUSY_MACHINE_WATCHDOG_S)
     robot = A1UdpRobot.from_url(f"udp://{LOOPBACK}:{port}", safety=safety)
-    env = gym.make(
-        "semloco/A1Terrain-v0",
-        robot=robot,
-        image_size=(64, 48),
-        camera=FrameSourceCamera(lambda: frame, 64, 48),
-    )
+    height, width = frame.shape[:2]
+    camera = FrameSourceCamera(lambda: frame, width, height)
+    return emu, gym.make(env_id, robot=robot, image_size=(width, height), camera=camera, **options)
+
+
+@realtime()
+def test_same_env_api_over_udp_with_a_fake_camera():
+    frame = np.full((48, 64, 3), 77, np.uint8)
+    emu, env = _env_over_udp("semloco/A1Terrain-v0", frame)
     try:
         obs, info = env.reset(seed=0)
         assert env.observation_space.contains(obs)
@@ -248,6 +250,61 @@ def test_same_env_api_over_udp_with_a_fake_camera():
         env.close()
         emu.terminate()
         emu.wait(5)
+
+
+@realtime()
+def test_the_field_task_over_udp_reaches_its_goal_by_odometry():
+    """The field env's API over the link: the goal observation from the odometry, a field
+    policy's actions unchanged, and the goal judged by the odometry."""
+    from semloco.policies.navigation import StraightToGoal
+    from semloco.terrain.field import field_from_mapping
+
+    near = field_from_mapping(
+        "near",
+        {"size_m": [8.0, 8.0], "cell_m": 2.0, "default": "asphalt", "start": [2.0, 4.0], "goal": [3.5, 5.0]}
+        | {"goal_radius_m": 0.75},
+    )
+    emu, env = _env_over_udp(
+        "semloco/A1Field-v0", np.full((48, 64, 3), 77, np.uint8), field=near, action_mode="skill"
+    )
+    policy = StraightToGoal("straight", speed_fn=lambda image: 0.6)
+    try:
+        obs, info = env.reset(seed=0)
+        assert env.observation_space.contains(obs)
+        # told it stands at the start facing +x: the goal 1.5 m ahead and 1 m to the left
+        np.testing.assert_allclose(obs["goal"], [1.5, 1.0], atol=0.02)
+        assert (info["x_m"], info["y_m"]) == (2.0, 4.0) and info["goal_reached"] is False
+        distances = [info["distance_to_goal_m"]]
+        for _ in range(40):
+            obs, _, terminated, truncated, info = env.step(policy(obs, info))
+            distances.append(info["distance_to_goal_m"])
+            if terminated or truncated:
+                break
+        assert terminated and info["goal_reached"] and info["failures"] == 0, info
+        assert distances[-1] <= 0.75 < distances[0]
+        assert info["odom_y_m"] > 4.0  # it turned left towards the goal
+        assert info["terrain"] is None and info["max_safe_speed_mps"] is None  # a robot cannot know
+        assert info["energy_j"] > 0 and info["path_length_m"] > 0.5
+    finally:
+        env.close()
+        emu.terminate()
+        emu.wait(5)
+
+
+def test_the_field_task_over_udp_refuses_what_only_the_simulator_does():
+    from semloco.envs import make_field_env
+
+    url = f"udp://{LOOPBACK}:9"
+    with pytest.raises(ValueError, match="max_failures must be 0"):
+        make_field_env(robot=url, max_failures=3)
+    with pytest.raises(ValueError, match="steered by skills"):
+        make_field_env(robot=url, action_mode="motor")
+    with pytest.raises(ValueError, match="need the simulator"):
+        make_field_env(robot=url, terrain_seed=3)
+    with pytest.raises(ValueError, match="unknown field 'atlantis'"):
+        make_field_env(robot=url, field="atlantis")
+    with pytest.raises(ValueError, match="camera= is for robot="):
+        make_field_env(camera=object())
 
 
 def test_robot_env_refuses_simulator_only_options():

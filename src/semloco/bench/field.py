@@ -10,8 +10,11 @@ policy), the true path's length and the motor energy. The runs go through
 field and policy, and ``out/field.png`` draws every run's path over each field's map.
 
 The policies to compare (`semloco.policies.navigation`): ``straight-to-goal:CKPT`` (the
-learned speed, heading straight for the goal), ``navigator:CKPT`` (`SpeedMapNavigator`) and
-``field-planner`` (privileged A* over the true per-class time cost, the upper bound).
+learned speed, heading straight for the goal), ``navigator:CKPT`` (`SpeedMapNavigator`),
+``field-planner`` (privileged A* over the true per-class time cost, the upper bound;
+``field-planner:SWEEP_JSON`` with each class's speed of fastest progress in a safe-speed sweep)
+and ``planner-route:CKPT`` (the planner's privileged route at the learned speed, which parts
+the planner's lead into route and speed).
 """
 
 from __future__ import annotations

@@ -80,6 +80,20 @@ def field_observation_space(width: int, height: int) -> spaces.Dict:
     return spaces.Dict({**base.spaces, "goal": spaces.Box(-np.inf, np.inf, (2,), np.float32)})
 
 
+def goal_in_body_frame(goal_xy_m, odom: dict) -> np.ndarray:
+    """The ``goal`` observation: ``goal_xy_m`` (field frame) seen from the odometry's pose
+    (``odom_x_m``, ``odom_y_m``, ``odom_heading_rad``), as (ahead, left) float32 metres."""
+    dx = goal_xy_m[0] - odom["odom_x_m"]
+    dy = goal_xy_m[1] - odom["odom_y_m"]
+    c, s = math.cos(odom["odom_heading_rad"]), math.sin(odom["odom_heading_rad"])
+    return np.array([c * dx + s * dy, -s * dx + c * dy], np.float32)
+
+
+def default_field_episode_s(field: FieldSpec) -> float:
+    """The default time limit: twice the straight distance to the goal at 0.25 m/s, plus 30 s."""
+    return 2.0 * math.dist(field.start_xy_m, field.goal_xy_m) / 0.25 + 30.0
+
+
 class A1FieldEnv(A1TerrainEnv):
     """The A1 on a field, asked to reach its goal (see the module docstring for the spaces).
 
@@ -132,8 +146,7 @@ class A1FieldEnv(A1TerrainEnv):
         )
 
     def _default_max_episode_s(self) -> float:
-        straight_m = math.dist(self.field.start_xy_m, self.field.goal_xy_m)
-        return 2.0 * straight_m / 0.25 + 30.0
+        return default_field_episode_s(self.field)
 
     def _stream_world(self) -> None:
         self.world.update(float(self.robot.data.qpos[0]), float(self.robot.data.qpos[1]))
@@ -260,11 +273,7 @@ class A1FieldEnv(A1TerrainEnv):
 
     def _observation(self, render: bool) -> dict:
         obs = super()._observation(render)
-        odom = self.odometry.info(self._proprio)
-        dx = self.field.goal_xy_m[0] - odom["odom_x_m"]
-        dy = self.field.goal_xy_m[1] - odom["odom_y_m"]
-        c, s = math.cos(odom["odom_heading_rad"]), math.sin(odom["odom_heading_rad"])
-        obs["goal"] = np.array([c * dx + s * dy, -s * dx + c * dy], np.float32)
+        obs["goal"] = goal_in_body_frame(self.field.goal_xy_m, self.odometry.info(self._proprio))
         return obs
 
     def _info(self, speed: float, terms: dict, failure: dict | None = None) -> dict:

@@ -86,7 +86,7 @@ class A1RobotEnv(gym.Env):
         super().reset(seed=seed)
         if not stand_up_on(self.robot, self.controller, self.stand_up_s, self.timing.settle_s):
             raise RobotLinkError("stand-up did not finish")
-        self._time_s = 0.0
+        self._time_s, self._step_energy_j = 0.0, 0.0
         self._failure = None
         obs = self._observation()
         self.odometry.reset(0.0, 0.0, imu_yaw_rad(obs["proprio"]))
@@ -96,17 +96,33 @@ class A1RobotEnv(gym.Env):
         check_action(self.action_space, self.action_mode, action)
         if self._failure is not None:
             raise RuntimeError("step() after a failure: call reset()")
+        x0 = float(self.odometry.xy_m[0])
+        dt = self._walk(action)
+        progress = float(self.odometry.xy_m[0] - x0)
+        terms = {"progress": round(progress, 9), "failure": -self.failure_penalty if self._failure else 0.0}
+        terminated = self._failure is not None
+        truncated = not terminated and self._time_s >= self.max_episode_s
+        obs = self._observation() if not terminated else self._blank_observation()
+        return obs, float(sum(terms.values())), terminated, truncated, self._info(progress / dt, terms)
+
+    def _walk(self, action) -> float:
+        """Run one action's ticks on the robot: the controller (or the raw motor command), the
+        odometry, the estimated motor work and the fall check. Sets ``_failure`` on a fall or
+        a lost link; returns the step's duration (s)."""
         ticks = 1 if self.action_mode == "motor" else self.timing.ticks_per_skill
         skill = (
             None
             if self.action_mode == "motor"
             else skill_from_action(self.action_mode, action, self.selector)
         )
-        x0, dt_s = float(self.odometry.xy_m[0]), self.timing.control_dt_s
+        dt_s = self.timing.control_dt_s
+        self._step_energy_j = 0.0
         tick = 0
         try:
             for tick in range(ticks):
                 state = self.robot.read_state()
+                # the motors' own estimate of their work, |τ·q̇|·dt (the simulator's is exact)
+                self._step_energy_j += float(np.abs(state.tau_est * state.dq).sum()) * dt_s
                 if skill is None:
                     cmd = MotorCommand(**{k: np.asarray(action[k], float) for k in action})
                 else:
@@ -121,18 +137,8 @@ class A1RobotEnv(gym.Env):
                     break
         except RobotLinkError as err:  # during `tick`: that many ticks were done
             self._failure = self._failure_record("link", str(err), tick)
-        self._time_s += ticks * self.timing.control_dt_s
-        dt = ticks * self.timing.control_dt_s
-        progress = float(self.odometry.xy_m[0] - x0)
-        terms = {"progress": round(progress, 9), "failure": -self.failure_penalty if self._failure else 0.0}
-        terminated = self._failure is not None
-        truncated = not terminated and self._time_s >= self.max_episode_s
-        obs = (
-            self._observation()
-            if not terminated
-            else {"image": self._image.copy(), "proprio": np.zeros(38, np.float32)}
-        )
-        return obs, float(sum(terms.values())), terminated, truncated, self._info(progress / dt, terms)
+        self._time_s += ticks * dt_s
+        return ticks * dt_s
 
     def render(self):
         return self._image.copy() if self.render_mode == "rgb_array" else None
@@ -145,6 +151,10 @@ class A1RobotEnv(gym.Env):
     def _failure_record(self, kind: str, reason: str, ticks_done: int) -> dict:
         t_s = round(self._time_s + ticks_done * self.timing.control_dt_s, 6)
         return Failure(kind, reason, x_m=float(self.odometry.xy_m[0]), t_s=t_s).to_json()
+
+    def _blank_observation(self) -> dict:
+        """After a failure: the last image and zero proprioception (the link may be gone)."""
+        return {"image": self._image.copy(), "proprio": np.zeros(38, np.float32)}
 
     def _observation(self) -> dict:
         if self.camera is not None:
@@ -166,6 +176,7 @@ class A1RobotEnv(gym.Env):
             "max_safe_speed_ahead_mps": None,
             "failure": self._failure,
             "reward_terms": dict(terms),
+            "energy_j": round(self._step_energy_j, 6),
             "odometry": "estimated",
             **self.odometry.info(self._proprio),
             "link": getattr(self.robot, "stats", None) and self.robot.stats.summary(),

@@ -58,7 +58,8 @@ key                        here (simulator)                            on the ro
                            `semloco.sim.failures.Failure` as a dict    (height) or the link
                            (``kind``, ``reason``, ``x_m``, ``t_s``;
                            ``terrain`` under the robot)
-``energy_j``               true motor work Σ|τ·q̇|·dt over the step    absent
+``energy_j``               true motor work Σ|τ·q̇|·dt over the step    the motors' own
+                                                                       estimate, Σ|τ_est·q̇|·dt
 ``reward_terms``           from the true progress (``progress``,       from odometry
                            ``failure``)
 ``labels``                 privileged: with ``segmentation=True``,     absent
@@ -214,6 +215,7 @@ class A1TerrainEnv(gym.Env):
             background_label=self.world.background_label(),
             hfield_versions=self.world.hfield_versions,
             samples=self.config.camera_samples,
+            cull_geoms=self.world.tile_geoms,
         )
 
     # --- gym API -------------------------------------------------------------------------------
@@ -280,6 +282,7 @@ class A1TerrainEnv(gym.Env):
                     640,
                     480,
                     hfield_versions=self.world.hfield_versions,
+                    cull_geoms=self.world.tile_geoms,
                 )
             return self._chase.read().rgb
         if self.render_mode == "human":

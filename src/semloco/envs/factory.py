@@ -4,6 +4,7 @@
 from __future__ import annotations
 
 from semloco.envs.a1_field import A1FieldEnv
+from semloco.envs.a1_field_robot import A1FieldRobotEnv
 from semloco.envs.a1_robot import A1RobotEnv
 from semloco.envs.a1_terrain import A1TerrainEnv
 
@@ -22,11 +23,11 @@ def make_terrain_env(robot=None, camera=None, **kwargs):
     return A1RobotEnv(robot, camera=camera, **kwargs)
 
 
-def make_field_env(**kwargs) -> A1FieldEnv:
-    """The simulated `A1FieldEnv` (``semloco/A1Field-v0``)."""
-    if "robot" in kwargs:
-        raise ValueError(
-            "semloco/A1Field-v0 runs in the simulator only for now; on a robot, use "
-            "semloco/A1Terrain-v0 with robot= and steer by its odometry keys"
-        )
-    return A1FieldEnv(**kwargs)
+def make_field_env(robot=None, camera=None, **kwargs):
+    """The simulated `A1FieldEnv` (``semloco/A1Field-v0``), or with ``robot=`` the same task
+    over that robot (`A1FieldRobotEnv`); ``camera`` as `make_terrain_env`."""
+    if robot is None:
+        if camera is not None and not isinstance(camera, bool):
+            raise ValueError("camera= is for robot=; the simulator renders its own camera")
+        return A1FieldEnv(**kwargs) if camera is None else A1FieldEnv(camera=camera, **kwargs)
+    return A1FieldRobotEnv(robot, camera=camera, **kwargs)

@@ -23,8 +23,11 @@ demonstrator        the scripted demonstrator        selector
 
 On a field (`semloco.envs.A1FieldEnv`) the policies of `semloco.policies.navigation` also
 steer: ``straight-to-goal:CKPT`` (learned speed, heading for the goal), ``navigator:CKPT``
-(`SpeedMapNavigator`, steering by the learned speed map) and the privileged ``field-planner``
-(A* over the true field).
+(`SpeedMapNavigator`, steering by the learned speed map), the privileged ``field-planner``
+(A* over the true field; ``field-planner:SWEEP_JSON`` walks each class at the safe speed of a
+sweep that made the fastest progress, `semloco.policies.planner`) and ``planner-route:CKPT``
+(the planner's privileged route at the learned speed: what the navigator's route choice is
+measured against).
 
 *Privileged* (ground truth a real robot lacks) are only the speed choices of the oracle (the
 true class ahead) and the demonstrator (the true class at the true ``x_m``); the other
@@ -51,12 +54,14 @@ import numpy as np
 from semloco.control.gait import GaitParams, GaitSelector, Skill
 from semloco.demos.demonstrator import DemonstratorConfig, ScriptedDemonstrator, heading_of
 
-PRIVILEGED = ("oracle", "demonstrator", "field-planner")
-"""Policies whose speed reads the simulator's ground truth (`A1TerrainEnv`'s privileged keys)."""
+PRIVILEGED = ("oracle", "demonstrator", "field-planner", "planner-route")
+"""Policies that read the simulator's ground truth (`A1TerrainEnv`'s privileged keys): the
+speed of the oracle and the demonstrator, the route of the field planners (``planner-route`` is
+named with its checkpoint, ``planner-route:CKPT``)."""
 
 FIXED_SPEEDS_MPS = {"fixed-slow": 0.5, "fixed-mean": 0.8, "fixed-medium": 1.0, "fixed-fast": 1.5}
 LEARNED_KINDS = ("learned", "fully-adaptive", "speed-only", "gait-only")
-FIELD_KINDS = ("straight-to-goal", "navigator")
+FIELD_KINDS = ("straight-to-goal", "navigator", "planner-route")
 """Camera policies that steer to a field's goal (`semloco.policies.navigation`)."""
 NAMED = (*FIXED_SPEEDS_MPS, "oracle", "demonstrator", "field-planner")
 
@@ -233,7 +238,9 @@ def from_callable(fn: Callable, name: str = "user", returns: str = "speed") -> S
 def make_policy(spec: str, seed: int = 0, device: str = "cpu") -> SkillPolicy:
     """A policy from its name: ``fixed-slow``…``fixed-fast``, ``fixed:SPEED``, ``oracle``,
     ``demonstrator``, or ``learned:CKPT`` / ``fully-adaptive:CKPT`` / ``speed-only:CKPT`` /
-    ``gait-only:CKPT`` (a speed-policy checkpoint). Checkpoints are loaded here, so a bad one
+    ``gait-only:CKPT`` (a speed-policy checkpoint); on a field also ``straight-to-goal:CKPT``,
+    ``navigator:CKPT``, ``planner-route:CKPT``, ``field-planner`` and
+    ``field-planner:SWEEP_JSON``. Checkpoints and sweep reports are read here, so a bad one
     fails before any walking."""
     if spec in FIXED_SPEEDS_MPS:
         return FixedSpeed(spec, FIXED_SPEEDS_MPS[spec])
@@ -246,6 +253,12 @@ def make_policy(spec: str, seed: int = 0, device: str = "cpu") -> SkillPolicy:
 
         return FieldPlanner("field-planner", GaitSelector())
     kind, sep, arg = spec.partition(":")
+    if sep and kind == "field-planner":
+        from semloco.policies.planner import FieldPlanner, class_speeds_from_sweep
+
+        if not arg:
+            raise ValueError(f"policy {spec!r}: give a safe-speed sweep report (sweep.json) after ':'")
+        return FieldPlanner(spec, GaitSelector(), speeds_mps=class_speeds_from_sweep(arg))
     if sep and kind == "fixed":
         try:
             speed = float(arg)
@@ -261,12 +274,12 @@ def make_policy(spec: str, seed: int = 0, device: str = "cpu") -> SkillPolicy:
             raise ValueError(f"policy {spec!r}: give the checkpoint path after ':'")
         speed_policy = SpeedPolicy.from_checkpoint(Path(arg), device=device)
         if kind in FIELD_KINDS:
-            from semloco.policies.navigation import SpeedMapNavigator, StraightToGoal
+            from semloco.policies.navigation import PlannerRoute, SpeedMapNavigator, StraightToGoal
 
-            cls = SpeedMapNavigator if kind == "navigator" else StraightToGoal
+            cls = {"navigator": SpeedMapNavigator, "straight-to-goal": StraightToGoal}.get(kind, PlannerRoute)
             return cls(spec, speed_policy)
         return LearnedSpeed(spec, speed_policy, "learned" if kind == "fully-adaptive" else kind)
     raise ValueError(
-        f"unknown policy {spec!r}; known: {', '.join(NAMED)}, fixed:SPEED, "
+        f"unknown policy {spec!r}; known: {', '.join(NAMED)}, fixed:SPEED, field-planner:SWEEP_JSON, "
         + ", ".join(f"{k}:CKPT" for k in (*LEARNED_KINDS, *FIELD_KINDS))
     )

@@ -8,6 +8,7 @@ navigator           the local speed map along the chosen arc    the arc of least
                                                                time to the goal
 field-planner       privileged: the true class's safe speed     privileged: A* over the true
                                                                per-class time cost
+planner-route       learned from the camera (the region ahead)  the field-planner's (privileged)
 ==================  =========================================  ==============================
 
 `SpeedMapNavigator` uses only what a real robot has: the camera frame, the IMU's attitude, the
@@ -27,8 +28,7 @@ from __future__ import annotations
 
 import heapq
 import math
-from dataclasses import dataclass, field
-from typing import ClassVar
+from dataclasses import dataclass
 
 import numpy as np
 
@@ -42,11 +42,22 @@ from semloco.perception.ground_map import (
 )
 from semloco.policies import SkillPolicy, skill_action
 
+# the privileged planners live in their own module; their names stay importable from here
+from semloco.policies.planner import FieldPlanner, PlannerRoute, plan_fastest_path, widened_pace
+
 _QUAT = slice(24, 28)  # the IMU quaternion in ``proprio``
 
 
 def _wrap(angle: float) -> float:
     return math.atan2(math.sin(angle), math.cos(angle))
+
+
+def approach_speed(goal_b: np.ndarray, speed_mps: float, cone_deg: float) -> float:
+    """The final approach's speed: ``speed_mps`` while the goal (``goal_b``: forward, left; m)
+    lies within ``cone_deg`` of the heading, else the slowest, whose turning circle is smallest
+    (a goal passed or abeam is turned to, not circled)."""
+    off_deg = abs(math.degrees(math.atan2(float(goal_b[1]), float(goal_b[0]))))
+    return float(speed_mps) if off_deg <= cone_deg else float(SPEED_CLIP_MPS[0])
 
 
 def goal_yaw_rate(goal_b: np.ndarray, gain: float, limit_radps: float) -> float:
@@ -73,8 +84,10 @@ class NavigatorConfig:
     map_cell_m, memory_frames, max_range_m : the local map's grid, how many frames it keeps a
         cell, and how far from the trunk projected pixels still count (within the 6 m of
         ground a `semloco.terrain.field_world.FieldWorld` window always shows).
-    goal_gain, final_approach_m : within ``final_approach_m`` of the goal the navigator walks
-        at the slowest speed straight at it, turning with this gain (rad/s per rad).
+    goal_gain, final_approach_m : within ``final_approach_m`` of the goal the navigator turns
+        straight at it with this gain (rad/s per rad).
+    approach_cone_deg : in the final approach the slowest speed (the smallest turning circle)
+        while the goal lies more than this off the heading; within it, the map's speed ahead.
     """
 
     yaw_rates_radps: tuple[float, ...] = (-0.6, -0.4, -0.2, 0.0, 0.2, 0.4, 0.6)
@@ -91,6 +104,7 @@ class NavigatorConfig:
     max_range_m: float = 5.0
     goal_gain: float = 1.5
     final_approach_m: float = 2.0
+    approach_cone_deg: float = 20.0
 
     def __post_init__(self):
         if not self.yaw_rates_radps or any(not math.isfinite(w) for w in self.yaw_rates_radps):
@@ -101,6 +115,8 @@ class NavigatorConfig:
             raise ValueError("unknown_speed_mps and plan_cell_m must be > 0, plan_margin_m ≥ 0")
         if not 0 <= self.region_m[0] < self.region_m[1]:
             raise ValueError(f"region_m must be (near, far) with 0 ≤ near < far, got {self.region_m}")
+        if not 0 <= self.approach_cone_deg <= 180:
+            raise ValueError(f"approach_cone_deg must lie in [0, 180], got {self.approach_cone_deg}")
 
 
 class SpeedMapNavigator(SkillPolicy):
@@ -151,9 +167,9 @@ class SpeedMapNavigator(SkillPolicy):
         goal = (pose[0] + c * goal_b[0] - s * goal_b[1], pose[1] + s * goal_b[0] + c * goal_b[1])
         cfg = self.config
         if math.hypot(*goal_b) <= cfg.final_approach_m:
-            # slowly and straight at it: at the slowest speed the turning circle is smallest
-            speed = float(SPEED_CLIP_MPS[0])
             yaw = goal_yaw_rate(goal_b, cfg.goal_gain, max(map(abs, cfg.yaw_rates_radps)))
+            straight = self._arc(pose, 0.0, goal)[0]
+            speed = approach_speed(goal_b, self._region_speed(obs, straight), cfg.approach_cone_deg)
         else:
             to_go = cost_to_go(self.local_map, pose[:2], goal, cfg)
             arcs = [self._arc(pose, w, goal, to_go) for w in cfg.yaw_rates_radps]
@@ -246,7 +262,7 @@ def cost_to_go(local_map: LocalSpeedMap, robot_xy_m, goal_xy_m, config: Navigato
             seen = local_map.speed_at(lo[0] + (i + 0.5) * cell, lo[1] + (j + 0.5) * cell)
             speed = config.unknown_speed_mps if seen is None else seen
             pace[j, i] = 1.0 / float(np.clip(speed, *SPEED_CLIP_MPS))
-    pace = _widened(pace, round(config.clearance_m / cell))
+    pace = widened_pace(pace, round(config.clearance_m / cell))
     seconds = np.full((ny, nx), np.inf)
     gi = min(max(int((goal_xy_m[0] - lo[0]) // cell), 0), nx - 1)
     gj = min(max(int((goal_xy_m[1] - lo[1]) // cell), 0), ny - 1)
@@ -269,7 +285,8 @@ def cost_to_go(local_map: LocalSpeedMap, robot_xy_m, goal_xy_m, config: Navigato
 
 class StraightToGoal(SkillPolicy):
     """The learned speed from the camera, heading straight for the goal (odometry only); within
-    ``final_approach_m`` of it, the slowest speed (as `SpeedMapNavigator`)."""
+    ``final_approach_m`` of it, the slowest speed unless the goal lies within
+    ``approach_cone_deg`` ahead (as `SpeedMapNavigator`, `approach_speed`)."""
 
     def __init__(
         self,
@@ -278,9 +295,11 @@ class StraightToGoal(SkillPolicy):
         selector: GaitSelector | None = None,
         gain: float = 1.5,
         final_approach_m: float = 2.0,
+        approach_cone_deg: float = 20.0,
     ):
         super().__init__(name, selector or GaitSelector())
         self.speed_fn, self.gain, self.final_approach_m = speed_fn, float(gain), float(final_approach_m)
+        self.approach_cone_deg = float(approach_cone_deg)
 
     def speed_of(self, obs, info):
         return float(self.speed_fn(obs["image"]))
@@ -288,103 +307,21 @@ class StraightToGoal(SkillPolicy):
     def __call__(self, obs, info):
         goal_b = np.asarray(obs["goal"], float)
         speed = float(np.clip(self.speed_of(obs, info), *SPEED_CLIP_MPS))
-        if math.hypot(*goal_b) <= self.final_approach_m:  # as the navigator: slowly at the end
-            speed = float(SPEED_CLIP_MPS[0])
+        if math.hypot(*goal_b) <= self.final_approach_m:  # as the navigator
+            speed = approach_speed(goal_b, speed, self.approach_cone_deg)
         yaw = goal_yaw_rate(goal_b, self.gain, 0.6)
         return skill_action(Skill(speed, yaw, self.selector.gait(speed)))
 
 
-@dataclass
-class FieldPlanner(SkillPolicy):
-    """Privileged: A* over the true field, every cell's cost its length over its class's
-    ``max_safe_speed_mps``; follows the path by the true pose at the safe speed of the class
-    ``lookahead_m`` ahead on it."""
-
-    resolution_m: float = 0.5
-    lookahead_m: float = 1.0
-    gain: float = 1.5
-    needs_image: ClassVar[bool] = False
-    path_xy_m: np.ndarray = field(default_factory=lambda: np.zeros((0, 2)), repr=False)
-
-    def reset(self, env) -> None:
-        base = env.unwrapped
-        self._field, self._catalogue = base.field, base.catalogue
-        start = (float(base.robot.data.qpos[0]), float(base.robot.data.qpos[1]))
-        self.path_xy_m = plan_fastest_path(
-            self._field, self._catalogue, start, self._field.goal_xy_m, self.resolution_m
-        )
-        self._index, self._speed = 0, float(SPEED_CLIP_MPS[0])
-
-    def speed_of(self, obs, info):
-        return self._speed
-
-    def __call__(self, obs, info):
-        if len(self.path_xy_m) == 0:
-            raise RuntimeError("FieldPlanner.reset(env) must be called after env.reset")
-        xy = np.array([info["x_m"], info["y_m"]])
-        path = self.path_xy_m
-        ahead = path[self._index :]
-        self._index += int(np.argmin(np.hypot(*(ahead - xy).T)))
-        along = np.concatenate([[0.0], np.cumsum(np.hypot(*np.diff(path[self._index :], axis=0).T))])
-        target = path[self._index + int(np.searchsorted(along, self.lookahead_m).clip(0, len(along) - 1))]
-        bearing = math.atan2(target[1] - xy[1], target[0] - xy[0])
-        yaw = float(np.clip(self.gain * _wrap(bearing - float(info["heading_rad"])), -0.6, 0.6))
-        cls = self._catalogue[self._field.terrain_at(float(target[0]), float(target[1]))]
-        self._speed = float(np.clip(cls.max_safe_speed_mps, *SPEED_CLIP_MPS))
-        return skill_action(Skill(self._speed, yaw, self.selector.gait(self._speed)))
-
-
-def _widened(pace: np.ndarray, cells: int) -> np.ndarray:
-    """Each node's slowest pace within ``cells`` nodes (a square): the robot's body and feet
-    reach beyond its centre, so a path along a slow class keeps clear of it."""
-    if cells <= 0:
-        return pace
-    padded = np.pad(pace, cells, mode="edge")
-    ny, nx = pace.shape
-    shifts = range(2 * cells + 1)
-    return np.max([padded[a : a + ny, b : b + nx] for a in shifts for b in shifts], axis=0)
-
-
-def plan_fastest_path(
-    field, catalogue, start_xy_m, goal_xy_m, resolution_m: float = 0.5, clearance_m: float = 0.75
-) -> np.ndarray:
-    """A* on a ``resolution_m`` grid over the field (8 neighbours): the path ``(n, 2)`` (m) of
-    least time when every class is walked at its ``max_safe_speed_mps``, the centre kept
-    ``clearance_m`` from slower classes where it can be (`_widened`)."""
-    sx, sy = field.size_m
-    nx, ny = round(sx / resolution_m), round(sy / resolution_m)
-    xs, ys = (np.arange(nx) + 0.5) * resolution_m, (np.arange(ny) + 0.5) * resolution_m
-    X, Y = np.meshgrid(xs, ys)
-    j, i = field.cell_of(X, Y)
-    speed = np.vectorize(lambda name: catalogue[name].max_safe_speed_mps)(np.array(field.cells)[j, i])
-    pace = _widened(1.0 / np.clip(speed, *SPEED_CLIP_MPS), round(clearance_m / resolution_m))  # s per m
-    fastest = float(pace.min())
-
-    def node(x: float, y: float) -> tuple[int, int]:
-        return min(max(int(y / resolution_m), 0), ny - 1), min(max(int(x / resolution_m), 0), nx - 1)
-
-    start, goal = node(*start_xy_m), node(*goal_xy_m)
-    best = {start: 0.0}
-    came: dict[tuple[int, int], tuple[int, int]] = {}
-    frontier = [(0.0, start)]
-    steps = [(dj, di) for dj in (-1, 0, 1) for di in (-1, 0, 1) if dj or di]
-    while frontier:
-        _, here = heapq.heappop(frontier)
-        if here == goal:
-            break
-        for dj, di in steps:
-            there = (here[0] + dj, here[1] + di)
-            if not (0 <= there[0] < ny and 0 <= there[1] < nx):
-                continue
-            length = resolution_m * math.hypot(dj, di)
-            cost = best[here] + 0.5 * length * (pace[here] + pace[there])
-            if cost < best.get(there, math.inf):
-                best[there], came[there] = cost, here
-                remaining = resolution_m * math.hypot(goal[0] - there[0], goal[1] - there[1]) * fastest
-                heapq.heappush(frontier, (cost + remaining, there))
-    cells = [goal]
-    while cells[-1] != start:
-        cells.append(came[cells[-1]])
-    cells.reverse()
-    path = [(xs[i], ys[j]) for j, i in cells]
-    return np.array([start_xy_m, *path[1:-1], goal_xy_m], float)
+__all__ = [
+    "CostToGo",
+    "FieldPlanner",
+    "NavigatorConfig",
+    "PlannerRoute",
+    "SpeedMapNavigator",
+    "StraightToGoal",
+    "approach_speed",
+    "cost_to_go",
+    "goal_yaw_rate",
+    "plan_fastest_path",
+]

@@ -18,6 +18,12 @@ import numpy as np
 
 from semloco.robot.a1 import FRONT_CAMERA
 
+CULLED_GROUP = 4
+"""Geom group a culled geom sits in while a frame's scene is built: MuJoCo's renderer draws
+groups 0 to 2 by default (group 5 holds the foot plates, `semloco.terrain.foot_ground`)."""
+
+_BOX_CORNERS = np.array([[sx, sy, sz] for sx in (-1, 1) for sy in (-1, 1) for sz in (-1, 1)], float)
+
 
 def select_gl_backend(environ=os.environ, beside_viewer: bool = False) -> str | None:
     """Choose ``MUJOCO_GL`` for headless use; returns the choice (None: left to MuJoCo).
@@ -113,6 +119,10 @@ class MujocoCamera:
     samples : multisampling (MSAA) samples of the offscreen buffer; None keeps the model's
         ``visual/quality/offsamples`` (MuJoCo's default 4). On a CPU renderer 4 samples cost
         1.9× the frame (`docs/env.md`).
+    cull_geoms : geom ids (the streamed terrain tiles) left out of a frame's scene when their
+        bounding box lies wholly outside the camera's view, and whose height fields are
+        uploaded only once they come into it. The frame is the same pixel for pixel (a CPU
+        renderer draws every triangle it is given, seen or not).
     """
 
     def __init__(
@@ -126,6 +136,7 @@ class MujocoCamera:
         background_label: int = 7,
         hfield_versions: np.ndarray | None = None,
         samples: int | None = None,
+        cull_geoms: np.ndarray | None = None,
     ):
         import mujoco
 
@@ -159,11 +170,43 @@ class MujocoCamera:
         self.background_label = background_label
         self._hfield_versions = hfield_versions
         self._uploaded = np.full(model.nhfield, -1, dtype=np.int64)
+        self._camera_id = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_CAMERA, camera)
+        cull = np.zeros(0, int) if cull_geoms is None else np.asarray(cull_geoms, int)
+        if cull.size and not (np.all(cull >= 0) and np.all(cull < model.ngeom)):
+            raise ValueError(f"cull_geoms must be geom ids in 0...{model.ngeom - 1}")
+        self.cull_geoms = cull  # an empty array switches culling off
 
-    def _upload_changed_hfields(self) -> None:
+    def outside_view(self) -> np.ndarray:
+        """The ids among ``cull_geoms`` whose bounding box lies wholly outside the view: beyond
+        one of the four side planes of the camera's frustum, or behind it."""
+        g = self.cull_geoms
+        if not g.size:
+            return g
+        m, d = self.model, self.data
+        aabb = m.geom_aabb[g]  # centre and half sizes, in the geom's frame
+        corners = aabb[:, None, :3] + aabb[:, None, 3:] * _BOX_CORNERS
+        rotations = d.geom_xmat[g].reshape(-1, 3, 3)
+        world = d.geom_xpos[g][:, None, :] + np.einsum("nij,nkj->nki", rotations, corners)
+        cam = (world - d.cam_xpos[self._camera_id]) @ d.cam_xmat[self._camera_id].reshape(3, 3)
+        x, y, depth = cam[..., 0], cam[..., 1], -cam[..., 2]  # a MuJoCo camera looks along −z
+        tan_y = np.tan(np.radians(m.cam_fovy[self._camera_id]) / 2)
+        tan_x = tan_y * self.width / self.height
+        out = (
+            np.all(x > depth * tan_x, axis=1)
+            | np.all(x < -depth * tan_x, axis=1)
+            | np.all(y > depth * tan_y, axis=1)
+            | np.all(y < -depth * tan_y, axis=1)
+            | np.all(depth < 0, axis=1)
+        )
+        return g[out]
+
+    def _upload_changed_hfields(self, culled: np.ndarray) -> None:
         if self._hfield_versions is None:
             return
-        changed = np.flatnonzero(self._hfield_versions != self._uploaded)
+        changed = self._hfield_versions != self._uploaded
+        hfields = culled[self.model.geom_type[culled] == self._mujoco.mjtGeom.mjGEOM_HFIELD]
+        changed[self.model.geom_dataid[hfields]] = False  # uploaded once in view
+        changed = np.flatnonzero(changed)
         if changed.size:
             r = self._renderer
             r._gl_context.make_current()  # mujoco.Renderer has no public upload call
@@ -172,9 +215,15 @@ class MujocoCamera:
             self._uploaded[changed] = self._hfield_versions[changed]
 
     def read(self, labels: bool = False, depth: bool = False) -> CameraFrame:
-        self._upload_changed_hfields()
+        culled = self.outside_view()
+        self._upload_changed_hfields(culled)
         r = self._renderer
-        r.update_scene(self.data, camera=self.camera)
+        groups = self.model.geom_group[culled].copy()
+        self.model.geom_group[culled] = CULLED_GROUP  # read only while the scene is built
+        try:
+            r.update_scene(self.data, camera=self.camera)
+        finally:
+            self.model.geom_group[culled] = groups
         frame = CameraFrame(rgb=r.render(), t_s=float(self.data.time))
         if labels:
             r.enable_segmentation_rendering()

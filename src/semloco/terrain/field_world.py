@@ -149,7 +149,7 @@ class FieldWorld:
             self.paint_textures()
         m = self.model
         ids = [mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_GEOM, f"tile{k}") for k in range(cfg.tiles)]
-        self._tile_geoms = np.array(ids)
+        self.tile_geoms = np.array(ids)
         self._tile_bodies = np.array(
             [mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_BODY, f"tile{k}") for k in range(cfg.tiles)]
         )
@@ -235,7 +235,7 @@ class FieldWorld:
         centre_x, centre_y = (ix + 0.5) * cfg.tile_m, (iy + 0.5) * cfg.tile_m
         m.body_pos[self._tile_bodies[slot]] = [centre_x, centre_y, base]
         cls = self.terrain_at(centre_x, centre_y)
-        g = self._tile_geoms[slot]
+        g = self.tile_geoms[slot]
         m.geom_friction[g] = [self._tile_grip(iy, ix), 0.02, 0.01]
         j, i = self.field.cell_of(centre_x, centre_y)
         region = self.field.regions[int(j)][int(i)]

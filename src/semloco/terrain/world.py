@@ -282,7 +282,7 @@ class TerrainWorld:
         if textures:
             self.paint_textures()
         m = self.model
-        self._tile_geoms = np.array(
+        self.tile_geoms = np.array(
             [mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_GEOM, f"tile{i}") for i in range(cfg.tiles)]
         )
         self._tile_bodies = np.array(
@@ -387,7 +387,7 @@ class TerrainWorld:
         hf = self._tile_hfields[slot]
         adr = m.hfield_adr[hf]
         m.hfield_data[adr : adr + Z.size] = np.clip((Z - base) / span, 0.0, 1.0).ravel()
-        g = self._tile_geoms[slot]
+        g = self.tile_geoms[slot]
         m.body_pos[self._tile_bodies[slot]] = [x0 + cfg.tile_length_m / 2, 0.0, base]
         cls = self.catalogue[self.trail.terrain_at(x0 + cfg.tile_length_m / 2)]
         m.geom_friction[g] = [self._tile_grip(tile), 0.02, 0.01]

@@ -24,8 +24,8 @@ def add_field(bench) -> None:
     p.add_argument(
         "--policies",
         required=True,
-        help="comma-separated: straight-to-goal:CKPT, navigator:CKPT, field-planner (privileged), "
-        "or any trail policy (it walks straight on)",
+        help="comma-separated: straight-to-goal:CKPT, navigator:CKPT, field-planner and "
+        "planner-route:CKPT (privileged), or any trail policy (it walks straight on)",
     )
     p.add_argument("--fields", nargs="+", default=list(FIELDS), help="field names or TOML paths")
     p.add_argument("--repeats", type=positive_int("--repeats"), default=3, help="seeds per field and policy")
