@@ -51,14 +51,15 @@ GROUPS = ("tick", "env", "env_nocam", "trail", "field")
 DEFAULT_GROUPS = ("tick", "env", "env_nocam", "trail")
 """What runs without ``--only``: ``field`` needs a reference that has fields (issue 17 on)."""
 
-# Times steps exactly as semloco.bench.env_perf.run_env_perf does, but with camera=False, which
-# REF's `semloco bench env` cannot ask for; both trees run this same code.
-NO_CAMERA_SNIPPET = """
+# Times steps exactly as semloco.bench.env_perf.run_env_perf does: the trail env with
+# camera=False (which REF's `semloco bench env` cannot ask for) and the field env (which it
+# does not know); both trees run this same code.
+_STEP_TIMING = """
 import json, sys, time
 import numpy as np
-from semloco.envs import A1TerrainEnv
-trail, steps = sys.argv[1], int(sys.argv[2])
-env = A1TerrainEnv(trail=trail, camera=False)
+from semloco.envs import ENV_CLASS
+name, steps = sys.argv[1], int(sys.argv[2])
+env = ENV_CLASS(ENV_ARGS)
 try:
     env.reset(seed=0)
     action = np.array([1.0, 0.0], np.float32)
@@ -74,26 +75,14 @@ finally:
 print(json.dumps({"step_ms_median": 1e3 * float(np.median(step_s)), "steps": steps}))
 """
 
-FIELD_SNIPPET = """
-import json, sys, time
-import numpy as np
-from semloco.envs import A1FieldEnv
-field, steps = sys.argv[1], int(sys.argv[2])
-env = A1FieldEnv(field=field)
-try:
-    env.reset(seed=0)
-    action = np.array([1.0, 0.0], np.float32)
-    step_s = []
-    for _ in range(steps):
-        t0 = time.perf_counter()
-        _, _, terminated, truncated, _ = env.step(action)
-        step_s.append(time.perf_counter() - t0)
-        if terminated or truncated:
-            env.reset()
-finally:
-    env.close()
-print(json.dumps({"step_ms_median": 1e3 * float(np.median(step_s)), "steps": steps}))
-"""
+
+def _step_timing(env_class: str, env_args: str) -> str:
+    """A script timing ``steps`` env steps at 1 m/s: ``python -c SCRIPT NAME STEPS``."""
+    return _STEP_TIMING.replace("ENV_CLASS", env_class).replace("ENV_ARGS", env_args)
+
+
+NO_CAMERA_SNIPPET = _step_timing("A1TerrainEnv", "trail=name, camera=False")
+FIELD_SNIPPET = _step_timing("A1FieldEnv", "field=name")
 
 
 @dataclass(frozen=True)
