@@ -94,6 +94,15 @@ def default_field_episode_s(field: FieldSpec) -> float:
     return 2.0 * math.dist(field.start_xy_m, field.goal_xy_m) / 0.25 + 30.0
 
 
+def refuse_non_field_options(options: dict, config: EnvConfig | None) -> None:
+    """Refuse, by name, the trail's options and the motor action mode (sim and robot alike)."""
+    trail_only = sorted(set(options) & set(_TRAIL_ONLY))
+    if trail_only:
+        raise TypeError(f"{', '.join(trail_only)} belong to trails; a field env takes field=")
+    if options.get("action_mode", config.action_mode if config else "speed") == "motor":
+        raise ValueError("a field env is steered by skills: action_mode must be 'speed' or 'skill'")
+
+
 class A1FieldEnv(A1TerrainEnv):
     """The A1 on a field, asked to reach its goal (see the module docstring for the spaces).
 
@@ -116,13 +125,9 @@ class A1FieldEnv(A1TerrainEnv):
         render_mode: str | None = None,
         **options,
     ):
-        trail_only = sorted(set(options) & set(_TRAIL_ONLY))
-        if trail_only:
-            raise TypeError(f"{', '.join(trail_only)} belong to trails; a field env takes field=")
+        refuse_non_field_options(options, config)
         if not (isinstance(max_failures, int) and max_failures >= 0):
             raise ValueError(f"max_failures must be an integer ≥ 0, got {max_failures!r}")
-        if options.get("action_mode", config.action_mode if config else "speed") == "motor":
-            raise ValueError("a field env is steered by skills: action_mode must be 'speed' or 'skill'")
         self._field_arg, self._field_world_config = field, field_world
         self.max_failures = max_failures
         super().__init__(config=config, render_mode=render_mode, **options)

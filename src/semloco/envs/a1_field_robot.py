@@ -27,7 +27,12 @@ import math
 
 import numpy as np
 
-from semloco.envs.a1_field import default_field_episode_s, field_observation_space, goal_in_body_frame
+from semloco.envs.a1_field import (
+    default_field_episode_s,
+    field_observation_space,
+    goal_in_body_frame,
+    refuse_non_field_options,
+)
 from semloco.envs.a1_robot import A1RobotEnv
 from semloco.envs.config import EnvConfig
 from semloco.envs.odometry import imu_yaw_rad
@@ -68,10 +73,7 @@ class A1FieldRobotEnv(A1RobotEnv):
                 f"max_failures={max_failures!r}: on a robot a failure ends the episode (the "
                 "operator puts it back and calls reset), so max_failures must be 0"
             )
-        if options.get("action_mode", config.action_mode if config else "speed") == "motor":
-            raise ValueError("a field env is steered by skills: action_mode must be 'speed' or 'skill'")
-        if "trail" in options:
-            raise TypeError("trail belongs to trails; a field env takes field=")
+        refuse_non_field_options(options, config)
         self.field = field if isinstance(field, FieldSpec) else load_field(field, load_catalogue())
         super().__init__(
             robot, camera, config=config, render_mode=render_mode, stand_up_s=stand_up_s, **options
@@ -97,7 +99,7 @@ class A1FieldRobotEnv(A1RobotEnv):
                 "with a finite heading"
             )
         obs, _ = super().reset(seed=seed)
-        self.odometry.reset(x, y, self._imu_yaw_rad() - heading)
+        self.odometry.reset(x, y, imu_yaw_rad(self._proprio) - heading)
         self.failures, self.failure_log = 0, []
         self._path_length_m, self._last_speed_mps = 0.0, 0.0
         obs = self._with_goal(obs)
@@ -126,9 +128,6 @@ class A1FieldRobotEnv(A1RobotEnv):
         return self._with_goal(obs), reward, terminated, truncated, self._field_info(terms)
 
     # --- internals --------------------------------------------------------------------------------
-    def _imu_yaw_rad(self) -> float:
-        return imu_yaw_rad(self._proprio)
-
     def _failure_record(self, kind: str, reason: str, ticks_done: int) -> dict:
         t_s = round(self._time_s + ticks_done * self.timing.control_dt_s, 6)
         x, y = (round(float(v), 6) for v in self.odometry.xy_m)

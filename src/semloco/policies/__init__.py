@@ -276,8 +276,12 @@ def make_policy(spec: str, seed: int = 0, device: str = "cpu") -> SkillPolicy:
         if kind in FIELD_KINDS:
             from semloco.policies.navigation import PlannerRoute, SpeedMapNavigator, StraightToGoal
 
-            cls = {"navigator": SpeedMapNavigator, "straight-to-goal": StraightToGoal}.get(kind, PlannerRoute)
-            return cls(spec, speed_policy)
+            classes = {
+                "navigator": SpeedMapNavigator,
+                "straight-to-goal": StraightToGoal,
+                "planner-route": PlannerRoute,
+            }
+            return classes[kind](spec, speed_policy)
         return LearnedSpeed(spec, speed_policy, "learned" if kind == "fully-adaptive" else kind)
     raise ValueError(
         f"unknown policy {spec!r}; known: {', '.join(NAMED)}, fixed:SPEED, field-planner:SWEEP_JSON, "

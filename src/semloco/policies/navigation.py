@@ -48,10 +48,6 @@ from semloco.policies.planner import FieldPlanner, PlannerRoute, plan_fastest_pa
 _QUAT = slice(24, 28)  # the IMU quaternion in ``proprio``
 
 
-def _wrap(angle: float) -> float:
-    return math.atan2(math.sin(angle), math.cos(angle))
-
-
 def approach_speed(goal_b: np.ndarray, speed_mps: float, cone_deg: float) -> float:
     """The final approach's speed: ``speed_mps`` while the goal (``goal_b``: forward, left; m)
     lies within ``cone_deg`` of the heading, else the slowest, whose turning circle is smallest

@@ -148,7 +148,8 @@ class MujocoCamera:
                 f"camera size {width}x{height} outside 16...{model.vis.global_.offwidth}x"
                 f"{model.vis.global_.offheight} (the model's offscreen buffer)"
             )
-        if mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_CAMERA, camera) < 0:
+        self._camera_id = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_CAMERA, camera)
+        if self._camera_id < 0:
             raise ValueError(f"model has no camera named {camera!r}")
         self._mujoco = mujoco
         self.model, self.data, self.camera = model, data, camera
@@ -170,7 +171,6 @@ class MujocoCamera:
         self.background_label = background_label
         self._hfield_versions = hfield_versions
         self._uploaded = np.full(model.nhfield, -1, dtype=np.int64)
-        self._camera_id = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_CAMERA, camera)
         cull = np.zeros(0, int) if cull_geoms is None else np.asarray(cull_geoms, int)
         if cull.size and not (np.all(cull >= 0) and np.all(cull < model.ngeom)):
             raise ValueError(f"cull_geoms must be geom ids in 0...{model.ngeom - 1}")
