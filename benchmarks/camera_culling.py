@@ -22,7 +22,7 @@ from pathlib import Path
 
 import numpy as np
 
-from semloco.envs import A1FieldEnv, A1TerrainEnv
+from semloco.envs import make_field_env, make_terrain_env
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 from compare import machine_info, write_report
@@ -59,8 +59,8 @@ def main() -> None:
     parser.add_argument("--out", type=Path, default=Path("build/camera-culling.json"))
     args = parser.parse_args()
     envs = {
-        "field road_around_deep_grass": lambda: A1FieldEnv(field="road_around_deep_grass"),
-        "trail falls_asphalt": lambda: A1TerrainEnv(trail="falls_asphalt"),
+        "field road_around_deep_grass": lambda: make_field_env(field="road_around_deep_grass"),
+        "trail falls_asphalt": lambda: make_terrain_env(trail="falls_asphalt"),
     }
     rows = []
     for name, make in envs.items():

@@ -21,7 +21,7 @@ from pathlib import Path
 
 import numpy as np
 
-from semloco.envs import A1TerrainEnv, EnvConfig
+from semloco.envs import EnvConfig, make_terrain_env
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 from compare import machine_info, write_report
@@ -29,7 +29,7 @@ from compare import machine_info, write_report
 
 def measure(trail: str, samples: int, frames: int, places: int) -> tuple[float, list[np.ndarray]]:
     """Median read time (ms) and one frame per place, with ``samples`` MSAA samples."""
-    env = A1TerrainEnv(config=EnvConfig(trail=trail, camera=True, camera_samples=samples))
+    env = make_terrain_env(config=EnvConfig(trail=trail, camera=True, camera_samples=samples))
     try:
         times, images = [], []
         length = env.trail.length_m

@@ -22,7 +22,7 @@ env_step_ms_median_no_camera   env_nocam   `NO_CAMERA_SNIPPET`, the same code in
 trail_wall_s                   trail       ``semloco bench trail --trail mixed_short
                                            --policies fixed-slow --workers 1 --json``, a fresh
                                            folder each time (nothing resumed)
-field_step_ms_median           field       `FIELD_SNIPPET`: ``A1FieldEnv`` on
+field_step_ms_median           field       `FIELD_SNIPPET`: ``make_field_env`` on
                                            road_around_deep_grass, camera on (not run by
                                            default: the reference must have fields)
 =============================  ==========  ======================================================
@@ -57,9 +57,11 @@ DEFAULT_GROUPS = ("tick", "env", "env_nocam", "trail")
 _STEP_TIMING = """
 import json, sys, time
 import numpy as np
-from semloco.envs import ENV_CLASS
+import semloco.envs as envs
 name, steps = sys.argv[1], int(sys.argv[2])
-env = ENV_CLASS(ENV_ARGS)
+# the env's entry point; a tree older than the composed env has only its class
+make = getattr(envs, "ENV_MAKER", None) or getattr(envs, "ENV_CLASS")
+env = make(ENV_ARGS)
 try:
     env.reset(seed=0)
     action = np.array([1.0, 0.0], np.float32)
@@ -76,13 +78,17 @@ print(json.dumps({"step_ms_median": 1e3 * float(np.median(step_s)), "steps": ste
 """
 
 
-def _step_timing(env_class: str, env_args: str) -> str:
-    """A script timing ``steps`` env steps at 1 m/s: ``python -c SCRIPT NAME STEPS``."""
-    return _STEP_TIMING.replace("ENV_CLASS", env_class).replace("ENV_ARGS", env_args)
+def _step_timing(entry: tuple[str, str], env_args: str) -> str:
+    """A script timing ``steps`` env steps at 1 m/s: ``python -c SCRIPT NAME STEPS``; ``entry``
+    is the env's entry point and, for older trees, its class."""
+    maker, env_class = entry
+    return (
+        _STEP_TIMING.replace("ENV_MAKER", maker).replace("ENV_CLASS", env_class).replace("ENV_ARGS", env_args)
+    )
 
 
-NO_CAMERA_SNIPPET = _step_timing("A1TerrainEnv", "trail=name, camera=False")
-FIELD_SNIPPET = _step_timing("A1FieldEnv", "field=name")
+NO_CAMERA_SNIPPET = _step_timing(("make_terrain_env", "A1TerrainEnv"), "trail=name, camera=False")
+FIELD_SNIPPET = _step_timing(("make_field_env", "A1FieldEnv"), "field=name")
 
 
 @dataclass(frozen=True)

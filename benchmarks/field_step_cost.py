@@ -23,7 +23,7 @@ from pathlib import Path
 
 import numpy as np
 
-from semloco.envs import A1FieldEnv, A1TerrainEnv
+from semloco.envs import make_field_env, make_terrain_env
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 from compare import machine_info, write_report
@@ -63,8 +63,8 @@ def main() -> None:
         trail, _, field = pair.partition(":")
         trail_s, field_s = [], []
         for _ in range(args.rounds):
-            trail_s.append(step_time_s(A1TerrainEnv(trail=trail, camera=camera), args.steps))
-            field_s.append(step_time_s(A1FieldEnv(field=field, camera=camera), args.steps))
+            trail_s.append(step_time_s(make_terrain_env(trail=trail, camera=camera), args.steps))
+            field_s.append(step_time_s(make_field_env(field=field, camera=camera), args.steps))
         row = {
             "trail": trail,
             "field": field,

@@ -19,7 +19,7 @@ from pathlib import Path
 def walk(args):
     """One walk to the goal; its time, failures and path."""
     import semloco  # noqa: F401  (before MuJoCo: the GL back end)
-    from semloco.envs import A1FieldEnv
+    from semloco.envs import make_field_env
     from semloco.perception.policy import SpeedPolicy
     from semloco.policies.navigation import NavigatorConfig, SpeedMapNavigator
     from semloco.terrain.field import generate_field
@@ -29,7 +29,7 @@ def walk(args):
     field = generate_field(field_seed, ["dirt", "rock", "deep_grass", "asphalt"], patches=5)
     speed_policy = SpeedPolicy.from_checkpoint("runs/i17p/speed_policy.pt")
     nav = SpeedMapNavigator("navigator", speed_policy, NavigatorConfig(max_range_m=range_m))
-    env = A1FieldEnv(
+    env = make_field_env(
         field=field,
         action_mode="skill",
         terrain_seed=CALIBRATION.seed(field_seed),

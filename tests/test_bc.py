@@ -220,13 +220,13 @@ def test_bad_input_is_reported_before_work(setup, tmp_path, capsys):
 
 
 def test_policy_drives_the_env_from_its_camera(setup):
-    from semloco.envs import A1TerrainEnv
+    from semloco.envs import make_terrain_env
 
     train, _, seg, d = setup
     ck = d / "env.pt"
     train_speed_policy(train, ck, TrainConfig(epochs=1), segmentation=seg, device="cpu", progress=False)
     policy = SpeedPolicy.from_checkpoint(ck)
-    env = A1TerrainEnv(trail="grass", image_size=(W, H))
+    env = make_terrain_env(trail="grass", image_size=(W, H))
     try:
         obs, _ = env.reset(seed=0)
         for _ in range(2):

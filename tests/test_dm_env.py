@@ -8,7 +8,7 @@ import pytest
 dm_env = pytest.importorskip("dm_env")
 test_utils = pytest.importorskip("dm_env.test_utils")  # needs dm-tree (the dev extra)
 
-from semloco.envs import A1TerrainDmEnv, A1TerrainEnv  # noqa: E402
+from semloco.envs import A1TerrainDmEnv, make_terrain_env  # noqa: E402
 
 # a short trail, no camera and a tiny image: each env builds in about a second
 SMALL = {"trail": "mixed_short", "camera": False, "image_size": (8, 6)}
@@ -81,7 +81,7 @@ def test_specs_match_the_gymnasium_spaces():
 def test_dm_env_episode_is_the_gymnasium_episode():
     """Same seed, same actions: the same observations and rewards through either interface."""
     actions = [np.array([v, 0.0], np.float32) for v in (0.5, 0.8, 1.0)]
-    gym_env = A1TerrainEnv(**SMALL)
+    gym_env = make_terrain_env(**SMALL)
     obs, _ = gym_env.reset(seed=3)
     gym_steps = [gym_env.step(a) for a in actions]
     dm = A1TerrainDmEnv(seed=3, **SMALL)
@@ -98,4 +98,4 @@ def test_dm_env_episode_is_the_gymnasium_episode():
 
 def test_env_and_options_together_are_refused():
     with pytest.raises(TypeError, match="either env or EnvConfig options"):
-        A1TerrainDmEnv(A1TerrainEnv(**SMALL), trail="grass")
+        A1TerrainDmEnv(make_terrain_env(**SMALL), trail="grass")

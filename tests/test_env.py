@@ -4,7 +4,7 @@ import pytest
 from gymnasium.utils.env_checker import check_env
 
 import semloco
-from semloco.envs import A1TerrainEnv, EnvConfig, RecoverFromFailures
+from semloco.envs import EnvConfig, RecoverFromFailures, make_terrain_env
 from semloco.sim.failures import Failure
 from semloco.terrain.rugd import RUGD_SKY
 
@@ -13,7 +13,7 @@ SHORT = "mixed_short"
 
 @pytest.fixture(scope="module")
 def env():
-    e = A1TerrainEnv(trail=SHORT, image_size=(160, 96))
+    e = make_terrain_env(trail=SHORT, image_size=(160, 96))
     yield e
     e.close()
 
@@ -90,24 +90,24 @@ def test_bad_actions_are_rejected_by_name(env, action, message):
 
 def test_bad_constructor_arguments_are_rejected():
     with pytest.raises(ValueError, match="unknown trail"):
-        A1TerrainEnv(trail="atlantis")
+        make_terrain_env(trail="atlantis")
     with pytest.raises(ValueError, match="action_mode"):
-        A1TerrainEnv(trail=SHORT, action_mode="teleport")
+        make_terrain_env(trail=SHORT, action_mode="teleport")
     with pytest.raises(ValueError, match="render_mode"):
-        A1TerrainEnv(trail=SHORT, render_mode="3d")
+        make_terrain_env(trail=SHORT, render_mode="3d")
 
 
 def test_camera_labels_see_the_ground_class_and_the_sky(env):
     env.reset(seed=0)
     frame = env.camera.read(labels=True, depth=True)
     h = frame.labels.shape[0]
-    assert np.all(frame.labels[int(0.9 * h) :] == env.catalogue["asphalt"].rugd_id)
+    assert np.all(frame.labels[int(0.9 * h) :] == env.world.catalogue["asphalt"].rugd_id)
     assert (frame.labels[: h // 4] == RUGD_SKY).mean() > 0.9
     assert np.isfinite(frame.depth).all() and frame.depth[-1].mean() < frame.depth[h // 2].mean()
 
 
 def test_recover_wrapper_puts_the_robot_back_and_counts_failures():
-    e = RecoverFromFailures(A1TerrainEnv(trail=SHORT, action_mode="motor", image_size=(64, 48)))
+    e = RecoverFromFailures(make_terrain_env(trail=SHORT, action_mode="motor", image_size=(64, 48)))
     e.reset(seed=0)
     limp = {k: np.zeros(12, np.float32) for k in ("q_des", "dq_des", "kp", "kd", "tau_ff")}
     limp["q_des"] = np.clip(limp["q_des"], e.action_space["q_des"].low, e.action_space["q_des"].high)
@@ -126,7 +126,7 @@ def test_recover_wrapper_puts_the_robot_back_and_counts_failures():
 def test_the_stuck_rule_judges_slow_progress_only_while_asked_to_move(speed_mps, expected):
     # a 1 s window that asks for 0.6 m: a robot walking at 0.35 m/s is held below that rate,
     # and a command under 0.3 m/s is not asking to move at all
-    e = A1TerrainEnv(trail=SHORT, camera=False, stuck_window_s=1.0, stuck_progress_m=0.6)
+    e = make_terrain_env(trail=SHORT, camera=False, stuck_window_s=1.0, stuck_progress_m=0.6)
     e.reset(seed=0)
     failure = None
     for _ in range(9):  # 3 s
@@ -143,7 +143,7 @@ def test_the_stuck_rule_judges_slow_progress_only_while_asked_to_move(speed_mps,
 def test_human_render_without_display_is_a_clear_error(monkeypatch):
     monkeypatch.delenv("DISPLAY", raising=False)
     monkeypatch.delenv("WAYLAND_DISPLAY", raising=False)
-    e = A1TerrainEnv(trail=SHORT, render_mode="human", image_size=(64, 48))
+    e = make_terrain_env(trail=SHORT, render_mode="human", image_size=(64, 48))
     e.reset(seed=0)
     with pytest.raises(RuntimeError, match="display"):
         e.render()
@@ -151,7 +151,7 @@ def test_human_render_without_display_is_a_clear_error(monkeypatch):
 
 
 def test_rgb_array_render_is_the_chase_view():
-    e = A1TerrainEnv(trail=SHORT, render_mode="rgb_array", image_size=(64, 48))
+    e = make_terrain_env(trail=SHORT, render_mode="rgb_array", image_size=(64, 48))
     e.reset(seed=0)
     frame = e.render()
     assert frame.shape == (480, 640, 3) and frame.std() > 5
@@ -160,7 +160,7 @@ def test_rgb_array_render_is_the_chase_view():
 
 def test_unknown_env_options_are_named_with_the_accepted_ones():
     with pytest.raises(TypeError, match=r"unknown env option\(s\) seed, trial; accepted: .*\btrail\b"):
-        A1TerrainEnv(trial=SHORT, seed=3)
+        make_terrain_env(trial=SHORT, seed=3)
     accepted = r"accepted: config, render_mode, trail, action_mode"
     with pytest.raises(TypeError, match=r"unknown env option\(s\) colour; " + accepted):
         gym.make("semloco/A1Terrain-v0", colour="red")
@@ -197,7 +197,7 @@ def test_env_config_rejects_a_bad_value_by_name(field, value):
 
 
 def test_a_fall_is_reported_with_its_time_and_terrain():
-    e = A1TerrainEnv(trail=SHORT, action_mode="motor", camera=False)
+    e = make_terrain_env(trail=SHORT, action_mode="motor", camera=False)
     e.reset(seed=0)
     limp = {k: np.zeros(12, np.float32) for k in ("q_des", "dq_des", "kp", "kd", "tau_ff")}
     limp["q_des"] = np.clip(limp["q_des"], e.action_space["q_des"].low, e.action_space["q_des"].high)
@@ -213,10 +213,10 @@ def test_a_fall_is_reported_with_its_time_and_terrain():
 
 
 def test_an_env_without_camera_builds_no_renderer_and_no_textures_until_asked():
-    e = A1TerrainEnv(trail=SHORT, action_mode="skill", image_size=(64, 48), camera=False)
+    e = make_terrain_env(trail=SHORT, action_mode="skill", image_size=(64, 48), camera=False)
     try:
         obs, _ = e.reset(seed=0)
-        assert e._camera is None and not e.world.textures_painted
+        assert e.backend._camera is None and not e.world.textures_painted
         assert obs["image"].shape == (48, 64, 3) and not obs["image"].any()  # the documented black image
         frame = e.camera.read()  # built on first use, with its textures
         assert e.world.textures_painted and frame.rgb.shape == (48, 64, 3) and frame.rgb.any()
@@ -227,7 +227,7 @@ def test_an_env_without_camera_builds_no_renderer_and_no_textures_until_asked():
 def test_camera_samples_change_the_edges_of_a_frame_and_leave_the_model_as_it_was():
     frames = []
     for samples in (0, 4):
-        e = A1TerrainEnv(trail=SHORT, action_mode="skill", image_size=(96, 64), camera_samples=samples)
+        e = make_terrain_env(trail=SHORT, action_mode="skill", image_size=(96, 64), camera_samples=samples)
         try:
             e.reset(seed=0)
             frames.append(e.camera.read().rgb.astype(int))
@@ -243,7 +243,7 @@ def test_camera_samples_change_the_edges_of_a_frame_and_leave_the_model_as_it_wa
 def test_the_physics_does_not_depend_on_rendering():
     runs = []
     for camera in (True, False):
-        e = A1TerrainEnv(trail=SHORT, action_mode="skill", image_size=(64, 48), camera=camera)
+        e = make_terrain_env(trail=SHORT, action_mode="skill", image_size=(64, 48), camera=camera)
         try:
             obs, _ = e.reset(seed=3)
             steps = []

@@ -1,4 +1,4 @@
-"""`A1FieldEnv` (``semloco/A1Field-v0``): a goal on a field of terrains, reached by steering."""
+"""The field task (``semloco/A1Field-v0``): a goal on a field of terrains, reached by steering."""
 
 import math
 
@@ -8,7 +8,7 @@ import pytest
 from gymnasium.utils.env_checker import check_env
 
 import semloco  # noqa: F401  (registers the ids)
-from semloco.envs import A1FieldEnv
+from semloco.envs import make_field_env
 from semloco.terrain.field import field_from_mapping
 
 SMALL = field_from_mapping(
@@ -26,7 +26,7 @@ SMALL = field_from_mapping(
 
 @pytest.fixture(scope="module")
 def env():
-    e = A1FieldEnv(field=SMALL, camera=False, image_size=(64, 48))
+    e = make_field_env(field=SMALL, camera=False, image_size=(64, 48))
     yield e
     e.close()
 
@@ -76,7 +76,7 @@ def test_reaching_the_goal_ends_the_episode(env):
 
 
 def test_walking_off_the_field_is_a_failure_put_back_facing_the_goal_until_the_budget_runs_out():
-    e = A1FieldEnv(field=SMALL, camera=False, image_size=(64, 48), max_failures=1)
+    e = make_field_env(field=SMALL, camera=False, image_size=(64, 48), max_failures=1)
     try:
         e.reset(seed=0, options={"x_m": 3.0, "y_m": 1.5, "heading_rad": -math.pi / 2})
         for _ in range(6):
@@ -104,12 +104,12 @@ def test_walking_off_the_field_is_a_failure_put_back_facing_the_goal_until_the_b
 
 def test_bad_field_env_arguments_are_refused_by_name():
     with pytest.raises(ValueError, match="steered by skills"):
-        A1FieldEnv(field=SMALL, action_mode="motor")
+        make_field_env(field=SMALL, action_mode="motor")
     with pytest.raises(TypeError, match="trail belong to trails"):
-        A1FieldEnv(field=SMALL, trail="falls_rock")
+        make_field_env(field=SMALL, trail="falls_rock")
     with pytest.raises(ValueError, match="unknown field 'atlantis'"):
-        A1FieldEnv(field="atlantis")
-    e = A1FieldEnv(field=SMALL, camera=False, image_size=(64, 48))
+        make_field_env(field="atlantis")
+    e = make_field_env(field=SMALL, camera=False, image_size=(64, 48))
     try:
         with pytest.raises(ValueError, match=r"start \(0.5, 4.0\) must lie 1.0 m inside field 'small'"):
             e.reset(seed=0, options={"x_m": 0.5})
@@ -138,7 +138,7 @@ def test_tiles_culled_outside_the_view_leave_every_frame_unchanged():
     from semloco.robot.a1 import FRONT_CAMERA
     from semloco.sensors.camera import MujocoCamera
 
-    e = A1FieldEnv(field="road_around_deep_grass", image_size=(96, 64), action_mode="skill")
+    e = make_field_env(field="road_around_deep_grass", image_size=(96, 64), action_mode="skill")
     try:
         e.reset(seed=0)
         w = e.world
@@ -164,7 +164,7 @@ def test_a_camera_refuses_cull_ids_that_are_no_geoms():
     from semloco.robot.a1 import FRONT_CAMERA
     from semloco.sensors.camera import MujocoCamera
 
-    e = A1FieldEnv(field=SMALL, camera=False, image_size=(64, 48))
+    e = make_field_env(field=SMALL, camera=False, image_size=(64, 48))
     try:
         with pytest.raises(ValueError, match="cull_geoms must be geom ids"):
             MujocoCamera(e.world.model, e.robot.data, FRONT_CAMERA, 64, 48, cull_geoms=[e.world.model.ngeom])

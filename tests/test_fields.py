@@ -9,7 +9,8 @@ from semloco.terrain import load_catalogue
 from semloco.terrain.drag import FOOT_RADIUS_M, LayerDrag
 from semloco.terrain.field import field_from_mapping, generate_field, list_fields, load_field
 from semloco.terrain.field_heights import FieldHeights
-from semloco.terrain.field_world import FieldWorld, FieldWorldConfig
+from semloco.terrain.layouts import FieldWorldConfig
+from semloco.terrain.world import TiledWorld
 
 
 @pytest.fixture(scope="module")
@@ -109,43 +110,44 @@ def test_field_ground_fades_to_level_where_the_class_changes_and_nowhere_else(ca
 
 def test_the_window_holds_the_field_tiles_around_the_robot_with_their_class_grip_and_ground(catalogue):
     field = load_field("road_around_deep_grass", catalogue)
-    world = FieldWorld(field, catalogue, seed=3, textures=False)
-    cfg, m = world.config, world.model
-    placed = {tuple(t) for t in world.tile_index.tolist() if t[0] >= 0}
+    world = TiledWorld.of_field(field, catalogue, seed=3, textures=False)
+    cfg, m = world.layout.config, world.model
+    placed = {t for t in world.tile_keys if t is not None}
     iy, ix = int(field.start_xy_m[1] // cfg.tile_m), int(field.start_xy_m[0] // cfg.tile_m)
     r = cfg.tiles_across // 2
-    nty, ntx = world.tiles_shape
+    nty, ntx = world.layout.tiles_shape
 
     def window(cy, cx):  # the tiles of the field within r of the centre tile
         rows, cols = range(max(cy - r, 0), min(cy + r + 1, nty)), range(max(cx - r, 0), min(cx + r + 1, ntx))
         return {(j, i) for j in rows for i in cols}
 
     assert placed == window(iy, ix)
-    for slot, (j, i) in enumerate(world.tile_index.tolist()):
-        body, geom = world._tile_bodies[slot], world.tile_geoms[slot]
-        if j < 0:
+    for slot, key in enumerate(world.tile_keys):
+        body, geom = world.tile_bodies[slot], world.tile_geoms[slot]
+        if key is None:
             assert m.body_pos[body][2] < -10.0  # parked
             continue
+        j, i = key
         cx, cy = (i + 0.5) * cfg.tile_m, (j + 0.5) * cfg.tile_m
         np.testing.assert_allclose(m.body_pos[body][:2], [cx, cy])
         cls = world.terrain_at(cx, cy)
         assert world.geom_labels[geom] == cls.rugd_id
         assert m.geom_friction[geom][0] == pytest.approx(world.grip_at(cx, cy)[0])
-        hf = world._tile_hfields[slot]
+        hf = world.tile_hfields[slot]
         data = m.hfield_data[m.hfield_adr[hf] : m.hfield_adr[hf] + cfg.samples**2]
         ground = data * cfg.elevation_m + m.body_pos[body][2]
-        np.testing.assert_allclose(ground, world.heights.tile(i, j, cfg).ravel(), atol=1e-6)
+        np.testing.assert_allclose(ground, world.layout.tile_heights((j, i)).ravel(), atol=1e-6)
     assert not world.update(*field.start_xy_m)  # same tile: nothing to rewrite
     versions = world.hfield_versions.copy()
     assert world.update(field.start_xy_m[0], field.start_xy_m[1] + cfg.tile_m)
-    moved = {tuple(t) for t in world.tile_index.tolist() if t[0] >= 0}
+    moved = {t for t in world.tile_keys if t is not None}
     assert moved == window(iy + 1, ix)
     assert (world.hfield_versions - versions).sum() == len(moved - placed)  # only the new row written
 
 
 def test_a_field_cell_that_is_not_a_whole_number_of_tiles_is_refused(catalogue):
     with pytest.raises(ValueError, match="whole number of tiles"):
-        FieldWorld(
+        TiledWorld.of_field(
             _field(), catalogue, config=FieldWorldConfig(tile_m=1.5, resolution_m=0.05), textures=False
         )
     with pytest.raises(ValueError, match="tiles_across must be odd"):
@@ -157,10 +159,10 @@ def test_the_layer_drag_on_a_field_acts_in_vegetation_cells_only(catalogue):
         default="asphalt",
         region=[{"terrain": "deep_grass", "polygon": [[4.0, 2.0], [8.0, 2.0], [8.0, 4.0], [4.0, 4.0]]}],
     )
-    world = FieldWorld(field, catalogue, textures=False)
+    world = TiledWorld.of_field(field, catalogue, textures=False)
     m = world.model
     data = SimpleNamespace(xpos=np.zeros((m.nbody, 3)), xfrc_applied=np.zeros((m.nbody, 6)))
-    drag = LayerDrag(world, m, refresh_every=1)
+    drag = LayerDrag(world.layers, m, refresh_every=1)
     height = catalogue["deep_grass"].layer_height_m
 
     def sweep(y_m):

@@ -5,12 +5,13 @@ import mujoco
 import numpy as np
 import pytest
 
-from semloco.envs import A1TerrainEnv
+from semloco.envs import make_terrain_env
 from semloco.robot import a1
 from semloco.terrain import Segment, TrailSpec, load_catalogue
 from semloco.terrain.drag import FOOT_RADIUS_M
 from semloco.terrain.foot_ground import PLATE_GROUP
-from semloco.terrain.world import TerrainWorld, WorldConfig
+from semloco.terrain.layouts import WorldConfig
+from semloco.terrain.world import TiledWorld
 
 SURFACE = WorldConfig(foot_contact="surface")
 
@@ -26,14 +27,14 @@ def test_an_unknown_foot_contact_is_refused_by_name():
 
 
 def test_a_world_without_plates_has_no_foot_ground(catalogue):
-    world = TerrainWorld(TrailSpec("a", (Segment("asphalt", 4.0),)), catalogue, textures=False)
+    world = TiledWorld.of_trail(TrailSpec("a", (Segment("asphalt", 4.0),)), catalogue, textures=False)
     assert world.foot_ground is None
     assert mujoco.mj_name2id(world.model, mujoco.mjtObj.mjOBJ_BODY, "FR_ground") == -1
 
 
 def _walk(foot_contact: str, terrain: str, steps: int):
     trail = TrailSpec("t", (Segment("asphalt", 2.0), Segment(terrain, 8.0)))
-    env = A1TerrainEnv(
+    env = make_terrain_env(
         trail=trail,
         camera=False,
         terrain_seed=1_000_000_003,
@@ -67,7 +68,7 @@ def test_on_flat_ground_the_plates_carry_the_robot_as_the_height_field_does():
 def test_each_plate_is_the_tangent_plane_where_its_foot_would_touch_the_ground(catalogue):
     env, touched, _ = _walk("surface", "rock", 6)
     try:
-        fg, d, m, heights = env.world.foot_ground, env.robot.data, env.robot.model, env.world.heights
+        fg, d, m, heights = env.world.foot_ground, env.robot.data, env.robot.model, env.world.ground_height
         fg.place(m, d)
         feet = d.xpos[fg.feet]
         for leg in range(a1.NUM_LEGS):
@@ -83,14 +84,14 @@ def test_each_plate_is_the_tangent_plane_where_its_foot_would_touch_the_ground(c
             np.testing.assert_allclose(normal, want / np.linalg.norm(want), atol=0.02)
             # the touching point lies a foot radius from the centre, against the normal
             np.testing.assert_allclose(feet[leg, :2] - [x, y], FOOT_RADIUS_M * normal[:2], atol=2e-3)
-            assert m.geom_friction[fg.plates[leg], 0] == pytest.approx(env.world.grip_at(np.array([x]))[0])
+            assert m.geom_friction[fg.plates[leg], 0] == pytest.approx(env.world.grip_at(x, y)[0])
         assert not any(name.startswith("tile") for name in touched)  # feet never meet a prism
     finally:
         env.close()
 
 
 def test_the_rest_of_the_robot_still_collides_with_the_height_field(catalogue):
-    world = TerrainWorld(
+    world = TiledWorld.of_trail(
         TrailSpec("a", (Segment("asphalt", 4.0),)), catalogue, config=SURFACE, textures=False
     )
     m = world.model

@@ -39,10 +39,10 @@ def _headless(script: str) -> subprocess.CompletedProcess:
 
 
 RENDER = (
-    "from semloco.envs import A1TerrainEnv\n"
+    "from semloco.envs import make_terrain_env\n"
     "from semloco.sensors.camera import RenderBackendError\n"
     "try:\n"
-    "    env = A1TerrainEnv(trail='course_gravel', camera=True, image_size=(32, 24))\n"
+    "    env = make_terrain_env(trail='course_gravel', camera=True, image_size=(32, 24))\n"
     "    obs, _ = env.reset(seed=0)\n"
     "except RenderBackendError as err:\n"
     "    print('ERROR', err)\n"

@@ -14,7 +14,7 @@ def test_importing_control_loads_no_mujoco_and_gym_make_still_works():
         "assert not loaded, loaded\n"
         "import gymnasium as gym\n"
         "import semloco\n"
-        "assert 'semloco.envs.a1_terrain' not in sys.modules  # registered by name only\n"
+        "assert 'semloco.envs.env' not in sys.modules  # registered by name only\n"
         "env = gym.make('semloco/A1Terrain-v0', trail='mixed_short', image_size=(64, 48))\n"
         "obs, info = env.reset(seed=0)\n"
         "assert obs['image'].shape == (48, 64, 3) and info['terrain'] == 'asphalt'\n"

@@ -9,8 +9,7 @@ import numpy as np
 import pytest
 
 from semloco.control.gait import GaitSelector
-from semloco.envs import A1FieldEnv
-from semloco.envs.a1_field import PRIVILEGED_INFO_KEYS
+from semloco.envs import make_field_env
 from semloco.perception.ground_map import CameraMount, LocalSpeedMap, attitude_rp, ground_points
 from semloco.policies import make_policy
 from semloco.policies.navigation import (
@@ -62,11 +61,11 @@ def test_projected_label_pixels_land_on_their_class_on_the_field():
     from semloco.robot import MujocoRobot
     from semloco.robot.a1 import FRONT_CAMERA
     from semloco.sensors import MujocoCamera
-    from semloco.terrain.field_world import FieldWorld
+    from semloco.terrain.world import TiledWorld
 
     catalogue = load_catalogue()
     field = load_field("road_around_deep_grass", catalogue)
-    world = FieldWorld(field, catalogue, seed=1)
+    world = TiledWorld.of_field(field, catalogue, seed=1)
     x, y, yaw = 4.0, 2.0, math.radians(30)  # on the road, looking across it into the grass
     world.reset(x, y)
     robot = MujocoRobot(world.model)
@@ -127,7 +126,7 @@ def test_the_navigator_turns_towards_the_faster_side_of_its_speed_map():
             "goal": [18.0, 10.0],
         },
     )
-    env = A1FieldEnv(field=field, camera=False, image_size=(96, 64), action_mode="skill")
+    env = make_field_env(field=field, camera=False, image_size=(96, 64), action_mode="skill")
     try:
         nav = SpeedMapNavigator("navigator", HalfSlowSpeedMap())
         obs, info = env.reset(seed=0)
@@ -151,17 +150,20 @@ def test_the_navigator_turns_towards_the_faster_side_of_its_speed_map():
 @pytest.mark.parametrize("kind", ["navigator", "straight-to-goal"])
 def test_the_field_policies_read_no_ground_truth(kind):
     # the stand-in speed model ignores the pixels: no camera needed to see what the policy reads
-    env = A1FieldEnv(field="road_around_deep_grass", camera=False, image_size=(96, 64), action_mode="skill")
+    env = make_field_env(
+        field="road_around_deep_grass", camera=False, image_size=(96, 64), action_mode="skill"
+    )
     cls = SpeedMapNavigator if kind == "navigator" else StraightToGoal
     try:
         policy = cls(kind, HalfSlowSpeedMap())
         obs, info = env.reset(seed=0)
         policy.reset(env)
+        privileged = env.unwrapped.privileged_info_keys
         rng = np.random.default_rng(0)
         for _ in range(4):
             twin = copy.deepcopy(policy)
             lied = dict(info)
-            for key in PRIVILEGED_INFO_KEYS:
+            for key in privileged:
                 lied[key] = (
                     rng.normal(size=3)
                     if key == "labels"
@@ -170,7 +172,7 @@ def test_the_field_policies_read_no_ground_truth(kind):
             action = policy(obs, info)
             np.testing.assert_array_equal(action, twin(obs, lied))
             obs, *_, info = env.step(action)
-        assert set(PRIVILEGED_INFO_KEYS) - {"labels"} <= set(info)  # every key the env gives was perturbed
+        assert set(privileged) - {"labels"} <= set(info)  # every key the env gives was perturbed
     finally:
         env.close()
 
@@ -213,7 +215,9 @@ def test_the_final_approach_walks_on_at_a_goal_ahead_and_slows_for_one_off_to_th
 
 
 def test_the_planner_route_follows_the_planner_s_path_at_the_learned_speed():
-    env = A1FieldEnv(field="road_around_deep_grass", camera=False, image_size=(96, 64), action_mode="skill")
+    env = make_field_env(
+        field="road_around_deep_grass", camera=False, image_size=(96, 64), action_mode="skill"
+    )
     try:
         obs, info = env.reset(seed=0)
         planner = FieldPlanner("field-planner", GaitSelector())
@@ -242,7 +246,7 @@ def test_the_planner_takes_from_a_sweep_the_safe_speed_that_made_most_progress(t
     sweep.write_text(json.dumps({"runs": runs}))
     planner = make_policy(f"field-planner:{sweep}")
     assert planner.speeds_mps == {"grass": 0.75}  # 1.0 is safe, but the stems hold it to 0.48 m/s
-    env = A1FieldEnv(field="open_meadow", camera=False, image_size=(96, 64), action_mode="skill")
+    env = make_field_env(field="open_meadow", camera=False, image_size=(96, 64), action_mode="skill")
     try:
         obs, info = env.reset(seed=0)
         planner.reset(env)

@@ -5,7 +5,7 @@ import pytest
 
 from semloco.bench.trail import TrailRun, run_one
 from semloco.cli import main
-from semloco.envs import A1TerrainEnv
+from semloco.envs import make_terrain_env
 from semloco.robot import MotorCommand, MujocoRobot, MujocoRobotConfig, robot_profile
 from semloco.robot.actuator import ACTUATOR_PRESETS
 from semloco.robot.sensing import SENSOR_PRESETS
@@ -56,13 +56,13 @@ def test_unknown_profile_is_rejected_by_name():
     with pytest.raises(ValueError, match=r"unknown robot profile 'a2'.*a1, ideal"):
         MujocoRobotConfig(profile="a2")
     with pytest.raises(ValueError, match="unknown robot profile"):
-        A1TerrainEnv(trail="mixed_short", camera=False, profile="a2")
+        make_terrain_env(trail="mixed_short", camera=False, profile="a2")
     assert robot_profile("ideal").name == "ideal"
 
 
 def test_env_builds_its_robot_with_the_profile_it_is_given():
     for name in ("a1", "ideal"):
-        env = A1TerrainEnv(trail="mixed_short", camera=False, profile=name)
+        env = make_terrain_env(trail="mixed_short", camera=False, profile=name)
         try:
             assert env.robot.config.profile_name == name
             # the controller cancels the damping this robot's joints really have
@@ -73,7 +73,7 @@ def test_env_builds_its_robot_with_the_profile_it_is_given():
 
 def test_env_rejects_a_profile_that_contradicts_its_robot_config():
     with pytest.raises(ValueError, match="differs from robot_config's profile"):
-        A1TerrainEnv(trail="mixed_short", camera=False, profile="ideal", robot_config=MujocoRobotConfig())
+        make_terrain_env(trail="mixed_short", camera=False, profile="ideal", robot_config=MujocoRobotConfig())
 
 
 def test_stored_trail_runs_are_keyed_and_named_by_profile():

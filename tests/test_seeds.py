@@ -8,8 +8,9 @@ import pytest
 from semloco.bench.trail import TrailRun
 from semloco.demos.collect import collect, demonstration_terrain_seed
 from semloco.terrain import load_catalogue, load_trail, make_texture
+from semloco.terrain.layouts import TrailLayout, WorldConfig
 from semloco.terrain.seeds import CALIBRATION, DEMONSTRATION, EVALUATION, check_in
-from semloco.terrain.world import TerrainHeights, WorldConfig, texture_seed
+from semloco.terrain.world import texture_seed
 
 # what `semloco reproduce` and `semloco demo` record: seed 0 on the two training trails
 # (about 20 walks for 7239 frames), seed 1 on the validation trail (2 walks for 700)
@@ -38,11 +39,11 @@ def _textures(trail: str, terrain_seed: int, only: set[str], cat) -> set[str]:
 def _bump_tiles(trail: str, terrain_seed: int, cat) -> set[str]:
     """Hashes of the bumps (heights less the trail's altitude) of every tile that has bumps."""
     spec, cfg = load_trail(trail, cat), WorldConfig()
-    heights = TerrainHeights(spec, cat, terrain_seed)
+    layout = TrailLayout(spec, cat, terrain_seed, cfg)
     out = set()
     for tile in range(int(spec.length_m / cfg.tile_length_m)):
         xs = tile * cfg.tile_length_m + np.linspace(0.0, cfg.tile_length_m, cfg.ncol)
-        bumps = (heights.tile(tile, cfg) - spec.altitude(xs)[None, :]).round(12)
+        bumps = (layout.tile_heights(tile) - spec.altitude(xs)[None, :]).round(12)
         if bumps.any():  # tiles of flat classes are the same for every seed: nothing seeded
             out.add(_digest(bumps))
     return out

@@ -5,7 +5,7 @@ import pytest
 
 from semloco.control import Skill
 from semloco.control.gait import GaitParams
-from semloco.envs import A1TerrainEnv
+from semloco.envs import make_terrain_env
 from semloco.policies import NAMED, PRIVILEGED, LearnedSpeed, from_callable, make_policy
 
 OBS = {
@@ -46,13 +46,13 @@ def test_policies_steer_by_the_odometry():
 
 
 def test_env_odometry_starts_at_the_reset_pose_tracks_the_walk_and_repeats_for_a_seed():
-    env = A1TerrainEnv(trail="grass", action_mode="speed", camera=False, terrain_seed=5)
+    env = make_terrain_env(trail="grass", action_mode="speed", camera=False, terrain_seed=5)
     try:
         runs = []
         for _ in range(2):
             _, info = env.reset(seed=3)
             # from where it was placed; the settled trunk stands within a few cm of it
-            assert (info["odom_x_m"], info["odom_y_m"]) == (env.world.config.start_x_m, 0.0)
+            assert (info["odom_x_m"], info["odom_y_m"]) == (env.world.layout.config.start_x_m, 0.0)
             assert abs(info["x_m"] - info["odom_x_m"]) < 0.03
             assert abs(info["odom_heading_rad"]) < 1e-3  # counted from the settled pose
             rows = []
@@ -71,7 +71,7 @@ def test_env_odometry_starts_at_the_reset_pose_tracks_the_walk_and_repeats_for_a
 
 @pytest.mark.parametrize("key", ["odom_x_m", "odom_y_m", "odom_heading_rad"])
 def test_the_sim_env_documents_every_odometry_key(key):
-    import semloco.envs.a1_terrain as module
+    import semloco.envs.env as module
 
     assert f"``{key}``" in module.__doc__
 
@@ -79,7 +79,7 @@ def test_the_sim_env_documents_every_odometry_key(key):
 def test_a_put_back_on_stones_restarts_the_heading_from_the_trail_not_from_the_settled_pose():
     # settling on gravel turns the robot by a few degrees; steering from that pose as heading 0
     # walked it off the trail, so the put-back counts heading and offset from the trail itself
-    env = A1TerrainEnv(trail="falls_gravel", action_mode="skill", camera=False, terrain_seed=1001)
+    env = make_terrain_env(trail="falls_gravel", action_mode="skill", camera=False, terrain_seed=1001)
     try:
         env.reset(seed=0)
         turns = []

@@ -18,7 +18,8 @@ from semloco.terrain import (
     load_trail,
     make_texture,
 )
-from semloco.terrain.world import TerrainWorld, WorldConfig
+from semloco.terrain.layouts import WorldConfig
+from semloco.terrain.world import TiledWorld
 
 REQUIRED = {
     "asphalt",
@@ -117,38 +118,38 @@ def test_textures_are_seeded_and_classes_look_different(catalogue):
 
 def test_streamed_world_keeps_a_window_of_tiles_around_the_robot(catalogue):
     trail = load_trail("paper_test_trail", catalogue)
-    world = TerrainWorld(trail, catalogue, seed=0, config=WorldConfig(tiles=16, tiles_behind=4))
-    cfg = world.config
+    world = TiledWorld.of_trail(trail, catalogue, seed=0, config=WorldConfig(tiles=16, tiles_behind=4))
+    cfg = world.layout.config
     for x in (1.5, 120.0, 300.25, 449.0):
-        world.update(x)
-        held = np.sort(world.tile_index[world.tile_index >= 0]) * cfg.tile_length_m
+        world.update(x, 0.0)
+        held = np.sort([t for t in world.tile_keys if t is not None]) * cfg.tile_length_m
         assert held.min() <= max(x - 1.5, 0.0) and held.max() + cfg.tile_length_m >= min(
             x + 5.0, trail.length_m
         )
-        assert len(set(world.tile_index.tolist())) == len(world.tile_index)  # no tile twice
+        assert len(set(world.tile_keys)) == len(world.tile_keys)  # no tile twice
     # the height field is continuous across tiles: sample the shared edge from both sides
     m = world.model
-    slots = np.argsort(world.tile_index)
+    slots = np.argsort([-1 if t is None else t for t in world.tile_keys])
     a, b = slots[-2], slots[-1]
-    ha = m.hfield_data[m.hfield_adr[world._tile_hfields[a]] :][: cfg.nrow * cfg.ncol].reshape(
+    ha = m.hfield_data[m.hfield_adr[world.tile_hfields[a]] :][: cfg.nrow * cfg.ncol].reshape(
         cfg.nrow, cfg.ncol
     )
-    hb = m.hfield_data[m.hfield_adr[world._tile_hfields[b]] :][: cfg.nrow * cfg.ncol].reshape(
+    hb = m.hfield_data[m.hfield_adr[world.tile_hfields[b]] :][: cfg.nrow * cfg.ncol].reshape(
         cfg.nrow, cfg.ncol
     )
-    za = m.body_pos[world._tile_bodies[a], 2] + ha[:, -1] * cfg.elevation_m
-    zb = m.body_pos[world._tile_bodies[b], 2] + hb[:, 0] * cfg.elevation_m
+    za = m.body_pos[world.tile_bodies[a], 2] + ha[:, -1] * cfg.elevation_m
+    zb = m.body_pos[world.tile_bodies[b], 2] + hb[:, 0] * cfg.elevation_m
     np.testing.assert_allclose(za, zb, atol=1e-4)
 
 
 def test_a_tile_gets_its_class_physics_and_label(catalogue):
     trail = TrailSpec("two", (Segment("asphalt", 3.0), Segment("mud", 3.0)))
-    world = TerrainWorld(trail, catalogue, seed=0, config=WorldConfig(tiles=12, tiles_behind=2))
+    world = TiledWorld.of_trail(trail, catalogue, seed=0, config=WorldConfig(tiles=12, tiles_behind=2))
     m = world.model
-    for slot, tile in enumerate(world.tile_index):
-        if tile < 0:
+    for slot, tile in enumerate(world.tile_keys):
+        if tile is None:
             continue
-        cls = catalogue["asphalt" if tile * world.config.tile_length_m < 3.0 else "mud"]
+        cls = catalogue["asphalt" if tile * world.layout.config.tile_length_m < 3.0 else "mud"]
         g = world.tile_geoms[slot]
         assert m.geom_friction[g, 0] == pytest.approx(cls.friction)
         assert world.geom_labels[g] == cls.rugd_id
@@ -158,7 +159,7 @@ def test_a_foot_contact_takes_the_terrain_friction_not_the_foots(catalogue):
     # the A1 foot geoms have contact priority 1; were the tiles below it, every contact would
     # take the foot's 0.8 and moss would grip like asphalt
     trail = TrailSpec("moss", (Segment("moss", 4.0),))
-    world = TerrainWorld(trail, catalogue, seed=0, config=WorldConfig(tiles=12, tiles_behind=2))
+    world = TiledWorld.of_trail(trail, catalogue, seed=0, config=WorldConfig(tiles=12, tiles_behind=2))
     m = world.model
     d = mujoco.MjData(m)
     d.qpos[:3] = [2.0, 0.0, world.ground_height(2.0, 0.0) + 0.30]
@@ -180,7 +181,7 @@ def test_bumps_finer_than_the_height_field_are_refused(catalogue):
     fine = dataclasses.replace(catalogue["gravel"], roughness_wavelength_m=0.12)
     trail = TrailSpec("fine", (Segment("gravel", 3.0),))
     with pytest.raises(ValueError, match=r"gravel.*roughness_wavelength_m.*finer than the height field"):
-        TerrainWorld(trail, {**catalogue, "gravel": fine}, seed=0)
+        TiledWorld.of_trail(trail, {**catalogue, "gravel": fine}, seed=0)
 
 
 def test_a_catalogue_with_retired_softness_keys_is_refused(tmp_path):
@@ -232,19 +233,19 @@ def test_a_stored_trail_run_is_keyed_by_the_checkpoint_contents(tmp_path):
 
 def test_textures_painted_later_are_the_ones_a_world_builds_with(catalogue):
     trail = load_trail("mixed_short", catalogue)
-    eager = TerrainWorld(trail, catalogue, seed=2)
-    lazy = TerrainWorld(trail, catalogue, seed=2, textures=False)
+    eager = TiledWorld.of_trail(trail, catalogue, seed=2)
+    lazy = TiledWorld.of_trail(trail, catalogue, seed=2, textures=False)
     assert eager.textures_painted and not lazy.textures_painted
     assert not np.array_equal(eager.model.tex_data, lazy.model.tex_data)
     lazy.paint_textures()
     np.testing.assert_array_equal(eager.model.tex_data, lazy.model.tex_data)
 
 
-def _array_drag(drag, pos, prev, dt):
+def _array_drag(world, pos, prev, dt):
     """The drag law written on arrays: what `LayerDrag`'s per-foot floats must equal bit for bit."""
-    trail = drag.world.trail
+    trail = world.layout.spec
     seg = trail.segment_index(pos[:, 0])
-    terrain = [drag.world.catalogue[trail.segments[i].terrain] for i in seg]
+    terrain = [world.catalogue[trail.segments[i].terrain] for i in seg]
     coef = np.array([t.layer_drag_nspm2 for t in terrain])
     layer = np.array([t.layer_height_m for t in terrain])
     top = trail.altitude(pos[:, 0]) + layer
@@ -262,9 +263,9 @@ def test_layer_drag_is_the_array_drag_law_bit_for_bit(catalogue):
     trail = TrailSpec("t", (Segment("asphalt", 2.0), Segment("deep_grass", 2.0, 5.0), Segment("mud", 2.0)))
     # the drag law alone: the stems' catch (tests/test_terrain_mechanisms.py) switched off
     no_catch = {name: dataclasses.replace(c, layer_catch_npm2=0.0) for name, c in catalogue.items()}
-    world = TerrainWorld(trail, no_catch, textures=False)
+    world = TiledWorld.of_trail(trail, no_catch, textures=False)
     m = world.model
-    drag = LayerDrag(world, m, refresh_every=1)
+    drag = LayerDrag(world.layers, m, refresh_every=1)
     rng = np.random.default_rng(0)
     data = SimpleNamespace(xpos=np.zeros((m.nbody, 3)), xfrc_applied=np.zeros((m.nbody, 6)))
     prev = None
@@ -272,15 +273,7 @@ def test_layer_drag_is_the_array_drag_law_bit_for_bit(catalogue):
         pos = np.c_[rng.uniform(-0.5, 6.5, 4), rng.uniform(-1, 1, 4), rng.uniform(0.0, 0.3, 4)]
         data.xpos[drag.feet] = pos
         drag(m, data)
-        want = np.zeros((4, 3)) if prev is None else _array_drag(drag, pos, prev, m.opt.timestep)
+        want = np.zeros((4, 3)) if prev is None else _array_drag(world, pos, prev, m.opt.timestep)
         assert np.array_equal(data.xfrc_applied[drag.feet, :3], want)
         assert np.array_equal(drag.last_force_n, want)
         prev = pos
-
-
-def test_layer_drag_moved_to_terrain_drag_and_the_old_path_warns():
-    import semloco.terrain.world as world_module
-    from semloco.terrain.drag import LayerDrag
-
-    with pytest.warns(DeprecationWarning, match="semloco.terrain.drag.LayerDrag"):
-        assert world_module.LayerDrag is LayerDrag

@@ -13,7 +13,7 @@ from semloco.terrain.catalogue import OPTIONAL_KEYS
 from semloco.terrain.catalogue import load_catalogue as load_catalogue_file
 from semloco.terrain.drag import FOOT_RADIUS_M, TREAD_BAND_M, LayerDrag
 from semloco.terrain.heights import TerrainHeights, tile_friction
-from semloco.terrain.world import TerrainWorld
+from semloco.terrain.world import TiledWorld
 
 
 @pytest.fixture(scope="module")
@@ -34,10 +34,10 @@ def test_tile_friction_varies_by_tile_within_the_spread_and_repeats_for_a_seed(c
 
 def test_a_world_writes_each_tiles_own_friction(catalogue):
     cat = dict(catalogue, rock=dataclasses.replace(catalogue["rock"], friction_spread=0.5))
-    world = TerrainWorld(TrailSpec("r", (Segment("rock", 20.0),)), cat, seed=3, textures=False)
-    held = world.tile_index >= 0
+    world = TiledWorld.of_trail(TrailSpec("r", (Segment("rock", 20.0),)), cat, seed=3, textures=False)
+    held = [slot for slot, t in enumerate(world.tile_keys) if t is not None]
     got = world.model.geom_friction[world.tile_geoms[held], 0]
-    want = [tile_friction(cat["rock"], 3, int(t)) for t in world.tile_index[held]]
+    want = [tile_friction(cat["rock"], 3, world.tile_keys[slot]) for slot in held]
     np.testing.assert_allclose(got, want)
 
 
@@ -55,10 +55,10 @@ def _grass_drag(catalogue, catch_npm2):
         catalogue["deep_grass"], layer_height_m=0.14, layer_drag_nspm2=0.0, layer_catch_npm2=catch_npm2
     )
     trail = TrailSpec("g", (Segment("deep_grass", 10.0),))
-    world = TerrainWorld(trail, dict(catalogue, deep_grass=grass), textures=False)
+    world = TiledWorld.of_trail(trail, dict(catalogue, deep_grass=grass), textures=False)
     m = world.model
     data = SimpleNamespace(xpos=np.zeros((m.nbody, 3)), xfrc_applied=np.zeros((m.nbody, 6)))
-    return LayerDrag(world, m, refresh_every=1), m, data
+    return LayerDrag(world.layers, m, refresh_every=1), m, data
 
 
 def _sweep(drag, m, data, path):
@@ -159,10 +159,10 @@ def test_a_class_without_cobbles_keeps_its_ground_bit_for_bit(catalogue):
 
 def test_cobbles_the_height_field_cannot_hold_or_wider_than_their_cell_are_refused(catalogue):
     from semloco.terrain.heights import check_resolved
-    from semloco.terrain.world import WorldConfig
+    from semloco.terrain.layouts import WorldConfig
 
     with pytest.raises(ValueError, match="cobble_radius_m ≤ cobble_spacing_m"):
         dataclasses.replace(catalogue["gravel"], **dict(COBBLES, cobble_radius_m=0.8))
     small = dataclasses.replace(catalogue["gravel"], **dict(COBBLES, cobble_radius_m=0.05))
     with pytest.raises(ValueError, match=r"cobble_radius_m = 0\.05 is finer"):
-        check_resolved(small, WorldConfig())
+        check_resolved(small, WorldConfig().resolution_y_m)

@@ -32,7 +32,7 @@ def record_video(
 
     The trail instance is the evaluation range's ``seed`` (`semloco.terrain.seeds`), as in the
     trail benchmark: terrain the demonstrations never showed."""
-    from semloco.envs import A1TerrainEnv
+    from semloco.envs import make_terrain_env
     from semloco.envs.wrappers import RecoverFromFailures
     from semloco.perception.pictures import draw_text, overlay_speed_map
     from semloco.perception.policy import SpeedPolicy
@@ -45,7 +45,7 @@ def record_video(
     policy = LearnedSpeed("learned", speed_policy)
     w, h = speed_policy.image_size
     world_seed = EVALUATION.seed(seed)
-    base = A1TerrainEnv(trail=trail, action_mode="skill", terrain_seed=world_seed, image_size=(w, h))
+    base = make_terrain_env(trail=trail, action_mode="skill", terrain_seed=world_seed, image_size=(w, h))
     env = RecoverFromFailures(base)
     chase = MujocoCamera(
         base.world.model, base.robot.data, "chase", w, h, hfield_versions=base.world.hfield_versions

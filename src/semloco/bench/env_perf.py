@@ -34,16 +34,16 @@ def run_env_perf(
         JSON-ready figures under the keys documented in ``docs/benchmarks.md``
         (``step_ms_median``, ``reset_s_median``, ...), with ``camera`` saying which was timed.
     """
-    from semloco.envs import A1TerrainEnv
+    from semloco.envs import make_terrain_env
 
     if steps < 1 or resets < 1:
         raise ValueError(f"bench env needs steps ≥ 1 and resets ≥ 1, got steps={steps}, resets={resets}")
     t0 = time.perf_counter()
-    env = A1TerrainEnv(trail=trail, camera=camera, profile=profile)
+    env = make_terrain_env(trail=trail, camera=camera, profile=profile)
     build_s = time.perf_counter() - t0
     try:
         reset_s = []
-        length = env.trail.length_m
+        length = env.task.trail.length_m
         for k in range(resets):
             t0 = time.perf_counter()
             env.reset(seed=k, options={"x_m": float(1.5 + k * (length - 10.0) / max(resets, 1))})

@@ -2,7 +2,7 @@
 
 Each policy walks each field (``envs/fields``, none of them seen by the demonstrations or the
 calibration) on ``repeats`` evaluation seeds (`semloco.terrain.seeds.EVALUATION`) in
-`semloco.envs.A1FieldEnv`, which puts the robot back after each failure up to
+``semloco/A1Field-v0`` (`semloco.envs.make_field_env`), which puts the robot back after each failure up to
 ``max_failures``. A run reports the time to the goal, the failures (one rule for every
 policy), the true path's length and the motor energy. The runs go through
 `semloco.bench.runner.run_specs` like every benchmark: local workers or Ray, stored in
@@ -85,13 +85,13 @@ def field_digest(field_name: str) -> str:
 
 def run_one(run: FieldRun, max_failures: int = 10, max_episode_s: float | None = None) -> FieldResult:
     """Walk ``run.field`` with ``run.policy`` to its goal; the run's result."""
-    from semloco.envs import A1FieldEnv
+    from semloco.envs import make_field_env
     from semloco.policies import make_policy
 
     policy = make_policy(run.policy, seed=run.seed)
     speed_fn = getattr(policy, "speed_fn", None)
     size = getattr(speed_fn, "image_size", (424, 240)) if policy.needs_image else (424, 240)
-    env = A1FieldEnv(
+    env = make_field_env(
         field=run.field,
         max_failures=max_failures,
         action_mode="skill",
@@ -112,7 +112,7 @@ def run_one(run: FieldRun, max_failures: int = 10, max_episode_s: float | None =
             ys.append(info["y_m"])
             energy += info["energy_j"]
             done = terminated or truncated
-        spec = env.field
+        spec = env.task.field
     finally:
         env.close()
     return FieldResult(

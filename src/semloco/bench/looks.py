@@ -42,25 +42,26 @@ def render_crops(
     image_size: tuple[int, int] = (424, 240),
 ):
     """Front-camera features at ``per_class`` positions per class, for each terrain seed."""
-    from semloco.envs import A1TerrainEnv
+    from semloco.envs import make_terrain_env
+    from semloco.envs.backends import STAND_CLEARANCE_M
 
     names = names or list(load_catalogue())
     trail = class_trail(names)
     X, y = [], []
     for seed in seeds:
-        env = A1TerrainEnv(trail=trail, terrain_seed=seed, image_size=image_size)
+        env = make_terrain_env(trail=trail, terrain_seed=seed, image_size=image_size)
         rng = np.random.default_rng(seed)
         try:
             for ci, _name in enumerate(names):
                 for _ in range(per_class):
                     # the crop looks ~0.7 m ahead: keep it inside this class's stretch
                     x = ci * STRETCH_M + rng.uniform(0.6, STRETCH_M - 1.6)
-                    env.world.reset(x)
+                    env.world.reset(x, 0.0)
                     env.robot.reset(
                         base_pos_m=(
                             x,
                             rng.uniform(-0.5, 0.5),
-                            float(env.world.ground_height(np.array([x]), np.zeros(1))[0]) + 0.29,
+                            float(env.world.ground_height(np.array([x]), np.zeros(1))[0]) + STAND_CLEARANCE_M,
                         ),
                         base_quat_wxyz=_yaw_quat(rng.uniform(-0.2, 0.2)),
                     )

@@ -32,7 +32,8 @@ def closed_loop_r2(
     is ``profile`` (`semloco.robot.profiles`)."""
     from tqdm import tqdm
 
-    from semloco.envs.a1_terrain import LOOK_AHEAD_M, A1TerrainEnv
+    from semloco.envs.factory import make_terrain_env
+    from semloco.envs.tasks import LOOK_AHEAD_M
     from semloco.envs.wrappers import RecoverFromFailures
 
     data = DemoDataset(demos).load(images=False)
@@ -40,10 +41,10 @@ def closed_loop_r2(
     w, h = policy.image_size
     terrain_seed = EVALUATION.seed(seed)
     env = RecoverFromFailures(
-        A1TerrainEnv(trail=trail, image_size=(w, h), terrain_seed=terrain_seed, profile=profile)
+        make_terrain_env(trail=trail, image_size=(w, h), terrain_seed=terrain_seed, profile=profile)
     )
     base = env.unwrapped
-    spec = base.trail
+    spec = base.task.trail
     by_seg: dict[int, list[float]] = {}
     try:
         obs, info = env.reset(seed=seed)

@@ -62,14 +62,14 @@ class SweepRun:
 
 def run_trial(run: SweepRun, catalogue_path: str | None = None) -> SweepTrial:
     """Walk one course at a fixed speed; returns success, failure kind and time."""
-    from semloco.envs import A1TerrainEnv
+    from semloco.envs import make_terrain_env
     from semloco.terrain import load_trail
 
     trail = load_trail(run.terrain)
     # the class stretch is the second segment of every course
     goal = trail.segment_start(2)
     skill_mode = run.swing_height_m is not None
-    env = A1TerrainEnv(
+    env = make_terrain_env(
         trail=trail,
         terrain_seed=run.terrain_seed,
         camera=False,

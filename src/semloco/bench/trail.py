@@ -132,7 +132,8 @@ def paper_key(policy: str) -> str:
 
 def run_one(run: TrailRun, max_failures: int = 50, max_episode_s: float | None = None) -> TrailResult:
     """Walk ``run.trail`` with ``run.policy``; the run's result (see the module docstring)."""
-    from semloco.envs import A1TerrainEnv
+    from semloco.envs import make_terrain_env
+    from semloco.envs.tasks import TRAIL_END_MARGIN_M
     from semloco.envs.wrappers import RecoverFromFailures
     from semloco.policies import make_policy
 
@@ -141,7 +142,7 @@ def run_one(run: TrailRun, max_failures: int = 50, max_episode_s: float | None =
     # controller, and the physics does not depend on rendering
     speed_fn = getattr(policy, "speed_fn", None)
     size = getattr(speed_fn, "image_size", (424, 240)) if policy.needs_image else (424, 240)
-    base = A1TerrainEnv(
+    base = make_terrain_env(
         trail=run.trail,
         action_mode="skill",
         terrain_seed=run.terrain_seed,
@@ -171,7 +172,7 @@ def run_one(run: TrailRun, max_failures: int = 50, max_episode_s: float | None =
             energy += info["energy_j"]
             done = terminated or truncated
         end_x = info["x_m"]
-        reached = end_x >= base.trail.length_m - 1.0  # where the env truncates at the trail's end
+        reached = end_x >= base.task.trail.length_m - TRAIL_END_MARGIN_M  # where the env truncates
         failures = info["failure_log"]
         time_s = info["time_s"]
     finally:
@@ -185,7 +186,7 @@ def run_one(run: TrailRun, max_failures: int = 50, max_episode_s: float | None =
     keep = np.unique(np.linspace(0, len(xs) - 1, min(len(xs), 600)).round().astype(int))
     return TrailResult(
         **asdict(run),
-        trail_length_m=base.trail.length_m,
+        trail_length_m=base.task.trail.length_m,
         completed=bool(reached),
         traversal_time_s=round(float(time_s), 2),
         failures=len(failures),

@@ -95,13 +95,13 @@ class WedgeDetector:
 
 def run_one(run: WedgeRun, force_n: float = WEDGE_FORCE_N, hold_s: float = WEDGE_HOLD_S) -> WedgeResult:
     """Walk ``run.trail`` at ``run.speed_mps`` (gait from the selector), failures recovered."""
-    from semloco.envs import A1TerrainEnv
+    from semloco.envs import make_terrain_env
     from semloco.envs.wrappers import RecoverFromFailures
     from semloco.policies import FixedSpeed
     from semloco.terrain.world import WorldConfig
 
     policy = FixedSpeed(f"fixed:{run.speed_mps:g}", run.speed_mps)
-    base = A1TerrainEnv(
+    base = make_terrain_env(
         trail=run.trail,
         action_mode="skill",
         terrain_seed=run.terrain_seed,

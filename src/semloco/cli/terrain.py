@@ -73,7 +73,7 @@ def add_render(sub) -> None:
 def _run_render(args) -> int:
     import numpy as np
 
-    from semloco.envs import A1TerrainEnv
+    from semloco.envs import make_terrain_env
     from semloco.imageio import write_png
     from semloco.sensors import MujocoCamera
     from semloco.terrain import colorize_labels
@@ -84,7 +84,7 @@ def _run_render(args) -> int:
         return _render_field(args)
     if args.y is not None or args.heading_deg is not None:
         raise ValueError("--y and --heading-deg place the robot on a field: give --field")
-    env = A1TerrainEnv(trail=args.trail or "paper_test_trail", terrain_seed=args.seed)
+    env = make_terrain_env(trail=args.trail or "paper_test_trail", terrain_seed=args.seed)
     try:
         options = {"x_m": args.x} if args.x is not None else None
         env.reset(seed=args.seed, options=options)
@@ -115,12 +115,14 @@ def _render_field(args) -> int:
 
     from semloco.bench.figures import save_figure
     from semloco.bench.figures.fields import field_map_figure
+    from semloco.envs.backends import STAND_CLEARANCE_M
     from semloco.robot import MujocoRobot
     from semloco.robot.a1 import FRONT_CAMERA
     from semloco.sensors import MujocoCamera
     from semloco.terrain import colorize_labels, load_catalogue
     from semloco.terrain.field import load_field
-    from semloco.terrain.field_world import FieldWorld
+    from semloco.terrain.layouts import FieldLayout
+    from semloco.terrain.world import TiledWorld
 
     catalogue = load_catalogue()
     field = load_field(args.field, catalogue)
@@ -131,13 +133,11 @@ def _render_field(args) -> int:
             f"--x {x} --y {y} must lie 0.5 m inside field {field.name!r} (size {field.size_m} m)"
         )
     yaw = field.start_heading_rad if args.heading_deg is None else math.radians(args.heading_deg)
-    world = FieldWorld(field, catalogue, seed=args.seed)
+    world = TiledWorld(FieldLayout(field, catalogue, args.seed))
     world.reset(x, y)
     robot = MujocoRobot(world.model)
-    ground = float(world.ground_height([x - 0.2, x, x + 0.2], [y, y, y]).max())
-    robot.reset(
-        base_pos_m=(x, y, ground + 0.29), base_quat_wxyz=(math.cos(yaw / 2), 0.0, 0.0, math.sin(yaw / 2))
-    )
+    quat = (math.cos(yaw / 2), 0.0, 0.0, math.sin(yaw / 2))
+    robot.reset(base_pos_m=(x, y, world.stand_height_m(x, y) + STAND_CLEARANCE_M), base_quat_wxyz=quat)
     views = []
     for name, title in (("chase", "chase view"), (FRONT_CAMERA, "robot camera")):
         camera = MujocoCamera(

@@ -1,4 +1,4 @@
-"""Record demonstrations: walk trails in `A1TerrainEnv`, one frame + command per skill period.
+"""Record demonstrations: walk trails in the trail env, one frame + command per skill period.
 
 Walk ``w`` of seed ``s`` walks terrain seed ``s * 100 003 + w``, which must lie in the
 demonstration range of `semloco.terrain.seeds` (a `ValueError` otherwise, before any walking:
@@ -140,9 +140,9 @@ def _record_walk(
 ) -> tuple[int, bool, bool]:
     """Walk once and record at most ``budget`` frames: (frames recorded, whether the robot
     failed, whether the operator asked to stop)."""
-    from semloco.envs.a1_terrain import A1TerrainEnv
+    from semloco.envs.factory import make_terrain_env
 
-    env = A1TerrainEnv(
+    env = make_terrain_env(
         trail=walk.spec,
         image_size=walk.image_size,
         terrain_seed=walk.terrain_seed,
@@ -176,16 +176,16 @@ def _record_walk(
 
 def _operator(env, walk: _Walk):
     """Who chooses speed and yaw rate on this walk: the scripted demonstrator or a person."""
-    from semloco.envs.a1_terrain import LOOK_AHEAD_M
+    from semloco.envs.tasks import LOOK_AHEAD_M
 
     if walk.demonstrator == "scripted":
         return ScriptedDemonstrator(
-            lambda x, env=env: env.world.terrain_at(x).max_safe_speed_mps,
+            lambda x, env=env: env.world.terrain_at(x, 0.0).max_safe_speed_mps,
             env.timing.skill_dt_s,
             walk.config,
             look_ahead_m=LOOK_AHEAD_M,
             seed=walk.seed * 31 + walk.walk_id,
-            class_at=lambda x, env=env: env.world.terrain_at(x).name,
+            class_at=lambda x, env=env: env.world.terrain_at(x, 0.0).name,
         )
     from semloco.demos.teleop import GamepadTeleop, KeyboardTeleop
 
@@ -195,7 +195,7 @@ def _operator(env, walk: _Walk):
 def _record_frames(env, spec: TrailSpec, policy, writer: DemoWriter, bar, obs, info, limit: int):
     """Step the env with the operator's commands, one frame each, until ``limit`` frames, the
     operator stops, the trail ends or the robot fails: (frames recorded, whether it failed)."""
-    from semloco.envs.a1_terrain import LOOK_AHEAD_M
+    from semloco.envs.tasks import LOOK_AHEAD_M
 
     n = 0
     while n < limit:

@@ -46,7 +46,6 @@ import numpy as np
 
 FORMAT_NAME = "semloco-demos"
 FORMAT_VERSION = 1
-PROPRIO_DIM = 38
 
 FRAME_FIELDS: dict[str, tuple[str, int]] = {
     # name: (dtype, number of per-frame dimensions beyond T; -1 = image-shaped)

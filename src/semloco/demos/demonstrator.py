@@ -83,7 +83,7 @@ class ScriptedDemonstrator:
     Parameters
     ----------
     safe_speed_at : ``x_m -> max_safe_speed_mps`` of the class at trail position ``x_m``
-        (for the env: ``lambda x: env.world.terrain_at(x).max_safe_speed_mps``).
+        (for the env: ``lambda x: env.world.terrain_at(x, 0.0).max_safe_speed_mps``).
     dt_s : the skill period (the env's ``timing.skill_dt_s``).
     look_ahead_m : where on the ground it looks (the speed region is about 1 m ahead).
     seed : seeds all randomness.

@@ -94,7 +94,7 @@ def use_display() -> str | None:
 
 
 class KeyboardTeleop:
-    """Keyboard teleoperation in the MuJoCo viewer of an `A1TerrainEnv` (needs a display).
+    """Keyboard teleoperation in the MuJoCo viewer of the trail env (needs a display).
 
     The viewer's side panels are hidden (Tab / Shift+Tab show them) so that the view holds the
     robot, which the camera follows, and the help: `KEYBOARD_HELP` and the current command.

@@ -1,7 +1,7 @@
 """The env's settings: `EnvTiming` (its clocks) and `EnvConfig` (everything behind ``gym.make``).
 
-``gym.make("semloco/A1Terrain-v0", **kwargs)``, ``A1TerrainEnv(**kwargs)`` and
-``A1TerrainEnv(config=EnvConfig(...))`` all build the env from one `EnvConfig`; a keyword
+``gym.make("semloco/A1Terrain-v0", **kwargs)``, ``make_terrain_env(**kwargs)`` and
+``make_terrain_env(config=EnvConfig(...))`` all build the env from one `EnvConfig`; a keyword
 that is no field of it is an error that names it (`EnvConfig.from_options`).
 """
 
@@ -15,12 +15,13 @@ from typing import TYPE_CHECKING, Any
 
 from semloco.envs.spaces import ACTION_MODES
 from semloco.robot.profiles import DEFAULT_PROFILE, robot_profile
+from semloco.sim.failures import FALL_CHECK_PERIOD_S
 
 if TYPE_CHECKING:
     from semloco.control import ControllerConfig
     from semloco.robot.mujoco_robot import MujocoRobotConfig
+    from semloco.terrain.layouts import WorldConfig
     from semloco.terrain.trail import TrailSpec
-    from semloco.terrain.world import WorldConfig
 
 
 @dataclass(frozen=True)
@@ -45,6 +46,12 @@ class EnvTiming:
     def ticks_per_skill(self) -> int:
         return round(self.skill_dt_s / self.control_dt_s)
 
+    @property
+    def fall_check_ticks(self) -> int:
+        """Control ticks between two looks for a fall (`FALL_CHECK_PERIOD_S`), and between two
+        updates of the world's window of tiles."""
+        return max(round(FALL_CHECK_PERIOD_S / self.control_dt_s), 1)
+
 
 STUCK_MIN_ASKED_MPS = 0.3
 """The stuck rule judges a robot only while its command asks for at least this speed."""
@@ -52,7 +59,7 @@ STUCK_MIN_ASKED_MPS = 0.3
 
 @dataclass(frozen=True)
 class EnvConfig:
-    """Everything an `A1TerrainEnv` is built from (``render_mode`` aside: that is how it is viewed).
+    """Everything an env is built from (``render_mode`` aside: that is how it is viewed).
 
     Attributes
     ----------

@@ -1,4 +1,4 @@
-"""`A1TerrainDmEnv`: the `A1TerrainEnv` behind DeepMind's ``dm_env`` interface (dm_control, Acme).
+"""`A1TerrainDmEnv`: the trail env behind DeepMind's ``dm_env`` interface (dm_control, Acme).
 
 The Gymnasium env stays the reference; this adapter only translates its API:
 
@@ -31,7 +31,8 @@ import numpy as np
 from dm_env import specs
 from gymnasium import spaces
 
-from semloco.envs.a1_terrain import A1TerrainEnv
+from semloco.envs.env import SemlocoEnv
+from semloco.envs.factory import make_terrain_env
 
 
 def spec_of(space: spaces.Space, name: str) -> Any:
@@ -57,19 +58,19 @@ def _scalar_if_uniform(bound: np.ndarray):
 
 
 class A1TerrainDmEnv(dm_env.Environment):
-    """An `A1TerrainEnv` as a ``dm_env.Environment`` (see the module docstring for the mapping).
+    """The trail env as a ``dm_env.Environment`` (see the module docstring for the mapping).
 
     Parameters
     ----------
     env : the env to wrap (default: one built from ``options``); closing the adapter closes it.
-    seed : seeds the first episode's robot noise (``A1TerrainEnv.reset(seed=...)``).
+    seed : seeds the first episode's robot noise (``SemlocoEnv.reset(seed=...)``).
     **options : `EnvConfig` fields by name (``trail=``, ``camera=``, ...), when ``env`` is None.
     """
 
-    def __init__(self, env: A1TerrainEnv | None = None, *, seed: int | None = None, **options):
+    def __init__(self, env: SemlocoEnv | None = None, *, seed: int | None = None, **options):
         if env is not None and options:
             raise TypeError(f"pass either env or EnvConfig options, not both (got {sorted(options)})")
-        self.env = env if env is not None else A1TerrainEnv(**options)
+        self.env = env if env is not None else make_terrain_env(**options)
         self._seed = seed
         self._needs_reset = True
         self._info: dict = {}

@@ -9,7 +9,8 @@ from semloco.control.gait import GaitParams, GaitSelector, Skill
 from semloco.robot import a1
 from semloco.robot.types import RobotState
 
-PROPRIO_DIM = 38
+PROPRIO_DIM = 2 * a1.NUM_JOINTS + 4 + 3 + 3 + a1.NUM_LEGS
+"""``proprio``: q and q̇ (12 each), the IMU quaternion (4), gyro (3), accelerometer (3), foot forces (4)."""
 ACTION_MODES = ("speed", "skill", "motor")
 
 
@@ -63,6 +64,20 @@ def skill_from_action(action_mode: str, action, selector: GaitSelector) -> Skill
     return Skill(float(a[0]), float(a[1]), GaitParams(float(a[2]), float(a[3]), float(a[4])))
 
 
+_SHAPES = {"speed": ((2,), "[speed, yaw rate]"), "skill": ((5,), "[speed, yaw rate, SF, SH, BH]")}
+
+
+def _mode_hint(action_mode: str, value: np.ndarray) -> str:
+    """Which action mode takes an action of ``value``'s shape, when another one does."""
+    for mode, (shape, layout) in _SHAPES.items():
+        if mode != action_mode and value.shape == shape:
+            return (
+                f": a {shape} action {layout} is for action_mode={mode!r} "
+                f"(this env has action_mode={action_mode!r}; build it with action_mode={mode!r})"
+            )
+    return ""
+
+
 def check_action(space: spaces.Space, action_mode: str, action) -> None:
     """Raise `ValueError` naming the problem with an action (shape, non-finite, out of range)."""
     if action_mode == "motor":
@@ -73,7 +88,9 @@ def check_action(space: spaces.Space, action_mode: str, action) -> None:
         items = [("action", np.asarray(action, float), space)]
     for name, value, box in items:
         if value.shape != box.shape:
-            raise ValueError(f"{name} must have shape {box.shape}, got {value.shape}")
+            raise ValueError(
+                f"{name} must have shape {box.shape}, got {value.shape}{_mode_hint(action_mode, value)}"
+            )
         if not np.isfinite(value).all():
             raise ValueError(f"{name} is not finite: {value}")
         low, high = box.low.astype(float), box.high.astype(float)

@@ -2,10 +2,10 @@
 
 A policy is called as ``policy(obs, info) -> action`` with the env's observation and last
 ``info`` and returns a ``"skill"``-mode action ``[speed_mps, yaw_rate_rps, SF_hz, SH_m, BH_m]``
-for `A1TerrainEnv(action_mode="skill")`. Every policy steers back to the trail's centre line
+for `make_terrain_env(action_mode="skill")`. Every policy steers back to the trail's centre line
 the same way (as the paper's operator did), from the robot's own estimate: the odometry
 ``info["odom_y_m"]`` and ``info["odom_heading_rad"]`` (integrated estimated velocity and the
-IMU's yaw, `semloco.envs.odometry`), which `A1RobotEnv` gives on the robot too, never the
+IMU's yaw, `semloco.envs.odometry`), which the env gives on the robot too, never the
 simulator's true ``y_m``. Only the speed and gait choices differ:
 
 ==================  ===============================  =====================================
@@ -21,7 +21,7 @@ oracle              privileged class ahead's         selector
 demonstrator        the scripted demonstrator        selector
 ==================  ===============================  =====================================
 
-On a field (`semloco.envs.A1FieldEnv`) the policies of `semloco.policies.navigation` also
+On a field (``semloco/A1Field-v0``) the policies of `semloco.policies.navigation` also
 steer: ``straight-to-goal:CKPT`` (learned speed, heading for the goal), ``navigator:CKPT``
 (`SpeedMapNavigator`, steering by the learned speed map), the privileged ``field-planner``
 (A* over the true field; ``field-planner:SWEEP_JSON`` walks each class at the safe speed of a
@@ -55,7 +55,7 @@ from semloco.control.gait import GaitParams, GaitSelector, Skill
 from semloco.demos.demonstrator import DemonstratorConfig, ScriptedDemonstrator, heading_of
 
 PRIVILEGED = ("oracle", "demonstrator", "field-planner", "planner-route")
-"""Policies that read the simulator's ground truth (`A1TerrainEnv`'s privileged keys): the
+"""Policies that read the simulator's ground truth (the env's privileged ``info`` keys): the
 speed of the oracle and the demonstrator, the route of the field planners (``planner-route`` is
 named with its checkpoint, ``planner-route:CKPT``)."""
 
@@ -196,11 +196,11 @@ class Demonstrator(SkillPolicy):
     def reset(self, env) -> None:
         base = env.unwrapped
         self._demo = ScriptedDemonstrator(
-            lambda x: base.world.terrain_at(x).max_safe_speed_mps,
+            lambda x: base.world.terrain_at(x, 0.0).max_safe_speed_mps,
             base.timing.skill_dt_s,
             self.config,
             seed=self.seed,
-            class_at=lambda x: base.world.terrain_at(x).name,
+            class_at=lambda x: base.world.terrain_at(x, 0.0).name,
         )
 
     def speed_of(self, obs, info):

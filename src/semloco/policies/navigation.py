@@ -1,4 +1,4 @@
-"""Policies that steer to a goal on a field (`semloco.envs.A1FieldEnv`).
+"""Policies that steer to a goal on a field (``semloco/A1Field-v0``, `semloco.envs.tasks.FieldTask`).
 
 ==================  =========================================  ==============================
 name                speed                                      heading
@@ -79,7 +79,7 @@ class NavigatorConfig:
     region_m : stretch of the chosen arc (distance along it, m) whose mean speed is commanded.
     map_cell_m, memory_frames, max_range_m : the local map's grid, how many frames it keeps a
         cell, and how far from the trunk projected pixels still count (within the 6 m of
-        ground a `semloco.terrain.field_world.FieldWorld` window always shows).
+        ground a field's window of tiles (`semloco.terrain.layouts.FieldLayout`) always shows).
     goal_gain, final_approach_m : within ``final_approach_m`` of the goal the navigator turns
         straight at it with this gain (rad/s per rad).
     approach_cone_deg : in the final approach the slowest speed (the smallest turning circle)

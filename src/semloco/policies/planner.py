@@ -52,7 +52,7 @@ class FieldPlanner(SkillPolicy):
 
     def reset(self, env) -> None:
         base = env.unwrapped
-        self._field, self._catalogue = base.field, base.catalogue
+        self._field, self._catalogue = base.task.field, base.world.catalogue
         start = (float(base.robot.data.qpos[0]), float(base.robot.data.qpos[1]))
         self.path_xy_m = plan_fastest_path(
             self._field, self._catalogue, start, self._field.goal_xy_m, self.resolution_m,

@@ -106,7 +106,7 @@ class MujocoCamera:
     """Renders a named MuJoCo camera (RGB, and on request RUGD labels and depth).
 
     Shadows and reflections are off (they cost ~10× on a CPU renderer). Height-field tiles
-    rewritten by a `TerrainWorld` are re-uploaded before the next render.
+    rewritten by a `semloco.terrain.world.TiledWorld` are re-uploaded before the next render.
 
     Parameters
     ----------
@@ -115,7 +115,7 @@ class MujocoCamera:
     width, height : image size in pixels (default 424×240, the paper's).
     geom_labels : (ngeom,) RUGD id of each geom, for label images.
     background_label : label of pixels that hit no geom (the sky).
-    hfield_versions : per-hfield rewrite counters (from `TerrainWorld`), to know what to upload.
+    hfield_versions : per-hfield rewrite counters (from `TiledWorld`), to know what to upload.
     samples : multisampling (MSAA) samples of the offscreen buffer; None keeps the model's
         ``visual/quality/offsamples`` (MuJoCo's default 4). On a CPU renderer 4 samples cost
         1.9× the frame (`docs/env.md`).

@@ -16,7 +16,10 @@ from semloco.robot.types import PrivilegedState
 FAILURE_KINDS = ("fall", "off_trail", "stuck", "link", "off_field")
 """``fall``: trunk down or tipped; ``off_trail``: left the trail sideways; ``stuck``: no progress
 although asked to walk; ``link``: the robot's link (UDP) failed; ``off_field``: walked off the
-edge of a field (`semloco.envs.A1FieldEnv`)."""
+edge of a field (`semloco.envs.tasks.FieldTask`)."""
+
+FALL_CHECK_PERIOD_S = 0.05
+"""How often the envs look for a fall (and feed `SlipWatch`): every 20 control ticks of 2.5 ms."""
 
 MIN_UP_Z = 0.5
 """World-z component of the trunk's z axis below which the trunk has tipped over (> 60°)."""
@@ -122,7 +125,7 @@ class Failure:
 class SlipWatch:
     """Tells a slip from a bump: did a foot on the ground slide shortly before the fall?
 
-    `sample` is fed the ground truth at the env's fall checks (every 50 ms). A foot loaded
+    `sample` is fed the ground truth at the env's fall checks (every `FALL_CHECK_PERIOD_S`). A foot loaded
     above `SLIP_LOAD_N` at two consecutive samples whose horizontal position moved faster
     than `SLIP_SPEED_MPS` between them, with the trunk still upright (`SLIP_UPRIGHT_Z`), slid;
     a planted foot only rolls on its sphere (a few cm/s).

@@ -27,9 +27,10 @@ from semloco.robot import MotorCommand, MujocoRobot, MujocoRobotConfig
 from semloco.robot.profiles import DEFAULT_PROFILE
 from semloco.robot.udp.wire import WireError, decode_command, encode_state
 from semloco.sim.scene import WalkSceneSpec, build_walk_scene
+from semloco.sim.world_robot import robot_on_world
 from semloco.terrain import load_catalogue, load_trail
-from semloco.terrain.drag import LayerDrag
-from semloco.terrain.world import TerrainWorld
+from semloco.terrain.layouts import TrailLayout
+from semloco.terrain.world import TiledWorld
 
 
 @dataclass(frozen=True)
@@ -75,12 +76,11 @@ class A1Emulator:
         else:  # the robot on a semantic-terrain trail, with the terrain's feel
             catalogue = load_catalogue()
             # it never renders: no textures (most of the build)
-            self.world = TerrainWorld(load_trail(trail, catalogue), catalogue, seed=seed, textures=False)
-            self.robot = MujocoRobot(self.world.model, config)
-            if self.world.foot_ground is not None:
-                self.robot.before_substep.append(self.world.foot_ground)
-            self.robot.before_substep.append(LayerDrag(self.world, self.world.model, config.substeps))
-            x = self.world.config.start_x_m
+            self.world = TiledWorld(
+                TrailLayout(load_trail(trail, catalogue), catalogue, seed), textures=False
+            )
+            self.robot, _ = robot_on_world(self.world, config)
+            x = self.world.layout.start_xy_m[0]
             z = float(self.world.ground_height(np.array([x]), np.zeros(1))[0])
             self.robot.reset(base_pos_m=(x, 0.0, z + 0.32))
         self.faults = faults or Faults()
@@ -149,7 +149,7 @@ class A1Emulator:
             self._drain_commands()
             self.robot.apply(self.command)
             if self.world is not None:
-                self.world.update(float(self.robot.data.qpos[0]))
+                self.world.update(float(self.robot.data.qpos[0]), float(self.robot.data.qpos[1]))
             now = time.monotonic()
             self._emit(self.state_packet(), now)
             self._flush(now)

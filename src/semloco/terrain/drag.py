@@ -3,13 +3,15 @@
 The callback runs before each substep (two per 2.5 ms control tick), so its per-foot
 arithmetic is a compiled kernel (`semloco.jit`): on arrays of four, numpy's per-call overhead
 costs more than the arithmetic. It computes the same IEEE operations, in the same order, as
-the array form ``F = −c · clip(top − (z − r), 0, h)² / max(h, 10⁻⁶) · Δp / dt``.
+the array form ``F = −c · clip(top − (z − r), 0, h)² / max(h, 10⁻⁶) · Δp / dt``. What lies
+under the feet comes from the world's `semloco.terrain.layouts.LayerGrid`, the same table
+for a trail and a field.
 """
 
 from __future__ import annotations
 
 import math
-from typing import TYPE_CHECKING
+from typing import NamedTuple
 
 import mujoco
 import numpy as np
@@ -17,15 +19,60 @@ import numpy as np
 from semloco.jit import kernel
 from semloco.robot import a1
 
-if TYPE_CHECKING:
-    from semloco.terrain.world import TerrainWorld
-
 FOOT_RADIUS_M = 0.02
 """The A1's foot sphere: its bottom (centre height minus this) is what dips into the layer."""
 
 TREAD_BAND_M = 0.02
 """A foot whose bottom is this close to the ground under the layer treads the stems down: the
 stems it had gathered are left under it (its catch starts afresh when it next moves)."""
+
+
+class LayerGrid(NamedTuple):
+    """The vegetation / mud layer over the ground, as the feet's drag kernel reads it.
+
+    The plane is cut into cells: column ``i`` starts at ``x_starts_m[i]``, row ``j`` at
+    ``y_starts_m[j]`` (both ascending; a point before the first start, or after the last,
+    belongs to the edge cell). ``table[j, i]`` holds that cell's drag coefficient ``c``
+    (N·s/m²), layer height ``h`` (m), ``max(h, 10⁻⁶)``, the ground's altitude at the cell's
+    start, its slope along x (rise per metre), the catch ``k`` (N/m²) and the cell's
+    ``x`` start; the layer's top at ``x`` is ``altitude + slope · (clip(x, x_lo_m, x_hi_m) −
+    start) + h``.
+    """
+
+    x_starts_m: np.ndarray
+    y_starts_m: np.ndarray
+    table: np.ndarray
+    x_lo_m: float
+    x_hi_m: float
+
+
+class DragState(NamedTuple):
+    """What `LayerDrag` keeps from substep to substep (arrays updated in place by the kernel).
+
+    ``counters``: substeps so far, any foot over a class with a layer (as of the last
+    refresh), whether a previous position is held, whether a force is held. Per foot:
+    ``prev`` its position at the previous substep, ``under`` the layer under it (c, h,
+    max(h, 10⁻⁶), top, catch), ``force`` the force last applied, ``anchor`` where a caught
+    foot went into the layer (valid where ``caught``).
+    """
+
+    counters: np.ndarray
+    prev: np.ndarray
+    under: np.ndarray
+    force: np.ndarray
+    anchor: np.ndarray
+    caught: np.ndarray
+
+    @classmethod
+    def empty(cls) -> DragState:
+        n = a1.NUM_LEGS
+        z3 = np.zeros((n, 3))
+        return cls(
+            np.zeros(4, np.int64), z3, np.zeros((n, 5)), z3.copy(), np.zeros((n, 2)), np.zeros(n, bool)
+        )
+
+
+_CALLS, _LAYERED, _HOLDS_PREV, _HOLDS_FORCE = range(4)
 
 
 class LayerDrag:
@@ -52,107 +99,89 @@ class LayerDrag:
 
     Parameters
     ----------
-    world : the terrain world: a `TerrainWorld` (its trail's segments and catalogue give each
-        class's layer) or a `semloco.terrain.field_world.FieldWorld` (its field's class cells).
+    layers : the layer over the world's ground (`semloco.terrain.world.TiledWorld.layers`).
     model : the world's MuJoCo model (for the foot body ids).
     refresh_every : substeps between refreshes of the class and layer top under each foot.
     """
 
-    def __init__(self, world: TerrainWorld, model: mujoco.MjModel, refresh_every: int = 2):
-        self.world = world
+    def __init__(self, layers: LayerGrid, model: mujoco.MjModel, refresh_every: int = 2):
+        self.layers = LayerGrid(
+            np.ascontiguousarray(layers.x_starts_m, float),
+            np.ascontiguousarray(layers.y_starts_m, float),
+            np.ascontiguousarray(layers.table, float),
+            float(layers.x_lo_m),
+            float(layers.x_hi_m),
+        )
+        if self.layers.table.shape != (len(self.layers.y_starts_m), len(self.layers.x_starts_m), 7):
+            raise ValueError(
+                f"layer table must be (rows, columns, 7) = ({len(self.layers.y_starts_m)}, "
+                f"{len(self.layers.x_starts_m)}, 7), got {self.layers.table.shape}"
+            )
         self.refresh_every = max(int(refresh_every), 1)
         self.feet = np.array([mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, n) for n in a1.FOOT_BODIES])
-        field = getattr(world, "field", None)
-        # a trail's layers per segment, a field's per class cell (row-major)
-        names = (
-            [s.terrain for s in world.trail.segments]
-            if field is None
-            else [n for r in field.cells for n in r]
-        )
-        classes = [world.catalogue[name] for name in names]
-        layer = np.array([float(t.layer_height_m) for t in classes])
-        coef = np.array([float(t.layer_drag_nspm2) for t in classes])
-        catch = np.array([float(t.layer_catch_npm2) if t.layer_height_m > 0 else 0.0 for t in classes])
-        self._any_layer = bool((coef > 0).any() or (catch > 0).any())
-        if field is None:
-            # the trail's slope profile (`TrailSpec.altitude`), per segment: start, altitude there, slope
-            starts, base, slopes = world.trail.altitude_profile()
-            # per segment: c, h, max(h, 1e-6), altitude at its start, slope, catch, start
-            self._segments = np.column_stack(
-                [coef, layer, np.maximum(layer, 1e-6), base, slopes, catch, starts]
-            ).astype(float)
-            self._length_m = float(world.trail.length_m)
-            self._grid, self._cell_m = np.zeros((0, 0, 5)), 1.0
-        else:
-            # per cell of a level field: c, h, max(h, 1e-6), layer top (= h), catch
-            cells = np.column_stack([coef, layer, np.maximum(layer, 1e-6), layer, catch])
-            self._grid = np.ascontiguousarray(cells.reshape(*field.shape, 5))
-            self._segments, self._length_m, self._cell_m = np.zeros((1, 7)), 0.0, float(field.cell_m)
+        table = self.layers.table
+        self._any_layer = bool((table[..., 0] > 0).any() or (table[..., 5] > 0).any())
         self.reset()
 
     def reset(self) -> None:
         """Forget the previous foot positions and forces (after the robot is placed anew)."""
-        # substeps so far, any foot over a class with a layer (as of the last refresh), whether
-        # a previous position and a force are held: the kernel's scalars
-        self._state = np.zeros(4, np.int64)
-        self._prev = np.zeros((a1.NUM_LEGS, 3))
-        # per foot: c, h, max(h, 1e-6), top, catch
-        self._under = np.zeros((a1.NUM_LEGS, 5))
-        self._force = np.zeros((a1.NUM_LEGS, 3))
-        # where each caught foot went into the layer (valid where `_caught` is set)
-        self._anchor = np.zeros((a1.NUM_LEGS, 2))
-        self._caught = np.zeros(a1.NUM_LEGS, bool)
+        self.state = DragState.empty()
 
     @property
     def last_force_n(self) -> np.ndarray:
         """(4, 3) force (N, world frame) applied to each foot before the last substep."""
-        return self._force.copy() if self._state[_HOLDS_FORCE] else np.zeros((a1.NUM_LEGS, 3))
+        held = self.state.counters[_HOLDS_FORCE]
+        return self.state.force.copy() if held else np.zeros((a1.NUM_LEGS, 3))
 
     def __call__(self, model: mujoco.MjModel, data: mujoco.MjData) -> None:
         if self._any_layer:
             _drag_substep(
-                data.xpos, self.feet, self._segments, self._length_m, self._grid, self._cell_m,
-                self.refresh_every, model.opt.timestep, data.xfrc_applied, self._state, self._prev,
-                self._under, self._anchor, self._caught, self._force,
+                data.xpos, data.xfrc_applied, self.feet, self.layers, self.state, self.refresh_every,
+                model.opt.timestep,
             )  # fmt: skip
 
 
-_CALLS, _LAYERED, _HOLDS_PREV, _HOLDS_FORCE = range(4)
-
-
 @kernel
-def _drag_substep(
-    xpos, feet, segments, length_m, grid, cell_m, refresh_every, dt, xfrc, state, prev, under, anchor,
-    caught, force,
-):  # fmt: skip
+def _drag_substep(xpos, xfrc, feet, layers, state, refresh_every, dt):
     """One substep of `LayerDrag`: refresh what is under the feet every ``refresh_every`` calls,
     then push each foot (or let go when off the layered ground), all in place."""
+    counters = state.counters
     pos = np.empty((feet.shape[0], 3))
     for j in range(feet.shape[0]):
         pos[j] = xpos[feet[j]]
-    if state[_CALLS] % refresh_every == 0:
-        if grid.shape[0] > 0:
-            state[_LAYERED] = _under_feet_on_field(pos, grid, cell_m, under)
-        else:
-            state[_LAYERED] = _under_feet(pos, segments, length_m, under)
-    state[_CALLS] += 1
-    held_prev = state[_HOLDS_PREV]
-    state[_HOLDS_PREV] = 1
-    if not held_prev or not state[_LAYERED]:
-        if state[_HOLDS_FORCE]:
+    if counters[_CALLS] % refresh_every == 0:
+        counters[_LAYERED] = _under_feet(pos, layers, state.under)
+    counters[_CALLS] += 1
+    held_prev = counters[_HOLDS_PREV]
+    counters[_HOLDS_PREV] = 1
+    if not held_prev or not counters[_LAYERED]:
+        if counters[_HOLDS_FORCE]:
             # leaving the layered ground (the last substep pushed): feet and stems let go
             for j in range(feet.shape[0]):
                 xfrc[feet[j], 0] = xfrc[feet[j], 1] = xfrc[feet[j], 2] = 0.0
-            state[_HOLDS_FORCE] = 0
-            caught[:] = False
+            counters[_HOLDS_FORCE] = 0
+            state.caught[:] = False
     else:
-        force[:] = _layer_forces(pos, prev, under, anchor, caught, dt, xfrc, feet)
-        state[_HOLDS_FORCE] = 1
-    prev[:] = pos
+        state.force[:] = _layer_forces(pos, state, dt, xfrc, feet)
+        counters[_HOLDS_FORCE] = 1
+    state.prev[:] = pos
 
 
 @kernel
-def _under_feet(pos, segments, length_m, under) -> bool:
+def _cell(starts, v) -> int:
+    """The index of the last of the ascending ``starts`` at or before ``v`` (0 before the first)."""
+    lo, hi = 0, starts.shape[0]
+    while hi - lo > 1:
+        mid = (lo + hi) // 2
+        if starts[mid] <= v:
+            lo = mid
+        else:
+            hi = mid
+    return lo
+
+
+@kernel
+def _under_feet(pos, layers, under) -> bool:
     """The layer under each foot into ``under`` (c, h, max(h, 1e-6), top, catch); whether any
     foot is over a class with a layer.
 
@@ -160,13 +189,12 @@ def _under_feet(pos, segments, length_m, under) -> bool:
     against the layer and cost 40 µs a query, so they are left out.
     """
     layered = False
+    table = layers.table
     for leg in range(pos.shape[0]):
         x = pos[leg, 0]
-        i = 0  # the segment whose start is the last one at or before x (clamped to the ends)
-        while i + 1 < segments.shape[0] and segments[i + 1, 6] <= x:
-            i += 1
-        x_in = min(max(x, 0.0), length_m)
-        c, h, h_div, base, slope, catch, start = segments[i]
+        row = table[_cell(layers.y_starts_m, pos[leg, 1]), _cell(layers.x_starts_m, x)]
+        x_in = min(max(x, layers.x_lo_m), layers.x_hi_m)
+        c, h, h_div, base, slope, catch, start = row[0], row[1], row[2], row[3], row[4], row[5], row[6]
         under[leg, 0], under[leg, 1], under[leg, 2] = c, h, h_div
         under[leg, 3] = base + slope * (x_in - start) + h
         under[leg, 4] = catch
@@ -175,23 +203,9 @@ def _under_feet(pos, segments, length_m, under) -> bool:
 
 
 @kernel
-def _under_feet_on_field(pos, grid, cell_m, under) -> bool:
-    """`_under_feet` on a level field: the layer of the class cell under each foot (the
-    nearest edge cell's outside the field)."""
-    layered = False
-    ny, nx = grid.shape[0], grid.shape[1]
-    for leg in range(pos.shape[0]):
-        i = min(max(int(pos[leg, 0] // cell_m), 0), nx - 1)
-        j = min(max(int(pos[leg, 1] // cell_m), 0), ny - 1)
-        for k in range(5):
-            under[leg, k] = grid[j, i, k]
-        layered = layered or grid[j, i, 0] > 0 or grid[j, i, 4] > 0
-    return layered
-
-
-@kernel
-def _layer_forces(pos, prev, under, anchor, caught, dt, xfrc, feet) -> np.ndarray:
+def _layer_forces(pos, state, dt, xfrc, feet) -> np.ndarray:
     """Each foot's layer force (4, 3), also written into ``xfrc``; updates the catch anchors."""
+    prev, under, anchor, caught = state.prev, state.under, state.anchor, state.caught
     force = np.zeros((pos.shape[0], 3))
     for j in range(pos.shape[0]):
         x, y, z = pos[j, 0], pos[j, 1], pos[j, 2]

@@ -9,7 +9,6 @@ class changes, so neighbouring cells always meet. A field is level: its altitude
 from __future__ import annotations
 
 import math
-from typing import TYPE_CHECKING
 
 import numpy as np
 
@@ -17,9 +16,6 @@ from semloco.terrain.catalogue import TerrainClass
 from semloco.terrain.cobbles import cobble_heights
 from semloco.terrain.field import FieldSpec
 from semloco.terrain.heights import BLEND_M, COMPONENTS, WAVELENGTH_SPREAD, shaped_bumps
-
-if TYPE_CHECKING:
-    from semloco.terrain.field_world import FieldWorldConfig
 
 # neighbour offsets (di, dj) in the order of `_differing_neighbours`' last axis: the four
 # edges (−x, +x, −y, +y), then the four corners
@@ -94,11 +90,3 @@ class FieldHeights:
         for k, d in enumerate(edges + corners):
             to_change = np.where(differs[..., k], np.minimum(to_change, d), to_change)
         return np.clip(to_change / BLEND_M, 0.0, 1.0)
-
-    def tile(self, ix: int, iy: int, config: FieldWorldConfig) -> np.ndarray:
-        """Heights ``(n, n)`` of tile (ix, iy) at ``config``'s samples: rows along y, columns
-        along x (what `FieldWorld` writes into a height field)."""
-        x0, y0 = ix * config.tile_m, iy * config.tile_m
-        s = np.linspace(0.0, config.tile_m, config.samples)
-        X, Y = np.meshgrid(x0 + s, y0 + s)
-        return self(X, Y)

@@ -21,7 +21,7 @@ camera draws, and are transparent.
 
 from __future__ import annotations
 
-from typing import TYPE_CHECKING
+from typing import Protocol
 
 import mujoco
 import numpy as np
@@ -29,9 +29,6 @@ import numpy as np
 from semloco.robot import a1
 from semloco.robot.a1 import GROUND_PRIORITY
 from semloco.terrain.drag import FOOT_RADIUS_M
-
-if TYPE_CHECKING:
-    from semloco.terrain.world import TerrainWorld
 
 FOOT_CONTACT_MODES = ("hfield", "surface")
 """``hfield``: feet collide with the height field's prisms (MuJoCo's own); ``surface``: with
@@ -63,8 +60,8 @@ def add_plates(spec: mujoco.MjSpec, friction: float, solref, solimp) -> None:
     """Add one mocap plate per foot to ``spec`` and re-wire collisions so that feet touch only
     their plates (and the robot), and the rest of the robot the height-field tiles.
 
-    The tiles must already carry `TILE_BIT` (`TerrainWorld` adds them with it); the plates get
-    the tiles' contact softness (``solref``, ``solimp``) and start with grip ``friction``.
+    The tiles must already carry `TILE_BIT` (`semloco.terrain.world.TiledWorld` gives it them);
+    the plates get the tiles' contact softness (``solref``, ``solimp``) and start with grip ``friction``.
     """
     robot_bodies = _robot_body_names(spec)
     feet = {f"{leg}_foot": i for i, leg in enumerate(a1.LEG_NAMES)}
@@ -106,17 +103,25 @@ def _robot_body_names(spec: mujoco.MjSpec) -> set[str]:
     return names
 
 
+class Ground(Protocol):
+    """What the plates are laid on: the ground's height and grip at points (x, y)."""
+
+    def ground_height(self, x_m, y_m) -> np.ndarray: ...
+
+    def grip_at(self, x_m, y_m) -> np.ndarray: ...
+
+
 class FootGround:
     """Lays each foot's plate on the tangent plane of the ground where it would touch, before a substep.
 
     Parameters
     ----------
-    world : the terrain world (its height function and tile grip).
+    ground : the terrain world (its height function and tile grip).
     model : the world's MuJoCo model, built with ``foot_contact="surface"``.
     """
 
-    def __init__(self, world: TerrainWorld, model: mujoco.MjModel):
-        self.world = world
+    def __init__(self, ground: Ground, model: mujoco.MjModel):
+        self.ground = ground
         self.feet = np.array([mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, n) for n in a1.FOOT_BODIES])
         bodies = [mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, f"{leg}_ground") for leg in a1.LEG_NAMES]
         if min(bodies) < 0:
@@ -143,12 +148,12 @@ class FootGround:
         nx, ny, nz = normal.T
         quat = np.stack([1.0 + nz, -ny, nx, np.zeros_like(nz)], axis=1)
         data.mocap_quat[self.mocap] = quat / np.linalg.norm(quat, axis=1, keepdims=True)
-        model.geom_friction[self.plates, 0] = self.world.grip_at(touch[:, 0])
+        model.geom_friction[self.plates, 0] = self.ground.grip_at(touch[:, 0], touch[:, 1])
 
     def _surface(self, xy: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Ground height at the points ``xy`` (n, 2) and the unit normals there (n, 3)."""
         pts = xy[:, None, :] + self._offsets[None, :, :]  # (n, here / +x / +y, 2)
-        h = self.world.heights(pts[..., 0], pts[..., 1])
+        h = self.ground.ground_height(pts[..., 0], pts[..., 1])
         dhdx = (h[:, 1] - h[:, 0]) / SLOPE_STEP_M
         dhdy = (h[:, 2] - h[:, 0]) / SLOPE_STEP_M
         normal = np.stack([-dhdx, -dhdy, np.ones_like(dhdx)], axis=1)

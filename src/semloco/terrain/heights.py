@@ -1,23 +1,19 @@
 """The ground's shape and grip: bumps as a seeded continuous height function, friction per tile.
 
-`TerrainHeights` gives the ground height anywhere on a trail; `semloco.terrain.world`
-samples it into its height-field tiles. `check_resolved` refuses bumps finer than those
+`TerrainHeights` gives the ground height anywhere on a trail; `semloco.terrain.layouts`
+samples it into the world's height-field tiles. `check_resolved` refuses bumps finer than those
 samples, and `tile_friction` gives each tile its grip.
 """
 
 from __future__ import annotations
 
 import math
-from typing import TYPE_CHECKING
 
 import numpy as np
 
 from semloco.terrain.catalogue import TerrainClass
 from semloco.terrain.cobbles import cobble_heights
 from semloco.terrain.trail import TrailSpec
-
-if TYPE_CHECKING:
-    from semloco.terrain.world import WorldConfig
 
 BLEND_M = 0.3
 """Bumps fade out over this distance on both sides of a class boundary (m)."""
@@ -28,15 +24,16 @@ WAVELENGTH_SPREAD = (0.6, 1.6)
 drawn uniformly from this range, so the shortest wavelength is the class's / 1.6."""
 
 
-def check_resolved(cls: TerrainClass, config: WorldConfig) -> None:
-    """Raise `ValueError` if the class's bumps are finer than the height field can hold.
+def check_resolved(cls: TerrainClass, spacing_m: float) -> None:
+    """Raise `ValueError` if the class's bumps are finer than a height field whose samples lie
+    ``spacing_m`` apart (the coarser of its two axes) can hold.
 
     The shortest bump component (``roughness_wavelength_m / 1.6``) needs at least two samples
     per wavelength along both axes. Finer bumps alias into one-sample spikes and crevices
     narrower than the foot, where it wedges between the height field's prisms. A cobble's
     bell needs a radius of at least 1.5 samples for the same reason.
     """
-    spacing = max(config.resolution_x_m, config.resolution_y_m)
+    spacing = float(spacing_m)
     if cls.cobble_height_m > 0.0 and cls.cobble_radius_m < 1.5 * spacing - 1e-12:
         raise ValueError(
             f"terrain {cls.name!r}: cobble_radius_m = {cls.cobble_radius_m} is finer than the height "
@@ -50,7 +47,7 @@ def check_resolved(cls: TerrainClass, config: WorldConfig) -> None:
             f"terrain {cls.name!r}: roughness_wavelength_m = {cls.roughness_wavelength_m} gives bumps "
             f"down to {shortest:.3f} m, finer than the height field resolves (2 samples of {spacing} m); "
             f"use roughness_wavelength_m ≥ {2.0 * spacing * WAVELENGTH_SPREAD[1]:.3f} or a finer "
-            "WorldConfig resolution"
+            "world resolution"
         )
 
 
@@ -102,15 +99,6 @@ class TerrainHeights:
             h, r, sp = self.cobbles[:, i]
             bump = bump + cobble_heights(x, y, self.seed, i, h, r, sp)
         return self.trail.altitude(x) + bump * blend
-
-    def tile(self, tile: int, config: WorldConfig) -> np.ndarray:
-        """Heights (nrow, ncol) of trail tile number ``tile`` at ``config``'s samples: rows
-        along y, columns along x (what `TerrainWorld` writes into a height field)."""
-        x0 = tile * config.tile_length_m
-        xs = x0 + np.linspace(0.0, config.tile_length_m, config.ncol)
-        ys = np.linspace(-config.width_m / 2, config.width_m / 2, config.nrow)
-        X, Y = np.meshgrid(xs, ys)
-        return self(X, Y)
 
 
 def shaped_bumps(noise: np.ndarray, stones, amplitude_m, stone_cap_m=None) -> np.ndarray:

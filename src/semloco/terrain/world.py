@@ -1,32 +1,31 @@
-"""`TerrainWorld`: an A1 on a trail of semantic terrain, built once and streamed.
+"""`TiledWorld`: an A1 on semantic terrain, built once and streamed as height-field tiles.
 
-The trail is laid out as a window of height-field *tiles* that moves with the robot: when it
-crosses a tile boundary, the tile furthest behind is rewritten as the next one ahead
-(heights, friction, texture, label). A step therefore costs the same on a 20 m
-course and on the 450 m test trail, and a reset only rewrites the window.
+The ground is a window of height-field *tiles* that moves with the robot: when it crosses a
+tile edge, the tiles that fell out of the window are rewritten as the ones that came into it
+(heights, friction, texture, label). A step therefore costs the same on a 20 m course and on
+the 450 m test trail, on a small field and on a large one, and a reset only rewrites the
+window. How the ground is cut into tiles is its layout's (`semloco.terrain.layouts`: a
+trail's strip or a field's squares); everything MuJoCo is here, and every query takes a
+point (x, y).
 
 Terrain feel (see `semloco.terrain.catalogue.TerrainClass`):
 
 - grip per tile geom (friction; the tiles' contact priority is above the foot's, so the class's
   friction is the one a foot contact uses), lower on seeded patches where the class has a
-  ``friction_spread`` (`tile_friction`); one stiff contact softness for all classes
-  (`HFIELD_SOLIMP` says why);
+  ``friction_spread`` (`semloco.terrain.heights.tile_friction`); one stiff contact softness for
+  all classes (`HFIELD_SOLIMP` says why);
 - bumps from a continuous height function of world (x, y): a sum of seeded random
   sinusoids at the class's wavelength, peaked for stony classes, blended to zero over
-  `BLEND_M` at class boundaries so neighbouring tiles always meet; bumps must be coarse
-  enough for the height field's samples (`check_resolved`);
-- `semloco.terrain.drag.LayerDrag`: vegetation and mud resist a foot moving through their
-  layer, in proportion to the square of its depth in the layer and its speed, applied before
-  every physics substep; a foot swung above the layer escapes it, which is what makes swing
-  height matter. (``semloco.terrain.world.LayerDrag`` still works, with a `DeprecationWarning`.)
+  ``BLEND_M`` at class boundaries so neighbouring tiles always meet; bumps must be coarse
+  enough for the height field's samples (`semloco.terrain.heights.check_resolved`);
+- `semloco.terrain.drag.LayerDrag` on the world's `TiledWorld.layers`: vegetation and mud
+  resist a foot moving through their layer, in proportion to the square of its depth in the
+  layer and its speed, applied before every physics substep; a foot swung above the layer
+  escapes it, which is what makes swing height matter.
 """
 
 from __future__ import annotations
 
-import importlib
-import math
-import warnings
-from dataclasses import dataclass
 from functools import lru_cache
 from pathlib import Path
 
@@ -37,24 +36,14 @@ from semloco.robot import a1
 from semloco.robot.a1 import GROUND_PRIORITY
 from semloco.robot.model_check import load_robot_spec
 from semloco.terrain.catalogue import TerrainClass
-from semloco.terrain.foot_ground import FOOT_CONTACT_MODES, TILE_BIT, FootGround, add_plates
-from semloco.terrain.heights import (  # noqa: F401  (re-exported: they lived here)
-    BLEND_M,
-    COMPONENTS,
-    WAVELENGTH_SPREAD,
-    TerrainHeights,
-    check_resolved,
-    tile_friction,
-)
+from semloco.terrain.drag import LayerGrid
+from semloco.terrain.field import FieldSpec
+from semloco.terrain.foot_ground import FootGround, add_plates
+from semloco.terrain.layouts import PARKED_Z_M, FieldLayout, FieldWorldConfig, TrailLayout, WorldConfig
 from semloco.terrain.rugd import RUGD_SKY, RUGD_VOID
 from semloco.terrain.texture import TextureSpec, make_texture
 from semloco.terrain.trail import TrailSpec
 
-_MOVED = {"LayerDrag": "semloco.terrain.drag"}
-
-MAX_TEXTURE_VARIANTS = 10
-MAX_CLASSES = 100
-"""Limits that keep `texture_seed` of two terrain seeds apart (``10 * class + variant < 1000``)."""
 HFIELD_SOLREF = (0.02, 1.0)
 HFIELD_SOLIMP = (0.9, 0.95, 0.001, 0.5, 2.0)
 """Contact softness of every tile: MuJoCo's stiff default. Softer height-field contacts pull
@@ -62,61 +51,7 @@ the 2 cm foot sphere into the field's prisms, where their vertical walls squeeze
 hundreds of newtons (horizontal normals) and hold it at lift-off; on gravel at 0.95 m/s that
 took falls from 1 to 10 per 80 m. Soft ground is felt through `LayerDrag` instead."""
 
-
-@dataclass(frozen=True)
-class WorldConfig:
-    """Geometry of the streamed terrain window.
-
-    Attributes
-    ----------
-    tile_length_m : length of one height-field tile along the trail.
-    tiles : tiles in the window; ``tiles_behind`` of them stay behind the robot.
-    width_m : width of the trail.
-    resolution_x_m, resolution_y_m : height-field sample spacing along and across the trail
-        (coarser across: the camera looks along the trail, and triangles cost render time).
-    elevation_m : height range one tile can hold (slope over a tile plus bumps).
-    texture_variants : textures per class, at most 10 (tiles pick one by their seed).
-    texture_size_px, texture_tile_m : texture resolution and its size on the ground.
-    start_x_m : distance along the trail where the robot starts.
-    foot_contact : what the feet stand on (`semloco.terrain.foot_ground.FOOT_CONTACT_MODES`):
-        ``"hfield"``, the height field's prisms (MuJoCo's own collision), or ``"surface"``, a
-        plate per foot on the continuous ground under it (`FootGround`: no prism walls to
-        wedge a foot). The rest of the robot always collides with the height field.
-    """
-
-    tile_length_m: float = 0.5
-    tiles: int = 32
-    tiles_behind: int = 6
-    width_m: float = 4.0
-    resolution_x_m: float = 0.05
-    resolution_y_m: float = 0.08
-    elevation_m: float = 0.6
-    texture_variants: int = 3
-    texture_size_px: int = 256
-    texture_tile_m: float = 1.0
-    start_x_m: float = 1.5
-    foot_contact: str = "hfield"
-
-    def __post_init__(self):
-        if self.foot_contact not in FOOT_CONTACT_MODES:
-            raise ValueError(f"foot_contact must be one of {FOOT_CONTACT_MODES}, got {self.foot_contact!r}")
-        if self.tiles_behind >= self.tiles - 4:
-            raise ValueError(f"tiles_behind={self.tiles_behind} leaves no window ahead of {self.tiles} tiles")
-        if self.tile_length_m < 2 * self.resolution_x_m:
-            raise ValueError("tile_length_m must span at least two height samples")
-        if not 1 <= self.texture_variants <= MAX_TEXTURE_VARIANTS:
-            # the texture seed gives the variant one decimal digit (`texture_seed`)
-            raise ValueError(
-                f"texture_variants must be within [1, {MAX_TEXTURE_VARIANTS}], got {self.texture_variants}"
-            )
-
-    @property
-    def ncol(self) -> int:
-        return round(self.tile_length_m / self.resolution_x_m) + 1
-
-    @property
-    def nrow(self) -> int:
-        return round(self.width_m / self.resolution_y_m) + 1
+Layout = TrailLayout | FieldLayout
 
 
 def texture_seed(terrain_seed: int, class_index: int, variant: int) -> int:
@@ -240,195 +175,171 @@ def paint_class_textures(m: mujoco.MjModel, classes, seed: int, cfg) -> None:
             m.tex_data[adr : adr + len(pixels)] = np.frombuffer(pixels, np.uint8)
 
 
-class TerrainWorld:
-    """The A1 on a streamed trail: the MuJoCo model, tile bookkeeping and terrain physics.
+def _ids(m: mujoco.MjModel, kind: mujoco.mjtObj, slots: int) -> np.ndarray:
+    """The ids of the tile slots' objects of one kind (named ``tile0`` … ``tile{slots - 1}``)."""
+    return np.array([mujoco.mj_name2id(m, kind, f"tile{k}") for k in range(slots)])
+
+
+class TiledWorld:
+    """The A1 on streamed terrain: the MuJoCo model, tile bookkeeping and terrain queries.
 
     Parameters
     ----------
-    trail : the trail to lay out.
-    catalogue : terrain classes by name (must cover the trail).
-    seed : the terrain seed: seeds the bumps, the texture images (`texture_seed`) and which
-        variant each segment shows; the same seed builds the same world
-        (`semloco.terrain.seeds` says which seeds each use takes).
-    config : window geometry.
+    layout : how the trail or field is cut into tiles (`semloco.terrain.layouts`); it holds
+        the catalogue and the terrain seed, which seeds the bumps, the texture images
+        (`texture_seed`), the grip patches and which variant each stretch or region shows,
+        so the same layout builds the same world (`semloco.terrain.seeds` says which seeds
+        each use takes).
     model_path : A1 MJCF (default: the shipped one).
     textures : paint the class textures now (False: the model's textures stay black until
         `paint_textures`; generating them is most of the build, and physics never reads them).
+
+    Attributes
+    ----------
+    model : the compiled MuJoCo model (robot and tiles).
+    tile_geoms : the tile slots' geom ids (the camera culls the ones out of sight).
+    hfield_versions : per height field, bumped on every rewrite (the renderer re-uploads it).
+    geom_labels : geom id → RUGD label, for segmentation images (robot: void, sky: background).
+    foot_ground : the feet's plates (a ``before_substep`` callback), or None where the feet
+        collide with the height field.
     """
 
-    def __init__(
-        self,
-        trail: TrailSpec,
-        catalogue: dict[str, TerrainClass],
-        seed: int = 0,
-        config: WorldConfig | None = None,
-        model_path: Path | str | None = None,
-        textures: bool = True,
-    ):
-        trail.validate(catalogue)
-        self.trail = trail
-        self.catalogue = catalogue
-        self.config = cfg = config or WorldConfig()
-        self.seed = seed
-        for name in trail.terrains():
-            check_resolved(catalogue[name], cfg)
-        self.heights = TerrainHeights(trail, catalogue, seed)
-        self.classes = [catalogue[name] for name in trail.terrains()]
-        if len(self.classes) > MAX_CLASSES:
-            raise ValueError(f"a trail may hold at most {MAX_CLASSES} classes, got {len(self.classes)}")
+    def __init__(self, layout: Layout, model_path: Path | str | None = None, textures: bool = True):
+        self.layout = layout
+        self.catalogue, self.seed, self.classes = layout.catalogue, layout.seed, layout.classes
         self._class_index = {c.name: i for i, c in enumerate(self.classes)}
-        self.model = self._build(model_path)
+        self.model = m = self._build(model_path)
         self.textures_painted = False
         if textures:
             self.paint_textures()
-        m = self.model
-        self.tile_geoms = np.array(
-            [mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_GEOM, f"tile{i}") for i in range(cfg.tiles)]
-        )
-        self._tile_bodies = np.array(
-            [mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_BODY, f"tile{i}") for i in range(cfg.tiles)]
-        )
-        self._tile_hfields = np.array(
-            [mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_HFIELD, f"tile{i}") for i in range(cfg.tiles)]
-        )
+        self.tile_geoms = _ids(m, mujoco.mjtObj.mjOBJ_GEOM, layout.slots)
+        self.tile_bodies = _ids(m, mujoco.mjtObj.mjOBJ_BODY, layout.slots)
+        self.tile_hfields = _ids(m, mujoco.mjtObj.mjOBJ_HFIELD, layout.slots)
+        variants = range(layout.config.texture_variants)
         self._materials = np.array(
-            [
-                [
-                    mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_MATERIAL, f"{c.name}_{v}")
-                    for v in range(cfg.texture_variants)
-                ]
-                for c in self.classes
-            ]
-        )
-        self.tile_index = np.full(cfg.tiles, -1)  # trail tile number held by each slot
-        self._grip: dict[int, float] = {}  # trail tile number → its sliding friction (`_tile_grip`)
-        self.foot_ground = FootGround(self, m) if cfg.foot_contact == "surface" else None
-        """The feet's plates (a ``before_substep`` callback), or None on ``foot_contact="hfield"``."""
-        self.hfield_versions = np.zeros(m.nhfield, dtype=np.int64)  # bumped on every rewrite
-        # geom id → RUGD label, for segmentation images (robot: void, sky: background)
+            [[mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_MATERIAL, f"{c.name}_{v}") for v in variants]
+             for c in self.classes]
+        )  # fmt: skip
+        self.tile_keys: list = [None] * layout.slots
+        """The layout's tile each slot holds (None: parked)."""
+        self._window = None
+        self._grip: dict = {}  # tile key → its sliding friction (`grip_at`)
+        self.foot_ground = FootGround(self, m) if layout.foot_contact == "surface" else None
+        self.hfield_versions = np.zeros(m.nhfield, dtype=np.int64)
         self.geom_labels = np.full(m.ngeom, RUGD_VOID, dtype=np.int32)
-        self.reset(cfg.start_x_m)
+        self.layers: LayerGrid = layout.layers()
+        """The vegetation / mud layer over the ground, for `semloco.terrain.drag.LayerDrag`."""
+        self.reset(*layout.start_xy_m)
 
-    # --- model building -------------------------------------------------------------------
+    @classmethod
+    def of_trail(
+        cls, trail: TrailSpec, catalogue: dict[str, TerrainClass], seed: int = 0,
+        config: WorldConfig | None = None, model_path: Path | str | None = None, textures: bool = True,
+    ) -> TiledWorld:  # fmt: skip
+        """The world of a trail (`TrailLayout`)."""
+        return cls(TrailLayout(trail, catalogue, seed, config), model_path, textures)
+
+    @classmethod
+    def of_field(
+        cls, field: FieldSpec, catalogue: dict[str, TerrainClass], seed: int = 0,
+        config: FieldWorldConfig | None = None, model_path: Path | str | None = None, textures: bool = True,
+    ) -> TiledWorld:  # fmt: skip
+        """The world of a field (`FieldLayout`)."""
+        return cls(FieldLayout(field, catalogue, seed, config), model_path, textures)
+
     def _build(self, model_path) -> mujoco.MjModel:
+        layout = self.layout
         spec = load_robot_spec(model_path)
-        self._add_view(spec)
-        self._add_materials(spec)
-        self._add_tiles(spec)
-        if self.config.foot_contact == "surface":
+        add_view(spec, layout.model_name)
+        add_class_materials(spec, self.classes, layout.config)
+        for k in range(layout.slots):
+            add_tile(
+                spec, f"tile{k}", layout.tile_half_size_m, layout.tile_samples,
+                (-100.0 - k, 0.0, layout.unplaced_z_m), f"{self.classes[0].name}_0", layout.contact_bits,
+            )  # fmt: skip
+        if layout.foot_contact == "surface":
             add_plates(spec, self.classes[0].friction, HFIELD_SOLREF, HFIELD_SOLIMP)
         return spec.compile()
 
-    def _add_view(self, spec: mujoco.MjSpec) -> None:
-        add_view(spec, f"a1_{self.trail.name}")
-
-    def _add_materials(self, spec: mujoco.MjSpec) -> None:
-        add_class_materials(spec, self.classes, self.config)
-
-    def _add_tiles(self, spec: mujoco.MjSpec) -> None:
-        """The window's height fields, one static body and geom each, parked until placed."""
-        cfg = self.config
-        # feet on plates: the tiles answer only the rest of the robot (`add_plates`)
-        bits = TILE_BIT if cfg.foot_contact == "surface" else 1
-        for i in range(cfg.tiles):
-            half_size = (cfg.tile_length_m / 2, cfg.width_m / 2, cfg.elevation_m)
-            add_tile(
-                spec, f"tile{i}", half_size, (cfg.nrow, cfg.ncol), (-100.0 - i, 0.0, 0.0),
-                f"{self.classes[0].name}_0", bits,
-            )  # fmt: skip
-
     def paint_textures(self) -> None:
         """Write the class textures into the model (once; before a renderer uploads them)."""
-        if self.textures_painted:
-            return
-        paint_class_textures(self.model, self.classes, self.seed, self.config)
-        self.textures_painted = True
+        if not self.textures_painted:
+            paint_class_textures(self.model, self.classes, self.seed, self.layout.config)
+            self.textures_painted = True
 
     # --- streaming ----------------------------------------------------------------------------
-    @property
-    def num_trail_tiles(self) -> int:
-        return math.ceil(self.trail.length_m / self.config.tile_length_m)
+    def reset(self, x_m: float, y_m: float) -> None:
+        """Lay out the window of tiles around the point (x, y)."""
+        self.tile_keys = [None] * self.layout.slots
+        self._place(self.layout.window(x_m, y_m))
 
-    def _window_start(self, x_m: float) -> int:
-        first = math.floor(x_m / self.config.tile_length_m) - self.config.tiles_behind
-        return int(min(max(first, 0), max(self.num_trail_tiles - self.config.tiles, 0)))
-
-    def reset(self, x_m: float) -> None:
-        """Lay out the window of tiles around trail position ``x_m``."""
-        self.tile_index[:] = -1
-        self._place_window(self._window_start(x_m))
-
-    def update(self, x_m: float) -> bool:
-        """Recycle tiles so the window stays around ``x_m``; True when any tile changed."""
-        first = self._window_start(x_m)
-        if first == self._first:
+    def update(self, x_m: float, y_m: float) -> bool:
+        """Recycle tiles so the window stays around (x, y); True when any tile changed."""
+        window = self.layout.window(x_m, y_m)
+        if window == self._window:
             return False
-        self._place_window(first)
+        self._place(window)
         return True
 
-    def _place_window(self, first: int) -> None:
-        wanted = range(first, min(first + self.config.tiles, self.num_trail_tiles))
-        held = {t: s for s, t in enumerate(self.tile_index) if t >= 0}
-        free = [s for s, t in enumerate(self.tile_index) if t not in wanted or t < 0]
-        for tile in wanted:
-            if tile not in held:
-                self._write_tile(free.pop(), tile)
-        for slot in free:  # beyond the trail's end: park out of the way
-            self.tile_index[slot] = -1
-            self.model.body_pos[self._tile_bodies[slot]] = [-100.0 - slot, 0.0, -50.0]
-        self._first = first
+    def _place(self, window) -> None:
+        wanted = self.layout.window_tiles(window)
+        keep = set(wanted)
+        held = set(self.tile_keys)
+        free = [s for s, key in enumerate(self.tile_keys) if key not in keep]
+        for key in wanted:
+            if key not in held:
+                self._write_tile(free.pop(), key)
+        for slot in free:  # beyond the ground's edge: park out of the way
+            self.tile_keys[slot] = None
+            self.model.body_pos[self.tile_bodies[slot]] = [-100.0 - slot, 0.0, PARKED_Z_M]
+        self._window = window
 
-    def _write_tile(self, slot: int, tile: int) -> None:
-        cfg, m = self.config, self.model
-        x0 = tile * cfg.tile_length_m
-        Z = self.heights.tile(tile, cfg)
+    def _write_tile(self, slot: int, key) -> None:
+        layout, m = self.layout, self.model
+        Z = layout.tile_heights(key)
         base = float(Z.min()) - 0.01
-        span = cfg.elevation_m
-        hf = self._tile_hfields[slot]
+        hf = self.tile_hfields[slot]
         adr = m.hfield_adr[hf]
-        m.hfield_data[adr : adr + Z.size] = np.clip((Z - base) / span, 0.0, 1.0).ravel()
+        m.hfield_data[adr : adr + Z.size] = np.clip((Z - base) / layout.config.elevation_m, 0.0, 1.0).ravel()
+        x, y = layout.tile_centre(key)
+        m.body_pos[self.tile_bodies[slot]] = [x, y, base]
+        name, look = layout.tile_look(key)
         g = self.tile_geoms[slot]
-        m.body_pos[self._tile_bodies[slot]] = [x0 + cfg.tile_length_m / 2, 0.0, base]
-        cls = self.catalogue[self.trail.terrain_at(x0 + cfg.tile_length_m / 2)]
-        m.geom_friction[g] = [self._tile_grip(tile), 0.02, 0.01]
-        # one texture variant per segment: a stretch looks uniform, two stretches differ
-        segment = int(self.trail.segment_index(x0 + cfg.tile_length_m / 2))
-        variant = (segment * 7919 + self.seed) % cfg.texture_variants
-        m.geom_matid[g] = self._materials[self._class_index[cls.name], variant]
-        self.geom_labels[g] = cls.rugd_id
-        self.tile_index[slot] = tile
+        m.geom_friction[g] = [self._tile_grip(key), 0.02, 0.01]
+        variant = (look * 7919 + self.seed) % layout.config.texture_variants
+        m.geom_matid[g] = self._materials[self._class_index[name], variant]
+        self.geom_labels[g] = self.catalogue[name].rugd_id
+        self.tile_keys[slot] = key
         self.hfield_versions[hf] += 1
 
     # --- queries ---------------------------------------------------------------------------
-    def terrain_at(self, x_m: float) -> TerrainClass:
-        """The class at trail position ``x_m``."""
-        return self.catalogue[self.trail.terrain_at(x_m)]
+    def terrain_at(self, x_m: float, y_m: float) -> TerrainClass:
+        """The class at the point (x, y)."""
+        return self.catalogue[self.layout.terrain_at(x_m, y_m)]
 
     def ground_height(self, x_m, y_m) -> np.ndarray:
-        return self.heights(x_m, y_m)
+        """Ground height (m) at points (x, y) (any matching shapes)."""
+        return self.layout.heights(x_m, y_m)
 
-    def grip_at(self, x_m: np.ndarray) -> np.ndarray:
-        """Sliding friction of the ground at trail positions ``x_m`` (their tiles' `tile_friction`)."""
-        tile_m = self.config.tile_length_m
-        return np.array([self._tile_grip(math.floor(x / tile_m)) for x in np.asarray(x_m, float).tolist()])
+    def stand_height_m(self, x_m: float, y_m: float) -> float:
+        """The highest ground under a robot placed at (x, y) (`layouts` say where they probe)."""
+        return float(self.ground_height(*self.layout.stand_probe(x_m, y_m)).max())
 
-    def _tile_grip(self, tile: int) -> float:
-        """The friction of trail tile ``tile`` (its class at the tile's centre), computed once:
-        `tile_friction` draws a generator per call, too slow for every physics substep."""
-        grip = self._grip.get(tile)
+    def grip_at(self, x_m, y_m) -> np.ndarray:
+        """Sliding friction of the ground at points (x, y) (their tiles')."""
+        x, y = np.broadcast_arrays(np.asarray(x_m, float), np.asarray(y_m, float))
+        tile = self.layout.grip_tile
+        return np.array(
+            [self._tile_grip(tile(a, b)) for a, b in zip(x.ravel().tolist(), y.ravel().tolist(), strict=True)]
+        )
+
+    def _tile_grip(self, key) -> float:
+        """A tile's friction, computed once: `tile_friction` draws a generator per call, too slow
+        for every physics substep."""
+        grip = self._grip.get(key)
         if grip is None:
-            centre_m = (tile + 0.5) * self.config.tile_length_m
-            grip = self._grip[tile] = tile_friction(self.terrain_at(centre_m), self.seed, tile)
+            grip = self._grip[key] = self.layout.tile_grip(key)
         return grip
 
     def background_label(self) -> int:
         return RUGD_SKY
-
-
-def __getattr__(name: str):
-    if name not in _MOVED:
-        raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
-    warnings.warn(
-        f"semloco.terrain.world.{name} moved to {_MOVED[name]}.{name}", DeprecationWarning, stacklevel=2
-    )
-    return getattr(importlib.import_module(_MOVED[name]), name)
