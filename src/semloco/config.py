@@ -1,11 +1,18 @@
-"""Configs as data: build (nested, frozen) config dataclasses from TOML tables."""
+"""Configs as data: build (nested, frozen) config dataclasses from TOML tables, and digest them.
+
+`from_mapping` and `load_toml` read a config; `settings_digest` names one by a short stable
+hash, for keys that must change whenever a setting does (a benchmark's stored runs).
+"""
 
 from __future__ import annotations
 
 import dataclasses
+import hashlib
+import json
 import tomllib
 import typing
-from pathlib import Path
+from enum import Enum
+from pathlib import Path, PurePath
 from typing import Any, TypeVar
 
 T = TypeVar("T")
@@ -44,3 +51,53 @@ def load_toml(cls: type[T], path: Path | str, table: str | None = None) -> T:
             raise ValueError(f"{path} has no [{table}] table")
         data = data[table]
     return from_mapping(cls, data)
+
+
+def settings_digest(settings: Any) -> str:
+    """A stable digest of a settings dataclass: 16 hex digits of the SHA-256 of its fields.
+
+    The fields are read recursively (nested dataclasses, tuples, lists, sets, dicts, enums,
+    paths, numpy arrays and scalars) into one canonical text: dict keys sorted, floats written
+    exactly, each dataclass with its class name. Equal settings give the same digest in every
+    process and Python session; no object id, memory address or insertion order enters it.
+
+    Parameters
+    ----------
+    settings : a dataclass instance (e.g. `semloco.control.ControllerConfig`).
+
+    Raises
+    ------
+    TypeError
+        ``settings`` is no dataclass instance, or a field holds a value with no stable text
+        (a function, an arbitrary object); the message names the field.
+    """
+    if not dataclasses.is_dataclass(settings) or isinstance(settings, type):
+        raise TypeError(f"settings_digest needs a dataclass instance, got {type(settings).__name__}")
+    text = json.dumps(_canonical(settings, type(settings).__name__), sort_keys=True, separators=(",", ":"))
+    return hashlib.sha256(text.encode()).hexdigest()[:16]
+
+
+def _canonical(value: Any, where: str) -> Any:
+    """``value`` as JSON data that depends only on its contents (see `settings_digest`)."""
+    if dataclasses.is_dataclass(value) and not isinstance(value, type):
+        names = [f.name for f in dataclasses.fields(value)]
+        fields = {name: _canonical(getattr(value, name), f"{where}.{name}") for name in names}
+        return {"__class__": type(value).__qualname__, **fields}
+    if value is None or isinstance(value, bool | int | float | str):
+        return value
+    if isinstance(value, Enum):
+        return _canonical(value.value, where)
+    if isinstance(value, PurePath):
+        return str(value)
+    if isinstance(value, tuple | list):
+        return [_canonical(v, f"{where}[{i}]") for i, v in enumerate(value)]
+    if isinstance(value, set | frozenset):
+        items = [_canonical(v, f"{where}{{}}") for v in value]
+        return sorted(items, key=lambda v: json.dumps(v, sort_keys=True))
+    if isinstance(value, dict):
+        return {str(k): _canonical(v, f"{where}[{k!r}]") for k, v in value.items()}
+    if hasattr(value, "dtype") and hasattr(value, "tolist"):  # a numpy array or scalar
+        if getattr(value, "ndim", 0) == 0:
+            return _canonical(value.item(), where)
+        return {"dtype": str(value.dtype), "shape": list(value.shape), "values": value.tolist()}
+    raise TypeError(f"settings_digest: {where} holds a {type(value).__name__}, which has no stable text")
