@@ -14,15 +14,13 @@ from semloco.envs.a1_field import PRIVILEGED_INFO_KEYS
 from semloco.perception.ground_map import CameraMount, LocalSpeedMap, attitude_rp, ground_points
 from semloco.policies import make_policy
 from semloco.policies.navigation import (
-    FieldPlanner,
     NavigatorConfig,
-    PlannerRoute,
     SpeedMapNavigator,
     StraightToGoal,
     approach_speed,
     cost_to_go,
-    plan_fastest_path,
 )
+from semloco.policies.planner import FieldPlanner, PlannerRoute, plan_fastest_path
 from semloco.terrain import load_catalogue
 from semloco.terrain.field import field_from_mapping, load_field
 

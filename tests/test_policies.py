@@ -5,7 +5,15 @@ from semloco.bench.trail import path_plot, run_trail_bench
 from semloco.cli import main
 from semloco.control import GaitSelector, Skill
 from semloco.control.gait import GaitParams
-from semloco.policies import FixedSpeed, LearnedSpeed, from_callable, make_policy
+from semloco.policies import (
+    REGISTRY,
+    FixedSpeed,
+    LearnedSpeed,
+    display_name,
+    from_callable,
+    make_policy,
+    policy_info,
+)
 
 OBS = {
     "image": np.zeros((240, 424, 3), np.uint8),
@@ -119,3 +127,100 @@ def test_only_policies_that_read_the_image_ask_for_camera_frames():
         assert make_policy(name).needs_image is False, name
     assert LearnedSpeed("s", lambda image: 1.0).needs_image is True
     assert from_callable(lambda obs: Skill(0.5, 0.0, GaitParams(2.0, 0.1, 0.28)), returns="skill").needs_image
+
+
+@pytest.fixture(scope="module")
+def small_checkpoint(tmp_path_factory):
+    """A speed-policy checkpoint for 64×48 frames (untrained: only its loading matters)."""
+    from semloco.perception.fchardnet import FCHarDNet
+    from semloco.perception.policy import SpeedPolicy
+    from semloco.perception.speed_head import SpeedHead
+
+    path = tmp_path_factory.mktemp("ckpt") / "policy.pt"
+    return SpeedPolicy(FCHarDNet(), SpeedHead(), "hidden", image_size=(64, 48)).save(path)
+
+
+def test_every_built_in_kind_builds_a_policy_that_agrees_with_its_registry_entry(small_checkpoint, tmp_path):
+    sweep = tmp_path / "sweep.json"
+    sweep.write_text(
+        '{"runs": [{"terrain": "grass", "speed_mps": 0.5, "success": true, "x_m": 5, "time_s": 10}]}'
+    )
+    arguments = {"CKPT": str(small_checkpoint), "SPEED": "1.2", "SWEEP_JSON": str(sweep)}
+    for kind in REGISTRY.kinds():
+        specs = (
+            [kind.name] if kind.argument is None else [f"{kind.name}:{arguments[kind.argument.placeholder]}"]
+        )
+        if kind.argument is not None and kind.argument.optional:
+            specs.append(kind.name)
+        for spec in specs:
+            described = make_policy(spec).describe()
+            assert described["spec"] == spec and described["kind"] == kind.name, spec
+            assert described["privileged"] is kind.privileged, spec
+            assert described["paper_key"] == kind.paper_key, spec
+
+
+def test_a_learned_policy_describes_its_checkpoint_and_asks_for_its_frame_size(small_checkpoint):
+    import hashlib
+
+    for kind in ("learned", "speed-only", "navigator", "straight-to-goal", "planner-route"):
+        policy = make_policy(f"{kind}:{small_checkpoint}")
+        assert policy.image_size == (64, 48) and policy.needs_image, kind
+    described = make_policy(f"fully-adaptive:{small_checkpoint}").describe()
+    assert described == {
+        "spec": f"fully-adaptive:{small_checkpoint}",
+        "display_name": "fully-adaptive:policy.pt",
+        "kind": "fully-adaptive",
+        "privileged": False,
+        "needs_image": True,
+        "checkpoint": hashlib.sha256(small_checkpoint.read_bytes()).hexdigest()[:16],
+        "paper_key": "learned",
+    }
+    assert make_policy("oracle").image_size == (424, 240)
+
+
+def test_policy_names_are_known_without_building_the_policy():
+    info = policy_info("learned:/nowhere/runs/policy.pt")  # no such file: nothing is read
+    assert (info.kind, info.argument, info.paper_key, info.display_name) == (
+        "learned",
+        "/nowhere/runs/policy.pt",
+        "learned",
+        "learned:policy.pt",
+    )
+    assert info.checkpoint_digest() == ""
+    assert policy_info("fixed:1.2").display_name == "fixed:1.2" and policy_info("fixed:1.2").paper_key is None
+    assert policy_info("planner-route:p.pt").privileged and not policy_info("navigator:p.pt").privileged
+    assert display_name("field-planner:/a/b/sweep.json") == "field-planner:sweep.json"
+    assert display_name("warp-drive:/a/b.pt") == "warp-drive:/a/b.pt"  # a stored name of another version
+
+
+def test_a_misused_known_name_says_what_is_wrong():
+    with pytest.raises(ValueError, match="'learned': give the checkpoint path after ':' \\(learned:CKPT\\)"):
+        make_policy("learned")
+    with pytest.raises(ValueError, match="'oracle:fast': oracle takes nothing after ':'"):
+        make_policy("oracle:fast")
+    with pytest.raises(ValueError, match=r"known: fixed-slow, .*fixed:SPEED, .*field-planner:SWEEP_JSON"):
+        make_policy("warp")
+
+
+def test_a_resolver_added_to_a_registry_names_specs_its_kinds_do_not():
+    from semloco.policies import PolicyKind, PolicyRegistry
+
+    registry = PolicyRegistry()
+    cruise = PolicyKind("cruise", lambda request: FixedSpeed(request.spec, 0.9), "0.9 m/s")
+    registry.register(cruise)
+    registry.add_resolver(
+        lambda spec: (cruise, spec) if spec.startswith("my.module:") else None, ("MODULE:NAME",)
+    )
+    policy = registry.build("my.module:cruise")
+    assert policy.speed_mps == 0.9 and policy.describe()["spec"] == "my.module:cruise"
+    with pytest.raises(ValueError, match="known: cruise, MODULE:NAME"):
+        registry.build("other")
+    with pytest.raises(ValueError, match="registered already"):
+        registry.register(cruise)
+
+
+def test_a_users_function_describes_itself_as_a_callable():
+    speed = from_callable(lambda image: 1.0, name="mine").describe()
+    skill = from_callable(lambda obs: Skill(0.5, 0.0, GaitParams(2.0, 0.1, 0.28)), returns="skill").describe()
+    assert (speed["kind"], speed["spec"], skill["kind"]) == ("callable", "mine", "callable")
+    assert LearnedSpeed("s", lambda image: 1.0, "gait-only").describe()["kind"] == "gait-only"

@@ -6,7 +6,7 @@ import pytest
 from semloco.control import Skill
 from semloco.control.gait import GaitParams
 from semloco.envs import A1TerrainEnv
-from semloco.policies import NAMED, PRIVILEGED, LearnedSpeed, from_callable, make_policy
+from semloco.policies import REGISTRY, LearnedSpeed, from_callable, make_policy
 
 OBS = {
     "image": np.zeros((240, 424, 3), np.uint8),
@@ -18,7 +18,7 @@ TRUTH_B = {"x_m": 41.0, "y_m": -1.4, "distance_m": 39.5, "speed_mps": 1.9}
 
 
 def _non_privileged():
-    named = [make_policy(n) for n in NAMED if n not in PRIVILEGED]
+    named = [make_policy(k.name) for k in REGISTRY.kinds() if k.argument is None and not k.privileged]
     speed = lambda image: 1.3  # noqa: E731  (a learned policy's image -> speed)
     learned = [LearnedSpeed(k, speed, k) for k in ("learned", "speed-only", "gait-only")]
     user = [

@@ -29,6 +29,7 @@ from __future__ import annotations
 import heapq
 import math
 from dataclasses import dataclass
+from typing import ClassVar
 
 import numpy as np
 
@@ -40,10 +41,8 @@ from semloco.perception.ground_map import (
     ground_points,
     speed_map_pixels,
 )
-from semloco.policies import SkillPolicy, skill_action
-
-# the privileged planners live in their own module; their names stay importable from here
-from semloco.policies.planner import FieldPlanner, PlannerRoute, plan_fastest_path, widened_pace
+from semloco.policies.planner import widened_pace
+from semloco.policies.skills import SkillPolicy, model_image_size, skill_action
 
 _QUAT = slice(24, 28)  # the IMU quaternion in ``proprio``
 
@@ -128,6 +127,8 @@ class SpeedMapNavigator(SkillPolicy):
     mount : the camera's intrinsics and mounting (default: the A1's front camera).
     """
 
+    kind: ClassVar[str] = "navigator"
+
     def __init__(
         self,
         name: str,
@@ -145,6 +146,10 @@ class SpeedMapNavigator(SkillPolicy):
         self.local_map = LocalSpeedMap(self.config.map_cell_m, self.config.memory_frames)
         self._pixels: dict[tuple[int, int], tuple[np.ndarray, np.ndarray]] = {}  # map shape → (U, V)
         self.reset(None)
+
+    @property
+    def image_size(self) -> tuple[int, int]:
+        return model_image_size(self.speed_fn)
 
     def reset(self, env) -> None:
         self.local_map.reset()
@@ -284,6 +289,8 @@ class StraightToGoal(SkillPolicy):
     ``final_approach_m`` of it, the slowest speed unless the goal lies within
     ``approach_cone_deg`` ahead (as `SpeedMapNavigator`, `approach_speed`)."""
 
+    kind: ClassVar[str] = "straight-to-goal"
+
     def __init__(
         self,
         name: str,
@@ -296,6 +303,10 @@ class StraightToGoal(SkillPolicy):
         super().__init__(name, selector or GaitSelector())
         self.speed_fn, self.gain, self.final_approach_m = speed_fn, float(gain), float(final_approach_m)
         self.approach_cone_deg = float(approach_cone_deg)
+
+    @property
+    def image_size(self) -> tuple[int, int]:
+        return model_image_size(self.speed_fn)
 
     def speed_of(self, obs, info):
         return float(self.speed_fn(obs["image"]))
@@ -311,13 +322,10 @@ class StraightToGoal(SkillPolicy):
 
 __all__ = [
     "CostToGo",
-    "FieldPlanner",
     "NavigatorConfig",
-    "PlannerRoute",
     "SpeedMapNavigator",
     "StraightToGoal",
     "approach_speed",
     "cost_to_go",
     "goal_yaw_rate",
-    "plan_fastest_path",
 ]

@@ -25,7 +25,7 @@ from typing import ClassVar
 import numpy as np
 
 from semloco.control.gait import SPEED_CLIP_MPS, GaitSelector, Skill
-from semloco.policies import SkillPolicy, skill_action
+from semloco.policies.skills import SkillPolicy, model_image_size, skill_action
 
 EDGE_PACE_S_PER_M = 4.0 / SPEED_CLIP_MPS[0]
 """The planner's pace within its clearance of the field's edge: four times the slowest
@@ -48,6 +48,8 @@ class FieldPlanner(SkillPolicy):
     gain: float = 1.5
     speeds_mps: Mapping[str, float] = field(default_factory=dict)
     needs_image: ClassVar[bool] = False
+    privileged: ClassVar[bool] = True
+    kind: ClassVar[str] = "field-planner"
     path_xy_m: np.ndarray = field(default_factory=lambda: np.zeros((0, 2)), repr=False)
 
     def reset(self, env) -> None:
@@ -95,10 +97,15 @@ class PlannerRoute(FieldPlanner):
     """
 
     needs_image: ClassVar[bool] = True
+    kind: ClassVar[str] = "planner-route"
 
     def __init__(self, name: str, speed_fn, selector: GaitSelector | None = None):
         super().__init__(name, selector or GaitSelector())
         self.speed_fn = speed_fn
+
+    @property
+    def image_size(self) -> tuple[int, int]:
+        return model_image_size(self.speed_fn)
 
     def _route_speed(self, obs, target) -> float:
         return float(self.speed_fn(obs["image"]))
