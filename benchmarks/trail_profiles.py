@@ -16,7 +16,8 @@ from collections import Counter
 from pathlib import Path
 
 from semloco.bench.results import TrailReport
-from semloco.bench.trail import PAPER_TRAIL, display_name, paper_key
+from semloco.bench.trail import PAPER_TRAIL
+from semloco.policies import display_name, policy_info
 
 
 def causes(report: TrailReport, policy: str) -> dict[str, int]:
@@ -52,7 +53,7 @@ def main() -> None:
         "|---|---|---|---|---|---|---|",
     ]
     for policy in policies:
-        paper = PAPER_TRAIL.get(paper_key(policy))
+        paper = PAPER_TRAIL.get(policy_info(policy).paper_key)
         pt = "—" if paper is None else ("∞" if paper[0] is None else f"{paper[0]:g}")
         pf = "—" if paper is None else str(paper[1])
         lines.append(

@@ -21,7 +21,7 @@ from semloco.bench.results import (
     WedgeResult,
     WedgeSummary,
 )
-from semloco.bench.runner import load_stored, run_all, run_key
+from semloco.bench.runner import load_stored, run_all, run_key, spec_fields
 from semloco.bench.sweep import format_sweep, sweep_cell, sweep_csv, write_sweep_report
 from semloco.bench.trail import TrailRun, run_one, write_trail_report
 from semloco.envs.config import EnvConfig
@@ -91,7 +91,7 @@ def test_a_run_judged_by_an_older_failure_rule_is_not_reused(tmp_path):
     spec = TrailRun(
         stored["policy"], stored["trail"], stored["seed"], stored["physics"], stored["checkpoint"]
     )
-    key = {"format": "semloco-run-v1", "spec": {**vars(spec)}, "args": [50, None]}  # as written before
+    key = {"format": "semloco-run-v1", "spec": spec_fields(spec), "args": [50, None]}  # no failure rule
     path = tmp_path / f"{spec.slug}.json"
     path.write_text(json.dumps({"key": key, "result": stored}))
     assert load_stored(path, run_key(spec, (50, None))) is None

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import os
 from dataclasses import dataclass
@@ -96,3 +97,28 @@ def test_sweep_stores_its_trials_and_resumes(tmp_path):
         "sweep.png",
         "sweep.svg",
     }
+
+
+def test_a_stored_trail_run_is_walked_again_for_another_mpc_horizon_or_an_unkeyed_controller(tmp_path):
+    from semloco.bench.trail import run_trail_bench
+    from semloco.config import settings_digest
+    from semloco.control import ControllerConfig, MpcConfig
+
+    kw = {"trail": "grass", "repeats": 1, "max_episode_s": 0.5, "out": tmp_path}
+    first = run_trail_bench(["fixed-slow"], **kw)
+    walked = []
+    same = run_trail_bench(["fixed-slow"], controller_config=ControllerConfig(), progress=walked.append, **kw)
+    assert walked == [] and same.runs == first.runs  # the env's defaults, given by name: reused
+    shorter = ControllerConfig(mpc=dataclasses.replace(MpcConfig(), horizon_steps=5))
+    again = run_trail_bench(["fixed-slow"], controller_config=shorter, progress=walked.append, **kw)
+    assert (
+        len(walked) == 1 and again.runs[0].controller == settings_digest(shorter) != first.runs[0].controller
+    )
+    (stored_path,) = (tmp_path / "runs").iterdir()
+    stored = json.loads(stored_path.read_text())
+    assert stored["key"]["spec"]["controller"] == settings_digest(shorter)
+    # a run stored before the controller was keyed: walked again, not reused and no error
+    del stored["key"]["spec"]["controller"], stored["result"]["controller"]
+    stored_path.write_text(json.dumps(stored))
+    run_trail_bench(["fixed-slow"], controller_config=shorter, progress=walked.append, **kw)
+    assert len(walked) == 2

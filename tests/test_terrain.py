@@ -219,15 +219,16 @@ def test_catalogue_digest_follows_the_physics_but_not_the_measured_safe_speed(ca
 
 
 def test_a_stored_trail_run_is_keyed_by_the_checkpoint_contents(tmp_path):
-    from semloco.bench.trail import fingerprints
+    from semloco.bench.trail import trail_runs
 
     ckpt = tmp_path / "policy.pt"
     ckpt.write_bytes(b"first")
-    physics, first = fingerprints(f"learned:{ckpt}", "course_gravel")
+    (first,) = trail_runs([f"learned:{ckpt}"], "course_gravel")
     ckpt.write_bytes(b"retrained")  # same file name, another policy
-    physics_again, second = fingerprints(f"learned:{ckpt}", "course_gravel")
-    assert physics_again == physics and second != first
-    assert fingerprints("fixed-slow", "course_gravel") == (physics, "")
+    (second,) = trail_runs([f"learned:{ckpt}"], "course_gravel")
+    assert second.physics == first.physics and second.checkpoint != first.checkpoint
+    (fixed,) = trail_runs(["fixed-slow"], "course_gravel")
+    assert (fixed.physics, fixed.checkpoint) == (first.physics, "")
 
 
 def test_textures_painted_later_are_the_ones_a_world_builds_with(catalogue):

@@ -25,15 +25,19 @@ import time
 from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
 
 from semloco.bench.field_results import FieldReport, FieldResult, FieldSummary
 from semloco.bench.report import markdown_table, profile_note, profile_suffix, write_report
-from semloco.bench.runner import run_specs
+from semloco.bench.runner import controller_for_runs, run_specs, spec_fields
 from semloco.robot.profiles import DEFAULT_PROFILE, robot_profile
 from semloco.sim.failures import Failure
 from semloco.terrain.seeds import EVALUATION
+
+if TYPE_CHECKING:
+    from semloco.control import ControllerConfig
 
 FIELDS = (
     "road_around_deep_grass",
@@ -48,6 +52,9 @@ edge of what the camera sees from the start), one (``open_meadow``) without."""
 
 @dataclass(frozen=True)
 class FieldRun:
+    """One walk of the field benchmark; its fields are its stored key (the controller settings
+    by their digest, `semloco.bench.runner.spec_fields`)."""
+
     policy: str
     field: str
     seed: int
@@ -55,10 +62,12 @@ class FieldRun:
     checkpoint: str = ""  # digest of the policy's checkpoint file, if it has one
     terrain_seed: int | None = None  # None: the evaluation range's seed of ``seed``
     profile: str = DEFAULT_PROFILE
+    controller: ControllerConfig | None = None  # None: the env's default (`controller_for_runs`)
 
     def __post_init__(self):
         if self.terrain_seed is None:
             object.__setattr__(self, "terrain_seed", EVALUATION.seed(self.seed))
+        object.__setattr__(self, "controller", controller_for_runs(self.controller))
 
     @property
     def slug(self) -> str:
@@ -89,17 +98,16 @@ def run_one(run: FieldRun, max_failures: int = 10, max_episode_s: float | None =
     from semloco.policies import make_policy
 
     policy = make_policy(run.policy, seed=run.seed)
-    speed_fn = getattr(policy, "speed_fn", None)
-    size = getattr(speed_fn, "image_size", (424, 240)) if policy.needs_image else (424, 240)
     env = A1FieldEnv(
         field=run.field,
         max_failures=max_failures,
         action_mode="skill",
         terrain_seed=run.terrain_seed,
         camera=policy.needs_image,
-        image_size=size,
+        image_size=policy.image_size,
         max_episode_s=max_episode_s,
         profile=run.profile,
+        controller_config=run.controller,
     )
     t0 = time.perf_counter()
     try:
@@ -121,6 +129,7 @@ def run_one(run: FieldRun, max_failures: int = 10, max_episode_s: float | None =
         seed=run.seed,
         terrain_seed=int(run.terrain_seed),
         profile=run.profile,
+        controller=spec_fields(run)["controller"],
         reached=bool(info["goal_reached"]),
         time_s=round(float(info["time_s"]), 3),
         failures=int(info["failures"]),
@@ -173,11 +182,13 @@ def run_field_bench(
     max_episode_s: float | None = None,
     ray_address: str | None = None,
     profile: str = DEFAULT_PROFILE,
+    controller_config: ControllerConfig | None = None,
 ) -> FieldReport:
     """Every policy × field × ``repeats`` seeds; with ``out``, runs stored in ``out/runs/``
     (resume) and the report and paths figure written there. Fields, policies and the profile
-    are checked before any walking."""
-    from semloco.bench.trail import checkpoint_digest
+    are checked before any walking. ``controller_config``: the controller's settings (None:
+    the env's defaults); they, the profile, the field's physics and the policy's checkpoint
+    are part of every stored run's key."""
     from semloco.policies import make_policy
     from semloco.terrain.field import load_field
 
@@ -188,12 +199,12 @@ def run_field_bench(
     for name in fields:
         load_field(name)  # an unknown field fails here
     robot_profile(profile)
-    for spec in policies:
-        make_policy(spec)  # an unknown name or a bad checkpoint fails here
+    # an unknown name or a bad checkpoint fails here
+    checkpoints = {p: make_policy(p).describe()["checkpoint"] for p in dict.fromkeys(policies)}
     physics = {f: field_digest(f) for f in fields}
-    checkpoints = {p: checkpoint_digest(p) for p in policies}
+    controller = controller_for_runs(controller_config)
     specs = [
-        FieldRun(p, f, seed, physics[f], checkpoints[p], profile=profile)
+        FieldRun(p, f, seed, physics[f], checkpoints[p], profile=profile, controller=controller)
         for f in fields
         for p in policies
         for seed in range(repeats)
@@ -219,7 +230,7 @@ def run_field_bench(
     )
     if out is not None:
         from semloco.bench.figures.fields import field_paths_figure
-        from semloco.bench.trail import display_name
+        from semloco.policies import display_name
 
         specs_by_name = {f: load_field(f) for f in fields}
         write_report(
@@ -234,7 +245,7 @@ def run_field_bench(
 
 def format_field(report: FieldReport) -> str:
     """The report's Markdown: one row per field and policy."""
-    from semloco.bench.trail import display_name
+    from semloco.policies import display_name
 
     def time_cell(row: FieldSummary) -> str:
         if row.time_s_mean is None:

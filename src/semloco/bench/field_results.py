@@ -5,7 +5,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 
-from semloco.bench.results import JsonRecord, _check_failure_count
+from semloco.bench.results import _OMIT_NONE, JsonRecord, _check_failure_count
 from semloco.sim.failures import Failure
 
 
@@ -15,7 +15,8 @@ class FieldResult(JsonRecord):
 
     ``time_s`` is the time to the goal, or the time walked when the goal was not reached
     (``reached`` False: the failure budget or the time limit ended it). ``path_x_m``/``path_y_m``
-    are the true trunk positions once per skill period (to 1 cm).
+    are the true trunk positions once per skill period (to 1 cm). ``controller`` is the digest
+    of the controller settings walked with (None in walks stored before they were keyed).
     """
 
     field: str
@@ -23,6 +24,7 @@ class FieldResult(JsonRecord):
     seed: int
     terrain_seed: int
     profile: str
+    controller: str | None = field(default=None, metadata={_OMIT_NONE: True})
     reached: bool
     time_s: float
     failures: int

@@ -66,14 +66,14 @@ def redraw_report(path: Path | str) -> list[Path]:
         return write_perf_figures(data, path)
     if kind == "unseen":
         from semloco.bench.figures import unseen_speeds_figure
-        from semloco.bench.trail import display_name
+        from semloco.policies import display_name
 
         fig = unseen_speeds_figure(UnseenReport.from_json(data), label=display_name)
         return list(save_figure(fig, path.with_suffix("")))
     if kind == "field":
         from semloco.bench.field_results import FieldReport
         from semloco.bench.figures.fields import field_paths_figure
-        from semloco.bench.trail import display_name
+        from semloco.policies import display_name
         from semloco.terrain.field import load_field
 
         report = FieldReport.from_json(data)

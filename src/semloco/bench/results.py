@@ -122,8 +122,10 @@ class TrailPath(JsonRecord):
 class TrailResult(JsonRecord):
     """One policy on one trail instance (`semloco.bench.trail.run_one`).
 
-    The first eight fields are the run's spec (`semloco.bench.trail.TrailRun`; ``terrain_seed``,
-    the terrain seed the run walked, is None in runs stored before it was kept). ``failures`` is
+    The fields up to ``controller`` are the run's spec as its stored key holds it
+    (`semloco.bench.trail.TrailRun`, `semloco.bench.runner.spec_fields`; ``terrain_seed``, the
+    terrain seed the run walked, is None in runs stored before it was kept; ``controller``, the
+    digest of the controller settings, in runs stored before they were keyed). ``failures`` is
     the count of ``failure_log``; ``speed_by_terrain_mps`` the mean speed over each class, in
     the order the classes were first walked; ``energy_j`` the motor work Σ|τ·q̇|·dt;
     ``wall_s`` the run's own computing time.
@@ -140,6 +142,7 @@ class TrailResult(JsonRecord):
     )  # None: stored before profiles (ideal)
     # who steered (`semloco.bench.trail.STEERING`); None: stored before it was chosen (odometry)
     steering: str | None = field(default=None, metadata={_OMIT_NONE: True})
+    controller: str | None = field(default=None, metadata={_OMIT_NONE: True})
     trail_length_m: float
     completed: bool
     traversal_time_s: float
@@ -319,8 +322,9 @@ class SweepReport(JsonRecord):
 class WedgeResult(JsonRecord):
     """One walk of ``semloco bench wedges`` (`semloco.bench.wedges.run_one`).
 
-    The first five fields are the run's spec (`semloco.bench.wedges.WedgeRun`; ``terrain_seed``
-    None in runs stored before it was kept).
+    The fields up to ``controller`` are the run's spec as its stored key holds it
+    (`semloco.bench.wedges.WedgeRun`, `semloco.bench.runner.spec_fields`; ``terrain_seed`` and
+    ``controller`` None in runs stored before they were kept).
     """
 
     trail: str
@@ -333,6 +337,7 @@ class WedgeResult(JsonRecord):
     )  # None: stored before profiles (ideal)
     foot_contact: str = "hfield"  # what the feet stood on (`semloco.terrain.world.WorldConfig`)
     catalogue: str | None = field(default=None, metadata={_OMIT_NONE: True})  # None: the shipped one
+    controller: str | None = field(default=None, metadata={_OMIT_NONE: True})
     distance_m: float
     wedges: int
     failures: int

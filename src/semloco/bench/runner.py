@@ -10,8 +10,11 @@ therefore loses at most the runs that were in flight, and the numbers do not dep
 worker count or on where a run ran.
 
 A stored result is reused only if it was produced for the same spec, extra arguments and
-failure rule (kept beside it as its ``key``); anything else in ``run_dir`` is run again. `run_specs` is the
-benchmarks' common skeleton around `run_all`: typed results and the wall time they took.
+failure rule (kept beside it as its ``key``); anything else in ``run_dir`` is run again. A
+spec's settings dataclass (the walking benchmarks' `ControllerConfig`, `controller_for_runs`)
+is keyed by its `semloco.config.settings_digest`, so a changed MPC horizon or gain walks the
+run again. `run_specs` is the benchmarks' common skeleton around `run_all`: typed results and
+the wall time they took.
 """
 
 from __future__ import annotations
@@ -20,26 +23,50 @@ import json
 import time
 from collections.abc import Callable, Sequence
 from concurrent.futures import as_completed
-from dataclasses import asdict, dataclass, is_dataclass
+from dataclasses import dataclass, fields, is_dataclass
 from pathlib import Path
-from typing import Any, Generic, TypeVar
+from typing import TYPE_CHECKING, Any, Generic, TypeVar
 
 from semloco.bench.results import JsonRecord
+from semloco.config import settings_digest
+
+if TYPE_CHECKING:
+    from semloco.control import ControllerConfig
 
 R = TypeVar("R", bound=JsonRecord)
 
 FORMAT = "semloco-run-v1"
 
 
+def controller_for_runs(config: ControllerConfig | None = None) -> ControllerConfig:
+    """The controller settings a benchmark's env walks with: ``config``, or for None what the
+    env builds then (the defaults at its default control period). A run's key digests these,
+    so changed defaults walk stored runs again too."""
+    from semloco.control import ControllerConfig
+    from semloco.envs.config import EnvTiming
+
+    return config if config is not None else ControllerConfig(control_dt_s=EnvTiming().control_dt_s)
+
+
+def spec_fields(spec: Any) -> dict[str, Any]:
+    """A run spec's fields as its stored key holds them: a nested settings dataclass by its
+    `semloco.config.settings_digest`, every other value as it is."""
+    out = {}
+    for f in fields(spec):
+        value = getattr(spec, f.name)
+        out[f.name] = settings_digest(value) if is_dataclass(value) else value
+    return out
+
+
 def run_key(spec: Any, args: Sequence[Any]) -> dict:
-    """What a stored result must have been computed from to be reused: the spec, the extra
-    arguments and the env's failure rule (runs stored before the rule was keyed lack it)."""
+    """What a stored result must have been computed from to be reused: the spec
+    (`spec_fields`), the extra arguments and the env's failure rule (runs stored before the
+    rule was keyed lack it)."""
     from semloco.envs.config import EnvConfig
 
-    fields = asdict(spec) if is_dataclass(spec) else repr(spec)
     return {
         "format": FORMAT,
-        "spec": fields,
+        "spec": spec_fields(spec) if is_dataclass(spec) else repr(spec),
         "args": json.loads(json.dumps(list(args), default=str)),
         "failure_rule": EnvConfig().failure_rule(),
     }
@@ -187,9 +214,9 @@ def run_specs(
 ) -> Runs[R]:
     """Run a benchmark's specs (stored runs reused) into typed results: `run_all` with a record.
 
-    The specs carry the digests their stored results are keyed by (terrain physics, checkpoint),
-    so a change of either runs them again. Parameters as for `run_all`; every result, stored or
-    new, is a ``result_type``.
+    The specs carry what their stored results are keyed by (the digests of the terrain
+    physics and the checkpoint, the controller settings), so a change of any runs them
+    again. Parameters as for `run_all`; every result, stored or new, is a ``result_type``.
     """
     started = time.perf_counter()
     results = run_all(fn, specs, args, workers, run_dir, ray_address, progress, result_type=result_type)

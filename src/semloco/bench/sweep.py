@@ -10,7 +10,8 @@ A class's ``max_safe_speed_mps`` is the highest speed whose trials *and all slow
 speeds' trials* all succeed; ``--write`` stores it in the catalogue.
 
 Trials run through `semloco.bench.runner.run_all`: in local processes or on Ray with the
-same numbers as a serial run, and, with a ``run_dir``, resumable.
+same numbers as a serial run, and, with a ``run_dir``, resumable: a stored trial is reused for
+the same class physics, speed, gait, robot profile and controller settings (`SweepRun`).
 """
 
 from __future__ import annotations
@@ -26,7 +27,7 @@ import numpy as np
 
 from semloco.bench.report import csv_text, markdown_table, profile_note, profile_suffix, write_report
 from semloco.bench.results import LearnedSpeedCell, SweepCell, SweepReport, SweepTrial, TrailResult
-from semloco.bench.runner import run_specs
+from semloco.bench.runner import controller_for_runs, run_specs
 from semloco.control import GaitSelector
 from semloco.robot.profiles import DEFAULT_PROFILE, robot_profile
 from semloco.sim.failures import Failure
@@ -35,12 +36,15 @@ from semloco.terrain.seeds import CALIBRATION
 if TYPE_CHECKING:
     from matplotlib.figure import Figure
 
+    from semloco.control import ControllerConfig
+
 DEFAULT_SPEEDS = (0.5, 0.75, 1.0, 1.25, 1.5)
 
 
 @dataclass(frozen=True)
 class SweepRun:
-    """One trial: a class's course at one speed with one seed."""
+    """One trial: a class's course at one speed with one seed; its fields are its stored key
+    (the controller settings by their digest, `semloco.bench.runner.spec_fields`)."""
 
     terrain: str
     speed_mps: float
@@ -49,10 +53,12 @@ class SweepRun:
     physics: str = ""  # digest of the class's entry: a stored trial of other physics is re-run
     terrain_seed: int | None = None  # None: the calibration range's seed of ``trial``
     profile: str = DEFAULT_PROFILE  # the simulated robot (`semloco.robot.profiles`)
+    controller: ControllerConfig | None = None  # None: the env's default (`controller_for_runs`)
 
     def __post_init__(self):
         if self.terrain_seed is None:
             object.__setattr__(self, "terrain_seed", CALIBRATION.seed(self.trial))
+        object.__setattr__(self, "controller", controller_for_runs(self.controller))
 
     @property
     def slug(self) -> str:
@@ -77,6 +83,7 @@ def run_trial(run: SweepRun, catalogue_path: str | None = None) -> SweepTrial:
         max_episode_s=goal / run.speed_mps * 2.0 + 10.0,
         action_mode="skill" if skill_mode else "speed",
         profile=run.profile,
+        controller_config=run.controller,
     )
     try:
         env.reset(seed=run.trial)
@@ -136,10 +143,12 @@ def run_sweep(
     run_dir: Path | str | None = None,
     ray_address: str | None = None,
     profile: str = DEFAULT_PROFILE,
+    controller_config: ControllerConfig | None = None,
 ) -> SweepReport:
     """Run the sweep; returns per-class success rates and ``max_safe_speed_mps``.
 
-    ``profile`` is the simulated robot (`semloco.robot.profiles`), part of every trial's key.
+    ``profile`` is the simulated robot (`semloco.robot.profiles`) and ``controller_config`` the
+    controller's settings (None: the env's defaults); both are part of every trial's key.
 
     ``swing_height_m`` replaces the selector's swing height in every run (to isolate SH).
     With ``run_dir`` every trial's result is stored there and reused (resume);
@@ -160,8 +169,9 @@ def run_sweep(
     robot_profile(profile)  # an unknown profile fails before any walking
     # max_safe_speed_mps is what the sweep measures: leave it out, or --write would void every run
     digest = {t: catalogue_digest([catalogue[t]], exclude=("max_safe_speed_mps",)) for t in terrains}
+    controller = controller_for_runs(controller_config)
     specs = [
-        SweepRun(t, float(s), k, swing_height_m, digest[t], profile=profile)
+        SweepRun(t, float(s), k, swing_height_m, digest[t], profile=profile, controller=controller)
         for t in terrains
         for s in speeds
         for k in range(trials)
@@ -264,17 +274,17 @@ def learned_speeds(
     ray_address: str | None = None,
     progress=None,
     profile: str = DEFAULT_PROFILE,
+    controller_config: ControllerConfig | None = None,
 ) -> dict[str, LearnedSpeedCell]:
-    """Mean walking speed of a learned policy over each class's stretch of its course."""
-    from semloco.bench.trail import TrailRun, checkpoint_digest, physics_digest, run_one
+    """Mean walking speed of a learned policy over each class's stretch of its course (runs of
+    `semloco.bench.trail.run_one`, stored by the same key)."""
+    from semloco.bench.trail import run_one, trail_runs
 
     policy = f"learned:{policy_ckpt}"
-    checkpoint = checkpoint_digest(policy)
-    physics = {t: physics_digest(t) for t in terrains}
     specs = [
-        TrailRun(policy, t, k, physics[t], checkpoint, profile=profile)
+        run
         for t in terrains
-        for k in range(trials)
+        for run in trail_runs([policy], t, trials, profile, controller_config=controller_config)
     ]
     runs = run_specs(
         run_one,

@@ -12,7 +12,9 @@ experiments, a failed robot is put back on its feet where it failed and goes on
 time, its failures (with where and why), its mean speed over each terrain class, and the motor
 work Σ|τ·q̇|·dt. Runs are independent: ``workers`` runs them in local processes, and a
 finished run's JSON in ``out/runs/`` is reused, so an interrupted benchmark resumes; results
-do not depend on the number of workers.
+do not depend on the number of workers. A stored run is reused only for the same policy (and
+the same contents of its checkpoint), trail physics, robot profile, steering, failure rule and
+controller settings (`TrailRun`).
 """
 
 from __future__ import annotations
@@ -21,7 +23,7 @@ import re
 import sys
 import time
 from collections.abc import Sequence
-from dataclasses import asdict, dataclass
+from dataclasses import dataclass
 from pathlib import Path
 from typing import TYPE_CHECKING
 
@@ -36,14 +38,17 @@ from semloco.bench.report import (
     write_report,
 )
 from semloco.bench.results import TrailPath, TrailReport, TrailResult, TrailSummary
-from semloco.bench.runner import run_specs
+from semloco.bench.runner import controller_for_runs, run_specs, spec_fields
 from semloco.bench.steering import STEERING, operator_steers
+from semloco.policies import display_name, make_policy, policy_info
 from semloco.robot.profiles import DEFAULT_PROFILE, robot_profile
 from semloco.sim.failures import SLIP_LOOKBACK_S, SLIP_SPEED_MPS, Failure
 from semloco.terrain.seeds import EVALUATION
 
 if TYPE_CHECKING:
     from matplotlib.figure import Figure
+
+    from semloco.control import ControllerConfig
 
 # the paper's Table 1 (test trail, 450 m): time (min) and failures; None = not finished ("∞")
 PAPER_TRAIL = {
@@ -72,6 +77,8 @@ PAPER_CAUSES = {
 
 @dataclass(frozen=True)
 class TrailRun:
+    """One run of the trail benchmark; its fields are its stored key (`spec_fields`)."""
+
     policy: str
     trail: str
     seed: int
@@ -80,10 +87,12 @@ class TrailRun:
     terrain_seed: int | None = None  # None: the evaluation range's seed of ``seed``
     profile: str = DEFAULT_PROFILE  # the simulated robot (`semloco.robot.profiles`)
     steering: str = "operator"  # who steers (`STEERING`)
+    controller: ControllerConfig | None = None  # None: the env's default (`controller_for_runs`)
 
     def __post_init__(self):
         if self.terrain_seed is None:
             object.__setattr__(self, "terrain_seed", EVALUATION.seed(self.seed))
+        object.__setattr__(self, "controller", controller_for_runs(self.controller))
         if self.steering not in STEERING:
             raise ValueError(f"steering must be one of {STEERING}, got {self.steering!r}")
 
@@ -103,52 +112,46 @@ def physics_digest(trail: str, catalogue_path: str | None = None) -> str:
     return catalogue_digest([catalogue[name] for name in load_trail(trail, catalogue).terrains()])
 
 
-def checkpoint_digest(policy: str) -> str:
-    """Digest of the policy's checkpoint file ("" for policies without one)."""
-    import hashlib
-
-    kind, sep, arg = policy.partition(":")
-    if sep and kind != "fixed" and Path(arg).is_file():
-        return hashlib.sha256(Path(arg).read_bytes()).hexdigest()[:16]
-    return ""
-
-
-def fingerprints(policy: str, trail: str) -> tuple[str, str]:
-    """(physics, checkpoint) digests for a run's stored key: a run walked with other terrain
-    physics or another checkpoint under the same file name is walked again, not reused."""
-    return physics_digest(trail), checkpoint_digest(policy)
-
-
-def display_name(policy: str) -> str:
-    """``learned:/long/path/policy.pt`` → ``learned:policy.pt`` for tables."""
-    kind, sep, arg = policy.partition(":")
-    return f"{kind}:{Path(arg).name}" if sep and kind != "fixed" else policy
-
-
-def paper_key(policy: str) -> str:
-    kind = policy.split(":", 1)[0]
-    return {"fully-adaptive": "learned"}.get(kind, kind)
+def trail_runs(
+    policies: Sequence[str],
+    trail: str,
+    repeats: int = 1,
+    profile: str = DEFAULT_PROFILE,
+    steering: str = "operator",
+    controller_config: ControllerConfig | None = None,
+) -> list[TrailRun]:
+    """Every policy × ``repeats`` seeds on ``trail`` as run specs, with the digests they are
+    stored by: a run walked with other terrain physics, another checkpoint under the same file
+    name or other controller settings is walked again, not reused."""
+    checkpoints = {p: policy_info(p).checkpoint_digest() for p in policies}
+    physics = physics_digest(trail)
+    controller = controller_for_runs(controller_config)
+    return [
+        TrailRun(
+            p, trail, seed, physics, checkpoints[p], profile=profile, steering=steering, controller=controller
+        )
+        for p in policies
+        for seed in range(repeats)
+    ]
 
 
 def run_one(run: TrailRun, max_failures: int = 50, max_episode_s: float | None = None) -> TrailResult:
     """Walk ``run.trail`` with ``run.policy``; the run's result (see the module docstring)."""
     from semloco.envs import A1TerrainEnv
     from semloco.envs.wrappers import RecoverFromFailures
-    from semloco.policies import make_policy
 
     policy = make_policy(run.policy, seed=run.seed)
     # a policy that reads no image gets none: the frame is most of a step's cost outside the
     # controller, and the physics does not depend on rendering
-    speed_fn = getattr(policy, "speed_fn", None)
-    size = getattr(speed_fn, "image_size", (424, 240)) if policy.needs_image else (424, 240)
     base = A1TerrainEnv(
         trail=run.trail,
         action_mode="skill",
         terrain_seed=run.terrain_seed,
         camera=policy.needs_image,
-        image_size=size,
+        image_size=policy.image_size,
         max_episode_s=max_episode_s,
         profile=run.profile,
+        controller_config=run.controller,
     )
     env = RecoverFromFailures(base, max_failures=max_failures)
     t0 = time.perf_counter()
@@ -184,7 +187,7 @@ def run_one(run: TrailRun, max_failures: int = 50, max_episode_s: float | None =
         per_terrain[name] = round(float(np.mean(np.array(speeds)[sel])), 4)
     keep = np.unique(np.linspace(0, len(xs) - 1, min(len(xs), 600)).round().astype(int))
     return TrailResult(
-        **asdict(run),
+        **spec_fields(run),
         trail_length_m=base.trail.length_m,
         completed=bool(reached),
         traversal_time_s=round(float(time_s), 2),
@@ -211,12 +214,14 @@ def run_trail_bench(
     ray_address: str | None = None,
     profile: str = DEFAULT_PROFILE,
     steering: str = "operator",
+    controller_config: ControllerConfig | None = None,
 ) -> TrailReport:
     """Every policy × ``repeats`` seeds on ``trail``; returns the report (runs + summary table).
 
     ``profile`` is the simulated robot (`semloco.robot.profiles`: ``"a1"``, the real one's
-    actuators and sensing, or ``"ideal"``); ``steering`` who steers (`STEERING`). Both are
-    part of every stored run's key.
+    actuators and sensing, or ``"ideal"``); ``steering`` who steers (`STEERING`);
+    ``controller_config`` the controller's settings (None: the env's defaults). All three are
+    part of every stored run's key (`trail_runs`).
 
     ``ray_address`` (``"auto"``, ``"local"`` or ``"ray://HOST:PORT"``) runs the runs as Ray tasks
     instead of local processes (``pip install 'semloco[ray]'``); each run is the same function
@@ -225,7 +230,6 @@ def run_trail_bench(
     Policies and the trail are checked before any walking. With ``out``, each run's JSON is
     stored in ``out/runs/`` and reused when present (resume).
     """
-    from semloco.policies import make_policy
     from semloco.terrain import load_trail
 
     if repeats < 1 or workers < 1:
@@ -234,13 +238,7 @@ def run_trail_bench(
     robot_profile(profile)  # an unknown profile too (an unknown steering: building the specs)
     for spec in policies:
         make_policy(spec)  # an unknown name or a bad checkpoint fails here
-    physics = physics_digest(trail)
-    checkpoints = {p: checkpoint_digest(p) for p in policies}
-    specs = [
-        TrailRun(p, trail, seed, physics, checkpoints[p], profile=profile, steering=steering)
-        for p in policies
-        for seed in range(repeats)
-    ]
+    specs = trail_runs(policies, trail, repeats, profile, steering, controller_config)
     runs = run_specs(
         run_one,
         specs,
@@ -277,7 +275,7 @@ def summarize(results: Sequence[TrailResult]) -> tuple[TrailSummary, ...]:
         for r in rs:
             for k, v in r.speed_by_terrain_mps.items():
                 terr.setdefault(k, []).append(v)
-        paper = PAPER_TRAIL.get(paper_key(policy))
+        paper = PAPER_TRAIL.get(_paper_key(policy))
         rows.append(
             TrailSummary(
                 policy=policy,
@@ -299,6 +297,14 @@ def summarize(results: Sequence[TrailResult]) -> tuple[TrailSummary, ...]:
             )
         )
     return tuple(rows)
+
+
+def _paper_key(policy: str) -> str | None:
+    """The policy's row of the paper's Table 1 (None: none, or a name of another version)."""
+    try:
+        return policy_info(policy).paper_key
+    except ValueError:
+        return None
 
 
 def failure_causes(results: Sequence[TrailResult]) -> dict[str, int]:
@@ -331,7 +337,7 @@ def _causes_table(report: TrailReport, paper_trail: bool) -> list[str]:
             display_name(r.policy),
             ", ".join(f"{c}: {n}" for c, n in (r.failure_causes or {}).items()) or "none",
             ", ".join(f"{c}: {n}" for c, n in (r.fall_causes or {}).items()) or "—",
-            PAPER_CAUSES.get(paper_key(r.policy), "—") if paper_trail else "—",
+            PAPER_CAUSES.get(_paper_key(r.policy), "—") if paper_trail else "—",
         ]
         for r in report.summary
     ]

@@ -17,12 +17,16 @@ from __future__ import annotations
 import time
 from collections.abc import Sequence
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
 
 from semloco.bench.report import markdown_table, profile_note, steering_note, write_report
 from semloco.bench.results import TrailReport, UnseenReport, UnseenRow
 from semloco.robot.profiles import DEFAULT_PROFILE
+
+if TYPE_CHECKING:
+    from semloco.control import ControllerConfig
 
 # trail → (the paper's terrain type, its length in km, its average speed in m/s)
 UNSEEN_TRAILS = {
@@ -73,10 +77,13 @@ def run_unseen_bench(
     ray_address: str | None = None,
     profile: str = DEFAULT_PROFILE,
     steering: str = "operator",
+    controller_config: ControllerConfig | None = None,
 ) -> UnseenReport:
     """Every policy × ``repeats`` seeds on each trail; with ``out``, each trail's runs and
     report go to ``out/<trail>/`` (resumable) and the summary to ``out/unseen.{json,md}``.
-    ``steering``: who steers (`semloco.bench.trail.STEERING`)."""
+    ``steering``: who steers (`semloco.bench.trail.STEERING`); ``controller_config``: the
+    controller's settings (None: the env's defaults), part of every stored run's key as in
+    `semloco.bench.trail.run_trail_bench`."""
     from semloco.bench.trail import run_trail_bench
     from semloco.terrain import load_trail
 
@@ -96,6 +103,7 @@ def run_unseen_bench(
             ray_address=ray_address,
             profile=profile,
             steering=steering,
+            controller_config=controller_config,
         )
         for trail in trails
     }
@@ -108,7 +116,7 @@ def run_unseen_bench(
     )
     if out is not None:
         from semloco.bench.figures import unseen_speeds_figure
-        from semloco.bench.trail import display_name
+        from semloco.policies import display_name
 
         write_report(
             Path(out),
@@ -122,7 +130,7 @@ def run_unseen_bench(
 
 def format_unseen(report: UnseenReport) -> str:
     """The report's Markdown: mean speed per trail beside the paper's Table 3."""
-    from semloco.bench.trail import display_name
+    from semloco.policies import display_name
 
     def paper(row: UnseenRow) -> str:
         if row.paper_mean_speed_mps is None:

@@ -12,7 +12,7 @@ seed ``CALIBRATION.seed(k)`` (`semloco.terrain.seeds`: wedges are what the terra
 against), stored as its ``terrain_seed``, and seeds ``env.reset`` (sensor noise).
 
 Runs are independent (`semloco.bench.runner.run_all`): ``workers`` processes, resumable from
-``out/runs/``.
+``out/runs/`` (a stored run is reused for the same `WedgeRun`, controller settings included).
 """
 
 from __future__ import annotations
@@ -20,19 +20,23 @@ from __future__ import annotations
 import re
 import time
 from collections.abc import Sequence
-from dataclasses import asdict, dataclass
+from dataclasses import dataclass
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import mujoco
 import numpy as np
 
 from semloco.bench.report import markdown_table, profile_note, profile_suffix, write_report
 from semloco.bench.results import WedgeReport, WedgeResult, WedgeSummary
-from semloco.bench.runner import run_specs
+from semloco.bench.runner import controller_for_runs, run_specs, spec_fields
 from semloco.robot import a1
 from semloco.robot.profiles import DEFAULT_PROFILE, robot_profile
 from semloco.sim.failures import Failure
 from semloco.terrain.seeds import CALIBRATION
+
+if TYPE_CHECKING:
+    from semloco.control import ControllerConfig
 
 WEDGE_FORCE_N = 400.0
 """Contact-sensor reading that no walking load reaches for long (about 6 times a stance foot's)."""
@@ -50,10 +54,12 @@ class WedgeRun:
     profile: str = DEFAULT_PROFILE  # the simulated robot (`semloco.robot.profiles`)
     foot_contact: str = "hfield"  # what the feet stand on (`semloco.terrain.world.WorldConfig`)
     catalogue: str | None = None  # terrain catalogue TOML (None: the shipped one; `physics` keys it)
+    controller: ControllerConfig | None = None  # None: the env's default (`controller_for_runs`)
 
     def __post_init__(self):
         if self.terrain_seed is None:
             object.__setattr__(self, "terrain_seed", CALIBRATION.seed(self.seed))
+        object.__setattr__(self, "controller", controller_for_runs(self.controller))
 
     @property
     def slug(self) -> str:
@@ -109,6 +115,7 @@ def run_one(run: WedgeRun, force_n: float = WEDGE_FORCE_N, hold_s: float = WEDGE
         profile=run.profile,
         world_config=WorldConfig(foot_contact=run.foot_contact),
         catalogue_path=run.catalogue,
+        controller_config=run.controller,
     )
     env = RecoverFromFailures(base, max_failures=50)
     detector = WedgeDetector(base.robot.model, base.robot.config.sim_dt_s, force_n, hold_s)
@@ -125,7 +132,7 @@ def run_one(run: WedgeRun, force_n: float = WEDGE_FORCE_N, hold_s: float = WEDGE
         env.close()
     distance = float(info["x_m"] - x0)
     return WedgeResult(
-        **asdict(run),
+        **spec_fields(run),
         distance_m=round(distance, 3),
         wedges=detector.wedges,
         failures=info["failures"],
@@ -147,12 +154,14 @@ def run_wedge_bench(
     profile: str = DEFAULT_PROFILE,
     foot_contact: str = "hfield",
     catalogue_path: str | None = None,
+    controller_config: ControllerConfig | None = None,
 ) -> WedgeReport:
     """Every speed × ``seeds`` terrain instances on ``trail``; the report (runs + summary).
 
     ``profile`` is the simulated robot (`semloco.robot.profiles`), ``foot_contact`` what the
-    feet stand on (`semloco.terrain.world.WorldConfig`); both are part of every run's key, and
-    so is the digest of the trail's classes in ``catalogue_path`` (None: the shipped catalogue).
+    feet stand on (`semloco.terrain.world.WorldConfig`), ``controller_config`` the controller's
+    settings (None: the env's defaults); all three are part of every run's key, and so is the
+    digest of the trail's classes in ``catalogue_path`` (None: the shipped catalogue).
     """
     from semloco.bench.trail import physics_digest
     from semloco.terrain.world import WorldConfig
@@ -167,8 +176,18 @@ def run_wedge_bench(
     robot_profile(profile)
     WorldConfig(foot_contact=foot_contact)
     catalogue = None if catalogue_path is None else str(catalogue_path)
+    controller = controller_for_runs(controller_config)
     specs = [
-        WedgeRun(trail, float(v), s, physics, profile=profile, foot_contact=foot_contact, catalogue=catalogue)
+        WedgeRun(
+            trail,
+            float(v),
+            s,
+            physics,
+            profile=profile,
+            foot_contact=foot_contact,
+            catalogue=catalogue,
+            controller=controller,
+        )
         for v in speeds
         for s in range(seeds)
     ]

@@ -112,7 +112,7 @@ def trail_paths_figure(report: TrailReport, label: Callable[[str], str] = str) -
     report : TrailReport
         The trail benchmark's report; its trail must load (`semloco.terrain.load_trail`).
     label : callable
-        A policy spec's row label (e.g. `semloco.bench.trail.display_name`).
+        A policy spec's row label (e.g. `semloco.policies.display_name`).
 
     Returns
     -------
@@ -230,7 +230,7 @@ def unseen_speeds_figure(report: UnseenReport, label: Callable[[str], str] = str
     """``semloco bench unseen``'s figure: each policy's mean speed per trail (± std over seeds,
     failures written above the bar) beside the paper's average speed on its trail of that type
     (Appendix, Table 3); ``label`` names a policy spec in the legend (e.g.
-    `semloco.bench.trail.display_name`)."""
+    `semloco.policies.display_name`)."""
     trails = list(dict.fromkeys(r.trail for r in report.rows))
     policies = list(dict.fromkeys(r.policy for r in report.rows))
     fig = new_figure(max(5.0, 1.5 * len(trails) + 2.0), 3.6)
