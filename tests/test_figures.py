@@ -292,6 +292,19 @@ def test_report_redraw_command_lists_the_files_it_wrote(tmp_path, capsys):
     assert "no results folder" in capsys.readouterr().err
 
 
+def test_a_written_report_names_its_version_and_reads_back_as_one_stored_without_it(tmp_path):
+    import semloco
+    from semloco.bench.report import write_report
+
+    stored = json.loads((RESULTS / "sweep_moss.json").read_text())
+    assert "semloco_version" not in stored  # written before reports named their version
+    write_report(tmp_path, "sweep_moss", stored)
+    written = json.loads((tmp_path / "sweep_moss.json").read_text())
+    assert written == {"semloco_version": semloco.__version__, **stored}
+    assert SweepReport.from_json(written) == SweepReport.from_json(stored)
+    assert [p.name for p in redraw_results(tmp_path)] == ["sweep_moss.png", "sweep_moss.svg"]
+
+
 def test_the_trail_report_counts_failure_causes_per_policy_by_kind_and_terrain():
     grass_fall = Failure("fall", "trunk tipped over", 8.0, t_s=10.0, terrain="grass", cause="bump")
     stuck = Failure("stuck", "gained 0.9 m in 6 s", 12.0, t_s=20.0, terrain="deep_grass")

@@ -9,6 +9,7 @@ from pathlib import Path
 import pytest
 from PIL import Image
 
+import semloco
 from semloco.bench.report import csv_text, markdown_table, write_report
 from semloco.bench.results import (
     LearnedSpeedCell,
@@ -80,7 +81,12 @@ def test_stored_reports_give_the_stored_report_files_byte_for_byte_and_their_fig
     ):
         stored = RESULTS / ("sweep_learned" if folder == "sweep" else folder)
         for name in texts:
-            assert (tmp_path / folder / name).read_bytes() == (stored / name).read_bytes(), name
+            written = (tmp_path / folder / name).read_bytes()
+            if name.endswith(".json"):  # the one addition: the version that wrote it, first
+                version = f'\n  "semloco_version": {json.dumps(semloco.__version__)},'.encode()
+                assert written.startswith(b"{" + version), name
+                written = written.replace(version, b"", 1)
+            assert written == (stored / name).read_bytes(), name
         with Image.open(tmp_path / folder / f"{figure}.png") as im:
             assert im.format == "PNG"
         assert "<svg" in (tmp_path / folder / f"{figure}.svg").read_text()
@@ -239,7 +245,10 @@ def test_csv_text_quotes_where_needed_and_ends_lines_as_asked():
 def test_write_report_writes_only_the_files_it_is_given(tmp_path):
     written = write_report(tmp_path / "r", "wedges", {"a": 1}, markdown="# t\n")
     assert [p.name for p in written] == ["wedges.json", "wedges.md"]
-    assert json.loads((tmp_path / "r" / "wedges.json").read_text()) == {"a": 1}
+    assert json.loads((tmp_path / "r" / "wedges.json").read_text()) == {
+        "semloco_version": semloco.__version__,
+        "a": 1,
+    }
     assert sorted(p.name for p in (tmp_path / "r").iterdir()) == ["wedges.json", "wedges.md"]
 
 

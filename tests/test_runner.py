@@ -100,6 +100,7 @@ def test_sweep_stores_its_trials_and_resumes(tmp_path):
 
 
 def test_a_stored_trail_run_is_walked_again_for_another_mpc_horizon_or_an_unkeyed_controller(tmp_path):
+    import semloco
     from semloco.bench.trail import run_trail_bench
     from semloco.config import settings_digest
     from semloco.control import ControllerConfig, MpcConfig
@@ -117,6 +118,7 @@ def test_a_stored_trail_run_is_walked_again_for_another_mpc_horizon_or_an_unkeye
     (stored_path,) = (tmp_path / "runs").iterdir()
     stored = json.loads(stored_path.read_text())
     assert stored["key"]["spec"]["controller"] == settings_digest(shorter)
+    assert stored["semloco_version"] == semloco.__version__
     # a run stored before the controller was keyed: walked again, not reused and no error
     del stored["key"]["spec"]["controller"], stored["result"]["controller"]
     stored_path.write_text(json.dumps(stored))

@@ -13,12 +13,13 @@ Every stage reuses what an earlier, interrupted run left in the folder.
 
 from __future__ import annotations
 
-import json
 import sys
 import time
 from pathlib import Path
 
 import numpy as np
+
+from semloco.bench.report import write_json
 
 
 def _say(msg: str) -> None:
@@ -193,7 +194,7 @@ def run_demo(
         "stages_s": stages,
         "total_s": round(time.perf_counter() - t0, 1),
     }
-    (out / "summary.json").write_text(json.dumps(summary, indent=2))
+    write_json(out / "summary.json", summary)
     table = format_trail(report)
     _write_readme(out, summary, train, r2, table)
     print(table)

@@ -18,11 +18,12 @@ Stages (each skipped or continued when its output exists):
 
 from __future__ import annotations
 
-import json
 import sys
 import time
 from dataclasses import replace
 from pathlib import Path
+
+from semloco.bench.report import write_json
 
 PAPER_POLICIES = (
     "fixed-slow",
@@ -153,5 +154,5 @@ def run_reproduce(
         "reports": {k: str(out / k) for k in ("ablation", "trail", "sweep", "unseen")},
         "total_s": round(time.perf_counter() - t0, 1),
     }
-    (out / "summary.json").write_text(json.dumps(summary, indent=2))
+    write_json(out / "summary.json", summary)
     return summary

@@ -2,7 +2,9 @@
 
 `write_report` writes a benchmark's report folder (``NAME.json`` and, where the benchmark has
 them, ``NAME.csv``, ``NAME.md`` and its figure as PNG and SVG); `markdown_table` builds every Markdown
-table the benchmarks print or write; `csv_text` every CSV table.
+table the benchmarks print or write; `csv_text` every CSV table. Every JSON file a benchmark
+writes names the version that wrote it (`stamped`: ``"semloco_version"``); readers ignore the
+key, so files without it load as before.
 """
 
 from __future__ import annotations
@@ -18,6 +20,23 @@ import numpy as np
 
 if TYPE_CHECKING:
     from matplotlib.figure import Figure
+
+
+VERSION_KEY = "semloco_version"
+
+
+def stamped(data: dict[str, Any]) -> dict[str, Any]:
+    """``data`` with ``"semloco_version"`` (`semloco.__version__`, the version writing it) first."""
+    from semloco import __version__
+
+    return {VERSION_KEY: __version__, **{k: v for k, v in data.items() if k != VERSION_KEY}}
+
+
+def write_json(path: Path | str, data: dict[str, Any]) -> Path:
+    """Write a benchmark's JSON file (`stamped`, indented by 2) at ``path``; returns it."""
+    path = Path(path)
+    path.write_text(json.dumps(stamped(data), indent=2))
+    return path
 
 
 def profile_note(profile: str | None) -> str:
@@ -96,7 +115,8 @@ def write_report(
     name : str
         File stem: ``NAME.json``, ``NAME.csv``, ``NAME.md``.
     data : dict
-        The report's JSON (a record's ``to_json()``), written with an indent of 2.
+        The report's JSON (a record's ``to_json()``), written with an indent of 2 and the
+        version that wrote it (`stamped`).
     csv, markdown : str, optional
         The CSV and Markdown texts, written as they are.
     picture : matplotlib.figure.Figure or (H, W, 3) uint8 array, optional
@@ -110,7 +130,7 @@ def write_report(
     """
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
-    texts = {f"{name}.json": json.dumps(data, indent=2), f"{name}.csv": csv, f"{name}.md": markdown}
+    texts = {f"{name}.json": json.dumps(stamped(data), indent=2), f"{name}.csv": csv, f"{name}.md": markdown}
     written = []
     for file_name, text in texts.items():
         if text is not None:

@@ -27,6 +27,7 @@ from dataclasses import dataclass, fields, is_dataclass
 from pathlib import Path
 from typing import TYPE_CHECKING, Any, Generic, TypeVar
 
+from semloco.bench.report import stamped
 from semloco.bench.results import JsonRecord
 from semloco.config import settings_digest
 
@@ -84,11 +85,12 @@ def load_stored(path: Path, key: dict) -> dict | None:
 
 
 def store(path: Path, key: dict, result: dict | JsonRecord) -> None:
-    """Store ``result`` (a record as its ``to_json()``) at ``path`` with its ``key``, atomically."""
+    """Store ``result`` (a record as its ``to_json()``) at ``path`` with its ``key`` and the
+    version that computed it (`semloco.bench.report.stamped`), atomically."""
     data = result.to_json() if isinstance(result, JsonRecord) else result
     path.parent.mkdir(parents=True, exist_ok=True)
     tmp = path.with_name(path.name + ".tmp")
-    tmp.write_text(json.dumps({"key": key, "result": data}))
+    tmp.write_text(json.dumps(stamped({"key": key, "result": data})))
     tmp.replace(path)
 
 

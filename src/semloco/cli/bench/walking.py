@@ -22,6 +22,7 @@ import sys
 from dataclasses import replace
 from pathlib import Path
 
+from semloco.bench.report import write_json
 from semloco.cli.args import add_profile_option, finite, positive_float, positive_int
 
 
@@ -56,7 +57,7 @@ def _run_perf(args) -> int:
     )
     if args.out is not None:
         args.out.parent.mkdir(parents=True, exist_ok=True)
-        args.out.write_text(json.dumps(report, indent=2))
+        write_json(args.out, report)
         write_perf_figures(report, args.out)
     print(json.dumps(report) if args.json else format_perf_table(report))
     return 0
@@ -91,7 +92,7 @@ def _run_scenarios(args) -> int:
     report = run_scenarios(scenarios, seed=args.seed, only=args.only, progress=progress, profile=args.profile)
     if args.out is not None:
         args.out.parent.mkdir(parents=True, exist_ok=True)
-        args.out.write_text(json.dumps(report, indent=2))
+        write_json(args.out, report)
     print(json.dumps(report) if args.json else format_scenarios(report))
     return 0 if report["passed"] else 1
 
@@ -189,7 +190,7 @@ def _run_sweep(args) -> int:
         write_max_safe_speeds(report, args.catalogue or data_path("envs") / "terrains.toml")
     if args.out is not None:
         args.out.parent.mkdir(parents=True, exist_ok=True)
-        args.out.write_text(json.dumps(report.to_json(), indent=2))
+        write_json(args.out, report.to_json())
     print(json.dumps(report.to_json()) if args.json else format_sweep(report))
     return 0
 
@@ -309,7 +310,7 @@ def _run_udp(args) -> int:
     )
     if args.out is not None:
         args.out.parent.mkdir(parents=True, exist_ok=True)
-        args.out.write_text(json.dumps(report, indent=2))
+        write_json(args.out, report)
     print(json.dumps(report) if args.json else format_udp(report))
     return 0 if report["error"] is None else 1
 
