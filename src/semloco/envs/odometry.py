@@ -4,7 +4,7 @@ Both envs integrate the controller's estimated trunk velocity
 (`semloco.control.ControllerDiagnostics.velocity_world_mps`, from leg kinematics and the IMU)
 once per control tick, and take the heading from the IMU quaternion the robot reports, both
 relative to the pose at ``reset``. The result is ``info["odom_x_m"]``, ``info["odom_y_m"]`` and
-``info["odom_heading_rad"]``: the same signal on `A1TerrainEnv` and `A1RobotEnv`, so one policy
+``info["odom_heading_rad"]``: the same signal in simulation and on the robot, so one policy
 steers the same way on both.
 """
 
