@@ -16,7 +16,8 @@ checkout) runs the same walks in a fresh subprocess with its own ``src`` first o
   ``road_around_deep_grass`` (seed 0) and the same walk stepped by hand in
   ``semloco/A1Field-v0``, hashing ``info``, ``proprio``, ``goal`` and the camera ``image``.
 
-The report says, walk by walk, whether the two trees agree, and where they first differ.
+The report says, walk by walk, whether the two trees agree, and where they first differ; a
+result field only one tree writes (a new key) is listed and does not count as a difference.
 """
 
 from __future__ import annotations
@@ -128,8 +129,11 @@ def compare(old: dict, new: dict) -> dict:
             )
             rows[key] = {"equal": False, "first_differing_step": first, "steps": [len(a), len(b)]}
         elif isinstance(a, dict) and isinstance(b, dict):
-            keys = sorted(k for k in set(a) | set(b) if a.get(k) != b.get(k))
-            rows[key] = {"equal": False, "differing_keys": keys}
+            # a key one tree's results have and the other's lack (a new field) is no difference
+            # in the walk: it is listed, and the shared keys decide
+            keys = sorted(k for k in set(a) & set(b) if a[k] != b[k])
+            rows[key] = {"equal": not keys, "differing_keys": keys, "only_old": sorted(set(a) - set(b)),
+                         "only_new": sorted(set(b) - set(a))}  # fmt: skip
         else:
             rows[key] = {"equal": False, "old": a is not None, "new": b is not None}
     return rows

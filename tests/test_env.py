@@ -80,6 +80,7 @@ def test_async_vector_env_steps():
         (np.array([2.5, 0.0]), "outside the action space at index \\[0\\]"),
         (np.array([1.0, np.nan]), "not finite"),
         (np.array([1.0]), "shape"),
+        (np.array([1.0, 0.0, 3.0, 0.1, 0.28]), r"shape \(2,\), got \(5,\): .* is for action_mode='skill'"),
     ],
 )
 def test_bad_actions_are_rejected_by_name(env, action, message):

@@ -224,3 +224,13 @@ def test_a_users_function_describes_itself_as_a_callable():
     skill = from_callable(lambda obs: Skill(0.5, 0.0, GaitParams(2.0, 0.1, 0.28)), returns="skill").describe()
     assert (speed["kind"], speed["spec"], skill["kind"]) == ("callable", "mine", "callable")
     assert LearnedSpeed("s", lambda image: 1.0, "gait-only").describe()["kind"] == "gait-only"
+
+
+def test_a_speed_outside_the_envs_range_is_clipped_with_one_warning_naming_the_policy():
+    obs = {"image": np.zeros((240, 424, 3), np.uint8), "proprio": np.r_[np.zeros(24), 1.0, np.zeros(13)]}
+    policy = from_callable(lambda image: 2.6, name="eager")
+    with pytest.warns(UserWarning, match=r"policy 'eager' asked for 2\.6 m/s, outside .*\[0, 2\] m/s") as seen:
+        first = policy(obs, {})
+        second = policy(obs, {})
+    assert len(seen) == 1
+    assert first[0] == second[0] == 2.0

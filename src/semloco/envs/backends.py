@@ -27,6 +27,7 @@ from semloco.robot import MotorCommand, MujocoRobot, RobotState
 from semloco.robot.a1 import FRONT_CAMERA
 from semloco.robot.udp.client import RobotLinkError
 from semloco.sensors import MujocoCamera
+from semloco.sensors.camera import CameraFrame
 from semloco.sim.failures import SlipWatch, fall_reason
 from semloco.terrain.catalogue import TerrainClass
 from semloco.terrain.drag import LayerDrag
@@ -48,14 +49,6 @@ class TickFailure:
     reason: str
     t_s: float
     cause: str | None = None
-
-
-@dataclass(frozen=True)
-class Frame:
-    """One camera frame: RGB (H, W, 3) uint8 and, when asked for, RUGD labels (H, W)."""
-
-    rgb: np.ndarray
-    labels: np.ndarray | None = None
 
 
 class MujocoBackend:
@@ -188,9 +181,9 @@ class MujocoBackend:
         """Build the front camera now (a missing GL back end fails here, not at the first step)."""
         _ = self.camera
 
-    def frame(self, labels: bool) -> Frame:
-        frame = self.camera.read(labels=labels)
-        return Frame(frame.rgb, frame.labels.astype(np.uint8) if labels else None)
+    def frame(self, labels: bool) -> CameraFrame:
+        """The front camera's frame (with RUGD labels when asked for)."""
+        return self.camera.read(labels=labels)
 
     def render(self, mode: str | None, image: np.ndarray):
         """The chase camera's RGB (``"rgb_array"``), or MuJoCo's viewer (``"human"``)."""
@@ -308,8 +301,9 @@ class UdpBackend:
     def prepare_camera(self) -> None:
         """The robot's camera is the caller's; nothing to build."""
 
-    def frame(self, labels: bool) -> Frame | None:
-        return None if self.camera is None else Frame(self.camera.read().rgb)
+    def frame(self, labels: bool) -> CameraFrame | None:
+        """The camera's frame (RGB only: nobody labels the real ground), or None without one."""
+        return None if self.camera is None else self.camera.read()
 
     def render(self, mode: str | None, image: np.ndarray):
         """The camera's last image (``"rgb_array"``)."""

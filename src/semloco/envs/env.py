@@ -347,8 +347,8 @@ class SemlocoEnv(Env):
             frame = self.backend.frame(labels=self._segmentation)
             if frame is not None:
                 self._image = frame.rgb
-                if frame.labels is not None:
-                    self._labels = frame.labels
+                if self._segmentation:
+                    self._labels = frame.labels.astype(np.uint8)
             self._ticks_since_render = 0
         self._proprio = proprio_of(self.robot.read_state())
 

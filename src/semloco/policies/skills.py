@@ -13,11 +13,16 @@ from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import Any, ClassVar
 
+import warnings
+
 import numpy as np
 
 from semloco.control.gait import GaitParams, GaitSelector, Skill
 from semloco.demos.demonstrator import DemonstratorConfig, ScriptedDemonstrator, heading_of
 from semloco.policies.registry import PolicyInfo
+
+SPEED_RANGE_MPS = (0.0, 2.0)
+"""Forward speeds the env's ``"skill"`` actions take (m/s); a policy's speed is clipped to it."""
 
 DEFAULT_IMAGE_SIZE = (424, 240)
 """(width, height) of the camera frames a policy without a speed model of its own asks for:
@@ -118,8 +123,22 @@ class SkillPolicy(ABC):
         return self.selector.gait(speed_mps)
 
     def __call__(self, obs: dict, info: dict) -> np.ndarray:
-        speed = float(np.clip(self.speed_of(obs, info), 0.0, 2.0))
+        speed = self.clipped(self.speed_of(obs, info))
         return skill_action(Skill(speed, steer(obs, info), self.gait_of(speed, obs, info)))
+
+    def clipped(self, speed_mps: float) -> float:
+        """``speed_mps`` within the env's speed range `SPEED_RANGE_MPS`; the first time a speed
+        outside it is asked for, a warning names the policy and the speed."""
+        low, high = SPEED_RANGE_MPS
+        speed = float(speed_mps)
+        if not low <= speed <= high and not getattr(self, "_warned_clip", False):
+            self._warned_clip = True
+            warnings.warn(
+                f"policy {self.name!r} asked for {speed:g} m/s, outside the env's [{low:g}, {high:g}] m/s: "
+                "clipped (this warning is given once per policy)",
+                stacklevel=3,
+            )
+        return min(max(speed, low), high)
 
 
 class FixedSpeed(SkillPolicy):
@@ -169,7 +188,7 @@ class LearnedSpeed(SkillPolicy):
         self.last_learned_mps = learned
         speed = 0.8 if self.mode == "gait-only" else learned
         gait = self.selector.gait(1.0 if self.mode == "speed-only" else learned)
-        return skill_action(Skill(float(np.clip(speed, 0.0, 2.0)), steer(obs, info), gait))
+        return skill_action(Skill(self.clipped(speed), steer(obs, info), gait))
 
 
 class Oracle(SkillPolicy):

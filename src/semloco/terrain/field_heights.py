@@ -8,14 +8,11 @@ class changes, so neighbouring cells always meet. A field is level: its altitude
 
 from __future__ import annotations
 
-import math
-
 import numpy as np
 
 from semloco.terrain.catalogue import TerrainClass
-from semloco.terrain.cobbles import cobble_heights
 from semloco.terrain.field import FieldSpec
-from semloco.terrain.heights import BLEND_M, COMPONENTS, WAVELENGTH_SPREAD, shaped_bumps
+from semloco.terrain.heights import BLEND_M, Bumps
 
 # neighbour offsets (di, dj) in the order of `_differing_neighbours`' last axis: the four
 # edges (−x, +x, −y, +y), then the four corners
@@ -44,24 +41,9 @@ class FieldHeights:
     """
 
     def __init__(self, field: FieldSpec, catalogue: dict[str, TerrainClass], seed: int):
-        names = field.terrains()
-        rng = np.random.default_rng(seed)
-        n = len(names)
         self.field = field
         self.seed = int(seed)
-        self.kx, self.ky, self.phase = (np.empty((n, COMPONENTS)) for _ in range(3))
-        classes = [catalogue[name] for name in names]
-        for c, cls in enumerate(classes):
-            k = 2 * np.pi / cls.roughness_wavelength_m * rng.uniform(*WAVELENGTH_SPREAD, COMPONENTS)
-            angle = rng.uniform(0, np.pi, COMPONENTS)
-            self.kx[c], self.ky[c] = k * np.cos(angle), k * np.sin(angle)
-            self.phase[c] = rng.uniform(0, 2 * np.pi, COMPONENTS)
-        self.amplitude = np.array([cls.roughness_m for cls in classes])
-        self.stones = np.array([cls.stones for cls in classes])
-        self.stone_cap = np.array([cls.stone_height_m for cls in classes])
-        self.cobbles = np.array(
-            [[cls.cobble_height_m, cls.cobble_radius_m, cls.cobble_spacing_m] for cls in classes]
-        ).T
+        self.bumps = Bumps([catalogue[name] for name in field.terrains()], seed)
         self._index = field.class_index
         self._differs = _differing_neighbours(self._index)
 
@@ -69,15 +51,7 @@ class FieldHeights:
         """Ground height at points (x, y) (any matching shapes)."""
         x, y = np.broadcast_arrays(np.asarray(x, float), np.asarray(y, float))
         j, i = self.field.cell_of(x, y)
-        c = self._index[j, i]
-        arg = self.kx[c] * x[..., None] + self.ky[c] * y[..., None] + self.phase[c]
-        noise = np.sin(arg).sum(axis=-1) / math.sqrt(COMPONENTS / 2)  # ~unit variance
-        capped = bool(np.any(self.stone_cap > 0.0))
-        bump = shaped_bumps(noise, self.stones[c], self.amplitude[c], self.stone_cap[c] if capped else None)
-        if np.any(self.cobbles[0] > 0.0):
-            h, r, sp = self.cobbles[:, c]
-            bump = bump + cobble_heights(x, y, self.seed, c, h, r, sp)
-        return bump * self._blend(x, y, j, i)
+        return self.bumps(self._index[j, i], x, y) * self._blend(x, y, j, i)
 
     def _blend(self, x, y, j, i) -> np.ndarray:
         """1 inside a class, falling to 0 at a cell edge or corner where the class changes."""

@@ -51,54 +51,74 @@ def check_resolved(cls: TerrainClass, spacing_m: float) -> None:
         )
 
 
-class TerrainHeights:
-    """The trail's ground height as a continuous, seeded function of world (x, y)."""
+class Bumps:
+    """Seeded bumps, one set per patch of ground (a trail's segment, a field's class).
 
-    def __init__(self, trail: TrailSpec, catalogue: dict[str, TerrainClass], seed: int):
+    Each patch draws, in order, `COMPONENTS` wavenumbers (the class's ``2π /
+    roughness_wavelength_m`` times `WAVELENGTH_SPREAD`), directions and phases from one
+    generator of the terrain seed; its bumps are the sinusoids' sum, shaped by the class
+    (`shaped_bumps`), plus its cobbles.
+
+    Parameters
+    ----------
+    classes : the class of each patch, in patch order.
+    seed : the terrain seed.
+    """
+
+    def __init__(self, classes: list[TerrainClass], seed: int):
         rng = np.random.default_rng(seed)
-        n = len(trail.segments)
-        self.trail = trail
-        self.amplitude = np.empty(n)
-        self.stones = np.empty(n)
-        self.stone_cap = np.empty(n)
+        n = len(classes)
         self.seed = int(seed)
-        self.cobbles = np.zeros((3, n))  # per segment: height, radius, spacing (m)
-        self.kx = np.empty((n, COMPONENTS))
-        self.ky = np.empty((n, COMPONENTS))
-        self.phase = np.empty((n, COMPONENTS))
-        for i, seg in enumerate(trail.segments):
-            cls = catalogue[seg.terrain]
+        self.kx, self.ky, self.phase = (np.empty((n, COMPONENTS)) for _ in range(3))
+        for i, cls in enumerate(classes):
             k = 2 * np.pi / cls.roughness_wavelength_m * rng.uniform(*WAVELENGTH_SPREAD, COMPONENTS)
             angle = rng.uniform(0, np.pi, COMPONENTS)
             self.kx[i], self.ky[i] = k * np.cos(angle), k * np.sin(angle)
             self.phase[i] = rng.uniform(0, 2 * np.pi, COMPONENTS)
-            self.amplitude[i] = cls.roughness_m
-            self.stones[i] = cls.stones
-            self.stone_cap[i] = cls.stone_height_m
-            self.cobbles[:, i] = (cls.cobble_height_m, cls.cobble_radius_m, cls.cobble_spacing_m)
-        self.bounds = np.array([trail.segment_start(i) for i in range(n)] + [trail.length_m])
+        self.amplitude = np.array([float(c.roughness_m) for c in classes])
+        self.stones = np.array([float(c.stones) for c in classes])
+        self.stone_cap = np.array([float(c.stone_height_m) for c in classes])
+        # per patch: cobble height, radius, spacing (m)
+        self.cobbles = np.array(
+            [[c.cobble_height_m, c.cobble_radius_m, c.cobble_spacing_m] for c in classes], float
+        ).T.reshape(3, n)
         self._capped = bool(np.any(self.stone_cap > 0.0))  # any class with a stone_height_m
         self._cobbled = bool(np.any(self.cobbles[0] > 0.0))
+
+    def __call__(self, patch: np.ndarray, x: np.ndarray, y: np.ndarray) -> np.ndarray:
+        """Bump heights (m) at points (x, y) of the given patches (matching shapes)."""
+        arg = self.kx[patch] * x[..., None] + self.ky[patch] * y[..., None] + self.phase[patch]
+        noise = np.sin(arg).sum(axis=-1) / math.sqrt(COMPONENTS / 2)  # ~unit variance
+        cap = self.stone_cap[patch] if self._capped else None
+        bump = shaped_bumps(noise, self.stones[patch], self.amplitude[patch], cap)
+        if self._cobbled:
+            h, r, sp = self.cobbles[:, patch]
+            bump = bump + cobble_heights(x, y, self.seed, patch, h, r, sp)
+        return bump
+
+
+class TerrainHeights:
+    """The trail's ground height as a continuous, seeded function of world (x, y): the slope
+    profile plus each segment's `Bumps`, faded out over `BLEND_M` at segment boundaries."""
+
+    def __init__(self, trail: TrailSpec, catalogue: dict[str, TerrainClass], seed: int):
+        self.trail = trail
+        self.seed = int(seed)
+        self.bumps = Bumps([catalogue[seg.terrain] for seg in trail.segments], seed)
+        n = len(trail.segments)
+        self.bounds = np.array([trail.segment_start(i) for i in range(n)] + [trail.length_m])
 
     def __call__(self, x: np.ndarray, y: np.ndarray) -> np.ndarray:
         """Ground height at points (x, y) (any matching shapes)."""
         x = np.asarray(x, float)
         y = np.asarray(y, float)
         i = self.trail.segment_index(x)
-        arg = self.kx[i] * x[..., None] + self.ky[i] * y[..., None] + self.phase[i]
-        noise = np.sin(arg).sum(axis=-1) / math.sqrt(COMPONENTS / 2)  # ~unit variance
         to_edge = np.minimum(x - self.bounds[i], self.bounds[i + 1] - x)
         first, last = i == 0, i == len(self.bounds) - 2
         to_edge = np.where(first & (x - self.bounds[i] < to_edge), self.bounds[i + 1] - x, to_edge)
         to_edge = np.where(last, np.minimum(x - self.bounds[i], np.inf), to_edge)
         blend = np.clip(to_edge / BLEND_M, 0.0, 1.0)
-        bump = shaped_bumps(
-            noise, self.stones[i], self.amplitude[i], self.stone_cap[i] if self._capped else None
-        )
-        if self._cobbled:
-            h, r, sp = self.cobbles[:, i]
-            bump = bump + cobble_heights(x, y, self.seed, i, h, r, sp)
-        return self.trail.altitude(x) + bump * blend
+        return self.trail.altitude(x) + self.bumps(i, x, y) * blend
 
 
 def shaped_bumps(noise: np.ndarray, stones, amplitude_m, stone_cap_m=None) -> np.ndarray:
