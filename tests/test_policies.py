@@ -229,7 +229,9 @@ def test_a_users_function_describes_itself_as_a_callable():
 def test_a_speed_outside_the_envs_range_is_clipped_with_one_warning_naming_the_policy():
     obs = {"image": np.zeros((240, 424, 3), np.uint8), "proprio": np.r_[np.zeros(24), 1.0, np.zeros(13)]}
     policy = from_callable(lambda image: 2.6, name="eager")
-    with pytest.warns(UserWarning, match=r"policy 'eager' asked for 2\.6 m/s, outside .*\[0, 2\] m/s") as seen:
+    with pytest.warns(
+        UserWarning, match=r"policy 'eager' asked for 2\.6 m/s, outside .*\[0, 2\] m/s"
+    ) as seen:
         first = policy(obs, {})
         second = policy(obs, {})
     assert len(seen) == 1

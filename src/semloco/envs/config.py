@@ -72,9 +72,12 @@ class EnvConfig:
         noise (nothing else is random), so the two seeds replay an episode.
     catalogue_path : another terrain catalogue TOML (None: the shipped one).
     failure_penalty : reward subtracted on a failure.
-    max_episode_s : time limit (None: trail length at 0.25 m/s + 30 s; 600 s on a robot).
+    max_episode_s : time limit (None: the task's, `semloco.envs.tasks`: a trail's length at
+        0.25 m/s + 30 s, 600 s on a robot without a trail; twice a field's straight distance at
+        0.25 m/s + 30 s).
     stuck_window_s, stuck_progress_m : "stuck" (trapped) is less than ``stuck_progress_m``
-        gained over ``stuck_window_s`` while asked to move (a command of at least
+        made good (gained along a trail, moved on a field) over ``stuck_window_s`` while asked
+        to move (a command of at least
         `STUCK_MIN_ASKED_MPS`, 0.3 m/s). The defaults, 1.5 m in 6 s, call a robot held below 0.25 m/s
         trapped: one rule for every terrain class and policy (a foot caught by deep grass every
         step crawls at 0.15–0.2 m/s; the slowest free walk on the calibrated terrain makes
@@ -178,8 +181,8 @@ class EnvConfig:
         """The rule that judges a failure, as a short text: benchmarks key their stored runs
         by it, so a run judged by another rule is walked again, not reused."""
         return (
-            f"fall | off_trail | stuck: < {self.stuck_progress_m:g} m in {self.stuck_window_s:g} s"
-            f" when asked for ≥ {STUCK_MIN_ASKED_MPS:g} m/s"
+            f"fall | off_trail or off_field | stuck: < {self.stuck_progress_m:g} m in "
+            f"{self.stuck_window_s:g} s when asked for ≥ {STUCK_MIN_ASKED_MPS:g} m/s"
         )
 
     def changed_fields(self) -> tuple[str, ...]:

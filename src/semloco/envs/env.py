@@ -56,8 +56,8 @@ key                        simulator                                   robot
 ``x_m``, ``y_m``           privileged: true trunk position (m)         odometry
 ``speed_mps``              privileged: true distance walked over the   odometry
                            step / its duration (along +x on a trail)
-``odom_x_m``, ``odom_y_m``  the controller's estimated velocity         the same
-                           integrated each tick, from the pose the
+``odom_x_m``,              the controller's estimated velocity         the same
+``odom_y_m``               integrated each tick, from the pose the
                            robot was told at reset or put-back; not
                            updated in ``"motor"`` mode
 ``odom_heading_rad``       the IMU's yaw relative to that pose's        the same

@@ -1,6 +1,6 @@
 """Odometry from the robot's own estimate: what a policy may steer by, in sim and on the robot.
 
-Both envs integrate the controller's estimated trunk velocity
+The env integrates the controller's estimated trunk velocity
 (`semloco.control.ControllerDiagnostics.velocity_world_mps`, from leg kinematics and the IMU)
 once per control tick, and take the heading from the IMU quaternion the robot reports, both
 relative to the pose at ``reset``. The result is ``info["odom_x_m"]``, ``info["odom_y_m"]`` and

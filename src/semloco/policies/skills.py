@@ -8,12 +8,11 @@ Every policy describes itself: `SkillPolicy.needs_image`, `SkillPolicy.privilege
 
 from __future__ import annotations
 
+import warnings
 from abc import ABC, abstractmethod
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import Any, ClassVar
-
-import warnings
 
 import numpy as np
 

@@ -4,8 +4,8 @@ The callback runs before each substep (two per 2.5 ms control tick), so its per-
 arithmetic is a compiled kernel (`semloco.jit`): on arrays of four, numpy's per-call overhead
 costs more than the arithmetic. It computes the same IEEE operations, in the same order, as
 the array form ``F = −c · clip(top − (z − r), 0, h)² / max(h, 10⁻⁶) · Δp / dt``. What lies
-under the feet comes from the world's `semloco.terrain.layouts.LayerGrid`, the same table
-for a trail and a field.
+under the feet comes from a `LayerGrid`, the same table for a trail and a field (the world's
+`semloco.terrain.world.TiledWorld.layers`, built by its layout).
 """
 
 from __future__ import annotations

@@ -196,8 +196,12 @@ class TiledWorld:
 
     Attributes
     ----------
+    layout : the layout the world was built from.
     model : the compiled MuJoCo model (robot and tiles).
-    tile_geoms : the tile slots' geom ids (the camera culls the ones out of sight).
+    tile_geoms, tile_bodies, tile_hfields : each tile slot's geom, body and height-field ids
+        (the camera culls the geoms out of sight).
+    tile_keys : the layout's tile each slot holds (None: parked).
+    layers : the vegetation / mud layer over the ground, for `semloco.terrain.drag.LayerDrag`.
     hfield_versions : per height field, bumped on every rewrite (the renderer re-uploads it).
     geom_labels : geom id → RUGD label, for segmentation images (robot: void, sky: background).
     foot_ground : the feet's plates (a ``before_substep`` callback), or None where the feet
