@@ -1,3 +1,6 @@
+import subprocess
+import sys
+
 import gymnasium as gym
 import numpy as np
 import pytest
@@ -55,23 +58,44 @@ def test_same_seed_gives_the_same_trajectory(env):
         np.testing.assert_array_equal(ia, ib)
 
 
-def test_async_vector_env_steps():
-    # "spawn": a forked child would inherit this process's OpenGL (EGL) state and hang;
-    # "semloco:" makes each fresh child import semloco (which registers the ids)
-    vec = gym.vector.AsyncVectorEnv(
-        [
-            lambda: gym.make("semloco:semloco/A1Terrain-v0", trail=SHORT, image_size=(64, 48))
-            for _ in range(2)
-        ],
-        context="spawn",
+VECTOR_SCRIPT = """
+import sys
+import numpy as np, gymnasium as gym, semloco
+context, parent = sys.argv[1], sys.argv[2]
+options = {"trail": "mixed_short", "image_size": (64, 48)}
+if parent == "rendered":
+    e = gym.make("semloco/A1Terrain-v0", **options)
+    e.reset(seed=0)
+kwargs = {} if context == "default" else {"vector_kwargs": {"context": context}}
+vec = gym.make_vec("semloco/A1Terrain-v0", num_envs=2, vectorization_mode="async", **options, **kwargs)
+try:
+    obs, _ = vec.reset(seed=[0, 1])
+    obs, rewards, *_ = vec.step(np.array([[1.0, 0.0], [0.5, 0.0]], np.float32))
+    print("STEPPED", obs["image"].shape, bool(obs["image"].any()), rewards.shape)
+except Exception as err:
+    print("ERROR", type(err).__name__, err)
+finally:
+    vec.close()
+"""
+
+
+@pytest.mark.parametrize(
+    "context, parent, expected",
+    [
+        ("default", "fresh", "STEPPED (2, 48, 64, 3) True (2,)"),  # gymnasium's default: fork
+        ("spawn", "fresh", "STEPPED (2, 48, 64, 3) True (2,)"),
+        ("default", "rendered", "ERROR RenderBackendError"),
+    ],
+)
+def test_async_vector_envs_step_and_a_fork_after_rendering_is_refused_naming_spawn(context, parent, expected):
+    # in a subprocess with a timeout: a worker that hangs in the GL library fails the test, not the run
+    out = subprocess.run(
+        [sys.executable, "-c", VECTOR_SCRIPT, context, parent], capture_output=True, text=True, timeout=240
     )
-    try:
-        obs, _ = vec.reset(seed=[0, 1])
-        for _ in range(2):
-            obs, rewards, *_ = vec.step(np.array([[1.0, 0.0], [0.5, 0.0]], np.float32))
-        assert obs["image"].shape == (2, 48, 64, 3) and rewards.shape == (2,)
-    finally:
-        vec.close()
+    lines = [line for line in out.stdout.splitlines() if line.startswith(("STEPPED", "ERROR"))]
+    assert lines and lines[-1].startswith(expected), out.stdout + out.stderr[-3000:]
+    if expected.startswith("ERROR"):
+        assert "'context': 'spawn'" in lines[-1]
 
 
 @pytest.mark.parametrize(

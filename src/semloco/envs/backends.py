@@ -177,10 +177,6 @@ class MujocoBackend:
             )  # fmt: skip
         return self._camera
 
-    def prepare_camera(self) -> None:
-        """Build the front camera now (a missing GL back end fails here, not at the first step)."""
-        _ = self.camera
-
     def frame(self, labels: bool) -> CameraFrame:
         """The front camera's frame (with RUGD labels when asked for)."""
         return self.camera.read(labels=labels)
@@ -297,9 +293,6 @@ class UdpBackend:
     def extra_info(self) -> dict:
         stats = getattr(self.robot, "stats", None)
         return {"odometry": "estimated", "link": stats and stats.summary()}
-
-    def prepare_camera(self) -> None:
-        """The robot's camera is the caller's; nothing to build."""
 
     def frame(self, labels: bool) -> CameraFrame | None:
         """The camera's frame (RGB only: nobody labels the real ground), or None without one."""

@@ -176,9 +176,9 @@ class SemlocoEnv(Env):
         self._image = np.zeros((height, width, 3), np.uint8)
         self._labels = np.zeros((height, width), np.uint8)
         self._proprio = np.zeros(PROPRIO_DIM, np.float32)
+        # the renderer is made on the first frame, in the process that renders: a GL context
+        # made here would be inherited by the workers a vector env forks, and hang them
         self._camera_on, self._segmentation = bool(config.camera), bool(config.segmentation)
-        if self._camera_on:
-            backend.prepare_camera()  # now, so that a missing GL back end fails here
         self._ticks_since_render = 0
         self._start = Pose(0.0, 0.0)
         self._last_xy = (0.0, 0.0)

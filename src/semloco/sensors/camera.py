@@ -61,6 +61,24 @@ _IMPORT_ORDER_HINT = (
 )
 
 
+_RENDERED_IN: list[int] = []
+"""The process that made this interpreter's first MuJoCo GL context (empty until one renders):
+a process forked from it inherits the GL library's state but not its threads, and a context
+made there waits for them forever."""
+
+FORK_HINT = (
+    "this process was forked from one that had already rendered with MuJoCo, and a GL context "
+    "made after such a fork hangs; start worker processes with the 'spawn' context instead "
+    "(gym.make_vec(..., vectorization_mode='async', vector_kwargs={'context': 'spawn'}), or "
+    "multiprocessing.get_context('spawn')), or render nothing in the parent before forking"
+)
+
+
+def _check_not_forked_after_rendering() -> None:
+    if _RENDERED_IN and _RENDERED_IN[0] != os.getpid():
+        raise RenderBackendError(FORK_HINT)
+
+
 def _render_hint() -> str:
     gl = os.environ.get("MUJOCO_GL")
     gl_module = sys.modules.get("mujoco.rendering.classic.gl_context")
@@ -157,8 +175,10 @@ class MujocoCamera:
         model_samples = model.vis.quality.offsamples
         if samples is not None:  # read when the renderer's context is made, then restored
             model.vis.quality.offsamples = samples
+        _check_not_forked_after_rendering()
         try:
             self._renderer = mujoco.Renderer(model, height=height, width=width)
+            _RENDERED_IN[:] = _RENDERED_IN or [os.getpid()]
         except Exception as err:  # GL back ends fail with many exception types
             raise RenderBackendError(f"{_render_hint()} ({type(err).__name__}: {err})") from err
         finally:
@@ -239,4 +259,6 @@ class MujocoCamera:
         return frame
 
     def close(self) -> None:
+        if _RENDERED_IN and _RENDERED_IN[0] != os.getpid():
+            return  # a renderer inherited across a fork: freeing its context here would hang
         self._renderer.close()
