@@ -178,16 +178,6 @@ def test_no_library_module_imports_the_cli_or_argparse():
     assert offenders == []
 
 
-def test_cli_learn_default_segmentation_is_a_deprecated_alias():
-    import semloco.cli_learn
-    from semloco.resources import default_segmentation_checkpoint
-
-    with pytest.warns(DeprecationWarning, match="default_segmentation_checkpoint"):
-        alias = semloco.cli_learn.default_segmentation
-    assert alias is default_segmentation_checkpoint
-    assert default_segmentation_checkpoint().is_file()
-
-
 def test_json_output_piped_into_a_reader_that_has_gone_ends_quietly():
     import subprocess
     import sys

@@ -5,7 +5,6 @@ from __future__ import annotations
 
 import json
 import shutil
-import warnings
 from pathlib import Path
 
 import numpy as np
@@ -35,7 +34,7 @@ from semloco.bench.results import (
 from semloco.bench.sweep import PAPER_MAX_SAFE_SPEED_MPS, sweep_figure
 from semloco.bench.trail import format_trail, path_plot, summarize
 from semloco.cli import main
-from semloco.imageio import ImageReadError, decode_png, encode_png, read_image, write_png
+from semloco.imageio import ImageReadError, read_image, write_png
 from semloco.sim.failures import Failure
 from semloco.terrain import load_catalogue, load_trail
 from semloco.training.logs import MetricsLog, read_metrics_log
@@ -255,14 +254,6 @@ def test_images_round_trip_through_pillow_and_a_bad_file_is_named(tmp_path):
         read_image(tmp_path / "junk.png")
     with pytest.raises(ValueError, match="uint8"):
         write_png(tmp_path / "f.png", rgb.astype(float))
-
-
-def test_the_old_byte_level_png_helpers_still_work_and_say_they_are_deprecated():
-    rgb = np.arange(24, dtype=np.uint8).reshape(2, 4, 3)
-    with warnings.catch_warnings(record=True) as caught:
-        warnings.simplefilter("always")
-        np.testing.assert_array_equal(decode_png(encode_png(rgb)), rgb)
-    assert [w.category for w in caught] == [DeprecationWarning, DeprecationWarning]
 
 
 def test_redraw_draws_every_stored_report_of_a_folder_and_skips_runs_and_other_json(tmp_path):

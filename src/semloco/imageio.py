@@ -1,15 +1,11 @@
 """Image files through Pillow: `read_image` reads any format Pillow does, `write_png` writes PNG.
 
 The package's one place where arrays become image files and back; figures are written by
-`semloco.bench.figures.save_figure` (matplotlib). `encode_png` and `decode_png`, the
-byte-level helpers of the hand-written codec this module once was, are deprecated wrappers
-over Pillow and go in the next release.
+`semloco.bench.figures.save_figure` (matplotlib).
 """
 
 from __future__ import annotations
 
-import io
-import warnings
 from pathlib import Path
 
 import numpy as np
@@ -51,21 +47,3 @@ def read_image(path: Path | str) -> np.ndarray:
             return _as_array(im)
     except OSError as err:  # Pillow's UnidentifiedImageError is an OSError too
         raise ImageReadError(f"{path}: cannot read image ({err})") from err
-
-
-def encode_png(image: np.ndarray) -> bytes:
-    """PNG bytes of an (H, W, 3) or (H, W) uint8 image. Deprecated: use `write_png` or Pillow."""
-    warnings.warn("semloco.imageio.encode_png is deprecated; use Pillow", DeprecationWarning, stacklevel=2)
-    buf = io.BytesIO()
-    _pil_image(image).save(buf, format="PNG")
-    return buf.getvalue()
-
-
-def decode_png(data: bytes, source: str = "<bytes>") -> np.ndarray:
-    """(H, W, 3) or (H, W) uint8 image from PNG bytes. Deprecated: use `read_image` or Pillow."""
-    warnings.warn("semloco.imageio.decode_png is deprecated; use Pillow", DeprecationWarning, stacklevel=2)
-    try:
-        with Image.open(io.BytesIO(data), formats=["PNG"]) as im:
-            return _as_array(im)
-    except OSError as err:
-        raise ImageReadError(f"{source}: not a PNG file ({err})") from err

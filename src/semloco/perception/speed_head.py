@@ -48,19 +48,3 @@ def region_speed(speed_map: torch.Tensor, mask: torch.Tensor) -> torch.Tensor:
             "and select at least one pixel"
         )
     return speed_map[:, mask].mean(dim=1)
-
-
-def __getattr__(name: str):
-    # moved beside `Skill`; the old path keeps working for a while
-    if name == "SPEED_CLIP_MPS":
-        import warnings
-
-        from semloco.control.gait import SPEED_CLIP_MPS
-
-        warnings.warn(
-            "semloco.perception.speed_head.SPEED_CLIP_MPS moved to semloco.control.gait.SPEED_CLIP_MPS",
-            DeprecationWarning,
-            stacklevel=2,
-        )
-        return SPEED_CLIP_MPS
-    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
