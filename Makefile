@@ -12,7 +12,8 @@ BIN := $(VENV)/bin
 PINS := $(VENV)/pins.txt
 STAMP := $(VENV)/.semloco-installed-$(EXTRAS)
 
-.PHONY: setup setup-display demo test test-all test-calibration lint bench bench-compare results docs wheel-check install-check clean
+.PHONY: setup setup-display demo test test-all test-calibration test-deps-newest test-deps-lowest lint bench \
+  bench-compare results docs wheel-check release-check install-check clean
 
 setup: $(STAMP)
 
@@ -42,6 +43,44 @@ test-all: setup
 test-calibration: setup  ## the slow-marked regression of the terrain calibration (a few sweep trials; CI runs it)
 	$(BIN)/python -m pytest -m slow tests/test_terrain_calibration.py
 
+# The ranges of pyproject.toml are promises, tested at both ends: DEPS_TESTS in a fresh venv of
+# the newest versions the ranges allow (build/venv-newest) and of the lowest (build/venv-lowest:
+# every direct dependency, and those of the extras DEPS_FLOORS, at its floor, as
+# tools/lowest_constraints.py writes them; the test tools of the dev extra come at their newest).
+# Both keep the pinned torch (TORCH): pip here has only that CPU build on disk, and any other
+# torch would download a multi-GB CUDA build.
+# DEPS_TESTS touches each dependency: gymnasium and mujoco (test_imports: registration,
+# gym.make), dm-env and dm-tree (test_dm_env), pin (test_kinematics: Pinocchio against MuJoCo),
+# numba (test_kernels), qpsolvers, proxsuite and threadpoolctl (test_mpc: the QP routes, a walk),
+# torch (test_fchardnet, test_speed_head), matplotlib and pillow (test_figures), tqdm, torch
+# training and imageio-ffmpeg (test_bc's video test), ray (test_ray, a loopback cluster).
+DEPS_EXTRAS := dev,ray,video
+DEPS_FLOORS := ray,video
+DEPS_TESTS := tests/test_imports.py tests/test_dm_env.py tests/test_kinematics.py tests/test_kernels.py \
+  tests/test_mpc.py tests/test_fchardnet.py tests/test_speed_head.py tests/test_figures.py \
+  tests/test_bc.py::test_video_of_the_learned_policy_walking tests/test_ray.py
+
+# $(call deps-venv,DIR,PIP-OPTIONS): a fresh venv DIR, the pinned torch first, then the project
+# (editable) with DEPS_EXTRAS and PIP-OPTIONS; the versions it got listed in the log
+define deps-venv
+	rm -rf $(1)
+	$(PYTHON) -m venv $(1)
+	$(1)/bin/python -m pip install --quiet --upgrade pip
+	$(1)/bin/python -m pip install --quiet "$(TORCH)"
+	$(1)/bin/python -m pip install --quiet -e ".[$(DEPS_EXTRAS)]" "$(TORCH)" $(2)
+	$(1)/bin/python -m pip freeze --exclude-editable
+endef
+
+test-deps-newest:  ## DEPS_TESTS on the newest versions pyproject.toml's ranges allow (build/venv-newest)
+	$(call deps-venv,build/venv-newest,)
+	build/venv-newest/bin/python -m pytest -p no:cacheprovider $(DEPS_TESTS)
+
+test-deps-lowest: setup  ## DEPS_TESTS on the lowest versions pyproject.toml's ranges allow (build/venv-lowest)
+	mkdir -p build
+	$(BIN)/python tools/lowest_constraints.py --extras $(DEPS_FLOORS) --pin "$(TORCH)" > build/lowest-constraints.txt
+	$(call deps-venv,build/venv-lowest,-c build/lowest-constraints.txt)
+	build/venv-lowest/bin/python -m pytest -p no:cacheprovider $(DEPS_TESTS)
+
 lint: setup  ## ruff, the layer contract (import-linter) and the module/function size limits
 	$(BIN)/ruff check .
 	$(BIN)/ruff format --check .
@@ -66,17 +105,19 @@ docs: setup  ## the MkDocs site, every page and docstring checked, into build/do
 	$(BIN)/python -m pip install --quiet -e ".[docs]" "$(TORCH)" -c $(PINS)
 	$(BIN)/mkdocs build --strict -d build/docs
 
-# A non-editable install from the built wheel, imported from another folder.
-wheel-check: setup
-	rm -rf build/wheel build/site
-	$(BIN)/python -m pip wheel --quiet --no-deps -w build/wheel .
-	$(BIN)/python -m pip install --quiet --no-deps --target build/site build/wheel/*.whl
-	cd /tmp && PYTHONPATH=$(CURDIR)/build/site $(CURDIR)/$(BIN)/python -c \
-	  "import semloco, semloco.resources as r; \
-	   assert 'build/site' in semloco.__file__, semloco.__file__; \
-	   assert r.a1_model_path().is_file() and r.data_path('envs').is_dir() and r.data_path('train').is_dir(); \
-	   print('wheel ok:', r.a1_model_path())"
-	cd /tmp && PYTHONPATH=$(CURDIR)/build/site $(CURDIR)/$(BIN)/python -m semloco.cli walk --duration 1 --json
+# The release: the sdist and the wheel as `python -m build` makes them (the wheel built from the
+# sdist), each checked to hold every module and data file (tools/check_dist.py).
+DIST := build/dist
+wheel-check: setup  ## build the sdist and the wheel into build/dist; check their version, modules and data
+	rm -rf $(DIST)
+	$(BIN)/python -m build --quiet --outdir $(DIST) .
+	$(BIN)/python tools/check_dist.py $(DIST)
+
+# The wheel as a user installs it: a clean venv (build/release-venv), the pinned torch, the wheel
+# under the other pins; from an empty folder outside the checkout, every env id made and
+# stepped, `semloco --version` and `semloco demo --quick` (tools/release_check.sh)
+release-check: wheel-check  ## the built wheel in a clean venv: import, data, every env id, --version, demo --quick
+	bash tools/release_check.sh $(PYTHON) $(DIST)
 
 # `pip install semloco-*.whl` (non-editable) into a fresh venv that holds a torch of another
 # version keeps that torch (tools/check_torch_kept.sh; ~30 s with a warm pip cache)

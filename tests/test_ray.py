@@ -10,6 +10,9 @@ from pathlib import Path
 
 import pytest
 
+# token authentication off in this process, the driver: Ray reads RAY_AUTH_MODE once, when it is
+# imported (since 2.61, whose default is token authentication), so it is set before the import
+os.environ["RAY_AUTH_MODE"] = "disabled"
 ray = pytest.importorskip("ray")
 
 from semloco.bench.trail import run_trail_bench  # noqa: E402
