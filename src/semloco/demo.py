@@ -21,6 +21,11 @@ import numpy as np
 
 from semloco.bench.report import write_json
 
+QUICK = {"frames": 30, "val_frames": 15, "trail": "grass", "epochs": 2, "walk_s": 5.0, "video_steps": 3}
+"""``semloco demo --quick``: every stage at smoke size (a minute or two on two cores): 30 + 15
+demonstration frames, two epochs, 5 s walks of the 12 m grass course, a 3-step video. The
+numbers mean nothing; the run shows that every part installed and runs."""
+
 
 def _say(msg: str) -> None:
     print(f"[demo] {msg}", file=sys.stderr, flush=True)
@@ -130,15 +135,17 @@ def _train_policy(out: Path, epochs: int, seed: int, stages: dict) -> tuple[Path
     return ckpt, train, r2
 
 
-def _walk_trail(out: Path, ckpt: Path, trail: str, stages: dict) -> dict:
-    """Stage 3: Fixed-Slow, Fixed-Fast and the learned policy on ``trail``; returns the trail report."""
+def _walk_trail(out: Path, ckpt: Path, trail: str, stages: dict, walk_s: float | None = None) -> dict:
+    """Stage 3: Fixed-Slow, Fixed-Fast and the learned policy on ``trail`` (each walk stopped
+    after ``walk_s`` when given); returns the trail report."""
     from semloco.bench.trail import progress_line, run_trail_bench
 
     _say(f"3/4 walking {trail} with fixed-slow, fixed-fast and the learned policy …")
     t = time.perf_counter()
     report = run_trail_bench(
-        ["fixed-slow", "fixed-fast", f"learned:{ckpt}"], trail, 1, 1, out / "trail", progress_line
-    )
+        ["fixed-slow", "fixed-fast", f"learned:{ckpt}"], trail, 1, 1, out / "trail", progress_line,
+        max_episode_s=walk_s,
+    )  # fmt: skip
     stages["walk_s"] = round(time.perf_counter() - t, 1)
     return report
 
@@ -164,8 +171,14 @@ def run_demo(
     seed: int = 0,
     epochs: int = 60,
     video: bool = True,
+    walk_s: float | None = None,
+    video_steps: int | None = None,
 ) -> dict:
-    """Run the demo pipeline into ``out``; returns the summary (also ``out/summary.json``)."""
+    """Run the demo pipeline into ``out``; returns the summary (also ``out/summary.json``).
+
+    ``walk_s`` stops each walk after that long (None: at the trail's end) and ``video_steps``
+    the video after that many skill periods (None: with the walk); `QUICK` is the smallest
+    run that still goes through every stage."""
     from semloco.bench.trail import format_trail
     from semloco.demos import dataset_info
     from semloco.terrain import load_trail
@@ -177,12 +190,12 @@ def run_demo(
     stages = {}
     _record_demonstrations(out, frames, val_frames, seed, stages)
     ckpt, train, r2 = _train_policy(out, epochs, seed, stages)
-    report = _walk_trail(out, ckpt, trail, stages)
+    report = _walk_trail(out, ckpt, trail, stages, walk_s)
     mp4 = None
     if video:
         _say("4/4 recording the learned policy's walk (MP4) …")
         t = time.perf_counter()
-        mp4 = record_video(ckpt, trail, out / "learned_walk.mp4", seed=seed)
+        mp4 = record_video(ckpt, trail, out / "learned_walk.mp4", seed=seed, max_steps=video_steps)
         stages["video_s"] = round(time.perf_counter() - t, 1)
     summary = {
         "out": str(out),

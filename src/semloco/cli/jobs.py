@@ -1,7 +1,7 @@
 """The whole-pipeline jobs: ``semloco demo`` (laptop size) and ``semloco reproduce`` (paper size).
 
 semloco demo [--out DIR] [--frames N] [--val-frames N] [--trail NAME] [--epochs N] [--seed K]
-             [--no-video]
+             [--no-video] [--quick]
 semloco reproduce [--out DIR] [--rugd DIR] [--segmentation CKPT] [--device D] [--workers N]
                   [--repeats N] [--seeds N] [--scratch-size paper|cpu]
 """
@@ -28,13 +28,22 @@ def add_demo(sub) -> None:
     p.add_argument("--epochs", type=positive_int("--epochs"), default=60)
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--no-video", action="store_true", help="skip the MP4")
+    p.add_argument(
+        "--quick",
+        action="store_true",
+        help="every stage at smoke size (semloco.demo.QUICK: 30 + 15 frames, 2 epochs, 5 s walks of "
+        "the grass course, a 3-step video): checks an install, its numbers mean nothing",
+    )
     p.set_defaults(run=_run_demo)
 
 
 def _run_demo(args) -> int:
-    from semloco.demo import run_demo
+    from semloco.demo import QUICK, run_demo
 
-    run_demo(args.out, args.frames, args.val_frames, args.trail, args.seed, args.epochs, not args.no_video)
+    size = dict(QUICK) if args.quick else {
+        "frames": args.frames, "val_frames": args.val_frames, "trail": args.trail, "epochs": args.epochs,
+    }  # fmt: skip
+    run_demo(args.out, seed=args.seed, video=not args.no_video, **size)
     return 0
 
 
