@@ -26,7 +26,6 @@ from enum import Enum
 from pathlib import Path
 
 import numpy as np
-from threadpoolctl import threadpool_limits
 
 from semloco.control.controller_config import ControllerConfig
 from semloco.control.estimation import GroundEstimator, StateEstimator, VelocityEstimator
@@ -38,6 +37,7 @@ from semloco.control.mpc import ConvexMpc, MpcSolution
 from semloco.control.qp_backend import select_qp_backend
 from semloco.control.stages import FootTargets, MotionTarget, Schedule, Sensed, TickEstimate
 from semloco.control.stance_qp import LockedBody, ReferenceIntegrators, StancePlan, StanceQp
+from semloco.control.threads import OneThread
 from semloco.jit import kernel
 from semloco.robot import a1
 from semloco.robot.actuator import ACTUATOR_PRESETS
@@ -88,11 +88,9 @@ class LocomotionController:
     def __init__(self, config: ControllerConfig | None = None, model_path: Path | str | None = None):
         self.config = cfg = config or ControllerConfig()
         # the QP solver's libraries (ProxSuite, qpsolvers and the BLAS it brings) load now, so
-        # that the thread limit below covers them too
+        # that the tick's thread limit finds them
         select_qp_backend()
-        if cfg.limit_blas_threads:
-            # tiny dense matrices: BLAS threads only add synchronisation (~20× slower here)
-            threadpool_limits(limits=1)  # BLAS and OpenMP (ProxQP): also makes runs bit-reproducible
+        self._one_thread = OneThread() if cfg.limit_blas_threads else None
         self.kin = A1Kinematics(model_path)
         self.mpc = ConvexMpc(cfg.mpc)
         self.scheduler = TrotScheduler(cfg.scheduler)
@@ -163,8 +161,15 @@ class LocomotionController:
 
         With a skill the controller trots (from `ControllerMode.STAND` it starts walking);
         with ``None`` it balances on four legs. In the blend and damping behaviours the skill
-        is ignored.
+        is ignored. With `ControllerConfig.limit_blas_threads` the tick runs its BLAS and
+        OpenMP calls on one thread (`semloco.control.threads.OneThread`).
         """
+        if self._one_thread is None:
+            return self._tick(state, skill)
+        with self._one_thread:
+            return self._tick(state, skill)
+
+    def _tick(self, state: RobotState, skill: Skill | None) -> MotorCommand:
         _check_state(state)
         if skill is not None and not isinstance(skill, Skill):
             raise TypeError(f"skill must be a semloco Skill or None, got {type(skill).__name__}")

@@ -48,11 +48,12 @@ class ControllerConfig:
         is negative damping (with the MJCF's 2 N·m·s/rad cancelled on the a1 robot, it falls
         within ~1 s). The env and ``semloco walk`` pass the simulated robot's own
         (`semloco.robot.MujocoRobot.joint_damping_nms`; the ``"ideal"`` robot keeps the MJCF's).
-    limit_blas_threads : pin BLAS to one thread in this process (small matrices are much
-        slower with several threads; see docs/controller.md).
+    limit_blas_threads : run each tick's BLAS and OpenMP calls on one thread (its small
+        matrices are much slower with several; `semloco.control.threads.OneThread`). The rest
+        of the process keeps its own thread settings.
     """
 
-    control_dt_s: float = 0.0025
+    control_dt_s: float = a1.CONTROL_DT_S
     swing_kp: float = 200.0
     swing_kd: float = 3.0
     stance_kp: float = 20.0
