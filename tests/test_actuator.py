@@ -3,12 +3,15 @@
 from __future__ import annotations
 
 import math
+import warnings
+from pathlib import Path
 
 import mujoco
 import numpy as np
 import pytest
 
-from semloco.robot import MotorCommand, MujocoRobot, MujocoRobotConfig, a1
+from semloco.control import ControllerConfig, GaitSelector, stand_up_on
+from semloco.robot import MotorCommand, MujocoRobot, MujocoRobotConfig, a1, load_robot_spec
 from semloco.robot.actuator import ACTUATOR_PRESETS, ActuatorModel, TorqueEnvelope
 from semloco.robot.udp.wire import decode_command, encode_command
 from semloco.sim.scene import WalkSceneSpec, build_walk_scene
@@ -37,7 +40,7 @@ def test_a_command_within_the_peak_passes_unchanged_at_rest():
     np.testing.assert_array_equal(A1.delivered_torque(tau, np.zeros(12)), tau)
 
 
-def test_ideal_preset_is_exactly_the_former_clip():
+def test_ideal_preset_is_a_plain_symmetric_clip():
     rng = np.random.default_rng(3)
     tau, dq = rng.normal(0, 40, 12), rng.normal(0, 30, 12)
     former = np.minimum(np.maximum(tau, -a1.TORQUE_LIMIT_NM), a1.TORQUE_LIMIT_NM)
@@ -132,12 +135,67 @@ def test_a1_actuator_sets_joint_friction_and_ideal_keeps_the_mjcf():
     np.testing.assert_array_equal(real.model.dof_frictionloss[v], np.full(12, A1.coulomb_friction_nm))
 
 
-def test_a_torque_beyond_the_models_ctrlrange_is_refused():
-    with pytest.raises(ValueError, match="ctrlrange"):
-        MujocoRobot(
+def _weak_motor_model(tmp_path, limit_nm: float = 20.0) -> Path:
+    """The shipped A1 with every actuator's ctrlrange at ±``limit_nm``, as an MJCF file."""
+    spec = load_robot_spec()
+    for actuator in spec.actuators:
+        actuator.ctrlrange = [-limit_nm, limit_nm]
+    path = tmp_path / "a1_weak_motors.xml"
+    path.write_text(spec.to_xml())
+    return path
+
+
+@pytest.mark.parametrize("profile", ["a1", "ideal"])
+def test_motors_weaker_than_the_profile_deliver_at_most_the_models_ctrlrange(tmp_path, profile):
+    model = build_walk_scene(WalkSceneSpec(model_path=_weak_motor_model(tmp_path)))
+    model.opt.gravity[:] = 0.0
+    with pytest.warns(UserWarning, match=r"ctrlrange allows ±20 Nm, below the motor model's 33.5 Nm"):
+        robot = MujocoRobot(model, MujocoRobotConfig(profile=profile))
+    assert robot.torque_limit_nm == 20.0
+    robot.reset(base_pos_m=(0.0, 0.0, 1.0))
+    signs = np.where(np.arange(12) % 2 == 0, 1.0, -1.0)
+    for _ in range(20):
+        robot.apply(MotorCommand(tau_ff=33.5 * signs))
+        delivered = robot.data.ctrl[robot._act]
+        assert np.abs(delivered).max() <= 20.0
+    assert np.abs(delivered).max() == 20.0  # at rest the cap, not the envelope, binds
+
+
+def test_a_walk_on_weaker_motors_never_applies_more_than_their_ctrlrange(tmp_path, controller_factory):
+    path = _weak_motor_model(tmp_path)
+    with pytest.warns(UserWarning, match="ctrlrange"):
+        robot = MujocoRobot(build_walk_scene(WalkSceneSpec(model_path=path)), MujocoRobotConfig())
+    robot.reset(base_pos_m=(0.0, 0.0, a1.PLACE_HEIGHT_M))
+    largest = [0.0]
+
+    def record(model, data):  # before each substep: the torque of the one before
+        largest[0] = max(largest[0], float(np.abs(data.ctrl[robot._act]).max()))
+
+    robot.before_substep.append(record)
+    controller = controller_factory(
+        ControllerConfig(joint_damping_nms=robot.joint_damping_nms), model_path=path
+    )
+    stand_up_on(robot, controller, stand_up_s=0.5, settle_s=0.25)
+    skill = GaitSelector().skill(1.0)
+    for _ in range(200):
+        robot.apply(controller.step(robot.read_state(), skill))
+    assert 15.0 < largest[0] <= 20.0
+
+
+def test_the_shipped_model_leaves_the_profiles_torque_limit_as_it_is():
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        robot = MujocoRobot(build_walk_scene(WalkSceneSpec()), MujocoRobotConfig())
+    assert robot.torque_limit_nm == a1.TORQUE_LIMIT_NM == A1.peak_torque_nm
+
+
+def test_a_braking_torque_beyond_the_models_ctrlrange_is_capped_there():
+    with pytest.warns(UserWarning, match="±33.5 Nm, below the motor model's 40 Nm"):
+        robot = MujocoRobot(
             build_walk_scene(WalkSceneSpec()),
             MujocoRobotConfig(actuator=ActuatorModel(braking_torque_nm=40.0)),
         )
+    assert robot.torque_limit_nm == 33.5
 
 
 def test_tau_est_reports_the_delivered_torque_at_speed():

@@ -92,7 +92,7 @@ class ActuatorModel:
         A convenience over `TorqueEnvelope`, which `MujocoRobot` uses every substep.
         """
         tau = np.asarray(tau_nm, float)
-        return TorqueEnvelope(self, tau.shape[0])(tau.copy(), np.asarray(dq_radps, float), np.empty_like(tau))
+        return TorqueEnvelope(self)(tau.copy(), np.asarray(dq_radps, float), np.empty_like(tau))
 
     def quantize_command(
         self, q_des: np.ndarray, dq_des: np.ndarray, kp: np.ndarray, kd: np.ndarray, tau_ff: np.ndarray
@@ -128,19 +128,32 @@ class ActuatorModel:
 
 
 class TorqueEnvelope:
-    """`ActuatorModel`'s envelope for ``n`` joints, with preallocated buffers (one per robot).
+    """`ActuatorModel`'s envelope, capped at ``torque_limit_nm`` (one per robot).
 
     Call ``envelope(tau, dq, out)``: ``out`` receives the delivered torque; ``tau`` may be
-    overwritten. A plain clip (the ``"ideal"`` preset) runs the exact two ufuncs of the former
-    ±33.5 Nm clip, so its results are bit-identical.
+    overwritten. A plain clip (the ``"ideal"`` preset) runs as two ufuncs, ``np.maximum`` then
+    ``np.minimum``.
+
+    Parameters
+    ----------
+    model : the motor.
+    torque_limit_nm : a cap on the torque both ways (a model's actuator ``ctrlrange``); below
+        the envelope's peaks it lowers them and leaves the falloff line as it is, so the
+        delivered torque is the lower of the envelope's and the cap.
     """
 
-    def __init__(self, model: ActuatorModel, n: int = a1.NUM_JOINTS):
+    def __init__(self, model: ActuatorModel, torque_limit_nm: float = math.inf):
         self.model = model
         self._clip_only = model.clip_only
-        self._y1, self._y2 = float(model.peak_torque_nm), float(model.braking_torque_nm)
+        y1 = float(model.peak_torque_nm)
+        self._y1, self._y2 = min(y1, torque_limit_nm), min(float(model.braking_torque_nm), torque_limit_nm)
         self._x2 = float(model.no_load_speed_radps)
-        self._slope = 0.0 if self._clip_only else self._y1 / (self._x2 - model.corner_speed_radps)
+        self._slope = 0.0 if self._clip_only else y1 / (self._x2 - model.corner_speed_radps)
+
+    @property
+    def max_torque_nm(self) -> float:
+        """The largest torque delivered, at any speed either way (Nm)."""
+        return max(self._y1, self._y2)
 
     def __call__(self, tau: np.ndarray, dq: np.ndarray, out: np.ndarray) -> np.ndarray:
         if self._clip_only:

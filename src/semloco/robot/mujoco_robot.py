@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+import warnings
 from collections import deque
 from collections.abc import Callable
 from dataclasses import dataclass, field
@@ -165,10 +166,11 @@ class MujocoRobot:
 
     Every physics substep applies the A1 motor law
     ``tau = kp (q_des - q) + kd (dq_des - dq) + tau_ff``, limited by the motor's torque–speed
-    envelope (``config.actuator``; ±33.5 Nm without one), as the real motor drivers do at
-    their own rate. `read_state` reports only what the A1 measures
-    (joint encoders, motor torque estimate, IMU, foot force sensors), with the configured
-    noise and latency; ground truth is available only through `privileged_state`.
+    envelope (`MujocoRobotConfig.actuator_model`) and by the model's actuator ``ctrlrange``
+    where that is lower (`torque_limit_nm`), as the real motor drivers do at their own rate.
+    `read_state` reports only what the A1 measures (joint encoders, motor torque estimate,
+    IMU, foot force sensors), with the configured noise and latency; ground truth is available
+    only through `privileged_state`.
 
     Parameters
     ----------
@@ -228,8 +230,7 @@ class MujocoRobot:
         )
         self._index_contacts(model)
         self._actuator = self.config.actuator_model
-        self._envelope = TorqueEnvelope(self._actuator)
-        self._check_torque_range(self._actuator)
+        self._envelope = TorqueEnvelope(self._actuator, torque_limit_nm=self._ctrl_limit_nm(self._actuator))
         self._actuator.set_joint_friction(model, self._vadr)
         self._cmd = MotorCommand.damping(kd=0.0)
         self._tau = np.zeros(a1.NUM_JOINTS)
@@ -333,17 +334,38 @@ class MujocoRobot:
         """``(q_des, dq_des, kp, kd, tau_ff)`` of ``cmd`` as the motor drivers receive them."""
         return self._actuator.driver_inputs(cmd)
 
-    def _check_torque_range(self, actuator: ActuatorModel) -> None:
-        """Raise if the model's actuator ``ctrlrange`` would silently clip the envelope's torque."""
-        peak = max(actuator.peak_torque_nm, actuator.braking_torque_nm)
+    def _ctrl_limit_nm(self, actuator: ActuatorModel) -> float:
+        """The torque the model's actuator ``ctrlrange`` allows every joint both ways (inf when
+        unlimited); a warning says so when it is below ``actuator``'s envelope peak.
+
+        The motors then deliver the lower of the two (`TorqueEnvelope`), so MuJoCo's own
+        clip at the ctrlrange never acts.
+        """
         act = self._act
         limited = self.model.actuator_ctrllimited[act].astype(bool)
         lower, upper = self.model.actuator_ctrlrange[act].T
-        if (limited & ((upper < peak) | (lower > -peak))).any():
+        bounds = np.minimum(upper, -lower)[limited]
+        limit_nm = float(bounds.min()) if bounds.size else math.inf
+        if not limit_nm > 0.0:
             raise ValueError(
-                f"ActuatorModel torque {peak} Nm exceeds the model's actuator ctrlrange "
-                f"{self.model.actuator_ctrlrange[act].tolist()}"
+                f"the model's actuator ctrlrange {self.model.actuator_ctrlrange[act].tolist()} "
+                "leaves a joint no torque in one direction"
             )
+        peak_nm = max(actuator.peak_torque_nm, actuator.braking_torque_nm)
+        if limit_nm < peak_nm:
+            warnings.warn(
+                f"the model's actuator ctrlrange allows ±{limit_nm:g} Nm, below the motor model's "
+                f"{peak_nm:g} Nm: the motors deliver at most {limit_nm:g} Nm",
+                UserWarning,
+                stacklevel=3,
+            )
+        return limit_nm
+
+    @property
+    def torque_limit_nm(self) -> float:
+        """The largest torque a joint motor delivers (Nm): the lower of the motor model's
+        envelope peak and the model's actuator ``ctrlrange``."""
+        return self._envelope.max_torque_nm
 
     def apply_base_force(self, force_world_n: np.ndarray) -> None:
         """Apply a constant external force (N, world frame) at the trunk until changed."""
