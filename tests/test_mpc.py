@@ -285,12 +285,3 @@ def test_select_qp_backend_loads_the_baseline_build_unless_simd_is_asked_for():
     ]
     native = _run_python("import proxsuite; print(proxsuite._submodule.__name__)").rpartition(".")[2]
     assert _run_python(choose, SEMLOCO_PROXSUITE_SIMD="1").splitlines()[1] == f"{native} {native}"
-
-
-def test_mpc_proxsuite_build_is_a_deprecated_alias_of_select_qp_backend():
-    import semloco.control.mpc as mpc
-    from semloco.control.qp_backend import select_qp_backend
-
-    with pytest.warns(DeprecationWarning, match="select_qp_backend"):
-        build = mpc.PROXSUITE_BUILD
-    assert build == select_qp_backend()

@@ -325,14 +325,6 @@ def test_robot_env_refuses_simulator_settings_given_in_a_config_and_unknown_opti
         make_terrain_env(robot=f"udp://{LOOPBACK}:9", teleport=True)
 
 
-def test_the_old_emulator_path_warns_and_gives_the_moved_class():
-    import semloco.robot.udp.emulator as old
-
-    with pytest.warns(DeprecationWarning, match="semloco.sim.udp_emulator"):
-        moved = old.A1Emulator
-    assert moved is A1Emulator
-
-
 @realtime()
 def test_udp_bench_reports_the_link_figures(capsys):
     from semloco.cli import main

@@ -25,14 +25,13 @@ an earlier `select_qp_backend` call chose).
 
 from __future__ import annotations
 
-import warnings
 from dataclasses import dataclass, field
 from typing import NamedTuple
 
 import numpy as np
 
 from semloco.control.condensing import condense, fill_dynamics, keep_solution, warm_start
-from semloco.control.qp_backend import DenseProxQp, qpsolvers_module, select_qp_backend
+from semloco.control.qp_backend import DenseProxQp, qpsolvers_module
 from semloco.jit import as_array
 from semloco.robot.a1 import NUM_LEGS
 
@@ -109,8 +108,8 @@ class MpcConfig:
     solver : ``"proxqp"``: ProxQP's dense solver on QP objects kept alive across ticks
         (`qp_backend.DenseProxQp`); ``"qpsolvers:NAME"``: a fresh problem each tick through
         ``qpsolvers.solve_problem(solver=NAME)``. ``"qpsolvers:proxqp"`` is the same ProxQP
-        solve with the same settings and solution, only slower (the route before issue 13);
-        another solver runs with its own default settings and a primal warm start only.
+        solve with the same settings and solution, only slower; another solver runs with its
+        own default settings and a primal warm start only.
     """
 
     horizon_steps: int = 10
@@ -353,15 +352,3 @@ class ConvexMpc:
             return False, np.zeros(g.shape[0]), np.zeros(h.shape[0])
         z = result.z if result.z is not None else np.zeros(h.shape[0])
         return True, result.x, z
-
-
-def __getattr__(name: str):
-    if name == "PROXSUITE_BUILD":  # the build used to be loaded, and named here, on import
-        warnings.warn(
-            "semloco.control.mpc.PROXSUITE_BUILD is deprecated: call "
-            "semloco.control.qp_backend.select_qp_backend(), which returns the build's name",
-            DeprecationWarning,
-            stacklevel=2,
-        )
-        return select_qp_backend()
-    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")

@@ -229,8 +229,8 @@ ACTUATOR_PRESETS: dict[str, ActuatorModel] = {
         wire_quantized=False,
     ),
 }
-"""``"a1"``: the sourced A1 joint motor (the realistic default); ``"ideal"``: the former
-robot, a ±33.5 Nm clip with the MJCF's passive joint terms unchanged."""
+"""``"a1"``: the sourced A1 joint motor (the realistic default); ``"ideal"``: a ±33.5 Nm
+clip with the MJCF's passive joint terms unchanged."""
 
 
 @kernel

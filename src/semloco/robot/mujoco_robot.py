@@ -243,7 +243,7 @@ class MujocoRobot:
         self._head = 0
         profile = self.config.sensor_profile
         self._sensor = None if profile is None else SensorModel(profile)
-        """The sensor errors of this episode; ``None`` for today's measurements."""
+        """The sensor errors of this episode; ``None`` with an ideal sensing profile."""
         self._state_latency_s = 0.0 if profile is None else profile.state_latency_s
         self._cmd_lag = self.config.command_latency_steps
         # (first substep, motor inputs): each command is quantised once, when it is applied

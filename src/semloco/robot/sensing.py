@@ -69,7 +69,7 @@ class SensorProfile:
     yaw_drift_radps : standard deviation of the per-episode residual yaw-rate bias of the
         attitude filter; the reported heading error grows as ``rate · t``.
     foot_force_noise_n, foot_force_offset_n : foot-sensor noise and per-foot offset (N).
-        Readings stay ≥ 0, as today's.
+        Readings stay ≥ 0.
     state_latency_s : age of the state `read_state` returns.
     command_latency_s : delay before a command passed to ``apply`` reaches the motors (the
         previous command acts meanwhile).
@@ -102,7 +102,7 @@ class SensorProfile:
 
     @property
     def is_ideal(self) -> bool:
-        """Whether every channel is exact and immediate (today's simulated robot)."""
+        """Whether every channel is exact and immediate (the ``"ideal"`` profile)."""
         return all(getattr(self, f.name) == 0.0 for f in fields(self) if f.name != "tilt_time_constant_s")
 
     def with_overrides(
@@ -145,7 +145,7 @@ SENSOR_PRESETS: dict[str, SensorProfile] = {
         state_latency_s=0.0025,
         command_latency_s=0.0025,
     ),
-    # exact, immediate measurements: the simulated robot before sensing was modelled
+    # exact, immediate measurements
     "ideal": SensorProfile(),
 }
 """Named sensing profiles: ``"a1"`` (the real robot) and ``"ideal"`` (exact and immediate)."""
