@@ -1,10 +1,14 @@
 import dataclasses
+import inspect
+import math
 from pathlib import Path
 
 import mujoco
 import numpy as np
 import pytest
 
+from semloco.control import ControllerConfig
+from semloco.control.geometry import quat_to_matrix, yaw_of
 from semloco.resources import a1_model_path
 from semloco.robot import (
     MotorCommand,
@@ -18,7 +22,10 @@ from semloco.robot import (
     a1,
     clamp_command,
     load_robot_spec,
+    quat_yaw_rad,
 )
+from semloco.robot.types import PROPRIO_DIM, PROPRIO_FIELDS, PROPRIO_SLICES
+from semloco.robot.udp.client import A1UdpRobot
 from semloco.sim.scene import WalkSceneSpec, build_walk_scene
 
 
@@ -168,3 +175,42 @@ def test_shipped_feet_have_the_foot_priority_below_the_grounds():
     assert min(feet) >= 0
     assert [int(model.geom_priority[g]) for g in feet] == [a1.FOOT_PRIORITY] * a1.NUM_LEGS
     assert a1.GROUND_PRIORITY > a1.FOOT_PRIORITY
+
+
+def _yaw_formula(q_wxyz) -> float:
+    w, x, y, z = (float(v) for v in q_wxyz)
+    return math.atan2(2 * (w * z + x * y), 1 - 2 * (y * y + z * z))
+
+
+def test_quat_yaw_is_the_formula_bit_for_bit_on_float64_float32_and_tuples():
+    rng = np.random.default_rng(7)
+    quats = rng.normal(size=(500, 4))
+    quats[:250] /= np.linalg.norm(quats[:250], axis=1, keepdims=True)
+    for q in quats:
+        assert quat_yaw_rad(q) == _yaw_formula(q)
+        assert quat_yaw_rad(q.astype(np.float32)) == _yaw_formula(q.astype(np.float32))
+        assert quat_yaw_rad(tuple(q.tolist())) == _yaw_formula(q)
+    turn = 0.7
+    assert quat_yaw_rad(np.array([math.cos(turn / 2), 0.0, 0.0, math.sin(turn / 2)])) == pytest.approx(turn)
+
+
+def test_the_controllers_heading_of_a_matrix_is_the_yaw_of_its_unit_quaternion():
+    rng = np.random.default_rng(8)
+    for q in rng.normal(size=(200, 4)):
+        norm = math.sqrt(q[0] * q[0] + q[1] * q[1] + q[2] * q[2] + q[3] * q[3])
+        assert yaw_of(quat_to_matrix(q)) == quat_yaw_rad(q / norm)
+
+
+def test_proprio_layout_follows_the_robot_state_fields():
+    assert PROPRIO_DIM == 38
+    assert PROPRIO_SLICES["quat_wxyz"] == slice(24, 28)
+    state = RobotState()
+    assert sum(getattr(state, name).size for name in PROPRIO_FIELDS) == PROPRIO_DIM
+    assert set(PROPRIO_FIELDS) == {f.name for f in dataclasses.fields(RobotState)} - {"t_s", "tau_est"}
+
+
+def test_robot_controller_and_udp_link_default_to_the_a1_control_period():
+    udp_default = inspect.signature(A1UdpRobot).parameters["control_dt_s"].default
+    defaults = (MujocoRobotConfig().control_dt_s, ControllerConfig().control_dt_s, udp_default)
+    assert defaults == (a1.CONTROL_DT_S,) * 3
+    assert a1.STAND_HEIGHT_M < a1.PLACE_HEIGHT_M

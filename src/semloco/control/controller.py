@@ -117,7 +117,7 @@ class LocomotionController:
         self._blend_to = a1.STAND_POSE_RAD.copy()
         self._blend_t = 0.0
         self._blend_duration = 1.0
-        self.stand_height_m = 0.27
+        self.stand_height_m = a1.STAND_HEIGHT_M
         """Trunk height the four-leg balance holds (m)."""
 
     # --- behaviours ---------------------------------------------------------------------

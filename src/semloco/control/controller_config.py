@@ -8,6 +8,7 @@ from dataclasses import dataclass, field
 from semloco.control.estimation import GroundEstimatorConfig, VelocityEstimatorConfig
 from semloco.control.gait import SchedulerConfig
 from semloco.control.mpc import MpcConfig
+from semloco.robot import a1
 
 
 @dataclass(frozen=True)
@@ -16,7 +17,7 @@ class ControllerConfig:
 
     Attributes
     ----------
-    control_dt_s : nominal control period (0.0025 s, paper).
+    control_dt_s : nominal control period (`semloco.robot.a1.CONTROL_DT_S`, 2.5 ms, paper).
     swing_kp, swing_kd : swing-leg joint PD. The authors used kp 100, kd 1–2; the A1 model's
         joint damping (2 Nm·s/rad) makes that lag ~15 ms behind the swing curve, so stiffer.
     stance_kp, stance_kd : stance impedance term (authors: kp 20, kd 1).

@@ -14,6 +14,7 @@ import numpy as np
 from semloco.control.gait import LegMode
 from semloco.control.stages import Schedule, Sensed, TickEstimate
 from semloco.jit import as_array, kernel
+from semloco.robot import a1
 
 GRAVITY_WORLD = np.array([0.0, 0.0, -9.81])
 
@@ -90,12 +91,13 @@ class GroundEstimator:
         self.reset()
 
     def reset(self, contact_pos_base: np.ndarray | None = None) -> None:
+        """Forget the recorded contacts (default: four feet `a1.STAND_HEIGHT_M` below the base)
+        and the normal (up)."""
+        h = a1.STAND_HEIGHT_M
         self.contact_pos_base = (
             np.array(contact_pos_base, float)
             if contact_pos_base is not None
-            else np.array(
-                [[0.18, -0.13, -0.27], [0.18, 0.13, -0.27], [-0.18, -0.13, -0.27], [-0.18, 0.13, -0.27]]
-            )
+            else np.array([[0.18, -0.13, -h], [0.18, 0.13, -h], [-0.18, -0.13, -h], [-0.18, 0.13, -h]])
         )
         self.up_world = np.array([0.0, 0.0, 1.0])
 

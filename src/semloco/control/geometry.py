@@ -82,7 +82,11 @@ def matrix_to_rpy(R: np.ndarray) -> np.ndarray:
 
 @kernel
 def yaw_of(R_wb: np.ndarray) -> float:
-    """Heading (rad) of a rotation matrix: the angle of its x axis in the world's xy plane."""
+    """Heading (rad) of a rotation matrix: the angle of its x axis in the world's xy plane.
+
+    For ``R = quat_to_matrix(q)`` this is `semloco.robot.geometry.quat_yaw_rad` of the unit
+    quaternion ``q / |q|``, bit for bit (the same products and sums).
+    """
     return math.atan2(R_wb[1, 0], R_wb[0, 0])
 
 

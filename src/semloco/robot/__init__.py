@@ -13,8 +13,9 @@ from typing import TYPE_CHECKING
 
 from semloco.lazy import lazy_attributes
 from semloco.robot.base import Robot
+from semloco.robot.geometry import quat_yaw_rad
 from semloco.robot.safety import SafetyLimits, UnsafeCommandError, clamp_command
-from semloco.robot.types import MotorCommand, PrivilegedState, RobotState
+from semloco.robot.types import PROPRIO_DIM, MotorCommand, PrivilegedState, RobotState
 
 if TYPE_CHECKING:
     from semloco.robot.actuator import ACTUATOR_PRESETS, ActuatorModel, TorqueEnvelope
@@ -49,6 +50,7 @@ __getattr__, __dir__ = lazy_attributes(__name__, _LAZY)
 __all__ = [
     "ACTUATOR_PRESETS",
     "PROFILE_NAMES",
+    "PROPRIO_DIM",
     "SENSOR_PRESETS",
     "ActuatorModel",
     "MotorCommand",
@@ -68,6 +70,7 @@ __all__ = [
     "check_model",
     "clamp_command",
     "load_robot_spec",
+    "quat_yaw_rad",
     "required_names",
     "robot_profile",
 ]

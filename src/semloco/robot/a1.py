@@ -42,6 +42,10 @@ GROUND_PRIORITY = FOOT_PRIORITY + 1
 """Contact priority of every ground geom (floor, ramps, terrain tiles): above the foot's, so a
 foot contact uses the ground's friction rather than the foot's own."""
 
+CONTROL_DT_S = 0.0025
+"""The A1's control period (s): one motor command every 2.5 ms, 400 Hz (paper). The default of
+every robot's, controller's and env's period."""
+
 TORQUE_LIMIT_NM = 33.5
 """Peak motor torque of every A1 joint (Nm)."""
 VELOCITY_LIMIT_RADPS = 21.0
@@ -52,7 +56,12 @@ JOINT_LOWER_RAD = np.array([_KIND_LIMITS[k][0] for _ in LEG_NAMES for k in JOINT
 JOINT_UPPER_RAD = np.array([_KIND_LIMITS[k][1] for _ in LEG_NAMES for k in JOINT_KINDS])
 
 STAND_POSE_RAD = np.tile([0.0, 0.9, -1.8], NUM_LEGS)
-"""Nominal standing joint angles; the trunk is then about 0.27 m above flat ground."""
+"""Nominal standing joint angles; the trunk is then about `STAND_HEIGHT_M` above flat ground."""
+STAND_HEIGHT_M = 0.27
+"""Trunk height above flat ground in the standing pose (m): what four-leg balance holds."""
+PLACE_HEIGHT_M = 0.29
+"""Trunk height above the ground at which a robot is placed in the standing pose before it
+settles (m): 2 cm above `STAND_HEIGHT_M`, so that no foot starts inside the ground."""
 LIE_POSE_RAD = np.tile([0.0, 1.25, -2.65], NUM_LEGS)
 """Folded pose used by sit-down (trunk resting close to the ground)."""
 

@@ -53,26 +53,26 @@ class MujocoRobotConfig:
 
     Attributes
     ----------
-    control_dt_s : period of one `MujocoRobot.apply` call (0.0025 s = 400 Hz).
+    control_dt_s : period of one `MujocoRobot.apply` call (`a1.CONTROL_DT_S`, 2.5 ms = 400 Hz).
     sim_dt_s : physics step; must divide ``control_dt_s``. 1.25 ms is stable for the A1
         with ``implicitfast`` and twice as fast as 0.5 ms (see ``semloco bench perf``).
     latency_s : age of the state `read_state` returns (multiple of ``sim_dt_s``).
     noise : measurement noise.
     limits : the command safety layer's limits.
     profile : the simulated A1 (`semloco.robot.profiles`): ``"a1"`` (the default, the real
-        one's motors and sensors) or ``"ideal"`` (a ±33.5 Nm clip, exact sensing, no latency:
-        the robot as before profiles existed). ``actuator`` and ``sensing``, when given,
-        replace the profile's.
+        one's motors and sensors) or ``"ideal"`` (a ±33.5 Nm clip, exact sensing, no latency).
+        ``actuator`` and ``sensing``, when given, replace the profile's.
     actuator : the joint motor model (torque–speed envelope, friction, wire-quantised gains;
         `semloco.robot.actuator.ACTUATOR_PRESETS`); ``None``: the profile's.
     sensing : the sensors as a `SensorProfile` (`semloco.robot.SENSOR_PRESETS`); ``None``:
-        the profile's. With an ideal one, ``latency_s`` and ``noise`` act exactly as they always
-        did; with any other, a non-zero ``latency_s`` replaces its ``state_latency_s`` and each
-        non-zero ``noise`` field replaces the white noise of that channel (`sensor_profile` is
-        the combination). Both latencies must be multiples of ``sim_dt_s``.
+        the profile's. With an ideal one, ``latency_s`` delays the state and ``noise`` adds white
+        noise to each channel; with any other, a non-zero ``latency_s`` replaces its
+        ``state_latency_s`` and each non-zero ``noise`` field replaces the white noise of that
+        channel (`sensor_profile` is the combination). Both latencies must be multiples of
+        ``sim_dt_s``.
     """
 
-    control_dt_s: float = 0.0025
+    control_dt_s: float = a1.CONTROL_DT_S
     sim_dt_s: float = 0.00125
     latency_s: float = 0.0
     noise: SensorNoise = field(default_factory=SensorNoise)

@@ -88,3 +88,24 @@ class PrivilegedState:
     foot_ground_geoms: tuple[str, ...]
     trunk_ground_contact: bool
     foot_force_n: np.ndarray | None = None
+
+
+PROPRIO_FIELDS: tuple[str, ...] = ("q", "dq", "quat_wxyz", "gyro_radps", "acc_mps2", "foot_force_n")
+"""The `RobotState` fields of a proprioceptive vector, in its order: all the A1 measures but
+``tau_est``."""
+
+
+def _proprio_slices() -> dict[str, slice]:
+    state, start, slices = RobotState(), 0, {}
+    for name in PROPRIO_FIELDS:
+        size = getattr(state, name).size
+        slices[name] = slice(start, start + size)
+        start += size
+    return slices
+
+
+PROPRIO_SLICES: dict[str, slice] = _proprio_slices()
+"""Where each of `PROPRIO_FIELDS` lies in a proprioceptive vector (``"quat_wxyz"``: 24:28)."""
+PROPRIO_DIM: int = PROPRIO_SLICES[PROPRIO_FIELDS[-1]].stop
+"""Length of a proprioceptive vector: 12 q + 12 q̇ + 4 quaternion + 3 gyro + 3 accelerometer
++ 4 foot forces = 38."""

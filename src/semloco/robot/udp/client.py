@@ -103,7 +103,7 @@ class A1UdpRobot:
     ----------
     robot_address : (host, port) of the robot's motor controller (A1: 192.168.123.10:8007).
     local_port : port to bind (the A1 sends to 8080; 0 picks a free one, fine for the emulator).
-    control_dt_s : control period (2–2.5 ms).
+    control_dt_s : control period (2–2.5 ms; default `a1.CONTROL_DT_S`).
     safety : the client-side safety layer.
     """
 
@@ -111,7 +111,7 @@ class A1UdpRobot:
         self,
         robot_address: tuple[str, int] = A1_ADDRESS,
         local_port: int = A1_CLIENT_PORT,
-        control_dt_s: float = 0.0025,
+        control_dt_s: float = a1.CONTROL_DT_S,
         safety: ClientSafety | None = None,
         bind_host: str = "0.0.0.0",
     ):
