@@ -2,7 +2,8 @@
 
 Run it from the repository with the project's venv python::
 
-    python benchmarks/stage_costs.py [--ref 96b0be5] [--repeats 3] [--out build/stage-costs.json]
+    python benchmarks/stage_costs.py [--ref 96b0be5 | --ref-tree PATH] [--repeats 3] \
+        [--out build/stage-costs.json]
 
 It answers "does each compiled kernel pay on its own?": every stage of a tick (sensing and
 kinematics, the trot scheduler, the estimator, the foot targets, the MPC's condensed cost,
@@ -92,14 +93,25 @@ def run_tree(python: str, tree: Tree) -> dict:
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--ref", default=DEFAULT_REF, help="the old commit (default: %(default)s)")
+    parser.add_argument(
+        "--ref-tree",
+        type=Path,
+        help="an existing clean checkout of the old commit to time instead of a worktree of --ref",
+    )
     parser.add_argument("--repeats", type=int, default=3, help="runs per tree (median taken)")
     parser.add_argument("--out", type=Path, default=ROOT / "build" / "stage-costs.json")
     parser.add_argument("--python", default=sys.executable)
     args = parser.parse_args(argv)
     if args.repeats < 1:
         parser.error("--repeats must be ≥ 1")
-    sha = resolve_ref(ROOT, args.ref)
-    old = Tree("old", ref_worktree(ROOT, sha, ROOT / "build"), sha)
+    if args.ref_tree is not None:
+        sha = checkout_sha(args.ref_tree)
+        if sha.endswith("+dirty"):
+            parser.error(f"--ref-tree {args.ref_tree} has local changes")
+        old = Tree("old", args.ref_tree.resolve(), sha)
+    else:
+        sha = resolve_ref(ROOT, args.ref)
+        old = Tree("old", ref_worktree(ROOT, sha, ROOT / "build"), sha)
     new = Tree("new", ROOT, checkout_sha(ROOT))
     started = time.perf_counter()
     raw: dict[str, list[list[float]]] = {"old": [], "new": []}
@@ -113,7 +125,7 @@ def main(argv: list[str] | None = None) -> int:
         rows.append({"stage": label, "old_us": old_us, "new_us": new_us, "ratio": new_us / old_us})
     report = {
         "command": [Path(args.python).name, "benchmarks/stage_costs.py", *(argv or sys.argv[1:])],
-        "ref": args.ref,
+        "ref": args.ref if args.ref_tree is None else str(args.ref_tree),
         "ref_sha": sha,
         "new_sha": new.sha,
         "machine": machine_info(),
