@@ -4,23 +4,104 @@ cost, and the warm start carried from tick to tick.
 Each tick fills in ``A^k``'s gravity column and ``B`` for this tick's feet and inertia, then
 gathers Γ for the tick's contact pattern and forms ``H = Γᵀ W Γ + α I`` and
 ``g = Γᵀ W (Φ x₀ − X_ref)`` (one BLAS product each), scaled to unit curvature.
+
+The kernels take the MPC's arrays as three named structures (`semloco.jit` on how Python
+hands them over): `Condensing` (what the horizon and the weights fix, built once per
+`ConvexMpc`), `ContactPattern` (what one contact schedule fixes, built once per schedule, with
+the buffers its QP is written into) and `WarmStart` (the last solution). They write their
+results into those buffers.
 """
 
 from __future__ import annotations
+
+from typing import NamedTuple
 
 import numpy as np
 
 from semloco.jit import kernel
 
 
+class Condensing(NamedTuple):
+    """What the horizon and the weights fix in the condensed QP, and where the dynamics go.
+
+    Attributes
+    ----------
+    powers : (N+1, 13, 13) ``A^k``, k = 0..N; `fill_dynamics` writes their gravity column.
+    B : (13, 12) the input matrix for all four legs; `fill_dynamics` writes its force rows.
+    blocks : (N+1, r, 12) scratch: the weighted rows of ``A^k B`` (the last block stays zero
+        and stands for the blocks above Γ's diagonal).
+    block_coef : (N, r, 1) row r of ``A^k B`` is ``block_coef[k, r]`` times row
+        ``block_src[r]`` of B (B's rows 0–5 are zero and A^k adds to a state k·dt times its
+        rate, so the block product has one term per entry).
+    block_src : (r,) int, B's row each weighted row copies.
+    rows : (r,) int, the weighted states (only they enter the cost).
+    weights : (N r,) the tracking weights of the weighted states, stacked over the horizon.
+    dt_s : the horizon's step.
+    regularization : α, the weight on ‖f‖².
+    """
+
+    powers: np.ndarray
+    B: np.ndarray
+    blocks: np.ndarray
+    block_coef: np.ndarray
+    block_src: np.ndarray
+    rows: np.ndarray
+    weights: np.ndarray
+    dt_s: float
+    regularization: float
+
+
+class ContactPattern(NamedTuple):
+    """What one contact schedule fixes in the QP (a trot repeats a handful), and its buffers.
+
+    Attributes
+    ----------
+    n_var : QP variables: 3 per (step, stance leg).
+    cols : (n_var,) int, each variable's index in the full (step, leg, axis) layout.
+    dual_cols : (6 n_var / 3,) int, each constraint's index in the full (step, leg, row) layout.
+    n_step0 : variables at step 0 (the first ones).
+    n_stance_now : legs in stance at step 0 (at least 1).
+    gamma_index : (N r, n_var) int, flat indices into `Condensing.blocks` that assemble Γ.
+    H, g : (n_var, n_var), (n_var,): the QP cost `condensed_cost` writes.
+    x_init, z_init : (n_var,), (6 n_var / 3,): the warm start `warm_start` writes.
+    """
+
+    n_var: int
+    cols: np.ndarray
+    dual_cols: np.ndarray
+    n_step0: int
+    n_stance_now: int
+    gamma_index: np.ndarray
+    H: np.ndarray
+    g: np.ndarray
+    x_init: np.ndarray
+    z_init: np.ndarray
+
+
+class WarmStart(NamedTuple):
+    """The last tick's solution in the full layouts, so that the next tick can start from it
+    although its set of stance variables shifts.
+
+    Attributes
+    ----------
+    primal : (N · 4 · 3,) forces by (step, leg, axis); zero where a leg did not push.
+    dual : (N · 4 · 6,) constraint multipliers by (step, leg, row).
+    """
+
+    primal: np.ndarray
+    dual: np.ndarray
+
+
 @kernel
-def fill_dynamics(powers, B, dt, g, foot_rel, inertia, mass) -> None:
+def fill_dynamics(cond, gravity_dir, foot_rel, inertia, mass) -> None:
     """`ConvexMpc.dynamics` in place: the gravity column of ``A^k`` and ``B``'s force rows."""
+    cond = Condensing(*cond)
+    powers, B, dt = cond.powers, cond.B, cond.dt_s
     for k in range(powers.shape[0]):
         k2 = k * (k - 1) / 2.0
         for i in range(3):
-            powers[k, 9 + i, 12] = k * (g[i] * dt)
-            powers[k, 3 + i, 12] = k2 * (g[i] * dt * dt)
+            powers[k, 9 + i, 12] = k * (gravity_dir[i] * dt)
+            powers[k, 3 + i, 12] = k2 * (gravity_dir[i] * dt * dt)
     inv = inverse3(inertia)
     for leg in range(foot_rel.shape[0]):
         r0, r1, r2 = foot_rel[leg, 0], foot_rel[leg, 1], foot_rel[leg, 2]
@@ -53,30 +134,61 @@ def inverse3(M) -> np.ndarray:
 
 
 @kernel
-def condense(blocks, block_coef, B, block_src, gamma_index, powers, x0, x_ref, rows, w, regularization):
-    """The QP cost ``H = Γᵀ W Γ + α I``, ``g = Γᵀ W (Φ x₀ − X_ref)`` for one contact pattern,
-    scaled to unit curvature.
+def condensed_cost(cond, pattern, gravity_dir, foot_rel, inertia, mass, x0, x_ref) -> None:
+    """This tick's dynamics (`fill_dynamics`), then the QP cost of ``pattern`` into
+    ``pattern.H``, ``pattern.g``: ``H = Γᵀ W Γ + α I``, ``g = Γᵀ W (Φ x₀ − X_ref)``, scaled to
+    unit curvature."""
+    cond, pattern = Condensing(*cond), ContactPattern(*pattern)
+    fill_dynamics(cond, gravity_dir, foot_rel, inertia, mass)
+    _stack_blocks(cond)
+    gamma_t, wg = _gamma(cond, pattern.gamma_index)
+    werr = _weighted_free_error(cond, x0, x_ref)
+    H, g = pattern.H, pattern.g
+    np.dot(gamma_t, wg, H)
+    np.dot(gamma_t, werr, g)
+    largest = 0.0
+    for j in range(H.shape[0]):
+        H[j, j] += cond.regularization
+        largest = max(largest, H[j, j])
+    # the cost is tiny in newtons (dt²/m² ~ 1e-5); scale it to unit curvature so ProxQP's
+    # absolute tolerance means the same thing whatever the weights (same minimiser)
+    scale = 1.0 / largest
+    H *= scale
+    g *= scale
 
-    Row r of ``A^k B`` is one row of B, scaled (B's rows 0–5 are zero and A^k adds to a
-    state k·dt times its rate), so each stacked block is a scaled copy of B's rows; the
-    last block stays zero and stands for the blocks above the diagonal.
-    """
-    steps, nrows, ncols = block_coef.shape[0], rows.shape[0], B.shape[1]
-    for k in range(steps):
-        for r in range(nrows):
-            c = block_coef[k, r, 0]
-            for col in range(ncols):
-                blocks[k, r, col] = c * B[block_src[r], col]
-    flat = blocks.reshape(-1)
+
+@kernel
+def _stack_blocks(cond) -> None:
+    """The weighted rows of ``A^k B``, k = 0..N−1, as scaled copies of B's rows."""
+    blocks, coef, src, B = cond.blocks, cond.block_coef, cond.block_src, cond.B
+    for k in range(coef.shape[0]):
+        for r in range(coef.shape[1]):
+            c = coef[k, r, 0]
+            for col in range(B.shape[1]):
+                blocks[k, r, col] = c * B[src[r], col]
+
+
+@kernel
+def _gamma(cond, gamma_index) -> tuple[np.ndarray, np.ndarray]:
+    """Γᵀ and W Γ for one contact pattern, both C-ordered for one BLAS product."""
+    flat = cond.blocks.reshape(-1)
     n_rows, n_var = gamma_index.shape
-    gamma_t = np.empty((n_var, n_rows))  # Γᵀ and W Γ, both C-ordered for one BLAS product
+    gamma_t = np.empty((n_var, n_rows))
     wg = np.empty((n_rows, n_var))
     for i in range(n_rows):
         for j in range(n_var):
             value = flat[gamma_index[i, j]]
             gamma_t[j, i] = value
-            wg[i, j] = w[i] * value
-    werr = np.empty(n_rows)  # W times the free response's tracking error
+            wg[i, j] = cond.weights[i] * value
+    return gamma_t, wg
+
+
+@kernel
+def _weighted_free_error(cond, x0, x_ref) -> np.ndarray:
+    """W times the tracking error of the free response ``Φ x₀ − X_ref`` (weighted rows)."""
+    powers, rows, w = cond.powers, cond.rows, cond.weights
+    steps, nrows = x_ref.shape[0], rows.shape[0]
+    werr = np.empty(steps * nrows)
     for k in range(steps):
         for r in range(nrows):
             row = rows[r]
@@ -85,49 +197,41 @@ def condense(blocks, block_coef, B, block_src, gamma_index, powers, x0, x_ref, r
                 free += powers[k + 1, row, j] * x0[j]
             i = k * nrows + r
             werr[i] = w[i] * (free - x_ref[k, row])
-    H = gamma_t @ wg
-    g = gamma_t @ werr
-    largest = 0.0
-    for j in range(n_var):
-        H[j, j] += regularization
-        largest = max(largest, H[j, j])
-    # the cost is tiny in newtons (dt²/m² ~ 1e-5); scale it to unit curvature so ProxQP's
-    # absolute tolerance means the same thing whatever the weights (same minimiser)
-    scale = 1.0 / largest
-    return H * scale, g * scale
+    return werr
 
 
 @kernel
-def warm_start(warm, warm_dual, cols, dual_cols, cold_fz):
-    """The last tick's primal and dual solution for this tick's variables and constraints
-    (both kept in the full (step, leg, axis|row) layout); a normal force that was zero starts
-    at ``cold_fz``."""
-    x_init = np.empty(cols.shape[0])
+def warm_start(warm, pattern, cold_fz) -> None:
+    """The last tick's primal and dual solution for ``pattern``'s variables and constraints,
+    into ``pattern.x_init`` and ``pattern.z_init``; a normal force that was zero starts at
+    ``cold_fz``."""
+    warm, pattern = WarmStart(*warm), ContactPattern(*pattern)
+    cols, x_init = pattern.cols, pattern.x_init
     for i in range(cols.shape[0]):
-        x_init[i] = warm[cols[i]]
+        x_init[i] = warm.primal[cols[i]]
         if cols[i] % 3 == 2 and x_init[i] == 0.0:
             x_init[i] = cold_fz
-    z_init = np.empty(dual_cols.shape[0])
-    for i in range(dual_cols.shape[0]):
-        z_init[i] = warm_dual[dual_cols[i]]
-    return x_init, z_init
+    for i in range(pattern.dual_cols.shape[0]):
+        pattern.z_init[i] = warm.dual[pattern.dual_cols[i]]
 
 
 @kernel
-def keep_solution(found, x, z, warm, warm_dual, cols, dual_cols, n_step0, forces) -> bool:
-    """Store a finite solution as the next warm start and its step-0 forces in ``forces``
-    (4, 3); anything else clears the warm start. Returns whether the solution was kept."""
+def keep_solution(found, x, z, warm, pattern, forces) -> bool:
+    """Keep a finite solution ``x``, ``z`` of ``pattern``'s QP as the next warm start and
+    write its step-0 forces into ``forces`` (4, 3); anything else clears the warm start.
+    Returns whether the solution was kept."""
+    warm, pattern = WarmStart(*warm), ContactPattern(*pattern)
     if found:
         for i in range(x.shape[0]):
             found = found and np.isfinite(x[i])
-    warm[:] = 0.0
-    warm_dual[:] = 0.0
+    warm.primal[:] = 0.0
+    warm.dual[:] = 0.0
     if found:
-        flat = forces.reshape(-1)
+        cols, flat = pattern.cols, forces.reshape(-1)
         for i in range(cols.shape[0]):
-            warm[cols[i]] = x[i]
-            if i < n_step0:
+            warm.primal[cols[i]] = x[i]
+            if i < pattern.n_step0:
                 flat[cols[i]] = x[i]
-        for i in range(dual_cols.shape[0]):
-            warm_dual[dual_cols[i]] = z[i]
+        for i in range(pattern.dual_cols.shape[0]):
+            warm.dual[pattern.dual_cols[i]] = z[i]
     return found

@@ -26,11 +26,18 @@ an earlier `select_qp_backend` call chose).
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-from typing import NamedTuple
 
 import numpy as np
 
-from semloco.control.condensing import condense, fill_dynamics, keep_solution, warm_start
+from semloco.control.condensing import (
+    Condensing,
+    ContactPattern,
+    WarmStart,
+    condensed_cost,
+    fill_dynamics,
+    keep_solution,
+    warm_start,
+)
 from semloco.control.qp_backend import DenseProxQp, qpsolvers_module
 from semloco.jit import as_array
 from semloco.robot.a1 import NUM_LEGS
@@ -193,17 +200,6 @@ def friction_pyramid(mu: float) -> np.ndarray:
     )
 
 
-class _Pattern(NamedTuple):
-    """What one contact schedule fixes in the QP; a trot repeats a handful of schedules."""
-
-    n_var: int
-    cols: np.ndarray  # each QP variable's index in the full (step, leg, axis) layout
-    dual_cols: np.ndarray  # each constraint's index in the full (step, leg, row) layout
-    n_step0: int  # variables at step 0: the first ones
-    n_stance_now: int
-    gamma_index: np.ndarray  # flat indices into the stacked blocks that assemble Γ
-
-
 class ConvexMpc:
     """Condensed convex MPC over stance-foot forces, solved every control tick.
 
@@ -215,62 +211,55 @@ class ConvexMpc:
     def __init__(self, config: MpcConfig | None = None):
         self.config = cfg = config or MpcConfig()
         n = cfg.horizon_steps
-        w = cfg.weights.as_array()
-        self._rows = np.flatnonzero(w)  # only weighted states enter the cost
-        self._w = np.tile(w[self._rows], n)
-        steps = np.arange(n + 1, dtype=float)
-        M = np.zeros((STATE_DIM, STATE_DIM))
-        M[0:3, 6:9] = np.eye(3) * cfg.dt_s
-        M[3:6, 9:12] = np.eye(3) * cfg.dt_s
-        self._powers = np.eye(STATE_DIM) + steps[:, None, None] * M  # gravity column filled per tick
-        # B's rows 0–5 are zero and A^k (below its gravity column) adds to a state k·dt times
-        # its rate (Θ←ω, p←v), so row r of A^k B is one row of B, scaled: the block product is
-        # one broadcast multiply, and equals the matrix product exactly (one term per entry)
-        self._block_src = np.where(self._rows < 6, self._rows + 6, self._rows)
-        self._block_coef = self._powers[:n, self._rows, self._block_src][:, :, None]
-        self._B = np.zeros((STATE_DIM, 3 * NUM_LEGS))
-        i, j = np.meshgrid(np.arange(n), np.arange(n), indexing="ij")
-        self._lag = np.where(i >= j, i - j, n)  # index n selects a zero block
         self._pyramid = friction_pyramid(cfg.friction_coef)
         self._h_block = np.array([0.0, 0.0, 0.0, 0.0, -cfg.fz_min_n, cfg.fz_max_n])
+        self._condensing = _condensing(cfg)
+        self._condensing_fields = tuple(self._condensing)
+        i, j = np.meshgrid(np.arange(n), np.arange(n), indexing="ij")
+        self._lag = np.where(i >= j, i - j, n)  # index n selects Γ's zero block
         self._constraints: dict[int, tuple[np.ndarray, np.ndarray]] = {}
-        self._patterns: dict[bytes, _Pattern] = {}
-        self._blocks = np.zeros((n + 1, self._rows.size, 3 * NUM_LEGS))  # last block stays zero
-        # last primal and dual solution in the full (step, leg, axis|row) layout, so that the
-        # next tick can warm-start although its set of stance variables shifts
-        self._warm = np.zeros(n * NUM_LEGS * 3)
-        self._warm_dual = np.zeros(n * NUM_LEGS * len(self._h_block))
+        # each pattern with the plain tuple of its fields, what the kernels take (semloco.jit)
+        self._patterns: dict[bytes, tuple[ContactPattern, tuple]] = {}
+        self._warm = WarmStart(np.zeros(n * NUM_LEGS * 3), np.zeros(n * NUM_LEGS * len(self._h_block)))
+        self._warm_fields = tuple(self._warm)
         self._qp = DenseProxQp(cfg.eps_abs, cfg.precondition) if cfg.solver == "proxqp" else None
         self.last_solution: MpcSolution | None = None
 
     def reset(self) -> None:
         """Forget the warm start (a new episode must not depend on the last one)."""
-        self._warm[:] = 0.0
-        self._warm_dual[:] = 0.0
+        self._warm.primal[:] = 0.0
+        self._warm.dual[:] = 0.0
         self.last_solution = None
 
-    def _pattern(self, stance: np.ndarray) -> _Pattern:
+    def _pattern(self, stance: np.ndarray) -> tuple[ContactPattern, tuple]:
+        """The `ContactPattern` of ``stance`` and the plain tuple of its fields."""
         key = stance.tobytes()
         pattern = self._patterns.get(key)
         if pattern is None:
-            pattern = self._patterns[key] = self._build_pattern(stance)
+            built = self._build_pattern(stance)
+            pattern = self._patterns[key] = (built, tuple(built))
         return pattern
 
-    def _build_pattern(self, stance: np.ndarray) -> _Pattern:
-        n, r, m = self.config.horizon_steps, self._rows.size, 3 * NUM_LEGS
+    def _build_pattern(self, stance: np.ndarray) -> ContactPattern:
+        n, r, m = self.config.horizon_steps, self._condensing.rows.size, 3 * NUM_LEGS
         legs = stance.reshape(n, NUM_LEGS).astype(bool)
         cols = np.flatnonzero(np.repeat(legs, 3, axis=1))
+        dual_cols = np.flatnonzero(np.repeat(legs.reshape(-1), len(self._h_block)))
         step, col = cols // m, cols % m
         i = np.repeat(np.arange(n), r)  # Γ row → horizon step
         row = np.tile(np.arange(r), n)  # Γ row → weighted state
         lag = self._lag[i[:, None], step[None, :]]
-        return _Pattern(
+        return ContactPattern(
             n_var=cols.size,
             cols=cols,
-            dual_cols=np.flatnonzero(np.repeat(legs.reshape(-1), len(self._h_block))),
+            dual_cols=dual_cols,
             n_step0=int(np.count_nonzero(cols < m)),
             n_stance_now=max(int(legs[0].sum()), 1),
             gamma_index=(lag * r + row[:, None]) * m + col[None, :],
+            H=np.zeros((cols.size, cols.size)),
+            g=np.zeros(cols.size),
+            x_init=np.zeros(cols.size),
+            z_init=np.zeros(dual_cols.size),
         )
 
     def _constraint_rows(self, blocks: int) -> tuple[np.ndarray, np.ndarray]:
@@ -287,52 +276,50 @@ class ConvexMpc:
         ``A^k = I + k M + k(k−1)/2 M²`` exactly; only the gravity column depends on the tick.
         The arrays are reused: the next call overwrites them.
         """
-        fill_dynamics(
-            self._powers,
-            self._B,
-            self.config.dt_s,
+        fill_dynamics(self._condensing_fields, *self._checked_body(problem))
+        return self._condensing.powers, self._condensing.B
+
+    def _checked_body(self, problem: MpcProblem) -> tuple[np.ndarray, np.ndarray, np.ndarray, float]:
+        """``(gravity_dir, foot_pos_rel_com, inertia, mass_kg)`` of ``problem``, checked."""
+        return (
             as_array("gravity_dir", problem.gravity_dir, (3,)),
             as_array("foot_pos_rel_com", problem.foot_pos_rel_com, (NUM_LEGS, 3)),
             as_array("inertia", problem.inertia, (3, 3)),
             float(problem.mass_kg),
         )
-        return self._powers, self._B
 
     def condensed_cost(self, problem: MpcProblem) -> tuple[np.ndarray, np.ndarray]:
         """This tick's QP cost ``(H, g)`` over its stance variables, scaled to unit curvature."""
-        return self._condensed_cost(problem, self._pattern(problem.stance))
+        pattern = self._pattern(problem.stance)
+        self._condensed_cost(problem, pattern)
+        return pattern[0].H.copy(), pattern[0].g.copy()
 
-    def _condensed_cost(self, problem: MpcProblem, pattern: _Pattern) -> tuple[np.ndarray, np.ndarray]:
-        powers, B = self.dynamics(problem)
-        # Γ block (i, j) = A^(i−j) B for i ≥ j, restricted to weighted rows and active columns
-        return condense(
-            self._blocks, self._block_coef, B, self._block_src, pattern.gamma_index,
-            powers, as_array("x0", problem.x0, (STATE_DIM,)),
-            as_array("x_ref", problem.x_ref, (self.config.horizon_steps, STATE_DIM)),
-            self._rows, self._w, self.config.force_regularization,
-        )  # fmt: skip
+    def _condensed_cost(self, problem: MpcProblem, pattern: tuple[ContactPattern, tuple]) -> None:
+        """The dynamics and the QP cost of ``problem`` into the pattern's ``H`` and ``g``."""
+        x0 = as_array("x0", problem.x0, (STATE_DIM,))
+        x_ref = as_array("x_ref", problem.x_ref, (self.config.horizon_steps, STATE_DIM))
+        condensed_cost(self._condensing_fields, pattern[1], *self._checked_body(problem), x0, x_ref)
 
     def solve(self, problem: MpcProblem) -> MpcSolution:
         """Solve this tick's QP and return the step-0 foot forces."""
-        pattern = self._pattern(problem.stance)
+        both = self._pattern(problem.stance)
+        pattern, fields = both
         forces = np.zeros((NUM_LEGS, 3))
         if pattern.n_var == 0:
             self.last_solution = MpcSolution(False, forces, 0, 0)
             return self.last_solution
-        H, g = self._condensed_cost(problem, pattern)
+        self._condensed_cost(problem, both)
         G, h = self._constraint_rows(pattern.n_var // 3)
         x_init = z_init = None
         if self.config.warm_start:
             # no force last tick: start at m g / n
-            cold_fz = problem.mass_kg * GRAVITY_MPS2 / pattern.n_stance_now
-            x_init, z_init = warm_start(self._warm, self._warm_dual, pattern.cols, pattern.dual_cols, cold_fz)
+            warm_start(self._warm_fields, fields, problem.mass_kg * GRAVITY_MPS2 / pattern.n_stance_now)
+            x_init, z_init = pattern.x_init, pattern.z_init
         if self._qp is not None:
-            found, x, z = self._qp.solve(H, g, G, h, x_init, z_init)
+            found, x, z = self._qp.solve(pattern.H, pattern.g, G, h, x_init, z_init)
         else:
-            found, x, z = self._solve_with_qpsolvers(H, g, G, h, x_init, z_init)
-        found = keep_solution(
-            found, x, z, self._warm, self._warm_dual, pattern.cols, pattern.dual_cols, pattern.n_step0, forces
-        )
+            found, x, z = self._solve_with_qpsolvers(pattern.H, pattern.g, G, h, x_init, z_init)
+        found = keep_solution(found, x, z, self._warm_fields, fields, forces)
         self.last_solution = MpcSolution(found, forces, pattern.n_var, G.shape[0])
         return self.last_solution
 
@@ -352,3 +339,28 @@ class ConvexMpc:
             return False, np.zeros(g.shape[0]), np.zeros(h.shape[0])
         z = result.z if result.z is not None else np.zeros(h.shape[0])
         return True, result.x, z
+
+
+def _condensing(cfg: MpcConfig) -> Condensing:
+    """The `Condensing` of a horizon and its weights (the gravity column and B stay zero)."""
+    n, w = cfg.horizon_steps, cfg.weights.as_array()
+    rows = np.flatnonzero(w)  # only weighted states enter the cost
+    M = np.zeros((STATE_DIM, STATE_DIM))
+    M[0:3, 6:9] = np.eye(3) * cfg.dt_s
+    M[3:6, 9:12] = np.eye(3) * cfg.dt_s
+    powers = np.eye(STATE_DIM) + np.arange(n + 1, dtype=float)[:, None, None] * M
+    # B's rows 0–5 are zero and A^k (below its gravity column) adds to a state k·dt times its
+    # rate (Θ←ω, p←v), so row r of A^k B is one row of B, scaled: the block product is one
+    # broadcast multiply, and equals the matrix product exactly (one term per entry)
+    block_src = np.where(rows < 6, rows + 6, rows)
+    return Condensing(
+        powers=powers,
+        B=np.zeros((STATE_DIM, 3 * NUM_LEGS)),
+        blocks=np.zeros((n + 1, rows.size, 3 * NUM_LEGS)),
+        block_coef=np.ascontiguousarray(powers[:n, rows, block_src][:, :, None]),
+        block_src=block_src,
+        rows=rows,
+        weights=np.tile(w[rows], n),
+        dt_s=float(cfg.dt_s),
+        regularization=float(cfg.force_regularization),
+    )
