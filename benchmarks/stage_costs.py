@@ -30,12 +30,18 @@ from compare import ROOT, Tree, checkout_sha, machine_info, ref_worktree, resolv
 
 DEFAULT_REF = "96b0be5"  # the last commit before the compiled kernels
 
-# (label, module, class, method): present under these names in both trees
+# (label, module, class, method): present under these names in both trees ("a|b": the class
+# is in module a in one tree, b in the other)
 STAGES = (
     ("tick (controller step)", "semloco.control.controller", "LocomotionController", "step"),
     ("sense: attitude, leg kinematics", "semloco.control.controller", "LocomotionController", "_sense"),
     ("schedule: trot scheduler", "semloco.control.controller", "LocomotionController", "_schedule"),
-    ("estimate: ground and velocity", "semloco.control.estimation", "StateEstimator", "update"),
+    (
+        "estimate: ground and velocity",
+        "semloco.control.state_estimator|semloco.control.estimation",
+        "StateEstimator",
+        "update",
+    ),
     ("foot events", "semloco.control.foot_targets", "FootPlanner", "track_events"),
     ("foot targets: swing, stance", "semloco.control.foot_targets", "FootPlanner", "plan"),
     ("stance plan: horizon contacts", "semloco.control.controller", "LocomotionController", "_stance_plan"),
@@ -59,8 +65,14 @@ def timed(k, f):
         finally:
             spent[k] += time.perf_counter() - t0
     return wrapper
-for k, (_, module, cls, method) in enumerate(stages):
-    owner = getattr(importlib.import_module(module), cls)
+def owner_of(modules, cls):
+    for module in modules.split("|"):  # where the class is in one tree or the other
+        owner = getattr(importlib.import_module(module), cls, None)
+        if owner is not None:
+            return owner
+    raise AttributeError(f"{cls} is in none of {modules}")
+for k, (_, modules, cls, method) in enumerate(stages):
+    owner = owner_of(modules, cls)
     setattr(owner, method, timed(k, getattr(owner, method)))
 from semloco.control.controller import LocomotionController
 from semloco.sim.walk import WalkConfig, run_walk

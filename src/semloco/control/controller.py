@@ -11,7 +11,7 @@ hand on are in `semloco.control.stages`):
 
     sense         kinematics at the measured joint angles          `Sensed`
     schedule      `TrotScheduler` (or four legs down)              `Schedule`, `MotionTarget`
-    estimate      `estimation.StateEstimator`                      `TickEstimate`
+    estimate      `state_estimator.StateEstimator`                 `TickEstimate`
     references    `stance_qp.ReferenceIntegrators` (integral action, desired heading)
     foot targets  `foot_targets.FootPlanner` (swing, reach down, stance reference)
     stance QP     `stance_qp.StanceQp` → `ConvexMpc`               `MpcSolution`
@@ -24,11 +24,12 @@ import math
 from dataclasses import dataclass, field
 from enum import Enum
 from pathlib import Path
+from typing import NamedTuple
 
 import numpy as np
 
 from semloco.control.controller_config import ControllerConfig
-from semloco.control.estimation import GroundEstimator, StateEstimator, VelocityEstimator
+from semloco.control.estimation import GroundEstimator, VelocityEstimator
 from semloco.control.foot_targets import FootPlanner
 from semloco.control.gait import LegMode, Skill, TrotScheduler, loaded_legs
 from semloco.control.geometry import quat_to_matrix
@@ -37,6 +38,7 @@ from semloco.control.mpc import ConvexMpc, MpcSolution
 from semloco.control.qp_backend import select_qp_backend
 from semloco.control.stages import FootTargets, MotionTarget, Schedule, Sensed, TickEstimate
 from semloco.control.stance_qp import LockedBody, ReferenceIntegrators, StancePlan, StanceQp
+from semloco.control.state_estimator import StateEstimator
 from semloco.control.threads import OneThread
 from semloco.jit import kernel
 from semloco.robot import a1
@@ -260,9 +262,13 @@ class LocomotionController:
             stance = self.scheduler.predicted_stance(mpc_cfg.dt_s, n, target.stepping_frequency_hz)
         else:
             stance = np.ones((n, a1.NUM_LEGS), bool)
-        # swinging legs push at their planned landing once they touch down within the horizon
-        planned = _pushing_feet(schedule.loaded, sensed.feet_b_m, self._feet.landing_b_m)
-        return StancePlan(stance=stance, feet_b_m=planned, gyro_radps=sensed.state.gyro_radps)
+        return StancePlan(
+            stance=stance,
+            loaded=schedule.loaded,
+            feet_b_m=sensed.feet_b_m,
+            landing_b_m=self._feet.landing_b_m,
+            gyro_radps=sensed.state.gyro_radps,
+        )
 
     def _compose(
         self, sensed: Sensed, loaded: np.ndarray, feet: FootTargets, forces_b: np.ndarray
@@ -274,11 +280,9 @@ class LocomotionController:
             gravity_tau = self.kin.leg_gravity_torques(state.q, sensed.R_wb)
         else:
             gravity_tau = np.zeros(a1.NUM_JOINTS)
-        q_des, dq_des, tau_ff = _joint_command(
-            self.kin.stacked_legs, feet.position_b_m, feet.velocity_b_mps, sensed.leg_jacobians_b,
-            forces_b, loaded_j, state.dq, gravity_tau, self._damping_compensation,
-        )  # fmt: skip
-        return MotorCommand(q_des=q_des, dq_des=dq_des, kp=kp.copy(), kd=kd.copy(), tau_ff=tau_ff)
+        joints = (loaded_j, state.dq, gravity_tau, self._damping_compensation)  # `_JointTerms`
+        rows = _joint_command(self.kin.stacked_legs, tuple(feet), sensed.leg_jacobians_b, forces_b, joints)
+        return MotorCommand(q_des=rows[0], dq_des=rows[1], kp=kp.copy(), kd=kd.copy(), tau_ff=rows[2])
 
     def _gains(self, loaded: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Per-joint stance flags and gains of a contact pattern (16 patterns, made once each)."""
@@ -318,23 +322,24 @@ def stand_up_on(
 _STANCE = int(LegMode.STANCE)
 
 
-@kernel
-def _pushing_feet(loaded, feet, landing) -> np.ndarray:
-    """Where each foot pushes: a loaded one where it is, a swinging one at its landing."""
-    out = np.empty_like(feet)
-    for leg in range(feet.shape[0]):
-        out[leg] = feet[leg] if loaded[leg] else landing[leg]
-    return out
+class _JointTerms(NamedTuple):
+    """Per-joint inputs of a tick's joint command (12 each, A1 order)."""
+
+    loaded: np.ndarray  # bool: the joint's leg is loaded
+    dq: np.ndarray  # measured joint velocity
+    gravity_tau: np.ndarray  # torque that holds the leg links against gravity
+    damping_compensation: np.ndarray  # the passive damping the feed-forward cancels
 
 
 @kernel
-def _joint_command(legs, foot_pos, foot_vel, jac, forces_b, loaded_j, dq, gravity_tau, damping_compensation):
+def _joint_command(legs, targets, jac, forces_b, joints) -> np.ndarray:
     """Joint targets (IK), joint velocities (J⁻¹ v) and feed-forward torques: Jᵀ(−f), the
     legs' gravity torques and the damping compensation (measured velocity in stance, planned
-    in swing)."""
-    q_des = ik_kernel(legs, foot_pos)
-    dq_des = solve_legs(jac, foot_vel)
-    tau = np.empty(dq.shape[0])
+    in swing); the three (12,) rows of one (3, 12) array."""
+    targets, joints = FootTargets(*targets), _JointTerms(*joints)
+    out = np.empty((3, joints.dq.shape[0]))
+    out[0] = ik_kernel(legs, targets.position_b_m)
+    out[1] = dq_des = solve_legs(jac, targets.velocity_b_mps)
     for leg in range(jac.shape[0]):
         for i in range(3):
             # the foot pushes the ground with −f, so τ = Jᵀ(−f); swing legs have f = 0
@@ -345,8 +350,9 @@ def _joint_command(legs, foot_pos, foot_vel, jac, forces_b, loaded_j, dq, gravit
             )
             j = 3 * leg + i
             # cancel the description's passive joint damping (it would brake the trunk and lift it)
-            tau[j] = -t + gravity_tau[j] + damping_compensation[j] * (dq[j] if loaded_j[j] else dq_des[j])
-    return q_des, dq_des, tau
+            v = joints.dq[j] if joints.loaded[j] else dq_des[j]
+            out[2, j] = -t + joints.gravity_tau[j] + joints.damping_compensation[j] * v
+    return out
 
 
 @kernel
@@ -390,27 +396,30 @@ def solve_legs(jac: np.ndarray, foot_vel: np.ndarray) -> np.ndarray:
     return out
 
 
+_STATE_FIELDS = ("q", "dq", "quat_wxyz", "gyro_radps", "acc_mps2", "foot_force_n")
 _STATE_SHAPES = ((a1.NUM_JOINTS,), (a1.NUM_JOINTS,), (4,), (3,), (3,), (a1.NUM_LEGS,))
 
 
 def _check_state(state: RobotState) -> None:
-    fields = ("q", "dq", "quat_wxyz", "gyro_radps", "acc_mps2", "foot_force_n")
-    arrays = (state.q, state.dq, state.quat_wxyz, state.gyro_radps, state.acc_mps2, state.foot_force_n)
-    try:
-        total, shaped = _total_if_shaped(*arrays)
-    except Exception:  # numba refuses what is not an array: the message below says what came
-        shaped = False
-    if not shaped:  # the compiled stages index these arrays without bounds checks
-        want = dict(zip(fields, _STATE_SHAPES, strict=True))
+    """Refuse a state the compiled stages cannot read: they index its arrays without bounds
+    checks, and a NaN or inf would run through every stage."""
+    arrays = q, dq, quat, gyro, acc, force = (
+        state.q, state.dq, state.quat_wxyz, state.gyro_radps, state.acc_mps2, state.foot_force_n
+    )  # fmt: skip
+    # numpy arrays only (the kernel takes no other); the shapes it compares ~2× faster than Python
+    arrays_only = type(q) is type(dq) is type(quat) is type(gyro) is type(acc) is type(force) is np.ndarray
+    total, shaped = _total_if_shaped(*arrays) if arrays_only else (0.0, False)
+    if not shaped:
+        want = dict(zip(_STATE_FIELDS, _STATE_SHAPES, strict=True))
         got = {
             k: v.shape if isinstance(v, np.ndarray) else type(v).__name__
-            for k, v in zip(fields, arrays, strict=True)
+            for k, v in zip(_STATE_FIELDS, arrays, strict=True)
         }
         raise ValueError(f"RobotState fields must be numpy arrays of shapes {want}, got {got}")
     # one finite sum is cheaper than six element-wise checks; a NaN or inf anywhere shows in it
     if math.isfinite(total + state.t_s):
         return
-    for name in fields:
+    for name in _STATE_FIELDS:
         value = getattr(state, name)
         if not np.isfinite(value).all():
             raise ValueError(f"RobotState.{name} is not finite: {value}")

@@ -1,18 +1,17 @@
 """State estimation from what the A1 measures: base velocity and ground orientation.
 
-`GroundEstimator` and `VelocityEstimator` are the filters; `StateEstimator` is the estimate
-stage of a controller tick, which feeds them from the tick's measurement and schedule.
+`GroundEstimator` and `VelocityEstimator` are the filters; `semloco.control.state_estimator`
+feeds them from a tick's measurement and schedule.
 """
 
 from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import NamedTuple
 
 import numpy as np
 
-from semloco.control.gait import LegMode
-from semloco.control.stages import Schedule, Sensed, TickEstimate
 from semloco.jit import as_array, kernel
 from semloco.robot import a1
 
@@ -103,30 +102,44 @@ class GroundEstimator:
 
     def update(self, R_wb: np.ndarray, foot_pos_base: np.ndarray, in_contact: np.ndarray) -> np.ndarray:
         """Record contact positions and return the filtered ground normal in the world frame."""
-        cfg = self.config
         legs = self.contact_pos_base.shape[0]
         in_contact = np.asarray(in_contact, bool)
         if in_contact.shape != (legs,):
             raise ValueError(f"in_contact must have shape ({legs},), got {in_contact.shape}")
-        self.up_world = _ground_update(
-            self.contact_pos_base,
-            self.up_world,
+        self.up_world = ground_update(
+            self.filter_fields(),
             as_array("R_wb", R_wb, (3, 3)),
             as_array("foot_pos_base", foot_pos_base, (legs, 3)),
             in_contact,
-            cfg.smoothing,
-            cfg.max_tilt_rad,
         )
         return self.up_world
 
+    def filter_fields(self) -> tuple:
+        """The filter's memory and settings as the kernels take them (a `GroundFilter`)."""
+        cfg = self.config
+        return (self.contact_pos_base, self.up_world, cfg.smoothing, cfg.max_tilt_rad)
+
     def ground_frame(self, R_wb: np.ndarray) -> np.ndarray:
         """Rotation ``R_wg`` of the yaw-aligned ground frame: z = ground normal, x = heading."""
-        return _ground_frame(self.up_world, as_array("R_wb", R_wb, (3, 3)))
+        return ground_frame(self.up_world, as_array("R_wb", R_wb, (3, 3)))
+
+
+class GroundFilter(NamedTuple):
+    """`GroundEstimator`'s memory and settings, as its kernels take them
+    (`GroundEstimator.filter_fields`)."""
+
+    contact_pos: np.ndarray  # (legs, 3) last contact position of each foot, base frame (in place)
+    up_world: np.ndarray  # (3,) the filtered normal so far
+    smoothing: float
+    max_tilt_rad: float
 
 
 @kernel
-def _ground_update(contact_pos, up_world, R_wb, feet, in_contact, smoothing, max_tilt) -> np.ndarray:
-    """`GroundEstimator.update`: records contacts in ``contact_pos`` in place, returns the new normal."""
+def ground_update(ground, R_wb, feet, in_contact) -> np.ndarray:
+    """`GroundEstimator.update`: records contacts in place, returns the new normal."""
+    ground = GroundFilter(*ground)
+    contact_pos, up_world = ground.contact_pos, ground.up_world
+    smoothing, max_tilt = ground.smoothing, ground.max_tilt_rad
     for leg in range(contact_pos.shape[0]):
         if in_contact[leg]:
             contact_pos[leg] = feet[leg]
@@ -154,7 +167,8 @@ def _ground_update(contact_pos, up_world, R_wb, feet, in_contact, smoothing, max
 
 
 @kernel
-def _ground_frame(up_world, R_wb) -> np.ndarray:
+def ground_frame(up_world, R_wb) -> np.ndarray:
+    """`GroundEstimator.ground_frame` of the normal ``up_world``: ``R_wg`` (3, 3)."""
     z0, z1, z2 = up_world[0], up_world[1], up_world[2]
     h0, h1, h2 = R_wb[0, 0], R_wb[1, 0], R_wb[2, 0]
     along = h0 * z0 + h1 * z1 + h2 * z2
@@ -237,9 +251,8 @@ class VelocityEstimator:
         """
         trust = as_array("trust", trust, (None,))
         legs = trust.shape[0]
-        cfg = self.config
-        self.filtered_world = _velocity_update(
-            self._state,
+        self.filtered_world = velocity_update(
+            self.filter_fields(),
             float(dt_s),
             as_array("R_wb", R_wb, (3, 3)),
             as_array("acc_base", acc_base, (3,)),
@@ -247,18 +260,32 @@ class VelocityEstimator:
             as_array("foot_pos_base", foot_pos_base, (legs, 3)),
             as_array("foot_vel_base", foot_vel_base, (legs, 3)),
             trust,
-            cfg.process_noise_mps,
-            cfg.leg_noise_mps,
         )
         return self.filtered_world
+
+    def filter_fields(self) -> tuple:
+        """The filter's state and noise settings as the kernels take them (a `VelocityFilter`)."""
+        cfg = self.config
+        return (self._state, cfg.process_noise_mps, cfg.leg_noise_mps)
 
 
 _RING = 8  # where the ring buffer starts in `VelocityEstimator._state`
 
 
+class VelocityFilter(NamedTuple):
+    """`VelocityEstimator`'s state and settings, as its kernels take them
+    (`VelocityEstimator.filter_fields`)."""
+
+    state: np.ndarray  # velocity (3), variance, ring position, running sum (3), ring (in place)
+    process_noise_mps: float
+    leg_noise_mps: float
+
+
 @kernel
-def _velocity_update(state, dt_s, R, acc, gyro, foot_pos, foot_vel, trust, process_noise, leg_noise):
+def velocity_update(velocity, dt_s, R, acc, gyro, foot_pos, foot_vel, trust) -> np.ndarray:
     """`VelocityEstimator.update` on its state array (in place); returns the moving average."""
+    velocity = VelocityFilter(*velocity)
+    state, process_noise, leg_noise = velocity.state, velocity.process_noise_mps, velocity.leg_noise_mps
     v = np.empty(3)
     for i in range(3):
         g = GRAVITY_WORLD[i]
@@ -311,124 +338,10 @@ def stance_trust(
     back to 0 over the last ``release`` (it starts to push off).
     """
     s = np.asarray(progress, float)
-    return np.array([_trust_at(v, float(settle), float(release)) for v in s.reshape(-1)]).reshape(s.shape)
+    return np.array([trust_at(v, float(settle), float(release)) for v in s.reshape(-1)]).reshape(s.shape)
 
 
 @kernel
-def _trust_at(s: float, settle: float, release: float) -> float:
+def trust_at(s: float, settle: float, release: float) -> float:
+    """`stance_trust` of one stance progress ``s``."""
     return min(max(min(s / settle, (1.0 - s) / release), 0.0), 1.0)
-
-
-class StateEstimator:
-    """The estimate stage of a tick: ground plane and velocity from measured contacts only.
-
-    Parameters
-    ----------
-    ground, velocity : the filters it feeds (their state is the estimator's state).
-    foot_radius_m : foot sphere radius, between the foot centre and the ground.
-    """
-
-    def __init__(self, ground: GroundEstimator, velocity: VelocityEstimator, foot_radius_m: float):
-        self.ground = ground
-        self.velocity = velocity
-        self.foot_radius_m = foot_radius_m
-
-    def update(self, dt_s: float, sensed: Sensed, schedule: Schedule, walking: bool) -> TickEstimate:
-        """Advance both filters by one tick; ``walking`` weighs stance feet by their progress."""
-        R_wb, feet = sensed.R_wb, sensed.feet_b_m
-        state = sensed.state
-        ground, velocity = self.ground, self.velocity
-        ground_cfg, velocity_cfg = ground.config, velocity.config
-        up_world, v_world, frames, height = _estimate(
-            float(dt_s),
-            R_wb,
-            feet,
-            schedule.loaded & sensed.contact,
-            schedule.modes,
-            schedule.progress,
-            walking,
-            sensed.foot_jacobians6_b,
-            state.dq,
-            state.gyro_radps,
-            state.acc_mps2,
-            self.foot_radius_m,
-            ground.contact_pos_base,
-            ground.up_world,
-            ground_cfg.smoothing,
-            ground_cfg.max_tilt_rad,
-            velocity._state,
-            velocity_cfg.process_noise_mps,
-            velocity_cfg.leg_noise_mps,
-        )
-        ground.up_world = up_world
-        velocity.filtered_world = v_world
-        return TickEstimate(
-            R_wb=R_wb,
-            R_wg=frames[0],
-            R_gb=frames[1],
-            up_world=up_world,
-            up_b=frames[2, 0],
-            gravity_b=-R_wb[2],
-            height_m=height,
-            v_world_mps=v_world,
-            v_base_mps=frames[2, 1],
-            v_ground_mps=frames[2, 2],
-        )
-
-
-@kernel
-def _estimate(
-    dt_s, R_wb, feet, support, modes, progress, walking, jac6, dq, gyro, acc, radius,
-    contact_pos, up_prev, smoothing, max_tilt, velocity_state, process_noise, leg_noise,
-):  # fmt: skip
-    """`StateEstimator.update`: the new ground normal and velocity (both world frame), the
-    frames ``(R_wg, R_gb, rows (up_b, v_base, v_ground))`` stacked (3, 3, 3), and the height."""
-    up_world = _ground_update(contact_pos, up_prev, R_wb, feet, support, smoothing, max_tilt)
-    R_wg = _ground_frame(up_world, R_wb)
-    frames = np.empty((3, 3, 3))
-    frames[0] = R_wg
-    up_b = frames[2, 0]
-    for i in range(3):
-        up_b[i] = R_wb[0, i] * up_world[0] + R_wb[1, i] * up_world[1] + R_wb[2, i] * up_world[2]
-    legs = feet.shape[0]
-    trust = np.zeros(legs)
-    for leg in range(legs):
-        if walking:
-            if support[leg] and modes[leg] == _STANCE:
-                trust[leg] = _trust_at(progress[leg], STANCE_SETTLE, STANCE_RELEASE)
-        elif support[leg]:
-            trust[leg] = 1.0
-    # a rolling foot sphere's centre moves although its contact point does not:
-    # v_contact = v_centre + ω_foot × (−r·up), so take the rolling part out
-    c0, c1, c2 = radius * up_b[0], radius * up_b[1], radius * up_b[2]
-    contact_vel = np.empty((legs, 3))
-    for leg in range(legs):
-        twist = np.zeros(6)  # the foot's (v, ω) relative to the trunk
-        for row in range(6):
-            for j in range(3):
-                twist[row] += jac6[leg, row, j] * dq[3 * leg + j]
-        w0, w1, w2 = gyro[0] + twist[3], gyro[1] + twist[4], gyro[2] + twist[5]
-        contact_vel[leg, 0] = twist[0] - (w1 * c2 - w2 * c1)
-        contact_vel[leg, 1] = twist[1] - (w2 * c0 - w0 * c2)
-        contact_vel[leg, 2] = twist[2] - (w0 * c1 - w1 * c0)
-    v_world = _velocity_update(
-        velocity_state, dt_s, R_wb, acc, gyro, feet, contact_vel, trust, process_noise, leg_noise
-    )
-    total, count, all_total = 0.0, 0, 0.0
-    for leg in range(legs):
-        h = feet[leg, 0] * up_b[0] + feet[leg, 1] * up_b[1] + feet[leg, 2] * up_b[2]
-        all_total += h
-        if support[leg]:
-            total += h
-            count += 1
-    height = radius - (total / count if count else all_total / legs)
-    R_gb = frames[1]
-    for i in range(3):
-        for j in range(3):
-            R_gb[i, j] = R_wg[0, i] * R_wb[0, j] + R_wg[1, i] * R_wb[1, j] + R_wg[2, i] * R_wb[2, j]
-        frames[2, 1, i] = R_wb[0, i] * v_world[0] + R_wb[1, i] * v_world[1] + R_wb[2, i] * v_world[2]
-        frames[2, 2, i] = R_wg[0, i] * v_world[0] + R_wg[1, i] * v_world[1] + R_wg[2, i] * v_world[2]
-    return up_world, v_world, frames, height
-
-
-_STANCE = int(LegMode.STANCE)

@@ -9,6 +9,7 @@ foot would be. All in the base frame.
 from __future__ import annotations
 
 import math
+from typing import NamedTuple
 
 import numpy as np
 
@@ -18,6 +19,40 @@ from semloco.control.stages import FootTargets, MotionTarget, Schedule, TickEsti
 from semloco.control.swing import STANDARD_GRAVITY_MPS2, raibert_foothold, swing_kernel
 from semloco.jit import kernel
 from semloco.robot.a1 import NUM_LEGS
+
+
+class FootMemory(NamedTuple):
+    """What `FootPlanner` keeps of each leg from tick to tick (base frame; the kernels update
+    the arrays in place).
+
+    Attributes
+    ----------
+    hip_neutral_b_m : (4, 3) each leg's hip, offset sideways to the foot's plane.
+    lift_off_b_m : (4, 3) where each foot left the ground last.
+    landing_b_m : (4, 3) where each swinging foot is planned to land.
+    p_ref_b_m : (4, 3) stance reference of each foot.
+    lost_for_s : (4,) how long each leg has been in `LegMode.LOST_CONTACT`.
+    """
+
+    hip_neutral_b_m: np.ndarray
+    lift_off_b_m: np.ndarray
+    landing_b_m: np.ndarray
+    p_ref_b_m: np.ndarray
+    lost_for_s: np.ndarray
+
+
+class _SwingSettings(NamedTuple):
+    """This tick's numbers of the foot targets (`FootPlanner.plan` makes them)."""
+
+    stance_s: float  # stance duration: half a gait cycle
+    yaw_rate_radps: float  # commanded turning rate
+    swing_height_m: float  # apex of the swing curve above the landing
+    raibert_gain: float  # k √(h/g) of the capture-point feedback
+    landing_plane_m: float  # landings go this far below the base along the ground normal
+    neutral_depth_m: float  # the neutral foothold's depth below the hip, along gravity
+    reach_mps: float  # how fast a foot that found no ground keeps reaching down
+    reach_max_m: float  # and how far
+    vertical_speed_mps: float  # speed at which a swing foot leaves and meets the ground
 
 
 class FootPlanner:
@@ -30,21 +65,37 @@ class FootPlanner:
 
     Attributes
     ----------
-    lift_off_b_m : (4, 3) where each foot left the ground last.
-    landing_b_m : (4, 3) where each swinging foot is planned to land.
-    p_ref_b_m : (4, 3) stance reference of each foot.
-    lost_for_s : (4,) how long each leg has been in `LegMode.LOST_CONTACT`.
+    memory : what the planner keeps of each leg (`FootMemory`); its fields are also
+        attributes of the planner (``lift_off_b_m``, ``landing_b_m``, ...).
     prev_modes : (4,) last tick's `LegMode` values.
     """
 
     def __init__(self, config: ControllerConfig, hip_neutral_b_m: np.ndarray):
         self.config = config
-        self.hip_neutral_b_m = hip_neutral_b_m
-        self.lift_off_b_m = np.zeros((NUM_LEGS, 3))
-        self.landing_b_m = np.zeros((NUM_LEGS, 3))
-        self.p_ref_b_m = np.zeros((NUM_LEGS, 3))
-        self.lost_for_s = np.zeros(NUM_LEGS)
+        legs = np.zeros((3, NUM_LEGS, 3))
+        self.memory = FootMemory(np.array(hip_neutral_b_m, float), *legs, np.zeros(NUM_LEGS))
+        self._memory_fields = tuple(self.memory)  # as the kernels take it (`semloco.jit`)
         self.prev_modes = np.full(NUM_LEGS, LegMode.STANCE)
+
+    @property
+    def hip_neutral_b_m(self) -> np.ndarray:
+        return self.memory.hip_neutral_b_m
+
+    @property
+    def lift_off_b_m(self) -> np.ndarray:
+        return self.memory.lift_off_b_m
+
+    @property
+    def landing_b_m(self) -> np.ndarray:
+        return self.memory.landing_b_m
+
+    @property
+    def p_ref_b_m(self) -> np.ndarray:
+        return self.memory.p_ref_b_m
+
+    @property
+    def lost_for_s(self) -> np.ndarray:
+        return self.memory.lost_for_s
 
     def reset(self, feet_b_m: np.ndarray) -> None:
         """Start with every foot standing where it is."""
@@ -56,10 +107,7 @@ class FootPlanner:
 
     def track_events(self, dt_s: float, schedule: Schedule, feet_b_m: np.ndarray) -> None:
         """Record lift-off positions, reset stance references at touchdown, time lost contact."""
-        _track_events(
-            float(dt_s), schedule.modes, schedule.loaded, feet_b_m,
-            self.prev_modes, self.lift_off_b_m, self.p_ref_b_m, self.lost_for_s,
-        )  # fmt: skip
+        _track_events(float(dt_s), tuple(schedule), feet_b_m, self.prev_modes, self._memory_fields)
         self.prev_modes = schedule.modes
 
     def plan(
@@ -68,57 +116,58 @@ class FootPlanner:
         """This tick's foot targets; updates the planned landings and the stance references."""
         cfg = self.config
         height_des = target.base_height_m
-        settings = np.array(
-            [
-                0.5 / target.stepping_frequency_hz,  # stance duration
-                target.yaw_rate_radps,
-                target.swing_height_m,
-                cfg.raibert_feedback_gain * math.sqrt(height_des / STANDARD_GRAVITY_MPS2),
-                # onto the ground plane, a little below it so the foot lands firmly in time
-                est.height_m - cfg.foot_radius_m + cfg.touchdown_depth_m,
-                height_des - cfg.foot_radius_m,
-                cfg.lost_contact_reach_mps,
-                cfg.lost_contact_reach_max_m,
-                cfg.swing_vertical_speed_mps,
-            ]
+        settings = _SwingSettings(
+            stance_s=0.5 / target.stepping_frequency_hz,
+            yaw_rate_radps=target.yaw_rate_radps,
+            swing_height_m=target.swing_height_m,
+            raibert_gain=cfg.raibert_feedback_gain * math.sqrt(height_des / STANDARD_GRAVITY_MPS2),
+            # onto the ground plane, a little below it so the foot lands firmly in time
+            landing_plane_m=est.height_m - cfg.foot_radius_m + cfg.touchdown_depth_m,
+            neutral_depth_m=height_des - cfg.foot_radius_m,
+            reach_mps=cfg.lost_contact_reach_mps,
+            reach_max_m=cfg.lost_contact_reach_max_m,
+            vertical_speed_mps=cfg.swing_vertical_speed_mps,
         )
-        pos, vel = _foot_targets(
-            float(dt_s), settings, target.velocity_mps, est.up_b, est.v_base_mps, est.gravity_b,
-            schedule.modes, schedule.loaded, schedule.progress, feet_b_m, self.hip_neutral_b_m,
-            self.lift_off_b_m, self.landing_b_m, self.p_ref_b_m, self.lost_for_s,
+        targets = _foot_targets(
+            float(dt_s), tuple(settings), target.velocity_mps, tuple(est), tuple(schedule), feet_b_m,
+            self._memory_fields,
         )  # fmt: skip
-        return FootTargets(pos, vel)
+        return FootTargets(targets[0], targets[1])
 
 
 @kernel
-def _track_events(dt_s, modes, loaded, feet, prev, lift_off, p_ref, lost_for_s) -> None:
-    """`FootPlanner.track_events` on its arrays, in place."""
+def _track_events(dt_s, schedule, feet, prev_modes, memory) -> None:
+    """`FootPlanner.track_events` on its memory, in place."""
+    schedule, memory = Schedule(*schedule), FootMemory(*memory)
+    modes, loaded = schedule.modes, schedule.loaded
     for leg in range(modes.shape[0]):
-        was_loaded = is_loaded(prev[leg])
+        was_loaded = is_loaded(prev_modes[leg])
         if not loaded[leg] and was_loaded and modes[leg] == _SWING:
-            lift_off[leg] = feet[leg]
+            memory.lift_off_b_m[leg] = feet[leg]
         if loaded[leg] and not was_loaded:
-            p_ref[leg] = feet[leg]
+            memory.p_ref_b_m[leg] = feet[leg]
         if modes[leg] == _LOST:
-            if prev[leg] != _LOST:
-                lost_for_s[leg] = 0.0
-            lost_for_s[leg] += dt_s
+            if prev_modes[leg] != _LOST:
+                memory.lost_for_s[leg] = 0.0
+            memory.lost_for_s[leg] += dt_s
 
 
 @kernel
-def _foot_targets(
-    dt_s, settings, v_des, up, v_base, gravity, modes, loaded, progress, feet, hip_neutral,
-    lift_off, landing, p_ref, lost_for_s,
-):  # fmt: skip
-    """`FootPlanner.plan`: targets (4, 3) and their velocities; updates ``landing`` and ``p_ref``.
-
-    ``settings``: stance duration, yaw rate, swing height, Raibert gain,
-    landing plane depth, neutral depth, lost-contact reach speed and limit, swing vertical
-    speed (the order `FootPlanner.plan` packs them in).
-    """
-    stance_s, yaw_rate, swing_h, gain, plane, depth, reach_mps, reach_max, vertical_mps = settings
+def _foot_targets(dt_s, settings, v_des, est, schedule, feet, memory) -> np.ndarray:
+    """`FootPlanner.plan`: the targets (4, 3) and their velocities, stacked (2, 4, 3); updates
+    the planned landings and the stance references in ``memory``."""
+    settings, est = _SwingSettings(*settings), TickEstimate(*est)
+    schedule, memory = Schedule(*schedule), FootMemory(*memory)
+    stance_s, yaw_rate, swing_h = settings.stance_s, settings.yaw_rate_radps, settings.swing_height_m
+    gain, plane, depth = settings.raibert_gain, settings.landing_plane_m, settings.neutral_depth_m
+    reach_mps, reach_max = settings.reach_mps, settings.reach_max_m
+    up, v_base, gravity = est.up_b, est.v_base_mps, est.gravity_b
+    modes, loaded, progress = schedule.modes, schedule.loaded, schedule.progress
+    hip_neutral, lift_off, landing = memory.hip_neutral_b_m, memory.lift_off_b_m, memory.landing_b_m
+    p_ref, lost_for_s = memory.p_ref_b_m, memory.lost_for_s
     legs = modes.shape[0]
-    pos, vel = np.empty((legs, 3)), np.empty((legs, 3))
+    targets = np.empty((2, legs, 3))
+    pos, vel = targets[0], targets[1]
     u0, u1, u2 = up[0], up[1], up[2]
     for leg in range(legs):
         if loaded[leg]:
@@ -152,11 +201,18 @@ def _foot_targets(
             ground_vel[1] = -(v_des[1] + yaw_rate * land[0])
             ground_vel[2] = -(v_des[2] + 0.0)
             p, v = swing_kernel(
-                lift_off[leg], land, swing_h, up, progress[leg], stance_s, ground_vel, vertical_mps
+                lift_off[leg],
+                land,
+                swing_h,
+                up,
+                progress[leg],
+                stance_s,
+                ground_vel,
+                settings.vertical_speed_mps,
             )
             pos[leg] = p
             vel[leg] = v
-    return pos, vel
+    return targets
 
 
 _SWING, _LOST = int(LegMode.SWING), int(LegMode.LOST_CONTACT)

@@ -160,7 +160,8 @@ class TrotScheduler:
 
     def _set_phase(self, phase_fr_rad: float) -> None:
         self.phase_fr_rad = float(phase_fr_rad) % (2.0 * np.pi)
-        self._phases, self._progress = _leg_phases(self.phase_fr_rad)
+        phases = _leg_phases(self.phase_fr_rad)
+        self._phases, self._progress = phases[0], phases[1]
 
     def reset(self, phase_rad: float = 0.0) -> None:
         self._set_phase(phase_rad)
@@ -231,13 +232,14 @@ def _leg_phase(phase_fr_rad: float, leg: int) -> float:
 
 
 @kernel
-def _leg_phases(phase_fr_rad: float) -> tuple[np.ndarray, np.ndarray]:
-    """Each leg's phase in ``[0, 2π)`` and its progress through the current half."""
-    phases, progress = np.empty(4), np.empty(4)
+def _leg_phases(phase_fr_rad: float) -> np.ndarray:
+    """Each leg's phase in ``[0, 2π)`` (row 0) and its progress through the current half
+    (row 1)."""
+    phases = np.empty((2, 4))
     for leg in range(4):
-        phases[leg] = _leg_phase(phase_fr_rad, leg)
-        progress[leg] = (phases[leg] % np.pi) / np.pi
-    return phases, progress
+        phases[0, leg] = _leg_phase(phase_fr_rad, leg)
+        phases[1, leg] = (phases[0, leg] % np.pi) / np.pi
+    return phases
 
 
 @kernel
