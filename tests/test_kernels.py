@@ -48,7 +48,7 @@ def test_motor_law_kernel_gives_the_envelope_of_the_pd_torque():
         q_des, dq_des, q, dq = (rng.normal(0.0, s, 12) for s in (1.0, 5.0, 1.0, 25.0))
         kp, kd, tau_ff = rng.uniform(0, 200, 12), rng.uniform(0, 10, 12), rng.normal(0, 20, 12)
         out = np.empty(12)
-        envelope.motor_torque(q_des, dq_des, kp, kd, tau_ff, q, dq, out)
+        envelope.motor_torque(np.stack([q_des, dq_des, kp, kd, tau_ff]), q, dq, out)
         tau = kp * (q_des - q) + kd * (dq_des - dq) + tau_ff
         np.testing.assert_array_equal(out, ACTUATOR_PRESETS["a1"].delivered_torque(tau, dq))
         assert np.all(np.abs(out) <= ACTUATOR_PRESETS["a1"].braking_torque_nm)

@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import NamedTuple
 
 import numpy as np
 
@@ -107,11 +108,15 @@ class ActuatorModel:
             return q_des, dq_des, kp, kd, tau_ff
         return _wire_quantized(q_des, dq_des, kp, kd, tau_ff)
 
-    def driver_inputs(
-        self, cmd: MotorCommand
-    ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
-        """``(q_des, dq_des, kp, kd, tau_ff)`` of a clamped ``cmd`` as the motor drivers receive
-        them: `semloco.robot.safety.effective_targets`, then `quantize_command`, in one kernel."""
+    def driver_inputs(self, cmd: MotorCommand) -> np.ndarray:
+        """A clamped ``cmd`` as the motor drivers receive it: `semloco.robot.safety.effective_targets`,
+        then `quantize_command`, in one kernel.
+
+        Returns
+        -------
+        (5, n) array: rows ``q_des``, ``dq_des``, ``kp``, ``kd``, ``tau_ff`` (`DRIVER_ROWS`;
+        `Q_DES_ROW` and following index them).
+        """
         return _driver_inputs(cmd.q_des, cmd.dq_des, cmd.kp, cmd.kd, cmd.tau_ff, self.wire_quantized)
 
     def set_joint_friction(self, model, dof_index: np.ndarray) -> None:
@@ -125,6 +130,20 @@ class ActuatorModel:
             model.dof_frictionloss[dof_index] = self.coulomb_friction_nm
         if self.viscous_friction_nms is not None:
             model.dof_damping[dof_index] = self.viscous_friction_nms
+
+
+DRIVER_ROWS: tuple[str, ...] = ("q_des", "dq_des", "kp", "kd", "tau_ff")
+"""The rows of a driver-inputs array (`ActuatorModel.driver_inputs`): the motor law's inputs."""
+Q_DES_ROW, DQ_DES_ROW, KP_ROW, KD_ROW, TAU_FF_ROW = range(len(DRIVER_ROWS))
+
+
+class _EnvelopeLimits(NamedTuple):
+    """`TorqueEnvelope`'s numbers, as its kernels take them."""
+
+    no_load_speed_radps: float  # X2
+    slope_nms: float  # Y1 / (X2 − X1): torque lost per rad/s beyond the corner
+    peak_nm: float  # Y1, capped
+    braking_nm: float  # Y2, capped
 
 
 class TorqueEnvelope:
@@ -159,25 +178,35 @@ class TorqueEnvelope:
         if self._clip_only:
             # two ufuncs instead of `np.clip`, whose Python wrapper costs as much again
             return np.minimum(np.maximum(tau, -self._y2, out=tau), self._y2, out=out)
-        _envelope(tau, np.ascontiguousarray(dq, float), self._x2, self._slope, self._y1, self._y2, out)
+        _envelope(tau, np.ascontiguousarray(dq, float), self._limits, out)
         return out
 
-    def motor_torque(self, q_des, dq_des, kp, kd, tau_ff, q, dq, out) -> np.ndarray:
-        """The motor law ``kp (q_des − q) + kd (dq_des − dq) + tau_ff`` through the envelope,
-        written into ``out`` (what the A1's motor driver delivers every physics step)."""
+    @property
+    def _limits(self) -> tuple[float, float, float, float]:
+        """The `_EnvelopeLimits` fields."""
+        return (self._x2, self._slope, self._y1, self._y2)
+
+    def motor_torque(self, inputs: np.ndarray, q: np.ndarray, dq: np.ndarray, out: np.ndarray) -> np.ndarray:
+        """The motor law ``kp (q_des − q) + kd (dq_des − dq) + tau_ff`` of driver ``inputs``
+        (`ActuatorModel.driver_inputs`) through the envelope, written into ``out``: what the
+        A1's motor driver delivers every physics step."""
         if self._clip_only:
-            tau = kp * (q_des - q) + kd * (dq_des - dq) + tau_ff
-            return self(tau, dq, out)
-        _motor_law(q_des, dq_des, kp, kd, tau_ff, q, dq, self._x2, self._slope, self._y1, self._y2, out)
+            tau = inputs[KP_ROW] * (inputs[Q_DES_ROW] - q) + inputs[KD_ROW] * (inputs[DQ_DES_ROW] - dq)
+            return self(tau + inputs[TAU_FF_ROW], dq, out)
+        _motor_law(inputs, q, dq, self._limits, out)
         return out
 
 
 @kernel
-def _driver_inputs(q_des, dq_des, kp, kd, tau_ff, quantized):
+def _driver_inputs(q_des, dq_des, kp, kd, tau_ff, quantized) -> np.ndarray:
+    """`ActuatorModel.driver_inputs` on a command's arrays: the (5, n) rows `DRIVER_ROWS`."""
     q, dq, kp_on, kd_on = sentinels_applied(q_des, dq_des, kp, kd)
     if quantized:
-        return _wire_quantized(q, dq, kp_on, kd_on, tau_ff)
-    return q, dq, kp_on, kd_on, tau_ff
+        q, dq, kp_on, kd_on, tau_ff = _wire_quantized(q, dq, kp_on, kd_on, tau_ff)
+    inputs = np.empty((5, q.shape[0]))
+    inputs[Q_DES_ROW], inputs[DQ_DES_ROW], inputs[KP_ROW] = q, dq, kp_on
+    inputs[KD_ROW], inputs[TAU_FF_ROW] = kd_on, tau_ff
+    return inputs
 
 
 @kernel
@@ -194,27 +223,34 @@ def _wire_quantized(q_des, dq_des, kp, kd, tau_ff):
 
 
 @kernel
-def _envelope(tau, dq, x2, slope, y1, y2, out) -> None:
+def _envelope(tau, dq, limits, out) -> None:
+    """The delivered torque of each commanded ``tau`` at speed ``dq``, into ``out``."""
+    limits = _EnvelopeLimits(*limits)
     for j in range(tau.shape[0]):
-        out[j] = _enveloped(tau[j], dq[j], x2, slope, y1, y2)
+        out[j] = _enveloped(tau[j], dq[j], limits)
 
 
 @kernel
-def _motor_law(q_des, dq_des, kp, kd, tau_ff, q, dq, x2, slope, y1, y2, out) -> None:
-    for j in range(q_des.shape[0]):
+def _motor_law(inputs, q, dq, limits, out) -> None:
+    """`TorqueEnvelope.motor_torque`, the envelope not a plain clip."""
+    limits = _EnvelopeLimits(*limits)
+    q_des, dq_des, kp, kd, tau_ff = (
+        inputs[Q_DES_ROW], inputs[DQ_DES_ROW], inputs[KP_ROW], inputs[KD_ROW], inputs[TAU_FF_ROW]
+    )  # fmt: skip
+    for j in range(q.shape[0]):
         tau = kp[j] * (q_des[j] - q[j]) + kd[j] * (dq_des[j] - dq[j]) + tau_ff[j]
-        out[j] = _enveloped(tau, dq[j], x2, slope, y1, y2)
+        out[j] = _enveloped(tau, dq[j], limits)
 
 
 @kernel
-def _enveloped(tau, dq, x2, slope, y1, y2) -> float:
+def _enveloped(tau, dq, limits) -> float:
     """One joint's delivered torque: aligned with the motion at most
     ``min(Y1, max(0, slope (X2 − |dq|)))``, braking at most ``Y2``."""
-    limit = max(min((x2 - abs(dq)) * slope, y1), 0.0)
+    limit = max(min((limits.no_load_speed_radps - abs(dq)) * limits.slope_nms, limits.peak_nm), 0.0)
     # in the frame where the motion is positive (±1, exact): aligned torque ≤ limit,
     # braking torque ≥ -Y2
     sign = math.copysign(1.0, dq)
-    return min(max(tau * sign, -y2), limit) * sign
+    return min(max(tau * sign, -limits.braking_nm), limit) * sign
 
 
 ACTUATOR_PRESETS: dict[str, ActuatorModel] = {

@@ -247,7 +247,7 @@ class MujocoRobot:
         self._state_latency_s = 0.0 if profile is None else profile.state_latency_s
         self._cmd_lag = self.config.command_latency_steps
         # (first substep, motor inputs): each command is quantised once, when it is applied
-        self._pending: deque[tuple[int, tuple[np.ndarray, ...]]] = deque()
+        self._pending: deque[tuple[int, np.ndarray]] = deque()
         self._acting = self._motor_inputs(self._cmd)  # the inputs the drivers act on now
         self._substep = 0
         self.reset()
@@ -310,16 +310,14 @@ class MujocoRobot:
             self._pending.append((self._substep + self._cmd_lag, self._motor_inputs(self._cmd)))
         else:
             self._acting = self._motor_inputs(self._cmd)
-        q_des, dq_des, kp, kd, tau_ff = self._acting
         data, qadr, vadr, act = self.data, self._qadr_ix, self._vadr_ix, self._act_ix
         pending, envelope = self._pending, self._envelope
         for _ in range(self.config.substeps):
             while pending and pending[0][0] <= self._substep:
                 self._acting = pending.popleft()[1]
-                q_des, dq_des, kp, kd, tau_ff = self._acting
             for callback in self.before_substep:
                 callback(self.model, data)
-            envelope.motor_torque(q_des, dq_des, kp, kd, tau_ff, data.qpos[qadr], data.qvel[vadr], self._tau)
+            envelope.motor_torque(self._acting, data.qpos[qadr], data.qvel[vadr], self._tau)
             data.ctrl[act] = self._tau  # the delivered torque
             mujoco.mj_step(self.model, data)
             if self.track_energy:  # motor work Σ|τ·q̇|·dt, for benchmarks (off in the plain walk)
@@ -330,8 +328,8 @@ class MujocoRobot:
         if not self._lag_steps:
             self._record()
 
-    def _motor_inputs(self, cmd: MotorCommand) -> tuple[np.ndarray, ...]:
-        """``(q_des, dq_des, kp, kd, tau_ff)`` of ``cmd`` as the motor drivers receive them."""
+    def _motor_inputs(self, cmd: MotorCommand) -> np.ndarray:
+        """``cmd`` as the motor drivers receive it (`ActuatorModel.driver_inputs`)."""
         return self._actuator.driver_inputs(cmd)
 
     def _ctrl_limit_nm(self, actuator: ActuatorModel) -> float:

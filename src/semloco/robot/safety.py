@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
+from typing import NamedTuple
 
 import numpy as np
 
@@ -47,23 +48,47 @@ def clamp_command(cmd: MotorCommand, limits: SafetyLimits) -> MotorCommand:
         If any field is non-finite or a gain is negative.
     """
     n = limits.joint_lower_rad.shape
-    fields = (cmd.q_des, cmd.dq_des, cmd.kp, cmd.kd, cmd.tau_ff)
-    if not all(isinstance(v, np.ndarray) and v.shape == n for v in fields):
+    fields = q_des, dq_des, kp, kd, tau_ff = (cmd.q_des, cmd.dq_des, cmd.kp, cmd.kd, cmd.tau_ff)
+    arrays = type(q_des) is type(dq_des) is type(kp) is type(kd) is type(tau_ff) is np.ndarray
+    if not arrays or (q_des.shape, dq_des.shape, kp.shape, kd.shape, tau_ff.shape) != (n,) * 5:
         got = {
             k: v.shape if isinstance(v, np.ndarray) else type(v).__name__
             for k, v in zip(_FIELDS, fields, strict=True)
         }
         raise UnsafeCommandError(f"MotorCommand fields must be numpy arrays of shape {n}, got {got}")
-    q_des, kp, kd, tau_ff, safe = _clamped(
-        cmd.q_des, cmd.dq_des, cmd.kp, cmd.kd, cmd.tau_ff, limits.joint_lower_rad, limits.joint_upper_rad,
+    bounds = (
+        limits.joint_lower_rad, limits.joint_upper_rad,
         float(limits.kp_max), float(limits.kd_max), float(limits.torque_limit_nm),
     )  # fmt: skip
+    clamped, safe = _clamped(fields, bounds)
     if not safe:
         _raise_unsafe(cmd)
-    return MotorCommand(q_des=q_des, dq_des=cmd.dq_des.copy(), kp=kp, kd=kd, tau_ff=tau_ff)
+    return MotorCommand(
+        q_des=clamped[0], dq_des=cmd.dq_des.copy(), kp=clamped[1], kd=clamped[2], tau_ff=clamped[3]
+    )
 
 
 _FIELDS = ("q_des", "dq_des", "kp", "kd", "tau_ff")
+
+
+class _Command(NamedTuple):
+    """A `MotorCommand`'s arrays, as the kernels take them."""
+
+    q_des: np.ndarray
+    dq_des: np.ndarray
+    kp: np.ndarray
+    kd: np.ndarray
+    tau_ff: np.ndarray
+
+
+class _Bounds(NamedTuple):
+    """`SafetyLimits`, as the kernels take them."""
+
+    joint_lower_rad: np.ndarray
+    joint_upper_rad: np.ndarray
+    kp_max: float
+    kd_max: float
+    torque_limit_nm: float
 
 
 def _raise_unsafe(cmd: MotorCommand) -> None:
@@ -76,22 +101,25 @@ def _raise_unsafe(cmd: MotorCommand) -> None:
 
 
 @kernel
-def _clamped(q_des, dq_des, kp, kd, tau_ff, lower, upper, kp_max, kd_max, torque_limit):
-    """`clamp_command`'s arithmetic, and whether every field is finite and the gains ≥ 0."""
-    n = q_des.shape[0]
-    q, kp_out, kd_out, tau = np.empty(n), np.empty(n), np.empty(n), np.empty(n)
+def _clamped(command, bounds) -> tuple[np.ndarray, bool]:
+    """`clamp_command`'s arithmetic: the clamped ``q_des``, ``kp``, ``kd`` and ``tau_ff`` as
+    the rows of one (4, n) array, and whether every field is finite and the gains ≥ 0."""
+    c, b = _Command(*command), _Bounds(*bounds)
+    n = c.q_des.shape[0]
+    out = np.empty((4, n))
     safe = True
     for j in range(n):
-        values = (q_des[j], dq_des[j], kp[j], kd[j], tau_ff[j])
+        values = (c.q_des[j], c.dq_des[j], c.kp[j], c.kd[j], c.tau_ff[j])
         for value in values:  # the stop sentinels are finite
             safe = safe and math.isfinite(value)
-        safe = safe and kp[j] >= 0 and kd[j] >= 0
-        position_loop = kp[j] > 0 and q_des[j] != a1.POS_STOP_F
-        q[j] = min(max(q_des[j], lower[j]), upper[j]) if position_loop else q_des[j]
-        kp_out[j] = min(kp[j], kp_max)
-        kd_out[j] = min(kd[j], kd_max)
-        tau[j] = min(max(tau_ff[j], -torque_limit), torque_limit)
-    return q, kp_out, kd_out, tau, safe
+        safe = safe and c.kp[j] >= 0 and c.kd[j] >= 0
+        position_loop = c.kp[j] > 0 and c.q_des[j] != a1.POS_STOP_F
+        q = c.q_des[j]
+        out[0, j] = min(max(q, b.joint_lower_rad[j]), b.joint_upper_rad[j]) if position_loop else q
+        out[1, j] = min(c.kp[j], b.kp_max)
+        out[2, j] = min(c.kd[j], b.kd_max)
+        out[3, j] = min(max(c.tau_ff[j], -b.torque_limit_nm), b.torque_limit_nm)
+    return out, safe
 
 
 def effective_targets(cmd: MotorCommand) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:

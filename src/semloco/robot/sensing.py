@@ -16,6 +16,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, fields, replace
+from typing import NamedTuple
 
 import numpy as np
 
@@ -189,19 +190,39 @@ def _estimated_quaternion(w, x, y, z, yaw_error_rad, roll_error_rad, pitch_error
     return out
 
 
+class _Channels(NamedTuple):
+    """A `SensorModel`'s per-entry errors of a record, as `_measurement` takes them."""
+
+    offset: np.ndarray  # (RECORD_SIZE,) this episode's constant errors (in place at reset)
+    white_std: np.ndarray  # (RECORD_SIZE,) white-noise standard deviations
+    encoder_resolution_rad: float  # joint-angle quantum (0: none)
+
+
+class _Attitude(NamedTuple):
+    """The attitude filter's errors at one reading."""
+
+    tilt_rad: np.ndarray  # (2,) slowly varying roll, pitch error
+    tilt_bias_rad: np.ndarray  # (2,) constant roll, pitch error from the accelerometer bias
+    yaw_error_rad: float
+
+
 @kernel
-def _measurement(record, offset, white_std, normals, encoder_resolution_rad, tilt, tilt_bias, yaw_error):
-    """``record + offset + std · normals`` with the encoders' rounding and the foot forces'
-    floor at 0, and the attitude filter's quaternion for the record's true one."""
-    m = record + offset + white_std * normals
-    if encoder_resolution_rad:
+def _measurement(record, channels, normals, attitude) -> np.ndarray:
+    """``record + offset + std · normals`` with the encoders' rounding, the foot forces' floor
+    at 0 and, at `RECORD_QUAT`, the attitude filter's quaternion for the record's true one."""
+    channels, attitude = _Channels(*channels), _Attitude(*attitude)
+    m = record + channels.offset + channels.white_std * normals
+    resolution = channels.encoder_resolution_rad
+    if resolution:
         for j in range(RECORD_Q.start, RECORD_Q.stop):
-            m[j] = np.rint(m[j] / encoder_resolution_rad) * encoder_resolution_rad
+            m[j] = np.rint(m[j] / resolution) * resolution
     for j in range(RECORD_FF.start, RECORD_FF.stop):
         m[j] = max(m[j], 0.0)
     w, x, y, z = record[RECORD_QUAT.start : RECORD_QUAT.stop]
-    quat = _estimated_quaternion(w, x, y, z, yaw_error, tilt[0] + tilt_bias[0], tilt[1] + tilt_bias[1])
-    return m, quat
+    tilt, bias = attitude.tilt_rad, attitude.tilt_bias_rad
+    quat = _estimated_quaternion(w, x, y, z, attitude.yaw_error_rad, tilt[0] + bias[0], tilt[1] + bias[1])
+    m[RECORD_QUAT.start : RECORD_QUAT.stop] = quat
+    return m
 
 
 class SensorModel:
@@ -219,11 +240,11 @@ class SensorModel:
         std[RECORD_Q], std[RECORD_DQ] = p.q_noise_rad, p.dq_noise_radps
         std[RECORD_GYRO], std[RECORD_ACC] = p.gyro_noise_radps, p.acc_noise_mps2
         std[RECORD_FF] = p.foot_force_noise_n
-        self._white_std = std
         self._has_white = bool(std.any())
         self._no_noise = np.zeros(RECORD_SIZE)
         self.offset = np.zeros(RECORD_SIZE)
         """Per-episode constant added to the record (gyro and accelerometer bias, foot offsets)."""
+        self._channels = (self.offset, std, float(p.encoder_resolution_rad))  # `_Channels`
         self.yaw_rate_radps = 0.0
         """This episode's residual yaw-rate bias of the attitude filter."""
         self.tilt_bias_rad = np.zeros(2)
@@ -270,16 +291,14 @@ class SensorModel:
         """The `RobotState` the A1 reports for the true measurement ``record`` taken at ``t_s``."""
         normals = rng.standard_normal(RECORD_SIZE) if self._has_white else self._no_noise
         self._advance_tilt(t_s, rng)
-        m, quat = _measurement(
-            record, self.offset, self._white_std, normals, float(self.profile.encoder_resolution_rad),
-            self.tilt_rad, self.tilt_bias_rad, self.yaw_error_rad(t_s),
-        )  # fmt: skip
+        attitude = (self.tilt_rad, self.tilt_bias_rad, self.yaw_error_rad(t_s))  # `_Attitude`
+        m = _measurement(record, self._channels, normals, attitude)
         return RobotState(
             t_s=t_s,
             q=m[RECORD_Q],
             dq=m[RECORD_DQ],
             tau_est=m[RECORD_TAU],
-            quat_wxyz=quat,
+            quat_wxyz=m[RECORD_QUAT],
             gyro_radps=m[RECORD_GYRO],
             acc_mps2=m[RECORD_ACC],
             foot_force_n=m[RECORD_FF],
