@@ -10,6 +10,19 @@ Kernels keep Python's floating-point semantics: no fast-math (no reassociation, 
 multiply-add), and division by zero raises ``ZeroDivisionError`` as on Python floats. With
 ``NUMBA_DISABLE_JIT=1`` every kernel runs as the plain Python it is written in (slow, and
 handy in a debugger).
+
+Handing values over costs more than the arithmetic of a small kernel, so the kernels follow
+two conventions, measured on numba 0.61 (µs a call):
+
+- **Named structures, passed as plain tuples.** A kernel that needs many arrays takes them
+  as a few ``typing.NamedTuple`` structures (a stage's memory, its settings, a tick's
+  values) and names them again on entry, ``pattern = ContactPattern(*pattern)``. Python
+  passes the plain tuple of the fields, ``tuple(pattern)``, or keeps one made once for a
+  structure whose arrays live as long as it does: numba takes a plain tuple as cheaply as
+  the same values as separate arguments (~0.05 each), a NamedTuple itself ~1 more.
+- **One returned array.** Each array a kernel returns costs ~0.6 to hand back, so a kernel
+  writes into buffers its structure holds, or returns its results as the rows of one array
+  (documented where it is made), which Python splits into views.
 """
 
 from __future__ import annotations

@@ -6,8 +6,8 @@ call spends more on waking and joining them than on the arithmetic (~20× slower
 threaded product is split may change its last bits, so a tick runs on one thread. Only the
 tick does: `OneThread` sets each library to one thread when the block starts and gives each
 back its own count when it ends, so the rest of a process (a notebook's numpy or torch) keeps
-its settings. Entering and leaving costs ~2 µs where the libraries are already on one thread
-and ~4 µs where they are not (three libraries; ``threadpoolctl.threadpool_limits`` as a
+its settings. Entering and leaving costs ~1 µs where the libraries are already on one thread
+and ~3 µs where they are not (three libraries; ``threadpoolctl.threadpool_limits`` as a
 context manager costs ~2 ms, a cached ``ThreadpoolController.limit`` ~30 µs).
 
 The libraries are found once, when a `OneThread` is made (`threadpoolctl`): ones loaded later
@@ -21,7 +21,7 @@ from collections.abc import Callable
 
 from threadpoolctl import ThreadpoolController
 
-ThreadCount = tuple[Callable[[], int | None], Callable[[int], object]]
+ThreadCount = tuple[Callable[[], int], Callable[[int], object]]
 """A library's thread-count getter and setter."""
 
 
@@ -43,30 +43,35 @@ class OneThread:
         # numba's compiled ``@`` calls scipy's BLAS: load it now so that it is found
         import scipy.linalg.cython_blas  # noqa: F401
 
-        self._libraries = [
+        counts = [
             _thread_count(lib)
             for lib in ThreadpoolController().lib_controllers
             if lib.user_api in ("blas", "openmp")
         ]
-        self._saved: list[int | None] = [None] * len(self._libraries)
+        self._getters = tuple(get for get, _ in counts)
+        self._setters = tuple(set_ for _, set_ in counts)
+        self._ones = (1,) * len(counts)
+        self._saved = self._ones
 
     @property
     def num_libraries(self) -> int:
         """How many BLAS and OpenMP libraries a block limits."""
-        return len(self._libraries)
+        return len(self._getters)
 
     def __enter__(self) -> OneThread:
-        saved = self._saved
-        for i, (get, set_) in enumerate(self._libraries):
-            threads = saved[i] = get()
-            if threads is not None and threads != 1:
-                set_(1)
+        self._saved = saved = tuple([get() for get in self._getters])
+        if saved != self._ones:  # else nothing to change: the common case, ~1 µs
+            for set_, threads in zip(self._setters, saved, strict=True):
+                if threads != 1:
+                    set_(1)
         return self
 
     def __exit__(self, *exc_info) -> None:
-        for (_, set_), threads in zip(self._libraries, self._saved, strict=True):
-            if threads is not None and threads != 1:
-                set_(threads)
+        saved = self._saved
+        if saved != self._ones:
+            for set_, threads in zip(self._setters, saved, strict=True):
+                if threads != 1:
+                    set_(threads)
 
 
 def _thread_count(lib) -> ThreadCount:
@@ -83,4 +88,4 @@ def _thread_count(lib) -> ThreadCount:
                 set_ = getattr(dynlib, f"{prefix}openblas_set_num_threads{suffix}", None)
                 if get is not None and set_ is not None:
                     return get, set_
-    return lib.get_num_threads, lib.set_num_threads
+    return (lambda: lib.get_num_threads() or 1), lib.set_num_threads  # None: it cannot tell
