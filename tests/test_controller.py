@@ -78,6 +78,27 @@ def test_walk_command_is_finite_and_within_limits(flat_robot):
     assert ctrl.diagnostics.mpc.found
 
 
+def test_a_ticks_command_and_diagnostics_stay_as_they_were_after_the_next_tick(flat_robot):
+    robot = flat_robot
+    ctrl = LocomotionController()
+    ctrl.reset(robot.reset(), standing=True)
+    skill = GaitSelector().skill(1.0)
+    for _ in range(100):
+        robot.apply(ctrl.step(robot.read_state(), skill))
+    cmd, d = ctrl.step(robot.read_state(), skill), ctrl.diagnostics
+    handed = {
+        "q_des": cmd.q_des, "dq_des": cmd.dq_des, "tau_ff": cmd.tau_ff, "forces": d.mpc.forces,
+        "velocity_world": d.velocity_world_mps, "velocity_ground": d.velocity_ground_mps,
+        "ground_up": d.ground_up_world, "leg_modes": d.leg_modes,
+    }  # fmt: skip
+    kept = {name: value.copy() for name, value in handed.items()}
+    robot.apply(cmd)
+    for _ in range(20):  # later ticks write their own arrays, never these
+        robot.apply(ctrl.step(robot.read_state(), skill))
+    for name, value in handed.items():
+        np.testing.assert_array_equal(value, kept[name], err_msg=name)
+
+
 def test_desired_heading_never_runs_further_than_max_heading_error_from_the_measured_one():
     from semloco.control import ControllerConfig
     from semloco.control.stages import MotionTarget, TickEstimate

@@ -165,6 +165,16 @@ def test_condensed_cost_equals_the_textbook_condensing_on_recorded_walk_problems
         np.testing.assert_allclose(g, g_ref, rtol=0.0, atol=1e-9 * np.abs(g_ref).max())
 
 
+def test_condensed_cost_hands_out_its_own_arrays(walk_problems):
+    mpc = ConvexMpc()
+    H, g = mpc.condensed_cost(walk_problems[0])
+    H_kept, g_kept = H.copy(), g.copy()
+    for problem in walk_problems[1:40]:  # the same contact patterns come again
+        mpc.solve(problem)
+    np.testing.assert_array_equal(H, H_kept)
+    np.testing.assert_array_equal(g, g_kept)
+
+
 def test_dense_proxqp_reinitialises_when_other_constraint_arrays_come(walk_problems):
     qpsolvers = pytest.importorskip("qpsolvers")
     mpc = ConvexMpc()

@@ -70,3 +70,12 @@ def test_one_thread_limits_every_library_inside_and_gives_each_its_count_back(tw
     with threadpool_limits(limits=1), one_thread:  # already on one thread: nothing to change
         assert {lib["num_threads"] for lib in threadpool_info()} == {1}
     assert _thread_settings() == two_threads_everywhere
+
+
+def test_nested_blocks_restore_the_thread_counts_only_when_the_outermost_ends(two_threads_everywhere):
+    controller = LocomotionController()
+    with controller.one_thread:
+        with controller.one_thread:
+            pass
+        assert {lib["num_threads"] for lib in threadpool_info()} == {1}  # still inside the outer
+    assert _thread_settings() == two_threads_everywhere

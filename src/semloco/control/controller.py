@@ -20,6 +20,7 @@ hand on are in `semloco.control.stages`):
 
 from __future__ import annotations
 
+import contextlib
 import math
 from dataclasses import dataclass, field
 from enum import Enum
@@ -80,6 +81,12 @@ class LocomotionController:
     config : gains and settings.
     model_path : the A1 description Pinocchio reads (default: the shipped MJCF).
 
+    Attributes
+    ----------
+    one_thread : the BLAS and OpenMP limit each tick runs in (`semloco.control.threads.OneThread`;
+        a no-op with ``ControllerConfig.limit_blas_threads`` off). A loop of ticks held in it,
+        ``with ctrl.one_thread: ...``, pays its ~1 µs once instead of every tick.
+
     Examples
     --------
     >>> ctrl = LocomotionController()
@@ -92,7 +99,7 @@ class LocomotionController:
         # the QP solver's libraries (ProxSuite, qpsolvers and the BLAS it brings) load now, so
         # that the tick's thread limit finds them
         select_qp_backend()
-        self._one_thread = OneThread() if cfg.limit_blas_threads else None
+        self.one_thread = OneThread() if cfg.limit_blas_threads else contextlib.nullcontext()
         self.kin = A1Kinematics(model_path)
         self.mpc = ConvexMpc(cfg.mpc)
         self.scheduler = TrotScheduler(cfg.scheduler)
@@ -166,9 +173,7 @@ class LocomotionController:
         is ignored. With `ControllerConfig.limit_blas_threads` the tick runs its BLAS and
         OpenMP calls on one thread (`semloco.control.threads.OneThread`).
         """
-        if self._one_thread is None:
-            return self._tick(state, skill)
-        with self._one_thread:
+        with self.one_thread:
             return self._tick(state, skill)
 
     def _tick(self, state: RobotState, skill: Skill | None) -> MotorCommand:
@@ -314,8 +319,9 @@ def stand_up_on(
     state = robot.read_state()
     controller.reset(state, standing=False)
     controller.stand_up(state.q, duration_s=stand_up_s)
-    for _ in range(round((stand_up_s + settle_s) / robot.control_dt_s)):
-        robot.apply(controller.step(robot.read_state(), None))
+    with controller.one_thread:  # once for the loop, not every tick
+        for _ in range(round((stand_up_s + settle_s) / robot.control_dt_s)):
+            robot.apply(controller.step(robot.read_state(), None))
     return controller.mode is ControllerMode.STAND
 
 
