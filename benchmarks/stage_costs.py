@@ -67,7 +67,10 @@ def timed(k, f):
     return wrapper
 def owner_of(modules, cls):
     for module in modules.split("|"):  # where the class is in one tree or the other
-        owner = getattr(importlib.import_module(module), cls, None)
+        try:
+            owner = getattr(importlib.import_module(module), cls, None)
+        except ImportError:
+            continue
         if owner is not None:
             return owner
     raise AttributeError(f"{cls} is in none of {modules}")

@@ -107,7 +107,9 @@ class FootPlanner:
 
     def track_events(self, dt_s: float, schedule: Schedule, feet_b_m: np.ndarray) -> None:
         """Record lift-off positions, reset stance references at touchdown, time lost contact."""
-        _track_events(float(dt_s), tuple(schedule), feet_b_m, self.prev_modes, self._memory_fields)
+        _track_events(
+            float(dt_s), schedule.modes, schedule.loaded, feet_b_m, self.prev_modes, self._memory_fields
+        )
         self.prev_modes = schedule.modes
 
     def plan(
@@ -136,10 +138,10 @@ class FootPlanner:
 
 
 @kernel
-def _track_events(dt_s, schedule, feet, prev_modes, memory) -> None:
-    """`FootPlanner.track_events` on its memory, in place."""
-    schedule, memory = Schedule(*schedule), FootMemory(*memory)
-    modes, loaded = schedule.modes, schedule.loaded
+def _track_events(dt_s, modes, loaded, feet, prev_modes, memory) -> None:
+    """`FootPlanner.track_events` on its memory, in place: ``modes`` and ``loaded`` are this
+    tick's (`Schedule`), ``prev_modes`` the last tick's."""
+    memory = FootMemory(*memory)
     for leg in range(modes.shape[0]):
         was_loaded = is_loaded(prev_modes[leg])
         if not loaded[leg] and was_loaded and modes[leg] == _SWING:
