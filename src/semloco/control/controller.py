@@ -44,7 +44,7 @@ from semloco.control.threads import OneThread
 from semloco.jit import kernel
 from semloco.robot import a1
 from semloco.robot.actuator import ACTUATOR_PRESETS
-from semloco.robot.types import MotorCommand, RobotState
+from semloco.robot.types import PROPRIO_FIELDS, MotorCommand, RobotState
 
 # the real A1's joint damping: its motors' viscous friction (the default robot's too)
 _A1_JOINT_DAMPING = (ACTUATOR_PRESETS["a1"].viscous_friction_nms,) * a1.NUM_JOINTS
@@ -402,7 +402,7 @@ def solve_legs(jac: np.ndarray, foot_vel: np.ndarray) -> np.ndarray:
     return out
 
 
-_STATE_FIELDS = ("q", "dq", "quat_wxyz", "gyro_radps", "acc_mps2", "foot_force_n")
+_STATE_FIELDS = PROPRIO_FIELDS  # what a tick reads of a state: all but the torque estimate
 _STATE_SHAPES = ((a1.NUM_JOINTS,), (a1.NUM_JOINTS,), (4,), (3,), (3,), (a1.NUM_LEGS,))
 
 
