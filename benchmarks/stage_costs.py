@@ -2,7 +2,8 @@
 
 Run it from the repository with the project's venv python::
 
-    python benchmarks/stage_costs.py [--ref 96b0be5] [--repeats 3] [--out build/stage-costs.json]
+    python benchmarks/stage_costs.py [--ref 96b0be5 | --ref-tree PATH] [--repeats 3] \
+        [--out build/stage-costs.json]
 
 It answers "does each compiled kernel pay on its own?": every stage of a tick (sensing and
 kinematics, the trot scheduler, the estimator, the foot targets, the MPC's condensed cost,
@@ -29,12 +30,18 @@ from compare import ROOT, Tree, checkout_sha, machine_info, ref_worktree, resolv
 
 DEFAULT_REF = "96b0be5"  # the last commit before the compiled kernels
 
-# (label, module, class, method): present under these names in both trees
+# (label, module, class, method): present under these names in both trees ("a|b": the class
+# is in module a in one tree, b in the other)
 STAGES = (
     ("tick (controller step)", "semloco.control.controller", "LocomotionController", "step"),
     ("sense: attitude, leg kinematics", "semloco.control.controller", "LocomotionController", "_sense"),
     ("schedule: trot scheduler", "semloco.control.controller", "LocomotionController", "_schedule"),
-    ("estimate: ground and velocity", "semloco.control.estimation", "StateEstimator", "update"),
+    (
+        "estimate: ground and velocity",
+        "semloco.control.state_estimator|semloco.control.estimation",
+        "StateEstimator",
+        "update",
+    ),
     ("foot events", "semloco.control.foot_targets", "FootPlanner", "track_events"),
     ("foot targets: swing, stance", "semloco.control.foot_targets", "FootPlanner", "plan"),
     ("stance plan: horizon contacts", "semloco.control.controller", "LocomotionController", "_stance_plan"),
@@ -58,8 +65,17 @@ def timed(k, f):
         finally:
             spent[k] += time.perf_counter() - t0
     return wrapper
-for k, (_, module, cls, method) in enumerate(stages):
-    owner = getattr(importlib.import_module(module), cls)
+def owner_of(modules, cls):
+    for module in modules.split("|"):  # where the class is in one tree or the other
+        try:
+            owner = getattr(importlib.import_module(module), cls, None)
+        except ImportError:
+            continue
+        if owner is not None:
+            return owner
+    raise AttributeError(f"{cls} is in none of {modules}")
+for k, (_, modules, cls, method) in enumerate(stages):
+    owner = owner_of(modules, cls)
     setattr(owner, method, timed(k, getattr(owner, method)))
 from semloco.control.controller import LocomotionController
 from semloco.sim.walk import WalkConfig, run_walk
@@ -92,14 +108,25 @@ def run_tree(python: str, tree: Tree) -> dict:
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--ref", default=DEFAULT_REF, help="the old commit (default: %(default)s)")
+    parser.add_argument(
+        "--ref-tree",
+        type=Path,
+        help="an existing clean checkout of the old commit to time instead of a worktree of --ref",
+    )
     parser.add_argument("--repeats", type=int, default=3, help="runs per tree (median taken)")
     parser.add_argument("--out", type=Path, default=ROOT / "build" / "stage-costs.json")
     parser.add_argument("--python", default=sys.executable)
     args = parser.parse_args(argv)
     if args.repeats < 1:
         parser.error("--repeats must be ≥ 1")
-    sha = resolve_ref(ROOT, args.ref)
-    old = Tree("old", ref_worktree(ROOT, sha, ROOT / "build"), sha)
+    if args.ref_tree is not None:
+        sha = checkout_sha(args.ref_tree)
+        if sha.endswith("+dirty"):
+            parser.error(f"--ref-tree {args.ref_tree} has local changes")
+        old = Tree("old", args.ref_tree.resolve(), sha)
+    else:
+        sha = resolve_ref(ROOT, args.ref)
+        old = Tree("old", ref_worktree(ROOT, sha, ROOT / "build"), sha)
     new = Tree("new", ROOT, checkout_sha(ROOT))
     started = time.perf_counter()
     raw: dict[str, list[list[float]]] = {"old": [], "new": []}
@@ -113,7 +140,7 @@ def main(argv: list[str] | None = None) -> int:
         rows.append({"stage": label, "old_us": old_us, "new_us": new_us, "ratio": new_us / old_us})
     report = {
         "command": [Path(args.python).name, "benchmarks/stage_costs.py", *(argv or sys.argv[1:])],
-        "ref": args.ref,
+        "ref": args.ref if args.ref_tree is None else str(args.ref_tree),
         "ref_sha": sha,
         "new_sha": new.sha,
         "machine": machine_info(),

@@ -18,10 +18,7 @@ import hashlib
 from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
-from typing import TYPE_CHECKING
-
-if TYPE_CHECKING:
-    from semloco.policies.skills import SkillPolicy
+from typing import Any
 
 
 @dataclass(frozen=True)
@@ -56,7 +53,9 @@ class PolicyRequest:
     device: str = "cpu"
 
 
-PolicyFactory = Callable[[PolicyRequest], "SkillPolicy"]
+PolicyFactory = Callable[[PolicyRequest], Any]
+"""Builds a policy (a `semloco.policies.skills.SkillPolicy`; the registry sits below the policy
+classes, which name their origin with its `PolicyInfo`)."""
 
 
 @dataclass(frozen=True)
@@ -197,7 +196,7 @@ class PolicyRegistry:
         kind, argument = self.resolve(spec)
         return kind.info(spec, argument)
 
-    def build(self, spec: str, seed: int = 0, device: str = "cpu") -> SkillPolicy:
+    def build(self, spec: str, seed: int = 0, device: str = "cpu") -> Any:
         """The policy ``spec`` names, built by its kind's factory; it describes itself by its
         spec (`SkillPolicy.describe`). Errors as `resolve`, and the factory's (a bad
         checkpoint, say) before any walking."""

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+import warnings
 from collections import deque
 from collections.abc import Callable
 from dataclasses import dataclass, field
@@ -52,26 +53,26 @@ class MujocoRobotConfig:
 
     Attributes
     ----------
-    control_dt_s : period of one `MujocoRobot.apply` call (0.0025 s = 400 Hz).
+    control_dt_s : period of one `MujocoRobot.apply` call (`a1.CONTROL_DT_S`, 2.5 ms = 400 Hz).
     sim_dt_s : physics step; must divide ``control_dt_s``. 1.25 ms is stable for the A1
         with ``implicitfast`` and twice as fast as 0.5 ms (see ``semloco bench perf``).
     latency_s : age of the state `read_state` returns (multiple of ``sim_dt_s``).
     noise : measurement noise.
     limits : the command safety layer's limits.
     profile : the simulated A1 (`semloco.robot.profiles`): ``"a1"`` (the default, the real
-        one's motors and sensors) or ``"ideal"`` (a ±33.5 Nm clip, exact sensing, no latency:
-        the robot as before profiles existed). ``actuator`` and ``sensing``, when given,
-        replace the profile's.
+        one's motors and sensors) or ``"ideal"`` (a ±33.5 Nm clip, exact sensing, no latency).
+        ``actuator`` and ``sensing``, when given, replace the profile's.
     actuator : the joint motor model (torque–speed envelope, friction, wire-quantised gains;
         `semloco.robot.actuator.ACTUATOR_PRESETS`); ``None``: the profile's.
     sensing : the sensors as a `SensorProfile` (`semloco.robot.SENSOR_PRESETS`); ``None``:
-        the profile's. With an ideal one, ``latency_s`` and ``noise`` act exactly as they always
-        did; with any other, a non-zero ``latency_s`` replaces its ``state_latency_s`` and each
-        non-zero ``noise`` field replaces the white noise of that channel (`sensor_profile` is
-        the combination). Both latencies must be multiples of ``sim_dt_s``.
+        the profile's. With an ideal one, ``latency_s`` delays the state and ``noise`` adds white
+        noise to each channel; with any other, a non-zero ``latency_s`` replaces its
+        ``state_latency_s`` and each non-zero ``noise`` field replaces the white noise of that
+        channel (`sensor_profile` is the combination). Both latencies must be multiples of
+        ``sim_dt_s``.
     """
 
-    control_dt_s: float = 0.0025
+    control_dt_s: float = a1.CONTROL_DT_S
     sim_dt_s: float = 0.00125
     latency_s: float = 0.0
     noise: SensorNoise = field(default_factory=SensorNoise)
@@ -165,10 +166,11 @@ class MujocoRobot:
 
     Every physics substep applies the A1 motor law
     ``tau = kp (q_des - q) + kd (dq_des - dq) + tau_ff``, limited by the motor's torque–speed
-    envelope (``config.actuator``; ±33.5 Nm without one), as the real motor drivers do at
-    their own rate. `read_state` reports only what the A1 measures
-    (joint encoders, motor torque estimate, IMU, foot force sensors), with the configured
-    noise and latency; ground truth is available only through `privileged_state`.
+    envelope (`MujocoRobotConfig.actuator_model`) and by the model's actuator ``ctrlrange``
+    where that is lower (`torque_limit_nm`), as the real motor drivers do at their own rate.
+    `read_state` reports only what the A1 measures (joint encoders, motor torque estimate,
+    IMU, foot force sensors), with the configured noise and latency; ground truth is available
+    only through `privileged_state`.
 
     Parameters
     ----------
@@ -228,8 +230,7 @@ class MujocoRobot:
         )
         self._index_contacts(model)
         self._actuator = self.config.actuator_model
-        self._envelope = TorqueEnvelope(self._actuator)
-        self._check_torque_range(self._actuator)
+        self._envelope = TorqueEnvelope(self._actuator, torque_limit_nm=self._ctrl_limit_nm(self._actuator))
         self._actuator.set_joint_friction(model, self._vadr)
         self._cmd = MotorCommand.damping(kd=0.0)
         self._tau = np.zeros(a1.NUM_JOINTS)
@@ -242,11 +243,11 @@ class MujocoRobot:
         self._head = 0
         profile = self.config.sensor_profile
         self._sensor = None if profile is None else SensorModel(profile)
-        """The sensor errors of this episode; ``None`` for today's measurements."""
+        """The sensor errors of this episode; ``None`` with an ideal sensing profile."""
         self._state_latency_s = 0.0 if profile is None else profile.state_latency_s
         self._cmd_lag = self.config.command_latency_steps
         # (first substep, motor inputs): each command is quantised once, when it is applied
-        self._pending: deque[tuple[int, tuple[np.ndarray, ...]]] = deque()
+        self._pending: deque[tuple[int, np.ndarray]] = deque()
         self._acting = self._motor_inputs(self._cmd)  # the inputs the drivers act on now
         self._substep = 0
         self.reset()
@@ -309,16 +310,14 @@ class MujocoRobot:
             self._pending.append((self._substep + self._cmd_lag, self._motor_inputs(self._cmd)))
         else:
             self._acting = self._motor_inputs(self._cmd)
-        q_des, dq_des, kp, kd, tau_ff = self._acting
         data, qadr, vadr, act = self.data, self._qadr_ix, self._vadr_ix, self._act_ix
         pending, envelope = self._pending, self._envelope
         for _ in range(self.config.substeps):
             while pending and pending[0][0] <= self._substep:
                 self._acting = pending.popleft()[1]
-                q_des, dq_des, kp, kd, tau_ff = self._acting
             for callback in self.before_substep:
                 callback(self.model, data)
-            envelope.motor_torque(q_des, dq_des, kp, kd, tau_ff, data.qpos[qadr], data.qvel[vadr], self._tau)
+            envelope.motor_torque(self._acting, data.qpos[qadr], data.qvel[vadr], self._tau)
             data.ctrl[act] = self._tau  # the delivered torque
             mujoco.mj_step(self.model, data)
             if self.track_energy:  # motor work Σ|τ·q̇|·dt, for benchmarks (off in the plain walk)
@@ -329,21 +328,42 @@ class MujocoRobot:
         if not self._lag_steps:
             self._record()
 
-    def _motor_inputs(self, cmd: MotorCommand) -> tuple[np.ndarray, ...]:
-        """``(q_des, dq_des, kp, kd, tau_ff)`` of ``cmd`` as the motor drivers receive them."""
+    def _motor_inputs(self, cmd: MotorCommand) -> np.ndarray:
+        """``cmd`` as the motor drivers receive it (`ActuatorModel.driver_inputs`)."""
         return self._actuator.driver_inputs(cmd)
 
-    def _check_torque_range(self, actuator: ActuatorModel) -> None:
-        """Raise if the model's actuator ``ctrlrange`` would silently clip the envelope's torque."""
-        peak = max(actuator.peak_torque_nm, actuator.braking_torque_nm)
+    def _ctrl_limit_nm(self, actuator: ActuatorModel) -> float:
+        """The torque the model's actuator ``ctrlrange`` allows every joint both ways (inf when
+        unlimited); a warning says so when it is below ``actuator``'s envelope peak.
+
+        The motors then deliver the lower of the two (`TorqueEnvelope`), so MuJoCo's own
+        clip at the ctrlrange never acts.
+        """
         act = self._act
         limited = self.model.actuator_ctrllimited[act].astype(bool)
         lower, upper = self.model.actuator_ctrlrange[act].T
-        if (limited & ((upper < peak) | (lower > -peak))).any():
+        bounds = np.minimum(upper, -lower)[limited]
+        limit_nm = float(bounds.min()) if bounds.size else math.inf
+        if not limit_nm > 0.0:
             raise ValueError(
-                f"ActuatorModel torque {peak} Nm exceeds the model's actuator ctrlrange "
-                f"{self.model.actuator_ctrlrange[act].tolist()}"
+                f"the model's actuator ctrlrange {self.model.actuator_ctrlrange[act].tolist()} "
+                "leaves a joint no torque in one direction"
             )
+        peak_nm = max(actuator.peak_torque_nm, actuator.braking_torque_nm)
+        if limit_nm < peak_nm:
+            warnings.warn(
+                f"the model's actuator ctrlrange allows ±{limit_nm:g} Nm, below the motor model's "
+                f"{peak_nm:g} Nm: the motors deliver at most {limit_nm:g} Nm",
+                UserWarning,
+                stacklevel=3,
+            )
+        return limit_nm
+
+    @property
+    def torque_limit_nm(self) -> float:
+        """The largest torque a joint motor delivers (Nm): the lower of the motor model's
+        envelope peak and the model's actuator ``ctrlrange``."""
+        return self._envelope.max_torque_nm
 
     def apply_base_force(self, force_world_n: np.ndarray) -> None:
         """Apply a constant external force (N, world frame) at the trunk until changed."""
