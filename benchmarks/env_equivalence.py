@@ -5,7 +5,8 @@ Run it from the repository with the project's venv python::
     python benchmarks/env_equivalence.py --ref 5227cf5 --checkpoint CKPT [--out FILE.json]
 
 Each tree (the reference's worktree ``build/ref-<sha>``, made by `compare.py`, and this
-checkout) runs the same walks in a fresh subprocess with its own ``src`` first on the path:
+checkout) runs the same walks in a fresh subprocess with its own ``src`` first on the path and
+one BLAS / OpenMP thread (as the benchmarks' workers run):
 
 - the trail benchmark's run (`semloco.bench.trail.run_one`) of Fixed-Slow, Fixed-Fast and the
   Oracle on ``mixed_short`` (seed 0): the stored result, wall time left out;
@@ -37,6 +38,7 @@ FIELD = "road_around_deep_grass"
 STEP_LIMIT = 400
 # info keys that hold wall-clock or link statistics, not the walk
 UNTIMED = ("wall_s",)
+SINGLE_THREADED = {"OMP_NUM_THREADS": "1", "OPENBLAS_NUM_THREADS": "1", "MKL_NUM_THREADS": "1"}
 
 
 def _canon(value):
@@ -108,7 +110,10 @@ def walk_here(checkpoint: str) -> dict:
 
 def run_tree(tree: Path, checkpoint: str) -> dict:
     """`walk_here` in a subprocess whose semloco is ``tree``'s."""
-    env = {**os.environ, "PYTHONPATH": str(tree / "src")}
+    # one BLAS / OpenMP thread, as the benchmarks' worker processes run (`semloco.bench.procs`):
+    # the controller no longer limits the whole process, so a learned policy's torch would
+    # otherwise reduce in another order on several threads
+    env = {**os.environ, "PYTHONPATH": str(tree / "src"), **SINGLE_THREADED}
     cmd = [sys.executable, __file__, "--walk-here", "--checkpoint", checkpoint]
     done = subprocess.run(cmd, env=env, cwd=tree, capture_output=True, text=True, check=False)
     if done.returncode != 0:

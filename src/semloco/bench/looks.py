@@ -43,7 +43,7 @@ def render_crops(
 ):
     """Front-camera features at ``per_class`` positions per class, for each terrain seed."""
     from semloco.envs import make_terrain_env
-    from semloco.envs.backends import STAND_CLEARANCE_M
+    from semloco.robot.a1 import PLACE_HEIGHT_M
 
     names = names or list(load_catalogue())
     trail = class_trail(names)
@@ -61,7 +61,7 @@ def render_crops(
                         base_pos_m=(
                             x,
                             rng.uniform(-0.5, 0.5),
-                            float(env.world.ground_height(np.array([x]), np.zeros(1))[0]) + STAND_CLEARANCE_M,
+                            float(env.world.ground_height(np.array([x]), np.zeros(1))[0]) + PLACE_HEIGHT_M,
                         ),
                         base_quat_wxyz=_yaw_quat(rng.uniform(-0.2, 0.2)),
                     )

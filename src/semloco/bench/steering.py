@@ -22,8 +22,8 @@ def operator_steers(action, truth) -> np.ndarray:
     """``action`` (a skill action) with its yaw rate, index 1, from the true pose ``truth``
     (a `semloco.robot.types.PrivilegedState`): the operator's steering. Speed and gait stay
     the policy's."""
-    from semloco.envs.odometry import quat_yaw_rad
     from semloco.policies import steer_to_centre_line
+    from semloco.robot.geometry import quat_yaw_rad
 
     steered = np.array(action, np.float32)
     steered[1] = steer_to_centre_line(float(truth.base_pos_m[1]), quat_yaw_rad(truth.base_quat_wxyz))

@@ -115,9 +115,8 @@ def _render_field(args) -> int:
 
     from semloco.bench.figures import save_figure
     from semloco.bench.figures.fields import field_map_figure
-    from semloco.envs.backends import STAND_CLEARANCE_M
     from semloco.robot import MujocoRobot
-    from semloco.robot.a1 import FRONT_CAMERA
+    from semloco.robot.a1 import FRONT_CAMERA, PLACE_HEIGHT_M
     from semloco.sensors import MujocoCamera
     from semloco.terrain import colorize_labels, load_catalogue
     from semloco.terrain.field import load_field
@@ -137,7 +136,7 @@ def _render_field(args) -> int:
     world.reset(x, y)
     robot = MujocoRobot(world.model)
     quat = (math.cos(yaw / 2), 0.0, 0.0, math.sin(yaw / 2))
-    robot.reset(base_pos_m=(x, y, world.stand_height_m(x, y) + STAND_CLEARANCE_M), base_quat_wxyz=quat)
+    robot.reset(base_pos_m=(x, y, world.stand_height_m(x, y) + PLACE_HEIGHT_M), base_quat_wxyz=quat)
     views = []
     for name, title in (("chase", "chase view"), (FRONT_CAMERA, "robot camera")):
         camera = MujocoCamera(

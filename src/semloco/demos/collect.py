@@ -17,7 +17,8 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from semloco.demos.dataset import DemoDataset, DemoWriter, Frame, chunk_paths
-from semloco.demos.demonstrator import DemonstratorConfig, ScriptedDemonstrator, heading_of
+from semloco.demos.demonstrator import DemonstratorConfig, ScriptedDemonstrator
+from semloco.envs.odometry import imu_yaw_rad
 from semloco.robot.profiles import DEFAULT_PROFILE, robot_profile
 from semloco.terrain.seeds import DEMONSTRATION, check_in
 
@@ -199,7 +200,7 @@ def _record_frames(env, spec: TrailSpec, policy, writer: DemoWriter, bar, obs, i
 
     n = 0
     while n < limit:
-        speed, yaw = policy(info["x_m"], info["y_m"], heading_of(obs["proprio"]))
+        speed, yaw = policy(info["x_m"], info["y_m"], imu_yaw_rad(obs["proprio"]))
         if getattr(policy, "done", False):
             break
         x_look = info["x_m"] + LOOK_AHEAD_M

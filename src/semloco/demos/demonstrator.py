@@ -23,7 +23,6 @@ from dataclasses import dataclass
 import numpy as np
 
 from semloco.control.gait import SPEED_CLIP_MPS
-from semloco.envs.odometry import imu_yaw_rad
 
 
 @dataclass(frozen=True)
@@ -70,11 +69,6 @@ class DemonstratorConfig:
     def caution_for(self, terrain: str | None) -> float:
         """The fraction of the max safe speed asked for on class ``terrain`` (None: default)."""
         return dict(self.caution_by_class).get(terrain, self.caution) if terrain else self.caution
-
-
-def heading_of(proprio: np.ndarray) -> float:
-    """Yaw angle (rad) from the IMU quaternion (w, x, y, z at proprio[24:28])."""
-    return imu_yaw_rad(proprio)
 
 
 class ScriptedDemonstrator:

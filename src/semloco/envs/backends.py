@@ -22,9 +22,10 @@ import numpy as np
 from semloco.control import LocomotionController, Skill, stand_up_on
 from semloco.envs.config import EnvTiming
 from semloco.envs.judge import Pose
-from semloco.envs.odometry import Odometry, quat_yaw_rad
+from semloco.envs.odometry import Odometry
 from semloco.robot import MotorCommand, MujocoRobot, RobotState
-from semloco.robot.a1 import FRONT_CAMERA
+from semloco.robot.a1 import FRONT_CAMERA, PLACE_HEIGHT_M
+from semloco.robot.geometry import quat_yaw_rad
 from semloco.robot.udp.client import RobotLinkError
 from semloco.sensors import MujocoCamera
 from semloco.sensors.camera import CameraFrame
@@ -32,10 +33,6 @@ from semloco.sim.failures import SlipWatch, fall_reason
 from semloco.terrain.catalogue import TerrainClass
 from semloco.terrain.drag import LayerDrag
 from semloco.terrain.world import TiledWorld
-
-STAND_CLEARANCE_M = 0.29
-"""Where a robot is placed: its trunk this far above the highest ground under it; it settles
-onto its feet from there."""
 
 ESTIMATED_FALL_HEIGHT_M = 0.15
 """On a robot, a trunk the controller estimates lower than this has fallen."""
@@ -96,16 +93,17 @@ class MujocoBackend:
         state read (its IMU heading is the pose's)."""
         x, y = pose.x_m, pose.y_m
         self.world.reset(x, y)
-        z = self.world.stand_height_m(x, y) + STAND_CLEARANCE_M
+        z = self.world.stand_height_m(x, y) + PLACE_HEIGHT_M
         yaw = pose.heading_rad
         quat = (math.cos(yaw / 2), 0.0, 0.0, math.sin(yaw / 2))
         state = self.robot.reset(base_pos_m=(x, y, z), base_quat_wxyz=quat)
         self.drag.reset()
         self._slips.reset()
         controller.reset(state, standing=True)
-        for _ in range(round(timing.settle_s / timing.control_dt_s)):
-            state = self.robot.read_state()
-            self.robot.apply(controller.step(state, None))
+        with controller.one_thread:
+            for _ in range(round(timing.settle_s / timing.control_dt_s)):
+                state = self.robot.read_state()
+                self.robot.apply(controller.step(state, None))
         return state
 
     def run(
@@ -121,9 +119,14 @@ class MujocoBackend:
         """Run ``ticks`` control ticks of ``skill`` (or the raw ``command``), checking for a fall
         every `EnvTiming.fall_check_ticks` and at the end; the fall (if any) and the true motor
         work Σ|τ·q̇|·dt (J)."""
-        robot, dt_s, every = self.robot, timing.control_dt_s, timing.fall_check_ticks
+        robot = self.robot
         energy0 = robot.energy_j
-        failure = None
+        with controller.one_thread:  # the ticks' BLAS on one thread, switched once
+            failure = self._ticks(ticks, controller, odometry, timing, t0_s, skill, command)
+        return failure, robot.energy_j - energy0
+
+    def _ticks(self, ticks, controller, odometry, timing, t0_s, skill, command) -> TickFailure | None:
+        robot, dt_s, every = self.robot, timing.control_dt_s, timing.fall_check_ticks
         for k in range(ticks):
             if command is None:
                 cmd = controller.step(robot.read_state(), skill)
@@ -139,9 +142,8 @@ class MujocoBackend:
                 self._slips.sample(truth, t_s)
                 reason = fall_reason(truth)
                 if reason is not None:
-                    failure = TickFailure("fall", reason, t_s, self._slips.cause(t_s))
-                    break
-        return failure, robot.energy_j - energy0
+                    return TickFailure("fall", reason, t_s, self._slips.cause(t_s))
+        return None
 
     # --- what is known -----------------------------------------------------------------------
     def position_xy(self, odometry: Odometry) -> tuple[float, float]:
@@ -260,19 +262,20 @@ class UdpBackend:
         while the controller runs) or a lost link, and the motors' own estimate of their work
         Σ|τ_est·q̇|·dt (J)."""
         dt_s, energy_j, tick = timing.control_dt_s, 0.0, 0
-        try:
-            for tick in range(ticks):
-                state = self.robot.read_state()
-                energy_j += float(np.abs(state.tau_est * state.dq).sum()) * dt_s
-                self.robot.apply(command if skill is None else controller.step(state, skill))
-                if skill is None:  # raw motor commands: no estimator runs, so no odometry
-                    continue
-                odometry.advance(controller.diagnostics.velocity_world_mps, dt_s)
-                if controller.diagnostics.height_m < ESTIMATED_FALL_HEIGHT_M:
-                    reason = f"estimated trunk height below {ESTIMATED_FALL_HEIGHT_M} m"
-                    return TickFailure("fall", reason, t0_s + (tick + 1) * dt_s), energy_j
-        except RobotLinkError as err:  # during `tick`: that many ticks were done
-            return TickFailure("link", str(err), t0_s + tick * dt_s), energy_j
+        with controller.one_thread:  # the ticks' BLAS on one thread, switched once
+            try:
+                for tick in range(ticks):
+                    state = self.robot.read_state()
+                    energy_j += float(np.abs(state.tau_est * state.dq).sum()) * dt_s
+                    self.robot.apply(command if skill is None else controller.step(state, skill))
+                    if skill is None:  # raw motor commands: no estimator runs, so no odometry
+                        continue
+                    odometry.advance(controller.diagnostics.velocity_world_mps, dt_s)
+                    if controller.diagnostics.height_m < ESTIMATED_FALL_HEIGHT_M:
+                        reason = f"estimated trunk height below {ESTIMATED_FALL_HEIGHT_M} m"
+                        return TickFailure("fall", reason, t0_s + (tick + 1) * dt_s), energy_j
+            except RobotLinkError as err:  # during `tick`: that many ticks were done
+                return TickFailure("link", str(err), t0_s + tick * dt_s), energy_j
         return None, energy_j
 
     def position_xy(self, odometry: Odometry) -> tuple[float, float]:

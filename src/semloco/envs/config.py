@@ -14,6 +14,7 @@ from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 from semloco.envs.spaces import ACTION_MODES
+from semloco.robot import a1
 from semloco.robot.profiles import DEFAULT_PROFILE, robot_profile
 from semloco.sim.failures import FALL_CHECK_PERIOD_S
 
@@ -31,7 +32,7 @@ class EnvTiming:
     ``skill_dt_s`` must be a whole number of control ticks (133 × 2.5 ms = 0.3325 s ≈ 3 Hz).
     """
 
-    control_dt_s: float = 0.0025
+    control_dt_s: float = a1.CONTROL_DT_S
     skill_dt_s: float = 0.3325
     settle_s: float = 0.5
 

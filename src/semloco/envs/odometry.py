@@ -15,20 +15,16 @@ import math
 import numpy as np
 
 from semloco.jit import kernel
+from semloco.robot.geometry import quat_yaw_rad
+from semloco.robot.types import PROPRIO_SLICES
 
-QUAT_SLICE = slice(24, 28)
-"""Where ``proprio`` holds the IMU quaternion (w, x, y, z)."""
-
-
-def quat_yaw_rad(q_wxyz) -> float:
-    """Yaw angle (rad) of a (w, x, y, z) quaternion."""
-    w, x, y, z = (float(v) for v in q_wxyz)
-    return math.atan2(2 * (w * z + x * y), 1 - 2 * (y * y + z * z))
+_QUAT = PROPRIO_SLICES["quat_wxyz"]
 
 
 def imu_yaw_rad(proprio: np.ndarray) -> float:
-    """Yaw angle (rad) of the IMU quaternion (w, x, y, z at ``proprio[24:28]``)."""
-    return quat_yaw_rad(proprio[QUAT_SLICE])
+    """Yaw angle (rad) of the IMU quaternion (w, x, y, z) in ``proprio``
+    (`semloco.robot.types.PROPRIO_SLICES`)."""
+    return quat_yaw_rad(proprio[_QUAT])
 
 
 class Odometry:

@@ -7,10 +7,8 @@ from gymnasium import spaces
 
 from semloco.control.gait import GaitParams, GaitSelector, Skill
 from semloco.robot import a1
-from semloco.robot.types import RobotState
+from semloco.robot.types import PROPRIO_DIM, PROPRIO_FIELDS, RobotState
 
-PROPRIO_DIM = 2 * a1.NUM_JOINTS + 4 + 3 + 3 + a1.NUM_LEGS
-"""``proprio``: q and q̇ (12 each), the IMU quaternion (4), gyro (3), accelerometer (3), foot forces (4)."""
 ACTION_MODES = ("speed", "skill", "motor")
 
 
@@ -50,9 +48,7 @@ def action_space(action_mode: str) -> spaces.Space:
 
 def proprio_of(state: RobotState) -> np.ndarray:
     """q, q̇, IMU quaternion, gyro, accelerometer, foot forces as one float32 vector."""
-    return np.concatenate(
-        [state.q, state.dq, state.quat_wxyz, state.gyro_radps, state.acc_mps2, state.foot_force_n]
-    ).astype(np.float32)
+    return np.concatenate([getattr(state, name) for name in PROPRIO_FIELDS]).astype(np.float32)
 
 
 def skill_from_action(action_mode: str, action, selector: GaitSelector) -> Skill:

@@ -30,7 +30,7 @@ import numpy as np
 from gymnasium import spaces
 
 from semloco.envs.judge import Pose
-from semloco.envs.odometry import quat_yaw_rad
+from semloco.robot.geometry import quat_yaw_rad
 from semloco.robot.types import PrivilegedState
 from semloco.terrain.field import FieldSpec
 from semloco.terrain.trail import TrailSpec

@@ -17,7 +17,8 @@ from typing import Any, ClassVar
 import numpy as np
 
 from semloco.control.gait import GaitParams, GaitSelector, Skill
-from semloco.demos.demonstrator import DemonstratorConfig, ScriptedDemonstrator, heading_of
+from semloco.demos.demonstrator import DemonstratorConfig, ScriptedDemonstrator
+from semloco.envs.odometry import imu_yaw_rad
 from semloco.policies.registry import PolicyInfo
 
 SPEED_RANGE_MPS = (0.0, 2.0)
@@ -35,7 +36,7 @@ def steer(obs: dict, info: dict, gain_y: float = 0.8, gain_yaw: float = 1.5, lim
     e.g. a user's own env: the IMU yaw in ``obs["proprio"]``); never the true ``y_m``.
     """
     heading = info.get("odom_heading_rad")
-    heading = heading_of(obs["proprio"]) if heading is None else float(heading)
+    heading = imu_yaw_rad(obs["proprio"]) if heading is None else float(heading)
     return steer_to_centre_line(float(info.get("odom_y_m", 0.0)), heading, gain_y, gain_yaw, limit)
 
 
@@ -235,7 +236,7 @@ class Demonstrator(SkillPolicy):
     def speed_of(self, obs, info):
         if self._demo is None:
             raise RuntimeError("Demonstrator.reset(env) must be called after env.reset")
-        return self._demo(info["x_m"], info["y_m"], heading_of(obs["proprio"]))[0]
+        return self._demo(info["x_m"], info["y_m"], imu_yaw_rad(obs["proprio"]))[0]
 
 
 class CallableSkill(SkillPolicy):

@@ -4,7 +4,7 @@ It receives command packets, applies the newest valid one with the same `MujocoR
 simulation uses, steps physics in real time and sends a state packet every period to whoever
 sent the last valid command. Faults can be injected on the state stream: latency, loss,
 duplication, reordering and corruption. It composes a scene or a terrain world with the robot,
-so it lives with the simulations (it was ``semloco.robot.udp.emulator``).
+so it lives with the simulations.
 
 The state packet's IMU Euler angles (``rpy``) are the roll, pitch and yaw of the packet's own
 quaternion (Z-Y-X: R = Rz(yaw)·Ry(pitch)·Rx(roll), as the SDK's ``IMU.rpy``), so a client
@@ -23,7 +23,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from semloco.control.geometry import matrix_to_rpy, quat_to_matrix
-from semloco.robot import MotorCommand, MujocoRobot, MujocoRobotConfig
+from semloco.robot import MotorCommand, MujocoRobot, MujocoRobotConfig, a1
 from semloco.robot.profiles import DEFAULT_PROFILE
 from semloco.robot.udp.wire import WireError, decode_command, encode_state
 from semloco.sim.scene import WalkSceneSpec, build_walk_scene
@@ -64,7 +64,7 @@ class A1Emulator:
         scene: WalkSceneSpec | None = None,
         faults: Faults | None = None,
         seed: int = 0,
-        control_dt_s: float = 0.0025,
+        control_dt_s: float = a1.CONTROL_DT_S,
         trail: str | None = None,
         profile: str = DEFAULT_PROFILE,
     ):

@@ -10,6 +10,7 @@ import numpy as np
 
 from semloco.control import ControllerConfig, GaitSelector, LocomotionController
 from semloco.robot import MujocoRobot, MujocoRobotConfig, PrivilegedState
+from semloco.robot.geometry import quat_yaw_rad
 from semloco.sim.failures import fall_reason
 from semloco.sim.pairing import matched_controller
 from semloco.sim.scene import WalkSceneSpec, build_walk_scene
@@ -101,11 +102,6 @@ def fell(robot: MujocoRobot, truth: PrivilegedState | None = None) -> bool:
     return fall_reason(truth if truth is not None else robot.privileged_state()) is not None
 
 
-def _yaw(q_wxyz: np.ndarray) -> float:
-    w, x, y, z = q_wxyz
-    return math.atan2(2.0 * (w * z + x * y), 1.0 - 2.0 * (y * y + z * z))
-
-
 def _wrap(angle: float) -> float:
     return (angle + math.pi) % (2.0 * math.pi) - math.pi
 
@@ -128,7 +124,7 @@ class _Track:
 
     def sample(self, truth: PrivilegedState, est_forward_mps: float, measure: bool) -> None:
         """Add the path since the last sample; inside the window also speed and turning."""
-        yaw = _yaw(truth.base_quat_wxyz)
+        yaw = quat_yaw_rad(truth.base_quat_wxyz)
         self.path_m += float(np.linalg.norm(truth.base_pos_m[:2] - self.last_pos[:2]))
         if measure:
             heading = np.array([math.cos(yaw), math.sin(yaw)])
@@ -175,31 +171,32 @@ def _walk(robot: MujocoRobot, controller: LocomotionController, config: WalkConf
     tick_s = np.empty(ticks)
     falls, fall_time, mpc_failures = 0, None, 0
     k = -1
-    for k in range(ticks):
-        if k < ramp_ticks:
-            ramp = k / ramp_ticks
-            skill = selector.skill(config.speed_mps * ramp, config.yaw_rate_radps * ramp)
-        else:
-            skill = full_skill
-        if k == push_on:
-            robot.apply_base_force(np.array([0.0, config.push_n, 0.0]))
-        elif k == push_off:
-            robot.apply_base_force(np.zeros(3))
-        state = robot.read_state()
-        t0 = time.perf_counter()
-        cmd = controller.step(state, skill)
-        tick_s[k] = time.perf_counter() - t0
-        robot.apply(cmd)
-        diag = controller.diagnostics
-        if diag.mpc is not None and not diag.mpc.found:
-            mpc_failures += 1
-        if k % SAMPLE_EVERY:
-            continue
-        truth = robot.privileged_state()
-        track.sample(truth, float(diag.velocity_ground_mps[0]), measure=k >= measure_from)
-        if fall_reason(truth) is not None:
-            falls, fall_time = 1, round((k + 1) * dt, 4)
-            break
+    with controller.one_thread:  # the ticks' BLAS on one thread, switched once
+        for k in range(ticks):
+            if k < ramp_ticks:
+                ramp = k / ramp_ticks
+                skill = selector.skill(config.speed_mps * ramp, config.yaw_rate_radps * ramp)
+            else:
+                skill = full_skill
+            if k == push_on:
+                robot.apply_base_force(np.array([0.0, config.push_n, 0.0]))
+            elif k == push_off:
+                robot.apply_base_force(np.zeros(3))
+            state = robot.read_state()
+            t0 = time.perf_counter()
+            cmd = controller.step(state, skill)
+            tick_s[k] = time.perf_counter() - t0
+            robot.apply(cmd)
+            diag = controller.diagnostics
+            if diag.mpc is not None and not diag.mpc.found:
+                mpc_failures += 1
+            if k % SAMPLE_EVERY:
+                continue
+            truth = robot.privileged_state()
+            track.sample(truth, float(diag.velocity_ground_mps[0]), measure=k >= measure_from)
+            if fall_reason(truth) is not None:
+                falls, fall_time = 1, round((k + 1) * dt, 4)
+                break
     done = k + 1
     return _Loop(done, falls, fall_time, mpc_failures, tick_s[:done])
 
@@ -213,7 +210,7 @@ def run_walk(config: WalkConfig) -> WalkResult:
     robot, controller = _stand(config)
     dt = robot.control_dt_s
     start = robot.privileged_state()
-    heading0 = _yaw(start.base_quat_wxyz)
+    heading0 = quat_yaw_rad(start.base_quat_wxyz)
     track = _Track(last_pos=start.base_pos_m.copy(), last_yaw=heading0)
     wall0 = time.perf_counter()
     loop = _walk(robot, controller, config, track)
