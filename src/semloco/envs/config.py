@@ -92,7 +92,7 @@ class EnvConfig:
         renderer nor the terrain textures: physics-only benchmarks and policies that read no
         image; ``env.camera`` still builds them on first use).
     camera_samples : multisampling (MSAA) samples of the front camera's offscreen buffer.
-        0 (default since issue 13) renders a frame in about half the time of MuJoCo's 4
+        0 (the default) renders a frame in about half the time of MuJoCo's 4
         samples on a CPU renderer, with images that differ from them by 0.3 grey levels in
         the mean, at edges (`docs/env.md`); 4 gives the images of earlier releases.
     segmentation : also render the front camera's RUGD label image, as ``info["labels"]``

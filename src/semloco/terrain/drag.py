@@ -117,6 +117,7 @@ class LayerDrag:
                 f"layer table must be (rows, columns, 7) = ({len(self.layers.y_starts_m)}, "
                 f"{len(self.layers.x_starts_m)}, 7), got {self.layers.table.shape}"
             )
+        self._layers = tuple(self.layers)  # the kernel's argument (`semloco.jit`: plain tuples)
         self.refresh_every = max(int(refresh_every), 1)
         self.feet = np.array([mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, n) for n in a1.FOOT_BODIES])
         table = self.layers.table
@@ -126,6 +127,7 @@ class LayerDrag:
     def reset(self) -> None:
         """Forget the previous foot positions and forces (after the robot is placed anew)."""
         self.state = DragState.empty()
+        self._state = tuple(self.state)
 
     @property
     def last_force_n(self) -> np.ndarray:
@@ -136,7 +138,7 @@ class LayerDrag:
     def __call__(self, model: mujoco.MjModel, data: mujoco.MjData) -> None:
         if self._any_layer:
             _drag_substep(
-                data.xpos, data.xfrc_applied, self.feet, self.layers, self.state, self.refresh_every,
+                data.xpos, data.xfrc_applied, self.feet, self._layers, self._state, self.refresh_every,
                 model.opt.timestep,
             )  # fmt: skip
 
@@ -144,7 +146,9 @@ class LayerDrag:
 @kernel
 def _drag_substep(xpos, xfrc, feet, layers, state, refresh_every, dt):
     """One substep of `LayerDrag`: refresh what is under the feet every ``refresh_every`` calls,
-    then push each foot (or let go when off the layered ground), all in place."""
+    then push each foot (or let go when off the layered ground), all in place. ``layers`` and
+    ``state`` are the fields of a `LayerGrid` and a `DragState`, as plain tuples."""
+    layers, state = LayerGrid(*layers), DragState(*state)
     counters = state.counters
     pos = np.empty((feet.shape[0], 3))
     for j in range(feet.shape[0]):
