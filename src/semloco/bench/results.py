@@ -235,6 +235,12 @@ class SweepTrial(JsonRecord):
     ``terrain_seed`` is the terrain seed walked (None in trials stored before it was kept).
     ``cause`` is a fall's cause (`semloco.sim.failures.FALL_CAUSES`: ``"bump"`` or ``"slip"``);
     None for other failures, successes and trials stored before it was kept.
+
+    A long-course trial (``semloco bench sweep --distance``) puts the robot back after each
+    failure and walks on: ``distance_m`` is the class's stretch it walked (m) and
+    ``failure_kinds`` every failure's kind in order (a fall as ``"fall:bump"`` / ``"fall:slip"``
+    where its cause is known); ``failure`` and ``cause`` are the first failure's. Both are None
+    in a classic trial (one crossing, ended by the first failure).
     """
 
     terrain: str
@@ -249,14 +255,41 @@ class SweepTrial(JsonRecord):
     cause: str | None = field(default=None, metadata={_OMIT_NONE: True})
     x_m: float
     time_s: float
+    distance_m: float | None = field(default=None, metadata={_OMIT_NONE: True})
+    failure_kinds: tuple[str, ...] | None = field(default=None, metadata={_OMIT_NONE: True})
 
     def __post_init__(self) -> None:
+        if self.failure_kinds is not None and (bool(self.failure_kinds) == self.success):
+            raise ValueError(f"a trial succeeds exactly when it has no failure, got {self.failure_kinds!r}")
         if self.success != (self.failure is None):
             raise ValueError(f"a trial succeeds exactly when it has no failure, got {self.failure!r}")
         if self.cause is not None and (self.failure != "fall" or self.cause not in FALL_CAUSES):
             raise ValueError(
                 f"cause {self.cause!r} needs a fall and one of {FALL_CAUSES}, got failure {self.failure!r}"
             )
+
+
+@dataclass(frozen=True, kw_only=True)
+class FallRate(JsonRecord):
+    """A long-course sweep cell's failures as a rate (`semloco.bench.stats.poisson_rate`).
+
+    ``failures`` over ``distance_m`` metres of the class give ``per_100m`` with its exact 95 %
+    Poisson interval [``low_per_100m``, ``high_per_100m``]; ``p_all_of_five`` is the chance
+    that five trials of ``trial_m`` metres all succeed under that rate, with the interval
+    [``p_all_of_five_low``, ``p_all_of_five_high``] from the rate's; ``kinds`` counts the
+    failures by kind (``"fall:bump"``, ``"stuck"``, ...).
+    """
+
+    failures: int
+    distance_m: float
+    per_100m: float
+    low_per_100m: float
+    high_per_100m: float
+    trial_m: float
+    p_all_of_five: float
+    p_all_of_five_low: float
+    p_all_of_five_high: float
+    kinds: dict[str, int]
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -268,6 +301,8 @@ class SweepCell(JsonRecord):
     speed and ``catalogue_max_safe_speed_mps`` the catalogue's at the time of the sweep.
     ``fall_causes`` counts the falls by cause (``{"bump": 2, "slip": 1}``); None where no
     fall's cause is known (no falls, or trials stored before causes were kept).
+    ``fall_rates`` (long-course sweeps only) gives each speed's failures per 100 m with its
+    interval, keyed like ``success_rate``.
     """
 
     success_rate: dict[str, float]
@@ -275,6 +310,7 @@ class SweepCell(JsonRecord):
     max_safe_speed_mps: float
     catalogue_max_safe_speed_mps: float
     fall_causes: dict[str, int] | None = field(default=None, metadata={_OMIT_NONE: True})
+    fall_rates: dict[str, FallRate] | None = field(default=None, metadata={_OMIT_NONE: True})
 
     def __post_init__(self) -> None:
         bad = {s: r for s, r in self.success_rate.items() if not 0.0 <= r <= 1.0}
@@ -308,6 +344,7 @@ class SweepReport(JsonRecord):
     speeds_mps: tuple[float, ...]
     trials: int
     swing_height_m: float | None = None  # absent in sweeps stored before it could be set
+    distance_m: float | None = field(default=None, metadata={_OMIT_NONE: True})  # long-course: per cell
     terrains: dict[str, SweepCell]
     runs: tuple[SweepTrial, ...]
     wall_s: float

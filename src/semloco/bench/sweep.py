@@ -26,7 +26,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from semloco.bench.report import csv_text, markdown_table, profile_note, profile_suffix, write_report
-from semloco.bench.results import LearnedSpeedCell, SweepCell, SweepReport, SweepTrial, TrailResult
+from semloco.bench.results import FallRate, LearnedSpeedCell, SweepCell, SweepReport, SweepTrial, TrailResult
 from semloco.bench.runner import controller_for_runs, run_specs
 from semloco.control import GaitSelector
 from semloco.robot.profiles import DEFAULT_PROFILE, robot_profile
@@ -39,6 +39,18 @@ if TYPE_CHECKING:
     from semloco.control import ControllerConfig
 
 DEFAULT_SPEEDS = (0.5, 0.75, 1.0, 1.25, 1.5)
+
+PAPER_TRIAL_M = 15.0
+"""The length of one trial of the paper's per-terrain experiment that the fall rates predict
+for: the paper gives none; its terrain patches are a few body lengths to some tens of metres,
+and the classic sweep's courses cross 15 m of the class, so the two sweeps' trials match."""
+
+SAFE_P_ALL_OF_FIVE = 0.5
+"""A long-course cell is safe when five trials of `PAPER_TRIAL_M` all succeed with at least this
+probability (the rate's estimate), as are all slower cells."""
+
+LEAD_M = 2.0
+"""A long course's asphalt lead-in and run-out around the class's stretch."""
 
 
 @dataclass(frozen=True)
@@ -54,22 +66,42 @@ class SweepRun:
     terrain_seed: int | None = None  # None: the calibration range's seed of ``trial``
     profile: str = DEFAULT_PROFILE  # the simulated robot (`semloco.robot.profiles`)
     controller: ControllerConfig | None = None  # None: the env's default (`controller_for_runs`)
+    distance_m: float | None = None  # a long-course trial: this much of the class, put back after failures
 
     def __post_init__(self):
         if self.terrain_seed is None:
             object.__setattr__(self, "terrain_seed", CALIBRATION.seed(self.trial))
         object.__setattr__(self, "controller", controller_for_runs(self.controller))
+        if self.distance_m is not None and not (np.isfinite(self.distance_m) and self.distance_m >= 1.0):
+            raise ValueError(f"distance_m must be at least 1 m, got {self.distance_m}")
 
     @property
     def slug(self) -> str:
         sh = "" if self.swing_height_m is None else f"-sh{self.swing_height_m:g}"
-        return f"{self.terrain}-{self.speed_mps:g}mps{sh}{profile_suffix(self.profile)}-trial{self.trial}"
+        far = "" if self.distance_m is None else f"-{self.distance_m:g}m"
+        return (
+            f"{self.terrain}-{self.speed_mps:g}mps{sh}{far}{profile_suffix(self.profile)}-trial{self.trial}"
+        )
+
+
+def _action(run: SweepRun) -> np.ndarray:
+    """The trial's fixed command: the speed with the selector's gait (its SH replaced if set)."""
+    if run.swing_height_m is None:
+        return np.array([run.speed_mps, 0.0], np.float32)
+    g = GaitSelector().gait(run.speed_mps)
+    return np.array(
+        [run.speed_mps, 0.0, g.stepping_frequency_hz, run.swing_height_m, g.base_height_m], np.float32
+    )
 
 
 def run_trial(run: SweepRun, catalogue_path: str | None = None) -> SweepTrial:
-    """Walk one course at a fixed speed; returns success, failure kind and time."""
+    """Walk one course at a fixed speed; returns success, failure kind and time (a long-course
+    trial, ``run.distance_m``: `run_distance_trial`)."""
     from semloco.envs import make_terrain_env
     from semloco.terrain import load_trail
+
+    if run.distance_m is not None:
+        return run_distance_trial(run, catalogue_path)
 
     trail = load_trail(run.terrain)
     # the class stretch is the second segment of every course
@@ -87,12 +119,7 @@ def run_trial(run: SweepRun, catalogue_path: str | None = None) -> SweepTrial:
     )
     try:
         env.reset(seed=run.trial)
-        if skill_mode:
-            g = GaitSelector().gait(run.speed_mps)
-            gait = [g.stepping_frequency_hz, run.swing_height_m, g.base_height_m]
-            action = np.array([run.speed_mps, 0.0, *gait], np.float32)
-        else:
-            action = np.array([run.speed_mps, 0.0], np.float32)
+        action = _action(run)
         failure, info = None, {}
         while True:
             _, _, terminated, truncated, info = env.step(action)
@@ -121,6 +148,68 @@ def run_trial(run: SweepRun, catalogue_path: str | None = None) -> SweepTrial:
         env.close()
 
 
+def long_course(terrain: str, distance_m: float):
+    """A long course: `LEAD_M` of asphalt, ``distance_m`` of ``terrain``, `LEAD_M` of asphalt."""
+    from semloco.terrain.trail import Segment, TrailSpec
+
+    segments = (Segment("asphalt", LEAD_M), Segment(terrain, float(distance_m)), Segment("asphalt", LEAD_M))
+    return TrailSpec(f"long_{terrain}_{distance_m:g}m", segments)
+
+
+def run_distance_trial(run: SweepRun, catalogue_path: str | None = None) -> SweepTrial:
+    """Walk ``run.distance_m`` of the class at a fixed speed, the robot put back on its feet
+    where it failed after every failure (`RecoverFromFailures`), to the end of the class's
+    stretch or twice the nominal time; every failure is counted."""
+    from semloco.envs import make_terrain_env
+    from semloco.envs.wrappers import RecoverFromFailures
+
+    trail = long_course(run.terrain, run.distance_m)
+    start, goal = LEAD_M, LEAD_M + run.distance_m
+    base = make_terrain_env(
+        trail=trail, terrain_seed=run.terrain_seed, camera=False, catalogue_path=catalogue_path,
+        max_episode_s=goal / run.speed_mps * 2.0 + 10.0,
+        action_mode="speed" if run.swing_height_m is None else "skill",
+        profile=run.profile, controller_config=run.controller,
+    )  # fmt: skip
+    env = RecoverFromFailures(base, max_failures=10_000)
+    try:
+        _, info = env.reset(seed=run.trial)
+        action = _action(run)
+        while True:
+            _, _, terminated, truncated, info = env.step(action)
+            if terminated or truncated or info["x_m"] >= goal:
+                break
+    finally:
+        env.close()
+    log = [Failure.from_json(f) for f in info["failure_log"]]
+    kinds = tuple(f"{f.kind}:{f.cause}" if f.kind == "fall" and f.cause else f.kind for f in log)
+    first = log[0] if log else None
+    walked = min(max(info["x_m"], start), goal) - start
+    return SweepTrial(
+        terrain=run.terrain, speed_mps=run.speed_mps, trial=run.trial, terrain_seed=run.terrain_seed,
+        profile=run.profile, success=not log, failure=None if first is None else first.kind,
+        cause=None if first is None else first.cause, x_m=info["x_m"], time_s=info["time_s"],
+        distance_m=round(float(walked), 3), failure_kinds=kinds,
+    )  # fmt: skip
+
+
+def fall_rate(trials: Sequence[SweepTrial]) -> FallRate:
+    """The failures of a cell's long-course trials per 100 m, with their interval and what they
+    predict for five trials of `PAPER_TRIAL_M` (`semloco.bench.stats.poisson_rate`)."""
+    from semloco.bench.stats import poisson_rate
+
+    kinds = Counter(k for t in trials for k in (t.failure_kinds or ()))
+    distance = float(sum(t.distance_m or 0.0 for t in trials))
+    rate = poisson_rate(sum(kinds.values()), max(distance, 1e-9))
+    p, p_low, p_high = rate.all_succeed(5, PAPER_TRIAL_M)
+    return FallRate(
+        failures=rate.events, distance_m=round(distance, 2), per_100m=round(rate.rate, 4),
+        low_per_100m=round(rate.low, 4), high_per_100m=round(rate.high, 4), trial_m=PAPER_TRIAL_M,
+        p_all_of_five=round(p, 4), p_all_of_five_low=round(p_low, 4), p_all_of_five_high=round(p_high, 4),
+        kinds=dict(sorted(kinds.items())),
+    )  # fmt: skip
+
+
 def max_safe_speed(results: Sequence[SweepTrial], speeds) -> float:
     """Highest speed such that it and every slower speed succeeded in all trials (0 if none)."""
     safe = 0.0
@@ -144,8 +233,15 @@ def run_sweep(
     ray_address: str | None = None,
     profile: str = DEFAULT_PROFILE,
     controller_config: ControllerConfig | None = None,
+    distance_m: float | None = None,
 ) -> SweepReport:
     """Run the sweep; returns per-class success rates and ``max_safe_speed_mps``.
+
+    ``distance_m`` makes every cell a long course: its ``trials`` trials (each a fresh terrain
+    instance) walk ``distance_m / trials`` of the class each, put back after every failure, and
+    the cell reports its failures per 100 m with an exact 95 % Poisson interval and the chance
+    that five trials of `PAPER_TRIAL_M` all succeed (`FallRate`); the safe speed is then the
+    highest whose chance, and every slower one's, is at least `SAFE_P_ALL_OF_FIVE`.
 
     ``profile`` is the simulated robot (`semloco.robot.profiles`) and ``controller_config`` the
     controller's settings (None: the env's defaults); both are part of every trial's key.
@@ -166,12 +262,24 @@ def run_sweep(
         raise ValueError("need at least one trial and one speed")
     if workers < 1:
         raise ValueError(f"workers must be ≥ 1, got {workers}")
+    if distance_m is not None and not (np.isfinite(distance_m) and distance_m >= trials):
+        raise ValueError(f"distance_m must be at least 1 m per trial, got {distance_m} for {trials} trials")
     robot_profile(profile)  # an unknown profile fails before any walking
     # max_safe_speed_mps is what the sweep measures: leave it out, or --write would void every run
     digest = {t: catalogue_digest([catalogue[t]], exclude=("max_safe_speed_mps",)) for t in terrains}
     controller = controller_for_runs(controller_config)
+    per_trial = None if distance_m is None else round(float(distance_m) / trials, 6)
     specs = [
-        SweepRun(t, float(s), k, swing_height_m, digest[t], profile=profile, controller=controller)
+        SweepRun(
+            t,
+            float(s),
+            k,
+            swing_height_m,
+            digest[t],
+            profile=profile,
+            controller=controller,
+            distance_m=per_trial,
+        )
         for t in terrains
         for s in speeds
         for k in range(trials)
@@ -191,6 +299,7 @@ def run_sweep(
         speeds_mps=tuple(speeds),
         trials=trials,
         swing_height_m=swing_height_m,
+        distance_m=distance_m,
         terrains={t: sweep_cell(runs.results, t, speeds, catalogue[t].max_safe_speed_mps) for t in terrains},
         runs=runs.results,
         wall_s=runs.wall_s,
@@ -201,13 +310,32 @@ def sweep_cell(results: Sequence[SweepTrial], terrain: str, speeds, catalogue_sa
     """One class's `SweepCell` from its trials among ``results``: success rate per speed,
     failure kinds, falls by cause and the measured safe speed."""
     rows = [r for r in results if r.terrain == terrain]
+    long = bool(rows) and all(r.distance_m is not None for r in rows)
+    rates = {str(s): fall_rate([r for r in rows if r.speed_mps == s]) for s in speeds} if long else None
+    causes = Counter(k.split(":", 1)[1] for r in rows for k in (r.failure_kinds or ()) if ":" in k)
+    if not long:
+        causes = Counter(r.cause for r in rows if r.cause)
     return SweepCell(
         success_rate={str(s): float(np.mean([r.success for r in rows if r.speed_mps == s])) for s in speeds},
-        failures=tuple(sorted({r.failure for r in rows if r.failure})),
-        max_safe_speed_mps=max_safe_speed(rows, speeds),
+        failures=tuple(
+            sorted({k.split(":")[0] for r in rows for k in (r.failure_kinds or (r.failure,)) if k})
+        ),
+        max_safe_speed_mps=max_safe_speed_from_rates(rates, speeds) if long else max_safe_speed(rows, speeds),
         catalogue_max_safe_speed_mps=catalogue_safe_mps,
-        fall_causes=dict(sorted(Counter(r.cause for r in rows if r.cause).items())) or None,
+        fall_causes=dict(sorted(causes.items())) or None,
+        fall_rates=rates,
     )
+
+
+def max_safe_speed_from_rates(rates: dict[str, FallRate], speeds) -> float:
+    """Highest speed such that it and every slower speed make five trials of `PAPER_TRIAL_M`
+    all succeed with a chance of at least `SAFE_P_ALL_OF_FIVE` (0 if none)."""
+    safe = 0.0
+    for speed in sorted(speeds):
+        if rates[str(speed)].p_all_of_five < SAFE_P_ALL_OF_FIVE:
+            break
+        safe = speed
+    return safe
 
 
 def _failures_text(cell: SweepCell) -> str:
@@ -343,8 +471,33 @@ def sweep_markdown(report: SweepReport) -> str:
         format_sweep(report),
         "",
         markdown_table(header, rows),
+        *_fall_rate_lines(report),
     ]
     return "\n".join(lines) + "\n"
+
+
+def _fall_rate_lines(report: SweepReport) -> list[str]:
+    """A long-course sweep's failures per 100 m with their intervals, and P(5/5)."""
+    cells = {n: c for n, c in report.terrains.items() if c.fall_rates}
+    if not cells:
+        return []
+    speeds = report.speeds_mps
+    rows = [[name, *(_rate_text(cell.fall_rates[str(s)]) for s in speeds)] for name, cell in cells.items()]
+    return [
+        "",
+        f"Failures per 100 m [exact 95 % Poisson interval], over {report.distance_m:g} m of the class per "
+        f"cell in {report.trials} trials on fresh terrain, the robot put back after each; then the "
+        f"chance that five trials of {PAPER_TRIAL_M:g} m all succeed:",
+        "",
+        markdown_table(["terrain", *(f"{s:g} m/s" for s in speeds)], rows),
+    ]
+
+
+def _rate_text(rate: FallRate) -> str:
+    return (
+        f"{rate.per_100m:.2g} [{rate.low_per_100m:.2g}, {rate.high_per_100m:.2g}] ({rate.failures}); "
+        f"P(5/5) {rate.p_all_of_five:.2f}"
+    )
 
 
 def sweep_figure(report: SweepReport) -> Figure:

@@ -50,8 +50,9 @@ def sweep_success_figure(
     learned = report.learned or {}
     colors = terrain_colors(report.terrains)
     speeds = np.asarray(report.speeds_mps, float)
-    fig = new_figure(8.0, 4.8)
-    ax = fig.add_subplot()
+    long = any(cell.fall_rates for cell in report.terrains.values())
+    fig = new_figure(13.0 if long else 8.0, 4.8)
+    ax = fig.add_subplot(1, 2 if long else 1, 1)
     n = len(report.terrains)
     for i, (name, cell) in enumerate(report.terrains.items()):
         rates = 100.0 * np.array([cell.rate(s) for s in report.speeds_mps])
@@ -100,7 +101,34 @@ def sweep_success_figure(
     sh = "" if report.swing_height_m is None else f", swing height {report.swing_height_m:g} m"
     robot = "" if report.profile is None else f", robot {report.profile!r}"
     ax.set_title(f"Safe-speed sweep: {report.trials} trials per cell{sh}{robot}", fontsize=10)
+    if long:
+        _fall_rate_axes(fig.add_subplot(1, 2, 2), report, colors)
     return fig
+
+
+def _fall_rate_axes(ax, report: SweepReport, colors: Mapping[str, str]) -> None:
+    """Beside the success rates: each class's failures per 100 m with their 95 % interval, on a
+    log axis (a cell without failures at its interval's upper end, marked ▽)."""
+    speeds = np.asarray(report.speeds_mps, float)
+    cells = [(n, c) for n, c in report.terrains.items() if c.fall_rates]
+    for i, (name, cell) in enumerate(cells):
+        rates = [cell.fall_rates[str(s)] for s in report.speeds_mps]
+        x = speeds + 0.02 * (i - (len(cells) - 1) / 2)  # side by side, so the bars do not overlap
+        seen = np.array([r.failures > 0 for r in rates])
+        mid = np.array([r.per_100m for r in rates])
+        low = np.array([r.low_per_100m for r in rates])
+        high = np.array([r.high_per_100m for r in rates])
+        ax.errorbar(
+            x[seen], mid[seen], yerr=[mid[seen] - low[seen], high[seen] - mid[seen]], color=colors[name],
+            marker="o", ms=5, capsize=3, lw=1, ls=":",
+        )  # fmt: skip
+        ax.plot(x[~seen], high[~seen], "v", color=colors[name], ms=7, mec="black", mew=0.5)
+    ax.set_yscale("log")
+    ax.set_xlabel("commanded speed (m/s)")
+    ax.set_ylabel("failures per 100 m (95 % interval; ▽ none seen: upper bound)")
+    ax.set_xticks(speeds)
+    ax.grid(alpha=0.3, which="both")
+    ax.set_title(f"Fall rate over {report.distance_m:g} m per cell", fontsize=10)
 
 
 def trail_paths_figure(report: TrailReport, label: Callable[[str], str] = str) -> Figure:

@@ -4,8 +4,8 @@ semloco bench perf [--duration S] [--speeds ...] [--sim-dts ...] [--json] [--pro
                    (--out FILE.json: also FILE_tracking.png/.svg and FILE_timing.png/.svg)
 semloco bench scenarios [--file TOML] [--duration S] [--only NAME ...] [--seed K] [--json] [--profile P]
                         [--out FILE]
-semloco bench sweep [--terrains ...] [--speeds ...] [--trials N] [--workers N | --ray [ADDRESS]]
-                    [--learned CKPT] [--report DIR] [--write] [--json]
+semloco bench sweep [--terrains ...] [--speeds ...] [--trials N] [--distance M]
+                    [--workers N | --ray [ADDRESS]] [--learned CKPT] [--report DIR] [--write] [--json]
 semloco bench wedges [--trail NAME] [--speeds ...] [--seeds N] [--workers N] [--report DIR] [--json]
 semloco bench env [--trail NAME] [--steps N] [--resets N] [--no-camera] [--json]
 semloco bench udp [--duration S] [--speed V] [--drop P] [--latency-ms MS] [--json] [--profile P] [--out FILE]
@@ -103,6 +103,15 @@ def add_sweep(bench) -> None:
     sw.add_argument("--terrains", nargs="+", default=None, help="classes (default: the whole catalogue)")
     sw.add_argument("--speeds", type=finite("--speeds"), nargs="+", default=[0.5, 0.75, 1.0, 1.25, 1.5])
     sw.add_argument("--trials", type=int, default=5)
+    sw.add_argument(
+        "--distance",
+        type=finite("--distance"),
+        default=None,
+        metavar="M",
+        help="long-course cells: M metres of the class per cell, over the trials (fresh terrain each), "
+        "the robot put back after every failure; reports failures per 100 m with an exact 95 %% "
+        "interval and the chance that five 15 m trials all succeed",
+    )
     sw.add_argument("--workers", type=positive_int("--workers"), default=1, help="local processes")
     sw.add_argument(
         "--ray",
@@ -166,6 +175,7 @@ def _run_sweep(args) -> int:
         run_dir=args.report / "runs" if args.report is not None else None,
         ray_address=args.ray,
         profile=args.profile,
+        distance_m=args.distance,
     )
     if args.learned is not None:
         from semloco.bench.sweep import learned_speeds
