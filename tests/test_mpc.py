@@ -27,17 +27,19 @@ def test_four_leg_balance_at_equilibrium_carries_the_weight_evenly():
     np.testing.assert_allclose(sol.forces[:, :2], 0.0, atol=1e-2)
 
 
-def test_unconstrained_optimum_matches_the_closed_form_solution(monkeypatch):
+@pytest.mark.parametrize("solver", ["daqp", "proxqp"])
+def test_unconstrained_optimum_matches_the_closed_form_solution(solver):
     """Without active constraints the QP minimiser is −H⁻¹g of the condensed problem."""
     seen = {}
-    original = DenseProxQp.solve
+    mpc = ConvexMpc(MpcConfig(solver=solver, eps_abs=1e-9))
+    original = mpc.qp_solver.solve
 
-    def spy(self, H, g, *args):
+    def spy(H, g, *args):
         seen["H"], seen["g"] = H.copy(), g.copy()
-        return original(self, H, g, *args)
+        return original(H, g, *args)
 
-    monkeypatch.setattr(DenseProxQp, "solve", spy)
-    sol = ConvexMpc(MpcConfig(eps_abs=1e-9)).solve(_problem(np.ones((10, 4), bool), height=0.26))
+    mpc.qp_solver.solve = spy
+    sol = mpc.solve(_problem(np.ones((10, 4), bool), height=0.26))
     closed_form = -np.linalg.solve(seen["H"], seen["g"])
     np.testing.assert_allclose(sol.forces.reshape(-1), closed_form[:12], atol=1e-3)
 
@@ -121,7 +123,7 @@ def walk_problems():
 
 @pytest.mark.parametrize("warm_start", [True, False])
 def test_live_proxqp_gives_the_qpsolvers_forces_on_recorded_walk_problems(walk_problems, warm_start):
-    live = ConvexMpc(MpcConfig(warm_start=warm_start))
+    live = ConvexMpc(MpcConfig(warm_start=warm_start, solver="proxqp"))
     fresh = ConvexMpc(MpcConfig(warm_start=warm_start, solver="qpsolvers:proxqp"))
     sizes = set()
     for problem in walk_problems:
@@ -156,8 +158,9 @@ def _textbook_cost(mpc: ConvexMpc, p: MpcProblem) -> tuple[np.ndarray, np.ndarra
     return H * scale, g * scale
 
 
-def test_condensed_cost_equals_the_textbook_condensing_on_recorded_walk_problems(walk_problems):
-    mpc = ConvexMpc()
+@pytest.mark.parametrize("solver", ["daqp", "proxqp"])  # `condensing.structured_cost`, `condensed_cost`
+def test_condensed_cost_equals_the_textbook_condensing_on_recorded_walk_problems(walk_problems, solver):
+    mpc = ConvexMpc(MpcConfig(solver=solver))
     for problem in walk_problems[::25]:
         H, g = mpc.condensed_cost(problem)
         H_ref, g_ref = _textbook_cost(mpc, problem)
@@ -193,10 +196,15 @@ def test_dense_proxqp_reinitialises_when_other_constraint_arrays_come(walk_probl
 
 
 def test_solver_prefix_qpsolvers_hands_the_qp_to_the_named_qpsolvers_solver():
-    qpsolvers = pytest.importorskip("qpsolvers")
-    mpc = ConvexMpc(MpcConfig(solver="qpsolvers:no_such_solver"))
-    with pytest.raises(qpsolvers.SolverNotFound):
-        mpc.solve(_problem(np.ones((10, 4), bool)))
+    pytest.importorskip("qpsolvers")
+    problem = _problem(np.ones((10, 4), bool), vx_ref=1.0)
+    routed = ConvexMpc(MpcConfig(solver="qpsolvers:daqp"))
+    direct = ConvexMpc(MpcConfig(solver="daqp"))
+    assert type(routed.qp_solver).__name__ == "QpsolversQp"
+    a, b = routed.solve(problem), direct.solve(problem)
+    assert a.found and b.found
+    # qpsolvers runs DAQP with its default primal tolerance (1e-6), semloco with 1e-9
+    np.testing.assert_allclose(a.forces, b.forces, rtol=0.0, atol=1e-5)
 
 
 _WALK_WITH_SHIFTED_HEAP = """
@@ -276,13 +284,24 @@ def test_importing_mpc_loads_no_qp_solver_until_the_first_solve():
         "x0[5] = x0[12] = x_ref[:, 12] = 9.81\n"
         "feet = np.array([[0.2, -0.1, -0.3], [0.2, 0.1, -0.3], [-0.2, -0.1, -0.3], [-0.2, 0.1, -0.3]])\n"
         "stance, down = np.ones((10, 4), bool), np.array([0.0, 0.0, -1.0])\n"
-        "mpc = ConvexMpc()\n"
+        "mpc = ConvexMpc(semloco.control.MpcConfig(solver='proxqp'))\n"
         f"{_LOADED}\n"
         "sol = mpc.solve(MpcProblem(x0, x_ref, feet, stance, np.eye(3) * 0.3, 12.0, down))\n"
         f"{_LOADED}\n"
         "print(sol.found, sys.modules['proxsuite']._submodule.__name__)\n"
     )
     assert out.splitlines() == ["False False", "False False", "True True", "True proxsuite.proxsuite_pywrap"]
+
+
+def test_importing_mpc_loads_no_daqp_until_an_mpc_on_it_is_made():
+    out = _run_python(
+        "import sys\n"
+        "import semloco.control, semloco.control.mpc\n"
+        "print('daqp' in sys.modules)\n"
+        "semloco.control.ConvexMpc()\n"
+        "print('daqp' in sys.modules, 'proxsuite' in sys.modules)\n"
+    )
+    assert out.splitlines() == ["False", "True False"]
 
 
 def test_select_qp_backend_loads_the_baseline_build_unless_simd_is_asked_for():

@@ -38,6 +38,10 @@ class Condensing(NamedTuple):
     weights : (N r,) the tracking weights of the weighted states, stacked over the horizon.
     dt_s : the horizon's step.
     regularization : α, the weight on ‖f‖².
+    step_gram : (N, N, 6) what `structured_cost` weighs products of B's velocity rows with:
+        entry ``[j, j', s]`` is ``Σᵢ wᵣ cᵣ(i − j) cᵣ(i − j')`` over the steps
+        ``i ≥ max(j, j')`` and the weighted rows r that copy B row ``6 + s``
+        (``cᵣ(k)``: ``block_coef[k, r]``; zero where no weighted row copies it).
     """
 
     powers: np.ndarray
@@ -49,6 +53,7 @@ class Condensing(NamedTuple):
     weights: np.ndarray
     dt_s: float
     regularization: float
+    step_gram: np.ndarray
 
 
 class ContactPattern(NamedTuple):
@@ -153,6 +158,59 @@ def condensed_cost(cond, pattern, gravity_dir, foot_rel, inertia, mass, x0, x_re
     # the cost is tiny in newtons (dt²/m² ~ 1e-5); scale it to unit curvature so ProxQP's
     # absolute tolerance means the same thing whatever the weights (same minimiser)
     scale = 1.0 / largest
+    H *= scale
+    g *= scale
+
+
+@kernel
+def structured_cost(cond, pattern, gravity_dir, foot_rel, inertia, mass, x0, x_ref) -> None:
+    """`condensed_cost` from the structure of Γ rather than by forming it: the same ``H`` and
+    ``g`` up to rounding (~1e-16 relative), in half the time (no BLAS product).
+
+    Row (i, r) of Γ's column for the force ``(j, c)`` (step j, column c of B) is
+    ``cᵣ(i − j) B[srcᵣ, c]`` for ``i ≥ j`` (`Condensing.block_coef`), so
+    ``H[(j, c), (j', c')] = Σₛ step_gram[j, j', s] B[6 + s, c] B[6 + s, c']`` over B's six
+    velocity rows, and ``g[(j, c)] = Σᵣ B[srcᵣ, c] Σ_{i ≥ j} cᵣ(i − j) (W e)ᵢᵣ`` with ``e``
+    the free response's tracking error."""
+    cond, pattern = Condensing(*cond), ContactPattern(*pattern)
+    fill_dynamics(cond, gravity_dir, foot_rel, inertia, mass)
+    werr = _weighted_free_error(cond, x0, x_ref)
+    B, src, coef, gram = cond.B, cond.block_src, cond.block_coef, cond.step_gram
+    nr, steps, m = src.shape[0], coef.shape[0], B.shape[1]
+    cols, H, g = pattern.cols, pattern.H, pattern.g
+    n = cols.shape[0]
+    tail = np.empty((steps, nr))  # Σ_{i ≥ j} cᵣ(i − j) (W e)ᵢᵣ
+    for j in range(steps):
+        for r in range(nr):
+            total = 0.0
+            for i in range(j, steps):
+                total += coef[i - j, r, 0] * werr[i * nr + r]
+            tail[j, r] = total
+    step = np.empty(n, np.int64)
+    rows_of = np.empty((n, 6))  # B's velocity rows at each variable's column
+    for p in range(n):
+        step[p], c = cols[p] // m, cols[p] % m
+        for s in range(6):
+            rows_of[p, s] = B[6 + s, c]
+        total = 0.0
+        for r in range(nr):
+            total += B[src[r], c] * tail[step[p], r]
+        g[p] = total
+    largest = 0.0
+    for p in range(n):
+        a = rows_of[p]
+        for q in range(p, n):
+            w, b = gram[step[p], step[q]], rows_of[q]
+            # six terms written out: a loop of runtime length would not unroll
+            total = (
+                w[0] * a[0] * b[0] + w[1] * a[1] * b[1] + w[2] * a[2] * b[2]
+                + w[3] * a[3] * b[3] + w[4] * a[4] * b[4] + w[5] * a[5] * b[5]
+            )  # fmt: skip
+            H[p, q] = total
+            H[q, p] = total
+        H[p, p] += cond.regularization
+        largest = max(largest, H[p, p])
+    scale = 1.0 / largest  # unit curvature, as `condensed_cost`
     H *= scale
     g *= scale
 

@@ -15,12 +15,11 @@ form), and the QP over the stance-foot forces ``U`` is
     s.t. |fx|, |fy| ≤ μ fz,   fz_min ≤ fz ≤ fz_max          (friction pyramid, force bounds)
 
 Force variables of legs that are predicted to swing at a horizon step are removed, so the
-QP has 3 variables per (step, stance leg). It is solved with ProxQP's dense solver on QP
-objects kept alive across ticks (`qp_backend.DenseProxQp`: the same solution as a fresh
-qpsolvers problem, bit for bit), warm-started from the previous tick's solution;
-``MpcConfig.solver`` hands it to qpsolvers instead. Importing this module loads no solver:
-the first solve loads the ProxSuite build `semloco.control.qp_backend` chooses (or the one
-an earlier `select_qp_backend` call chose).
+QP has 3 variables per (step, stance leg). It is solved by the solver ``MpcConfig.solver``
+names (`semloco.control.qp_solvers`: DAQP by default, ProxQP's dense solver as before),
+warm-started from the previous tick's solution. Importing this module loads no solver: the
+solver's library is loaded when a `ConvexMpc` is made or at its first solve (ProxQP on the
+build `semloco.control.qp_backend` chooses).
 """
 
 from __future__ import annotations
@@ -36,14 +35,20 @@ from semloco.control.condensing import (
     condensed_cost,
     fill_dynamics,
     keep_solution,
+    structured_cost,
     warm_start,
 )
-from semloco.control.qp_backend import DenseProxQp, qpsolvers_module
+from semloco.control.qp_solvers import check_solver_name, make_solver
 from semloco.jit import as_array
 from semloco.robot.a1 import NUM_LEGS
 
 STATE_DIM = 13
 GRAVITY_MPS2 = 9.81
+
+PRODUCT_CONDENSING = frozenset({"proxqp", "qpsolvers:proxqp"})
+"""The solvers whose QP cost is formed as in 5227cf5 (`condensing.condensed_cost`: Γ gathered,
+then one BLAS product), so that their results stay bit for bit those of 5227cf5; the others
+get `condensing.structured_cost`, the same cost to rounding in half the time."""
 
 
 @dataclass(frozen=True)
@@ -108,15 +113,14 @@ class MpcConfig:
     force_regularization : α, weight on ‖f‖² (1e-5).
     friction_coef : μ of the friction pyramid (0.4–0.45 in the authors' controller).
     fz_min_n, fz_max_n : normal-force bounds per stance foot (N).
-    eps_abs : ProxQP absolute tolerance.
-    warm_start : start ProxQP from the previous tick's primal and dual solution.
+    eps_abs : ProxQP's absolute tolerance (solver ``"proxqp"``).
+    warm_start : start the solver from the previous tick's primal and dual solution.
     precondition : let ProxQP equilibrate the problem first. Off by default: on this QP it
         gives the same forces and costs ~20 % of the solve (``semloco bench perf``).
-    solver : ``"proxqp"``: ProxQP's dense solver on QP objects kept alive across ticks
-        (`qp_backend.DenseProxQp`); ``"qpsolvers:NAME"``: a fresh problem each tick through
-        ``qpsolvers.solve_problem(solver=NAME)``. ``"qpsolvers:proxqp"`` is the same ProxQP
-        solve with the same settings and solution, only slower; another solver runs with its
-        own default settings and a primal warm start only.
+    solver : the stance-QP solver, a name in `semloco.control.qp_solvers.QP_SOLVERS`:
+        ``"daqp"`` (dual active set, exact on its active set: forces within 1e-6 N of an exact
+        solve on every recorded walk problem), ``"proxqp"`` (ProxQP's dense solver to
+        ``eps_abs``, the solver of 5227cf5 and its results) or ``"qpsolvers:NAME"``.
     """
 
     horizon_steps: int = 10
@@ -129,11 +133,10 @@ class MpcConfig:
     eps_abs: float = 1e-4
     warm_start: bool = True
     precondition: bool = False
-    solver: str = "proxqp"
+    solver: str = "daqp"
 
     def __post_init__(self):
-        if self.solver != "proxqp" and not (self.solver.startswith("qpsolvers:") and len(self.solver) > 10):
-            raise ValueError(f"MpcConfig.solver must be 'proxqp' or 'qpsolvers:NAME', got {self.solver!r}")
+        check_solver_name(self.solver)
         if self.horizon_steps < 1 or self.dt_s <= 0:
             raise ValueError(
                 f"MPC horizon needs ≥ 1 step of positive length: {self.horizon_steps} steps of {self.dt_s} s"
@@ -175,7 +178,7 @@ class MpcSolution:
 
     Attributes
     ----------
-    found : whether ProxQP reported the QP solved.
+    found : whether the solver reported the QP solved.
     forces : (4, 3) ground reaction forces on the robot at step 0 (zeros for swing legs).
     num_variables, num_constraints : QP size this tick.
     """
@@ -222,7 +225,9 @@ class ConvexMpc:
         self._patterns: dict[bytes, tuple[ContactPattern, tuple]] = {}
         self._warm = WarmStart(np.zeros(n * NUM_LEGS * 3), np.zeros(n * NUM_LEGS * len(self._h_block)))
         self._warm_fields = tuple(self._warm)
-        self._qp = DenseProxQp(cfg.eps_abs, cfg.precondition) if cfg.solver == "proxqp" else None
+        self.qp_solver = make_solver(cfg)
+        """The `semloco.control.qp_solvers` solver ``config.solver`` names."""
+        self._cost = condensed_cost if cfg.solver in PRODUCT_CONDENSING else structured_cost
         self.last_solution: MpcSolution | None = None
 
     def reset(self) -> None:
@@ -298,7 +303,7 @@ class ConvexMpc:
         """The dynamics and the QP cost of ``problem`` into the pattern's ``H`` and ``g``."""
         x0 = as_array("x0", problem.x0, (STATE_DIM,))
         x_ref = as_array("x_ref", problem.x_ref, (self.config.horizon_steps, STATE_DIM))
-        condensed_cost(self._condensing_fields, pattern[1], *self._checked_body(problem), x0, x_ref)
+        self._cost(self._condensing_fields, pattern[1], *self._checked_body(problem), x0, x_ref)
 
     def solve(self, problem: MpcProblem) -> MpcSolution:
         """Solve this tick's QP and return the step-0 foot forces."""
@@ -315,30 +320,10 @@ class ConvexMpc:
             # no force last tick: start at m g / n
             warm_start(self._warm_fields, fields, problem.mass_kg * GRAVITY_MPS2 / pattern.n_stance_now)
             x_init, z_init = pattern.x_init, pattern.z_init
-        if self._qp is not None:
-            found, x, z = self._qp.solve(pattern.H, pattern.g, G, h, x_init, z_init)
-        else:
-            found, x, z = self._solve_with_qpsolvers(pattern.H, pattern.g, G, h, x_init, z_init)
+        found, x, z = self.qp_solver.solve(pattern.H, pattern.g, G, h, x_init, z_init)
         found = keep_solution(found, x, z, self._warm_fields, fields, forces)
         self.last_solution = MpcSolution(found, forces, pattern.n_var, G.shape[0])
         return self.last_solution
-
-    def _solve_with_qpsolvers(self, H, g, G, h, x_init, z_init) -> tuple[bool, np.ndarray, np.ndarray]:
-        cfg = self.config
-        name = cfg.solver.partition(":")[2]
-        if name == "proxqp":
-            kwargs = {"backend": "dense", "eps_abs": cfg.eps_abs, "eps_rel": 0.0}
-            kwargs["compute_preconditioner"] = cfg.precondition
-            if x_init is not None:
-                kwargs.update(initvals=x_init, z=z_init)
-        else:  # another solver: its own settings, primal warm start only
-            kwargs = {} if x_init is None else {"initvals": x_init}
-        qpsolvers = qpsolvers_module()  # the first call loads the chosen ProxSuite build
-        result = qpsolvers.solve_problem(qpsolvers.Problem(H, g, G, h), solver=name, **kwargs)
-        if not result.found or result.x is None:
-            return False, np.zeros(g.shape[0]), np.zeros(h.shape[0])
-        z = result.z if result.z is not None else np.zeros(h.shape[0])
-        return True, result.x, z
 
 
 def _condensing(cfg: MpcConfig) -> Condensing:
@@ -353,14 +338,22 @@ def _condensing(cfg: MpcConfig) -> Condensing:
     # rate (Θ←ω, p←v), so row r of A^k B is one row of B, scaled: the block product is one
     # broadcast multiply, and equals the matrix product exactly (one term per entry)
     block_src = np.where(rows < 6, rows + 6, rows)
+    block_coef = powers[:n, rows, block_src]  # (N, r)
+    # each weighted row copies one of B's velocity rows 6–11 (Θ←ω, p←v; the rates themselves)
+    step_gram = np.zeros((n, n, 6))
+    for j in range(n):
+        for k in range(n):
+            for i in range(max(j, k), n):
+                np.add.at(step_gram[j, k], block_src - 6, w[rows] * block_coef[i - j] * block_coef[i - k])
     return Condensing(
         powers=powers,
         B=np.zeros((STATE_DIM, 3 * NUM_LEGS)),
         blocks=np.zeros((n + 1, rows.size, 3 * NUM_LEGS)),
-        block_coef=np.ascontiguousarray(powers[:n, rows, block_src][:, :, None]),
+        block_coef=np.ascontiguousarray(block_coef[:, :, None]),
         block_src=block_src,
         rows=rows,
         weights=np.tile(w[rows], n),
         dt_s=float(cfg.dt_s),
         regularization=float(cfg.force_regularization),
+        step_gram=step_gram,
     )

@@ -14,7 +14,8 @@ Nothing is loaded on import: `select_qp_backend` makes the choice, once per proc
 `LocomotionController` calls it when it is built and `ConvexMpc` before its first solve, so
 the chosen build is loaded before any QP is solved; call it yourself to choose earlier.
 
-`DenseProxQp` solves the stance QP on that build, on QP objects kept alive across ticks.
+`DenseProxQp` solves the stance QP on that build, on QP objects kept alive across ticks
+(``MpcConfig(solver="proxqp")``, `semloco.control.qp_solvers`).
 """
 
 from __future__ import annotations
@@ -129,7 +130,12 @@ class DenseProxQp:
         self.eps_abs = eps_abs
         self.compute_preconditioner = compute_preconditioner
         self._qps: dict[tuple[int, int], tuple[object, np.ndarray, np.ndarray]] = {}
-        self._solved = self._cold_guess = None
+        self._solved = self._cold_guess = self._last = None
+
+    @property
+    def iterations(self) -> int:
+        """ProxQP's iterations in the last solve."""
+        return 0 if self._last is None else int(self._last.results.info.iter)
 
     def _new_qp(self, n: int, m: int):
         select_qp_backend()  # the chosen build is loaded before proxsuite is imported
@@ -174,5 +180,6 @@ class DenseProxQp:
             qp.solve()
         else:
             qp.solve(x_init, None, z_init)
+        self._last = qp
         results = qp.results
         return results.info.status == self._solved, results.x.copy(), results.z.copy()
