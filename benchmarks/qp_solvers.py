@@ -70,14 +70,16 @@ def _walks():
 
 def record(path: Path) -> dict:
     """Walk `_walks` with ProxQP and store every stance QP's inputs and forces at ``path``."""
+    from semloco.control.stance_qp import StanceQp
     from semloco.sim.walk import run_walk
 
     rows: dict[str, list] = {k: [] for k in (*FIELDS, "forces", "walk", "reset_before")}
-    solve, reset = ConvexMpc.solve, ConvexMpc.reset
+    solve, reset = StanceQp.solve, ConvexMpc.reset
     pending_reset, walk_index = [True], [0]
 
-    def recording_solve(self, problem):
-        solution = solve(self, problem)
+    def recording_solve(self, est, target, refs, plan):
+        solution = solve(self, est, target, refs, plan)
+        problem = self.last_problem(plan.stance)
         for name in FIELDS:
             rows[name].append(np.array(getattr(problem, name), copy=True))
         rows["forces"].append(solution.forces.copy())
@@ -90,7 +92,7 @@ def record(path: Path) -> dict:
         pending_reset[0] = True
         return reset(self)
 
-    ConvexMpc.solve, ConvexMpc.reset = recording_solve, recording_reset
+    StanceQp.solve, ConvexMpc.reset = recording_solve, recording_reset
     walks = _walks()
     try:
         for k, config in enumerate(walks.values()):
@@ -98,7 +100,7 @@ def record(path: Path) -> dict:
             controller = replace(config.controller, mpc=replace(config.controller.mpc, solver="proxqp"))
             run_walk(replace(config, controller=controller))
     finally:
-        ConvexMpc.solve, ConvexMpc.reset = solve, reset
+        StanceQp.solve, ConvexMpc.reset = solve, reset
     arrays = {k: np.asarray(v) for k, v in rows.items()}
     path.parent.mkdir(parents=True, exist_ok=True)
     np.savez_compressed(path, walk_names=np.array(list(walks)), **arrays)

@@ -100,24 +100,24 @@ def test_config_rejects_inconsistent_values():
 @pytest.fixture(scope="module")
 def walk_problems():
     """Inputs to `ConvexMpc.solve` from short closed-loop walks: standing, slow, fast, turning."""
-    import copy
-
+    from semloco.control.stance_qp import StanceQp
     from semloco.sim.walk import WalkConfig, run_walk
 
     recorded = []
-    original = ConvexMpc.solve
+    original = StanceQp.solve
 
-    def record(self, problem):
-        recorded.append(copy.deepcopy(problem))
-        return original(self, problem)
+    def record(self, est, target, refs, plan):
+        solution = original(self, est, target, refs, plan)
+        recorded.append(self.last_problem(plan.stance))
+        return solution
 
-    ConvexMpc.solve = record
+    StanceQp.solve = record
     try:
         for speed, yaw_rate in ((0.5, 0.0), (1.5, 0.0), (1.0, 0.8)):
             walk = WalkConfig(speed, yaw_rate, duration_s=0.5, settle_s=0.2, ramp_speed_s=0.1)
             run_walk(walk)
     finally:
-        ConvexMpc.solve = original
+        StanceQp.solve = original
     return recorded
 
 

@@ -258,6 +258,40 @@ def _weighted_free_error(cond, x0, x_ref) -> np.ndarray:
     return werr
 
 
+class TickQp(NamedTuple):
+    """What `tick_qp` writes a tick's QP through (`ConvexMpc.tick_qp` makes it).
+
+    Attributes
+    ----------
+    cond : the `Condensing` fields.
+    pattern : the tick's `ContactPattern` fields.
+    warm : the `WarmStart` fields.
+    product : form the cost by `condensed_cost` (else `structured_cost`).
+    warm_started : write the warm start (`warm_start`).
+    cold_fz : the normal force a leg that did not push last tick starts at.
+    """
+
+    cond: tuple
+    pattern: tuple
+    warm: tuple
+    product: bool
+    warm_started: bool
+    cold_fz: float
+
+
+@kernel
+def tick_qp(qp, gravity_dir, foot_rel, inertia, mass, x0, x_ref) -> None:
+    """A tick's QP into its pattern's buffers: the cost (`condensed_cost` or `structured_cost`)
+    and, where asked, the warm start; ``qp`` is a `TickQp`."""
+    qp = TickQp(*qp)
+    if qp.product:
+        condensed_cost(qp.cond, qp.pattern, gravity_dir, foot_rel, inertia, mass, x0, x_ref)
+    else:
+        structured_cost(qp.cond, qp.pattern, gravity_dir, foot_rel, inertia, mass, x0, x_ref)
+    if qp.warm_started:
+        warm_start(qp.warm, qp.pattern, qp.cold_fz)
+
+
 @kernel
 def warm_start(warm, pattern, cold_fz) -> None:
     """The last tick's primal and dual solution for ``pattern``'s variables and constraints,

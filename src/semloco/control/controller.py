@@ -29,6 +29,7 @@ from typing import NamedTuple
 
 import numpy as np
 
+from semloco.control import kinematics
 from semloco.control.controller_config import ControllerConfig
 from semloco.control.estimation import GroundEstimator, VelocityEstimator
 from semloco.control.foot_targets import FootPlanner
@@ -41,7 +42,7 @@ from semloco.control.stages import FootTargets, MotionTarget, Schedule, Sensed, 
 from semloco.control.stance_qp import LockedBody, ReferenceIntegrators, StancePlan, StanceQp
 from semloco.control.state_estimator import StateEstimator
 from semloco.control.threads import OneThread
-from semloco.jit import kernel
+from semloco.jit import as_array, kernel
 from semloco.robot import a1
 from semloco.robot.actuator import ACTUATOR_PRESETS
 from semloco.robot.types import PROPRIO_FIELDS, MotorCommand, RobotState
@@ -235,15 +236,17 @@ class LocomotionController:
         return command
 
     def _sense(self, state: RobotState) -> Sensed:
-        """The measurement and the leg kinematics at its joint angles."""
-        R_wb = quat_to_matrix(state.quat_wxyz)
-        feet, jac = self.kin.update(state.q)
+        """The measurement and the leg kinematics at its joint angles (`quat_to_matrix` and
+        `A1Kinematics.update` in one compiled call)."""
+        kin = self.kin
+        quat, q = as_array("quat_wxyz", state.quat_wxyz, (4,)), as_array("q", state.q, (a1.NUM_JOINTS,))
+        rows = kinematics.sensed_rows(quat, q, kin.stacked_legs, kin.foot_jacobians6)
         return Sensed(
             state=state,
-            R_wb=R_wb,
-            feet_b_m=feet,
-            leg_jacobians_b=jac,
-            foot_jacobians6_b=self.kin.foot_jacobians6,
+            R_wb=rows[kinematics.R_WB_ROWS],
+            feet_b_m=rows[kinematics.FEET_ROWS],
+            leg_jacobians_b=rows[kinematics.LEG_JACOBIAN_ROWS].reshape(a1.NUM_LEGS, 3, 3),
+            foot_jacobians6_b=kin.foot_jacobians6,
             contact=state.foot_force_n > self.config.scheduler.contact_force_n,
         )
 

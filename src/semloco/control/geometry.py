@@ -56,11 +56,12 @@ def normalized(v: np.ndarray) -> np.ndarray:
 
 def quat_to_matrix(q_wxyz: np.ndarray) -> np.ndarray:
     """Rotation matrix (base → world) of a quaternion (w, x, y, z); normalises it first."""
-    return _quat_to_matrix(np.asarray(q_wxyz, float))
+    return quat_matrix(np.asarray(q_wxyz, float))
 
 
 @kernel
-def _quat_to_matrix(q) -> np.ndarray:
+def quat_matrix(q) -> np.ndarray:
+    """`quat_to_matrix` of a float64 (4,) quaternion (w, x, y, z): the kernel other kernels call."""
     norm = math.sqrt(q[0] * q[0] + q[1] * q[1] + q[2] * q[2] + q[3] * q[3])
     w, x, y, z = q[0] / norm, q[1] / norm, q[2] / norm, q[3] / norm
     R = np.empty((3, 3))

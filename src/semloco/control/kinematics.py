@@ -14,6 +14,7 @@ from pathlib import Path
 import numpy as np
 import pinocchio as pin
 
+from semloco.control.geometry import quat_matrix
 from semloco.jit import as_array, kernel
 from semloco.resources import a1_model_path
 from semloco.robot import a1
@@ -102,6 +103,24 @@ def ik_kernel(geometry, foot_pos) -> np.ndarray:
         q[3 * leg + 1] = q1
         q[3 * leg + 2] = q2
     return q
+
+
+# rows of the (19, 3) array `sensed_rows` returns
+R_WB_ROWS, FEET_ROWS, LEG_JACOBIAN_ROWS = slice(0, 3), slice(3, 7), slice(7, 19)
+
+
+@kernel
+def sensed_rows(quat_wxyz, q, geometry, jac6) -> np.ndarray:
+    """A tick's sensing in one call: the base attitude (`geometry.quat_matrix`), the foot
+    positions and the legs' linear Jacobians (`legs_fk_jacobians`, which writes the 6-D ones
+    into ``jac6``) as the rows of one (19, 3) array (`R_WB_ROWS`, `FEET_ROWS`,
+    `LEG_JACOBIAN_ROWS`: leg by leg, 3 rows each)."""
+    rows = np.empty((19, 3))
+    rows[0:3] = quat_matrix(quat_wxyz)
+    rows[3:7] = legs_fk_jacobians(geometry, q, jac6)
+    for leg in range(jac6.shape[0]):
+        rows[7 + 3 * leg : 10 + 3 * leg] = jac6[leg, 0:3]
+    return rows
 
 
 @kernel

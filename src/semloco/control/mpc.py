@@ -31,12 +31,13 @@ import numpy as np
 from semloco.control.condensing import (
     Condensing,
     ContactPattern,
+    TickQp,
     WarmStart,
     condensed_cost,
     fill_dynamics,
     keep_solution,
     structured_cost,
-    warm_start,
+    tick_qp,
 )
 from semloco.control.qp_solvers import check_solver_name, make_solver
 from semloco.jit import as_array
@@ -227,7 +228,8 @@ class ConvexMpc:
         self._warm_fields = tuple(self._warm)
         self.qp_solver = make_solver(cfg)
         """The `semloco.control.qp_solvers` solver ``config.solver`` names."""
-        self._cost = condensed_cost if cfg.solver in PRODUCT_CONDENSING else structured_cost
+        self._product = cfg.solver in PRODUCT_CONDENSING
+        self._cost = condensed_cost if self._product else structured_cost
         self.last_solution: MpcSolution | None = None
 
     def reset(self) -> None:
@@ -308,18 +310,36 @@ class ConvexMpc:
     def solve(self, problem: MpcProblem) -> MpcSolution:
         """Solve this tick's QP and return the step-0 foot forces."""
         both = self._pattern(problem.stance)
-        pattern, fields = both
+        if both[0].n_var == 0:
+            return self.solve_written(both)
+        x0 = as_array("x0", problem.x0, (STATE_DIM,))
+        x_ref = as_array("x_ref", problem.x_ref, (self.config.horizon_steps, STATE_DIM))
+        tick_qp(tuple(self.tick_qp(both, problem.mass_kg)), *self._checked_body(problem), x0, x_ref)
+        return self.solve_written(both)
+
+    def pattern_of(self, stance: np.ndarray) -> tuple[ContactPattern, tuple]:
+        """The `ContactPattern` of a (horizon, 4) stance and the plain tuple of its fields (made
+        once per pattern)."""
+        return self._pattern(stance)
+
+    def tick_qp(self, pattern: tuple[ContactPattern, tuple], mass_kg: float) -> TickQp:
+        """What `condensing.tick_qp` writes ``pattern``'s QP through, for a body of ``mass_kg``:
+        a compiled stage that fills in the tick's problem itself calls it, then `solve_written`."""
+        # no force last tick: start at m g / n
+        cold_fz = mass_kg * GRAVITY_MPS2 / pattern[0].n_stance_now
+        warm = self.config.warm_start
+        return TickQp(self._condensing_fields, pattern[1], self._warm_fields, self._product, warm, cold_fz)
+
+    def solve_written(self, pattern: tuple[ContactPattern, tuple]) -> MpcSolution:
+        """Solve the QP `condensing.tick_qp` wrote into ``pattern``'s buffers; keep its solution
+        as the next warm start and return the step-0 foot forces."""
+        pattern, fields = pattern
         forces = np.zeros((NUM_LEGS, 3))
         if pattern.n_var == 0:
             self.last_solution = MpcSolution(False, forces, 0, 0)
             return self.last_solution
-        self._condensed_cost(problem, both)
         G, h = self._constraint_rows(pattern.n_var // 3)
-        x_init = z_init = None
-        if self.config.warm_start:
-            # no force last tick: start at m g / n
-            warm_start(self._warm_fields, fields, problem.mass_kg * GRAVITY_MPS2 / pattern.n_stance_now)
-            x_init, z_init = pattern.x_init, pattern.z_init
+        x_init, z_init = (pattern.x_init, pattern.z_init) if self.config.warm_start else (None, None)
         found, x, z = self.qp_solver.solve(pattern.H, pattern.g, G, h, x_init, z_init)
         found = keep_solution(found, x, z, self._warm_fields, fields, forces)
         self.last_solution = MpcSolution(found, forces, pattern.n_var, G.shape[0])

@@ -11,6 +11,7 @@ from typing import NamedTuple
 
 import numpy as np
 
+from semloco.control.condensing import tick_qp
 from semloco.control.controller_config import ControllerConfig
 from semloco.control.geometry import matrix_to_rpy, wrap_angle, yaw_of
 from semloco.control.mpc import GRAVITY_MPS2, STATE_DIM, ConvexMpc, MpcProblem, MpcSolution
@@ -168,6 +169,20 @@ class StanceQp:
         )
         self._kernel_args = tuple(body), tuple(self._problem)  # as `_fill_problem` takes them
 
+    def last_problem(self, stance: np.ndarray) -> MpcProblem:
+        """The problem the last `solve` set up (copies of its arrays), with its ``stance``: what
+        a recorder keeps of a tick (`benchmarks/qp_solvers.py`)."""
+        out = self._problem
+        return MpcProblem(
+            x0=out.x0.copy(),
+            x_ref=out.x_ref.copy(),
+            foot_pos_rel_com=out.foot_rel.copy(),
+            stance=np.array(stance, copy=True),
+            inertia=out.inertia.copy(),
+            mass_kg=self.body.mass_kg,
+            gravity_dir=out.gravity_dir.copy(),
+        )
+
     def solve(
         self, est: TickEstimate, target: MotionTarget, refs: ReferenceIntegrators, plan: StancePlan
     ) -> MpcSolution:
@@ -176,11 +191,19 @@ class StanceQp:
         vx_ref = target.velocity_mps[0] + (refs.speed_offset_mps if target.walking else 0.0)
         height_ref = target.base_height_m + refs.height_offset_m
         body_fields, out_fields = self._kernel_args
+        mpc = self.mpc
+        pattern = mpc.pattern_of(plan.stance)
+        if pattern[0].n_var:  # the usual tick: the problem and its QP in one compiled call
+            _fill_problem_and_qp(
+                tuple(est), tuple(plan), body_fields, refs.yaw_des_rad, target.yaw_rate_radps, vx_ref,
+                height_ref, out_fields, tuple(mpc.tick_qp(pattern, body.mass_kg)),
+            )  # fmt: skip
+            return mpc.solve_written(pattern)
         _fill_problem(
             tuple(est), tuple(plan), body_fields, refs.yaw_des_rad, target.yaw_rate_radps, vx_ref, height_ref,
             out_fields,
         )  # fmt: skip
-        return self.mpc.solve(
+        return mpc.solve(
             MpcProblem(
                 x0=out.x0,
                 x_ref=out.x_ref,
@@ -191,6 +214,14 @@ class StanceQp:
                 gravity_dir=out.gravity_dir,
             )
         )
+
+
+@kernel
+def _fill_problem_and_qp(est, plan, body, yaw_des, yaw_rate, vx_ref, height_ref, out, qp) -> None:
+    """`_fill_problem`, then the QP of the problem (`condensing.tick_qp`, ``qp`` a `TickQp`)."""
+    _fill_problem(est, plan, body, yaw_des, yaw_rate, vx_ref, height_ref, out)
+    p, body = _ProblemBuffers(*out), LockedBody(*body)
+    tick_qp(qp, p.gravity_dir, p.foot_rel, p.inertia, body.mass_kg, p.x0, p.x_ref)
 
 
 @kernel

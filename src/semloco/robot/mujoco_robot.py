@@ -190,6 +190,10 @@ class MujocoRobot:
         self.model = model
         self.model.opt.timestep = self.config.sim_dt_s
         self.data = mujoco.MjData(model)
+        # its arrays, read once: each attribute read makes a new numpy view (~0.5 µs), and the
+        # buffers live as long as the MjData
+        self._qpos, self._qvel, self._ctrl = self.data.qpos, self.data.qvel, self.data.ctrl
+        self._sensordata = self.data.sensordata
         self.control_dt_s = self.config.control_dt_s
         self.rng = rng if rng is not None else np.random.default_rng(0)
         self.before_substep: list[SubstepCallback] = []
@@ -311,17 +315,17 @@ class MujocoRobot:
         else:
             self._acting = self._motor_inputs(self._cmd)
         data, qadr, vadr, act = self.data, self._qadr_ix, self._vadr_ix, self._act_ix
-        pending, envelope = self._pending, self._envelope
+        pending, envelope, qpos, qvel = self._pending, self._envelope, self._qpos, self._qvel
         for _ in range(self.config.substeps):
             while pending and pending[0][0] <= self._substep:
                 self._acting = pending.popleft()[1]
             for callback in self.before_substep:
                 callback(self.model, data)
-            envelope.motor_torque(self._acting, data.qpos[qadr], data.qvel[vadr], self._tau)
-            data.ctrl[act] = self._tau  # the delivered torque
+            envelope.motor_torque(self._acting, qpos[qadr], qvel[vadr], self._tau)
+            self._ctrl[act] = self._tau  # the delivered torque
             mujoco.mj_step(self.model, data)
             if self.track_energy:  # motor work Σ|τ·q̇|·dt, for benchmarks (off in the plain walk)
-                self.energy_j += absolute_power_w(self._tau, data.qvel[vadr]) * self._dt
+                self.energy_j += absolute_power_w(self._tau, qvel[vadr]) * self._dt
             self._substep += 1
             if self._lag_steps:
                 self._record()
@@ -382,8 +386,9 @@ class MujocoRobot:
     # --- measurements ---------------------------------------------------------------------
     def _record(self) -> None:
         self._head = (self._head + 1) % len(self._history)
-        d = self.data
-        record_into(self._history[self._head], d.qpos, d.qvel, self._tau, d.sensordata, self._record_src)
+        record_into(
+            self._history[self._head], self._qpos, self._qvel, self._tau, self._sensordata, self._record_src
+        )
 
     def read_state(self) -> RobotState:
         """The A1's own measurements, ``latency_s`` old, with noise (or as the profile says)."""

@@ -284,7 +284,10 @@ class SensorModel:
         sigma, dt = self.profile.tilt_error_rad, t_s - self._t_last_s
         if sigma and dt > 0.0:
             a = math.exp(-dt / self.profile.tilt_time_constant_s)
-            self.tilt_rad = a * self.tilt_rad + (sigma * math.sqrt(1.0 - a * a)) * rng.standard_normal(2)
+            c = sigma * math.sqrt(1.0 - a * a)
+            # on scalars: the same roundings as the (2,) array expression, without its ~1 µs a step
+            (t0, t1), (n0, n1) = self.tilt_rad.tolist(), rng.standard_normal(2).tolist()
+            self.tilt_rad = np.array([a * t0 + c * n0, a * t1 + c * n1])
         self._t_last_s = max(self._t_last_s, t_s)
 
     def measure(self, record: np.ndarray, t_s: float, rng: np.random.Generator) -> RobotState:
