@@ -30,8 +30,11 @@ from compare import ROOT, Tree, checkout_sha, machine_info, ref_worktree, resolv
 
 DEFAULT_REF = "96b0be5"  # the last commit before the compiled kernels
 
+_QP_CLASSES = "DenseProxQp|DaqpQp"  # the default stance-QP solver: ProxQP to 5227cf5, then DAQP
+
 # (label, module, class, method): present under these names in both trees ("a|b": the class
-# is in module a in one tree, b in the other)
+# is in module a in one tree, b in the other; a class "A|B": class A in one tree, B in the
+# other; class "": a function of the module)
 STAGES = (
     ("tick (controller step)", "semloco.control.controller", "LocomotionController", "step"),
     ("sense: attitude, leg kinematics", "semloco.control.controller", "LocomotionController", "_sense"),
@@ -47,7 +50,14 @@ STAGES = (
     ("stance plan: horizon contacts", "semloco.control.controller", "LocomotionController", "_stance_plan"),
     ("stance QP stage (all below)", "semloco.control.stance_qp", "StanceQp", "solve"),
     ("MPC condensed cost", "semloco.control.mpc", "ConvexMpc", "_condensed_cost"),
-    ("ProxQP solve", "semloco.control.qp_backend", "DenseProxQp", "solve"),
+    # from 4acdc72 the tick's problem, cost and warm start are one compiled call
+    ("problem, cost, warm start (one call)", "semloco.control.stance_qp", "", "_fill_problem_and_qp"),
+    (
+        "QP solve (ProxQP, DAQP)",
+        "semloco.control.qp_backend|semloco.control.qp_solvers",
+        "DenseProxQp|DaqpQp",
+        "solve",
+    ),
     ("command: IK, J⁻¹, Jᵀf", "semloco.control.controller", "LocomotionController", "_compose"),
     ("robot: clamp, motor law, physics", "semloco.robot.mujoco_robot", "MujocoRobot", "apply"),
     ("robot: sensors", "semloco.robot.mujoco_robot", "MujocoRobot", "read_state"),
@@ -65,18 +75,21 @@ def timed(k, f):
         finally:
             spent[k] += time.perf_counter() - t0
     return wrapper
-def owner_of(modules, cls):
+def owner_of(modules, classes, method):
     for module in modules.split("|"):  # where the class is in one tree or the other
         try:
-            owner = getattr(importlib.import_module(module), cls, None)
+            found = importlib.import_module(module)
         except ImportError:
             continue
-        if owner is not None:
-            return owner
-    raise AttributeError(f"{cls} is in none of {modules}")
-for k, (_, modules, cls, method) in enumerate(stages):
-    owner = owner_of(modules, cls)
-    setattr(owner, method, timed(k, getattr(owner, method)))
+        for cls in classes.split("|"):
+            owner = getattr(found, cls, None) if cls else found
+            if owner is not None and hasattr(owner, method):
+                return owner
+    return None  # absent from this tree: its row stays 0
+for k, (_, modules, classes, method) in enumerate(stages):
+    owner = owner_of(modules, classes, method)
+    if owner is not None:
+        setattr(owner, method, timed(k, getattr(owner, method)))
 from semloco.control.controller import LocomotionController
 from semloco.sim.walk import WalkConfig, run_walk
 ticks = [0]
@@ -137,7 +150,8 @@ def main(argv: list[str] | None = None) -> int:
     for k, (label, *_) in enumerate(STAGES):
         old_us = float(np.median([r[k] for r in raw["old"]]))
         new_us = float(np.median([r[k] for r in raw["new"]]))
-        rows.append({"stage": label, "old_us": old_us, "new_us": new_us, "ratio": new_us / old_us})
+        ratio = new_us / old_us if old_us else None  # a stage absent from the old tree
+        rows.append({"stage": label, "old_us": old_us, "new_us": new_us, "ratio": ratio})
     report = {
         "command": [Path(args.python).name, "benchmarks/stage_costs.py", *(argv or sys.argv[1:])],
         "ref": args.ref if args.ref_tree is None else str(args.ref_tree),
@@ -154,7 +168,8 @@ def main(argv: list[str] | None = None) -> int:
     width = max(len(r["stage"]) for r in rows)
     print(f"{'stage':{width}}  old µs  new µs  new/old")
     for r in rows:
-        print(f"{r['stage']:{width}}  {r['old_us']:6.1f}  {r['new_us']:6.1f}  {r['ratio']:7.2f}")
+        ratio = "" if r["ratio"] is None else f"{r['ratio']:7.2f}"
+        print(f"{r['stage']:{width}}  {r['old_us']:6.1f}  {r['new_us']:6.1f}  {ratio:>7}")
     return 0
 
 
