@@ -253,14 +253,15 @@ class LocomotionController:
     def _schedule(self, dt: float, skill: Skill | None, contact: np.ndarray) -> tuple[MotionTarget, Schedule]:
         """The tick's target and contact schedule: the trot under a skill, else four legs down."""
         if skill is not None:
-            modes = self.scheduler.update(dt, skill.gait.stepping_frequency_hz, contact)
+            modes, loaded = self.scheduler.advance(dt, skill.gait.stepping_frequency_hz, contact)
             if skill is not self._trot_of[0]:  # a skill is frozen: its target too (one per skill period)
                 self._trot_of = (skill, MotionTarget.trot(skill))
             target = self._trot_of[1]
         else:
             target = MotionTarget.balance(self.stand_height_m)
             modes = np.full(a1.NUM_LEGS, _STANCE)
-        return target, Schedule(modes, loaded_legs(modes), self.scheduler.progress())
+            loaded = loaded_legs(modes)
+        return target, Schedule(modes, loaded, self.scheduler.progress())
 
     def _stance_plan(self, sensed: Sensed, target: MotionTarget, schedule: Schedule) -> StancePlan:
         """Which legs the MPC may load over its horizon, and at which foot positions."""

@@ -201,14 +201,22 @@ class TrotScheduler:
         Returns the new `LegMode` per leg; ``lift_off`` and ``touch_down`` events can be read
         by comparing with the previous modes.
         """
-        before = self.scheduled_stance(self._phases)
-        self._set_phase(self.phase_fr_rad + 2.0 * np.pi * frequency_hz * dt_s)
+        return self.advance(dt_s, frequency_hz, foot_contact)[0]
+
+    def advance(
+        self, dt_s: float, frequency_hz: float, foot_contact: np.ndarray
+    ) -> tuple[np.ndarray, np.ndarray]:
+        """`update` and `in_contact_modes` of the new modes, in one compiled call: the new
+        `LegMode` per leg and the legs the MPC loads (arrays of their own)."""
+        self.phase_fr_rad = float(self.phase_fr_rad + 2.0 * np.pi * frequency_hz * dt_s) % (2.0 * np.pi)
         cfg = self.config
-        self.modes = _refine_modes(
-            before, self._phases, self._progress, np.asarray(foot_contact, bool), self._touched,
+        phases, modes, loaded = _advanced(
+            self._phases, self.phase_fr_rad, np.asarray(foot_contact, bool), self._touched,
             cfg.early_contact_after, cfg.lost_contact_before,
         )  # fmt: skip
-        return self.modes.copy()
+        self._phases, self._progress = phases[0], phases[1]
+        self.modes = modes[0]
+        return modes[1], loaded
 
 
 @kernel
@@ -252,6 +260,20 @@ def _predicted_stance(phase_fr_rad, frequency_hz, dt_s, steps, modes) -> np.ndar
     for leg in range(4):  # row 0: the contact-refined modes of now
         stance[0, leg] = is_loaded(modes[leg])
     return stance
+
+
+@kernel
+def _advanced(old_phases, phase_fr_rad, contact, touched, early_after, lost_before):
+    """`TrotScheduler.advance`: the leg phases and progress (`_leg_phases`), the refined modes
+    twice (rows 0 and 1: the scheduler's own and the caller's) and the loaded legs."""
+    before = np.empty(4, np.bool_)
+    for leg in range(4):
+        before[leg] = old_phases[leg] >= np.pi
+    phases = _leg_phases(phase_fr_rad)
+    modes = np.empty((2, 4), np.int64)
+    modes[0] = _refine_modes(before, phases[0], phases[1], contact, touched, early_after, lost_before)
+    modes[1] = modes[0]
+    return phases, modes, loaded_legs(modes[0])
 
 
 @kernel
