@@ -19,7 +19,7 @@ import numpy as np
 
 from semloco.jit import kernel
 from semloco.robot import a1
-from semloco.robot.safety import sentinels_applied
+from semloco.robot.safety import SafetyLimits, clamped_rows, command_fields, raise_unsafe, sentinels_applied
 from semloco.robot.types import MotorCommand
 from semloco.robot.udp.wire import KD_SCALE, KP_SCALE, TAU_SCALE
 
@@ -119,6 +119,15 @@ class ActuatorModel:
         """
         return _driver_inputs(cmd.q_des, cmd.dq_des, cmd.kp, cmd.kd, cmd.tau_ff, self.wire_quantized)
 
+    def clamped_driver_inputs(self, cmd: MotorCommand, limits: SafetyLimits) -> np.ndarray:
+        """`driver_inputs` of `semloco.robot.safety.clamp_command` (``cmd``, ``limits``) in one
+        compiled call, without making the clamped command; raises as `clamp_command` does."""
+        fields, bounds = command_fields(cmd, limits)
+        inputs, safe = _clamped_driver_inputs(fields, bounds, self.wire_quantized)
+        if not safe:
+            raise_unsafe(cmd)
+        return inputs
+
     def set_joint_friction(self, model, dof_index: np.ndarray) -> None:
         """Write the friction terms into ``model``'s ``dof_frictionloss``/``dof_damping`` at ``dof_index``.
 
@@ -207,6 +216,14 @@ def _driver_inputs(q_des, dq_des, kp, kd, tau_ff, quantized) -> np.ndarray:
     inputs[Q_DES_ROW], inputs[DQ_DES_ROW], inputs[KP_ROW] = q, dq, kp_on
     inputs[KD_ROW], inputs[TAU_FF_ROW] = kd_on, tau_ff
     return inputs
+
+
+@kernel
+def _clamped_driver_inputs(command, bounds, quantized) -> tuple[np.ndarray, bool]:
+    """`ActuatorModel.clamped_driver_inputs`: `clamped_rows`, then `_driver_inputs` of its rows."""
+    clamped, safe = clamped_rows(command, bounds)
+    inputs = _driver_inputs(clamped[0], command[1], clamped[1], clamped[2], clamped[3], quantized)
+    return inputs, safe
 
 
 @kernel

@@ -15,7 +15,7 @@ from semloco.robot import a1
 from semloco.robot.actuator import ActuatorModel, TorqueEnvelope, absolute_power_w
 from semloco.robot.model_check import check_model
 from semloco.robot.profiles import DEFAULT_PROFILE, RobotProfile, robot_profile
-from semloco.robot.safety import SafetyLimits, clamp_command
+from semloco.robot.safety import SafetyLimits
 from semloco.robot.sensing import RECORD_ACC as _ACC
 from semloco.robot.sensing import RECORD_DQ as _DQ
 from semloco.robot.sensing import RECORD_FF as _FF
@@ -309,11 +309,12 @@ class MujocoRobot:
         With a command latency the command starts acting that many physics steps later (the
         previous one acting meanwhile), as a command sent over the A1's UDP link does.
         """
-        self._cmd = clamp_command(cmd, self.config.limits)
+        # `clamp_command`, then the drivers' inputs, in one compiled call
+        inputs = self._actuator.clamped_driver_inputs(cmd, self.config.limits)
         if self._cmd_lag:
-            self._pending.append((self._substep + self._cmd_lag, self._motor_inputs(self._cmd)))
+            self._pending.append((self._substep + self._cmd_lag, inputs))
         else:
-            self._acting = self._motor_inputs(self._cmd)
+            self._acting = inputs
         data, qadr, vadr, act = self.data, self._qadr_ix, self._vadr_ix, self._act_ix
         pending, envelope, qpos, qvel = self._pending, self._envelope, self._qpos, self._qvel
         for _ in range(self.config.substeps):

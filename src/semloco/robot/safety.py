@@ -47,6 +47,23 @@ def clamp_command(cmd: MotorCommand, limits: SafetyLimits) -> MotorCommand:
     UnsafeCommandError
         If any field is non-finite or a gain is negative.
     """
+    fields, bounds = command_fields(cmd, limits)
+    clamped, safe = clamped_rows(fields, bounds)
+    if not safe:
+        raise_unsafe(cmd)
+    return MotorCommand(
+        q_des=clamped[0], dq_des=cmd.dq_des.copy(), kp=clamped[1], kd=clamped[2], tau_ff=clamped[3]
+    )
+
+
+def command_fields(cmd: MotorCommand, limits: SafetyLimits) -> tuple[tuple, tuple]:
+    """``cmd``'s arrays and ``limits``, as `clamped_rows` takes them.
+
+    Raises
+    ------
+    UnsafeCommandError
+        If a field is not a numpy array of the joints' shape.
+    """
     n = limits.joint_lower_rad.shape
     fields = q_des, dq_des, kp, kd, tau_ff = (cmd.q_des, cmd.dq_des, cmd.kp, cmd.kd, cmd.tau_ff)
     arrays = type(q_des) is type(dq_des) is type(kp) is type(kd) is type(tau_ff) is np.ndarray
@@ -60,12 +77,7 @@ def clamp_command(cmd: MotorCommand, limits: SafetyLimits) -> MotorCommand:
         limits.joint_lower_rad, limits.joint_upper_rad,
         float(limits.kp_max), float(limits.kd_max), float(limits.torque_limit_nm),
     )  # fmt: skip
-    clamped, safe = _clamped(fields, bounds)
-    if not safe:
-        _raise_unsafe(cmd)
-    return MotorCommand(
-        q_des=clamped[0], dq_des=cmd.dq_des.copy(), kp=clamped[1], kd=clamped[2], tau_ff=clamped[3]
-    )
+    return fields, bounds
 
 
 _FIELDS = ("q_des", "dq_des", "kp", "kd", "tau_ff")
@@ -91,7 +103,9 @@ class _Bounds(NamedTuple):
     torque_limit_nm: float
 
 
-def _raise_unsafe(cmd: MotorCommand) -> None:
+def raise_unsafe(cmd: MotorCommand) -> None:
+    """Raise the `UnsafeCommandError` that names what is wrong with ``cmd`` (a non-finite
+    field or a negative gain), after `clamped_rows` found it unsafe."""
     fields = (cmd.q_des, cmd.dq_des, cmd.kp, cmd.kd, cmd.tau_ff)
     for name, value in zip(_FIELDS, fields, strict=True):
         bad = np.flatnonzero(~np.isfinite(value))
@@ -101,7 +115,7 @@ def _raise_unsafe(cmd: MotorCommand) -> None:
 
 
 @kernel
-def _clamped(command, bounds) -> tuple[np.ndarray, bool]:
+def clamped_rows(command, bounds) -> tuple[np.ndarray, bool]:
     """`clamp_command`'s arithmetic: the clamped ``q_des``, ``kp``, ``kd`` and ``tau_ff`` as
     the rows of one (4, n) array, and whether every field is finite and the gains ≥ 0."""
     c, b = _Command(*command), _Bounds(*bounds)
