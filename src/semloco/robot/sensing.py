@@ -279,21 +279,28 @@ class SensorModel:
         """The reported heading minus the true one at time ``t_s``."""
         return self.yaw_rate_radps * max(t_s - self._t0_s, 0.0)
 
-    def _advance_tilt(self, t_s: float, rng: np.random.Generator) -> None:
-        """Step the Gauss–Markov roll/pitch error exactly from the last reading to ``t_s``."""
-        sigma, dt = self.profile.tilt_error_rad, t_s - self._t_last_s
-        if sigma and dt > 0.0:
+    def _advance_tilt(self, t_s: float, normals: np.ndarray | None) -> None:
+        """Step the Gauss–Markov roll/pitch error exactly from the last reading to ``t_s``, with
+        two standard normals (None where `_tilt_steps` says no step is due)."""
+        if normals is not None:
+            dt = t_s - self._t_last_s
             a = math.exp(-dt / self.profile.tilt_time_constant_s)
-            c = sigma * math.sqrt(1.0 - a * a)
+            c = self.profile.tilt_error_rad * math.sqrt(1.0 - a * a)
             # on scalars: the same roundings as the (2,) array expression, without its ~1 µs a step
-            (t0, t1), (n0, n1) = self.tilt_rad.tolist(), rng.standard_normal(2).tolist()
+            (t0, t1), (n0, n1) = self.tilt_rad.tolist(), normals.tolist()
             self.tilt_rad = np.array([a * t0 + c * n0, a * t1 + c * n1])
         self._t_last_s = max(self._t_last_s, t_s)
 
+    def _tilt_steps(self, t_s: float) -> bool:
+        return bool(self.profile.tilt_error_rad) and t_s - self._t_last_s > 0.0
+
     def measure(self, record: np.ndarray, t_s: float, rng: np.random.Generator) -> RobotState:
         """The `RobotState` the A1 reports for the true measurement ``record`` taken at ``t_s``."""
-        normals = rng.standard_normal(RECORD_SIZE) if self._has_white else self._no_noise
-        self._advance_tilt(t_s, rng)
+        white, tilt = RECORD_SIZE if self._has_white else 0, 2 if self._tilt_steps(t_s) else 0
+        # one draw for both, in the order they were drawn one after the other: white noise first
+        drawn = rng.standard_normal(white + tilt) if white + tilt else self._no_noise
+        normals = drawn[:RECORD_SIZE] if white else self._no_noise
+        self._advance_tilt(t_s, drawn[white:] if tilt else None)
         attitude = (self.tilt_rad, self.tilt_bias_rad, self.yaw_error_rad(t_s))  # `_Attitude`
         m = _measurement(record, self._channels, normals, attitude)
         return RobotState(
