@@ -30,7 +30,7 @@ from compare import ROOT, Tree, checkout_sha, machine_info, ref_worktree, resolv
 
 DEFAULT_REF = "96b0be5"  # the last commit before the compiled kernels
 
-_QP_CLASSES = "DenseProxQp|DaqpQp"  # the default stance-QP solver: ProxQP to 5227cf5, then DAQP
+_QP_CLASSES = "DaqpQp|DenseProxQp"  # the default stance-QP solver: DAQP, ProxQP up to 5227cf5
 
 # (label, module, class, method): present under these names in both trees ("a|b": the class
 # is in module a in one tree, b in the other; a class "A|B": class A in one tree, B in the
