@@ -30,7 +30,8 @@ from compare import ROOT, Tree, checkout_sha, machine_info, ref_worktree, resolv
 
 DEFAULT_REF = "96b0be5"  # the last commit before the compiled kernels
 
-_QP_CLASSES = "DaqpQp|DenseProxQp"  # the default stance-QP solver: DAQP, ProxQP up to 5227cf5
+# the default stance-QP solver: DAQP, and ProxQP up to 5227cf5 (found in that order)
+_QP_MODULES, _QP_CLASSES = "semloco.control.qp_solvers|semloco.control.qp_backend", "DaqpQp|DenseProxQp"
 
 # (label, module, class, method): present under these names in both trees ("a|b": the class
 # is in module a in one tree, b in the other; a class "A|B": class A in one tree, B in the
@@ -52,12 +53,7 @@ STAGES = (
     ("MPC condensed cost", "semloco.control.mpc", "ConvexMpc", "_condensed_cost"),
     # from 4acdc72 the tick's problem, cost and warm start are one compiled call
     ("problem, cost, warm start (one call)", "semloco.control.stance_qp", "", "_fill_problem_and_qp"),
-    (
-        "QP solve (ProxQP, DAQP)",
-        "semloco.control.qp_backend|semloco.control.qp_solvers",
-        "DenseProxQp|DaqpQp",
-        "solve",
-    ),
+    ("QP solve (DAQP, ProxQP)", _QP_MODULES, _QP_CLASSES, "solve"),
     ("command: IK, J⁻¹, Jᵀf", "semloco.control.controller", "LocomotionController", "_compose"),
     ("robot: clamp, motor law, physics", "semloco.robot.mujoco_robot", "MujocoRobot", "apply"),
     ("robot: sensors", "semloco.robot.mujoco_robot", "MujocoRobot", "read_state"),
