@@ -11,7 +11,8 @@ the QP, the joint command, the simulated robot's motor law and sensors) is timed
 trees by the same wrapper, on the same 10 s walk at 1 m/s, in fresh subprocesses that take
 turns (old, new, old, ...), as in `compare.py`, whose worktree helpers it uses. The figures
 are microseconds per control tick (the wrapper's own ~0.3 µs per call included, alike in
-both trees) and new/old ratios.
+both trees) and new/old ratios: the mean over the walk's calls, and the median call times
+the calls per tick (on a shared machine the mean carries other processes' time slices).
 """
 
 from __future__ import annotations
@@ -63,13 +64,16 @@ SNIPPET = """
 import importlib, json, sys, time
 stages = json.loads(sys.argv[1])
 spent = [0.0] * len(stages)
+calls = [[] for _ in stages]  # each call's time: medians resist other processes' time slices
 def timed(k, f):
     def wrapper(*args, **kwargs):
         t0 = time.perf_counter()
         try:
             return f(*args, **kwargs)
         finally:
-            spent[k] += time.perf_counter() - t0
+            dt = time.perf_counter() - t0
+            spent[k] += dt
+            calls[k].append(dt)
     return wrapper
 def owner_of(modules, classes, method):
     for module in modules.split("|"):  # where the class is in one tree or the other
@@ -96,9 +100,17 @@ def counted(self, *args, **kwargs):
 LocomotionController.step = counted
 run_walk(WalkConfig(speed_mps=1.0, duration_s=2.0, seed=0))  # compile and warm up
 spent[:] = [0.0] * len(stages)
+for c in calls:
+    c.clear()
 ticks[0] = 0
 run_walk(WalkConfig(speed_mps=1.0, duration_s=10.0, seed=0))
-print(json.dumps({"ticks": ticks[0], "us_per_tick": [1e6 * s / ticks[0] for s in spent]}))
+def median_per_tick(c):
+    return 1e6 * sorted(c)[len(c) // 2] * len(c) / ticks[0] if c else 0.0
+print(json.dumps({
+    "ticks": ticks[0],
+    "us_per_tick": [1e6 * s / ticks[0] for s in spent],
+    "median_us_per_tick": [median_per_tick(c) for c in calls],
+}))
 """
 
 
@@ -139,15 +151,22 @@ def main(argv: list[str] | None = None) -> int:
     new = Tree("new", ROOT, checkout_sha(ROOT))
     started = time.perf_counter()
     raw: dict[str, list[list[float]]] = {"old": [], "new": []}
+    raw_median: dict[str, list[list[float]]] = {"old": [], "new": []}
     for _ in range(args.repeats):
         for tree in (old, new):
-            raw[tree.label].append(run_tree(args.python, tree)["us_per_tick"])
+            out = run_tree(args.python, tree)
+            raw[tree.label].append(out["us_per_tick"])
+            raw_median[tree.label].append(out["median_us_per_tick"])
     rows = []
     for k, (label, *_) in enumerate(STAGES):
-        old_us = float(np.median([r[k] for r in raw["old"]]))
-        new_us = float(np.median([r[k] for r in raw["new"]]))
-        ratio = new_us / old_us if old_us else None  # a stage absent from the old tree
-        rows.append({"stage": label, "old_us": old_us, "new_us": new_us, "ratio": ratio})
+        row = {"stage": label}
+        for key, runs in (("", raw), ("median_", raw_median)):
+            old_us = float(np.median([r[k] for r in runs["old"]]))
+            new_us = float(np.median([r[k] for r in runs["new"]]))
+            # a stage absent from one tree: no ratio
+            ratio = new_us / old_us if old_us and new_us else None
+            row |= {f"{key}old_us": old_us, f"{key}new_us": new_us, f"{key}ratio": ratio}
+        rows.append(row)
     report = {
         "command": [Path(args.python).name, "benchmarks/stage_costs.py", *(argv or sys.argv[1:])],
         "ref": args.ref if args.ref_tree is None else str(args.ref_tree),
@@ -155,17 +174,25 @@ def main(argv: list[str] | None = None) -> int:
         "new_sha": new.sha,
         "machine": machine_info(),
         "repeats": args.repeats,
-        "unit": "µs per control tick (median of the repeats)",
+        "unit": (
+            "µs per control tick (median of the repeats): old_us, new_us the mean over the walk's "
+            "calls; median_old_us, median_new_us the median call times the calls per tick (what "
+            "other processes' time slices on a shared machine leave out)"
+        ),
         "stages": rows,
         "raw": raw,
+        "raw_median": raw_median,
         "wall_s": time.perf_counter() - started,
     }
     write_report(args.out, report)
     width = max(len(r["stage"]) for r in rows)
-    print(f"{'stage':{width}}  old µs  new µs  new/old")
+    print(f"{'stage':{width}}  old µs  new µs  new/old  (medians: old µs  new µs  new/old)")
     for r in rows:
-        ratio = "" if r["ratio"] is None else f"{r['ratio']:7.2f}"
-        print(f"{r['stage']:{width}}  {r['old_us']:6.1f}  {r['new_us']:6.1f}  {ratio:>7}")
+        cells = []
+        for key in ("", "median_"):
+            ratio = "" if r[f"{key}ratio"] is None else f"{r[f'{key}ratio']:7.2f}"
+            cells.append(f"{r[f'{key}old_us']:6.1f}  {r[f'{key}new_us']:6.1f}  {ratio:>7}")
+        print(f"{r['stage']:{width}}  {cells[0]}  {cells[1]}")
     return 0
 
 
