@@ -11,7 +11,8 @@ the QP, the joint command, the simulated robot's motor law and sensors) is timed
 trees by the same wrapper, on the same 10 s walk at 1 m/s, in fresh subprocesses that take
 turns (old, new, old, ...), as in `compare.py`, whose worktree helpers it uses. The figures
 are microseconds per control tick (the wrapper's own ~0.3 µs per call included, alike in
-both trees) and new/old ratios.
+both trees) and new/old ratios: the mean over the walk's calls, and the median call times
+the calls per tick (on a shared machine the mean carries other processes' time slices).
 """
 
 from __future__ import annotations
@@ -30,8 +31,12 @@ from compare import ROOT, Tree, checkout_sha, machine_info, ref_worktree, resolv
 
 DEFAULT_REF = "96b0be5"  # the last commit before the compiled kernels
 
+# the default stance-QP solver: DAQP, and ProxQP up to 5227cf5 (found in that order)
+_QP_MODULES, _QP_CLASSES = "semloco.control.qp_solvers|semloco.control.qp_backend", "DaqpQp|DenseProxQp"
+
 # (label, module, class, method): present under these names in both trees ("a|b": the class
-# is in module a in one tree, b in the other)
+# is in module a in one tree, b in the other; a class "A|B": class A in one tree, B in the
+# other; class "": a function of the module)
 STAGES = (
     ("tick (controller step)", "semloco.control.controller", "LocomotionController", "step"),
     ("sense: attitude, leg kinematics", "semloco.control.controller", "LocomotionController", "_sense"),
@@ -47,7 +52,9 @@ STAGES = (
     ("stance plan: horizon contacts", "semloco.control.controller", "LocomotionController", "_stance_plan"),
     ("stance QP stage (all below)", "semloco.control.stance_qp", "StanceQp", "solve"),
     ("MPC condensed cost", "semloco.control.mpc", "ConvexMpc", "_condensed_cost"),
-    ("ProxQP solve", "semloco.control.qp_backend", "DenseProxQp", "solve"),
+    # from 4acdc72 the tick's problem, cost and warm start are one compiled call
+    ("problem, cost, warm start (one call)", "semloco.control.stance_qp", "", "_fill_problem_and_qp"),
+    ("QP solve (DAQP, ProxQP)", _QP_MODULES, _QP_CLASSES, "solve"),
     ("command: IK, J⁻¹, Jᵀf", "semloco.control.controller", "LocomotionController", "_compose"),
     ("robot: clamp, motor law, physics", "semloco.robot.mujoco_robot", "MujocoRobot", "apply"),
     ("robot: sensors", "semloco.robot.mujoco_robot", "MujocoRobot", "read_state"),
@@ -57,26 +64,32 @@ SNIPPET = """
 import importlib, json, sys, time
 stages = json.loads(sys.argv[1])
 spent = [0.0] * len(stages)
+calls = [[] for _ in stages]  # each call's time: medians resist other processes' time slices
 def timed(k, f):
     def wrapper(*args, **kwargs):
         t0 = time.perf_counter()
         try:
             return f(*args, **kwargs)
         finally:
-            spent[k] += time.perf_counter() - t0
+            dt = time.perf_counter() - t0
+            spent[k] += dt
+            calls[k].append(dt)
     return wrapper
-def owner_of(modules, cls):
+def owner_of(modules, classes, method):
     for module in modules.split("|"):  # where the class is in one tree or the other
         try:
-            owner = getattr(importlib.import_module(module), cls, None)
+            found = importlib.import_module(module)
         except ImportError:
             continue
-        if owner is not None:
-            return owner
-    raise AttributeError(f"{cls} is in none of {modules}")
-for k, (_, modules, cls, method) in enumerate(stages):
-    owner = owner_of(modules, cls)
-    setattr(owner, method, timed(k, getattr(owner, method)))
+        for cls in classes.split("|"):
+            owner = getattr(found, cls, None) if cls else found
+            if owner is not None and hasattr(owner, method):
+                return owner
+    return None  # absent from this tree: its row stays 0
+for k, (_, modules, classes, method) in enumerate(stages):
+    owner = owner_of(modules, classes, method)
+    if owner is not None:
+        setattr(owner, method, timed(k, getattr(owner, method)))
 from semloco.control.controller import LocomotionController
 from semloco.sim.walk import WalkConfig, run_walk
 ticks = [0]
@@ -87,9 +100,17 @@ def counted(self, *args, **kwargs):
 LocomotionController.step = counted
 run_walk(WalkConfig(speed_mps=1.0, duration_s=2.0, seed=0))  # compile and warm up
 spent[:] = [0.0] * len(stages)
+for c in calls:
+    c.clear()
 ticks[0] = 0
 run_walk(WalkConfig(speed_mps=1.0, duration_s=10.0, seed=0))
-print(json.dumps({"ticks": ticks[0], "us_per_tick": [1e6 * s / ticks[0] for s in spent]}))
+def median_per_tick(c):
+    return 1e6 * sorted(c)[len(c) // 2] * len(c) / ticks[0] if c else 0.0
+print(json.dumps({
+    "ticks": ticks[0],
+    "us_per_tick": [1e6 * s / ticks[0] for s in spent],
+    "median_us_per_tick": [median_per_tick(c) for c in calls],
+}))
 """
 
 
@@ -130,14 +151,22 @@ def main(argv: list[str] | None = None) -> int:
     new = Tree("new", ROOT, checkout_sha(ROOT))
     started = time.perf_counter()
     raw: dict[str, list[list[float]]] = {"old": [], "new": []}
+    raw_median: dict[str, list[list[float]]] = {"old": [], "new": []}
     for _ in range(args.repeats):
         for tree in (old, new):
-            raw[tree.label].append(run_tree(args.python, tree)["us_per_tick"])
+            out = run_tree(args.python, tree)
+            raw[tree.label].append(out["us_per_tick"])
+            raw_median[tree.label].append(out["median_us_per_tick"])
     rows = []
     for k, (label, *_) in enumerate(STAGES):
-        old_us = float(np.median([r[k] for r in raw["old"]]))
-        new_us = float(np.median([r[k] for r in raw["new"]]))
-        rows.append({"stage": label, "old_us": old_us, "new_us": new_us, "ratio": new_us / old_us})
+        row = {"stage": label}
+        for key, runs in (("", raw), ("median_", raw_median)):
+            old_us = float(np.median([r[k] for r in runs["old"]]))
+            new_us = float(np.median([r[k] for r in runs["new"]]))
+            # a stage absent from one tree: no ratio
+            ratio = new_us / old_us if old_us and new_us else None
+            row |= {f"{key}old_us": old_us, f"{key}new_us": new_us, f"{key}ratio": ratio}
+        rows.append(row)
     report = {
         "command": [Path(args.python).name, "benchmarks/stage_costs.py", *(argv or sys.argv[1:])],
         "ref": args.ref if args.ref_tree is None else str(args.ref_tree),
@@ -145,16 +174,25 @@ def main(argv: list[str] | None = None) -> int:
         "new_sha": new.sha,
         "machine": machine_info(),
         "repeats": args.repeats,
-        "unit": "µs per control tick (median of the repeats)",
+        "unit": (
+            "µs per control tick (median of the repeats): old_us, new_us the mean over the walk's "
+            "calls; median_old_us, median_new_us the median call times the calls per tick (what "
+            "other processes' time slices on a shared machine leave out)"
+        ),
         "stages": rows,
         "raw": raw,
+        "raw_median": raw_median,
         "wall_s": time.perf_counter() - started,
     }
     write_report(args.out, report)
     width = max(len(r["stage"]) for r in rows)
-    print(f"{'stage':{width}}  old µs  new µs  new/old")
+    print(f"{'stage':{width}}  old µs  new µs  new/old  (medians: old µs  new µs  new/old)")
     for r in rows:
-        print(f"{r['stage']:{width}}  {r['old_us']:6.1f}  {r['new_us']:6.1f}  {r['ratio']:7.2f}")
+        cells = []
+        for key in ("", "median_"):
+            ratio = "" if r[f"{key}ratio"] is None else f"{r[f'{key}ratio']:7.2f}"
+            cells.append(f"{r[f'{key}old_us']:6.1f}  {r[f'{key}new_us']:6.1f}  {ratio:>7}")
+        print(f"{r['stage']:{width}}  {cells[0]}  {cells[1]}")
     return 0
 
 
