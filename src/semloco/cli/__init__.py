@@ -39,6 +39,7 @@ def build_parser() -> argparse.ArgumentParser:
     jobs.add_reproduce(sub)
     learning.add_collect(sub)
     learning.add_data(sub)
+    learning.add_checkpoint(sub)
     learning.add_pretrain(sub)
     learning.add_train(sub)
     learning.add_speedmap(sub)

@@ -4,6 +4,7 @@ semloco collect --trails T [T ...] --frames N --demonstrator scripted|teleop|gam
 semloco teleop --trail T --out DIR [--frames N] [--gamepad]
 semloco data info DIR [--json]
 semloco data show DIR --out PNG [--count N]          (and an SVG beside the PNG)
+semloco checkpoint convert OLD NEW --trust           (a checkpoint that needs pickle, as plain data)
 semloco offroad-sim --out DIR [--recipe TOML] [--scenes N] [--views N] [--seed K]
 semloco pretrain [--data DIR] --out CKPT [--recipe TOML] [--epochs N] [--batch-size N] [--lr LR]
                  [--seed K] [--device auto|cpu|cuda] [--resume] [--export PATH]
@@ -129,6 +130,32 @@ def _run_data_show(args) -> int:
     frames = DemoDataset(args.dir).sample(args.count)
     png, svg = save_figure(demonstrations_figure(frames["image"], frames["speed_cmd_mps"]), args.out)
     print(f"wrote {png} and {svg} ({len(frames['image'])} frames)")
+    return 0
+
+
+def add_checkpoint(sub) -> None:
+    """Add ``semloco checkpoint convert``."""
+    p = sub.add_parser("checkpoint", help="checkpoint files: convert one that needs pickle")
+    c = p.add_subparsers(dest="checkpoint", required=True)
+    conv = c.add_parser(
+        "convert",
+        help="rewrite an older checkpoint that needs pickle as tensors and plain data (safe to load)",
+    )
+    conv.add_argument("old", type=Path)
+    conv.add_argument("new", type=Path)
+    conv.add_argument(
+        "--trust",
+        action="store_true",
+        help="required: loading OLD unpickles it, which runs any code it carries; only for a file you trust",
+    )
+    conv.set_defaults(run=_run_checkpoint_convert)
+
+
+def _run_checkpoint_convert(args) -> int:
+    from semloco.perception.checkpoint import convert_checkpoint
+
+    path = convert_checkpoint(args.old, args.new, trust=args.trust)
+    print(f"wrote {path} (plain data: loads without pickle)")
     return 0
 
 
