@@ -111,3 +111,22 @@ def test_the_rest_of_the_robot_still_collides_with_the_height_field(catalogue):
     assert any(n and n.startswith("tile") for n in names)
     plates = [mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_GEOM, f"{leg}_ground") for leg in a1.LEG_NAMES]
     assert set(m.geom_group[plates]) == {PLATE_GROUP}  # no camera draws them
+
+
+@pytest.mark.parametrize("trail", ["falls_gravel", "falls_rock", "paper_test_trail"])
+def test_the_compiled_ground_is_the_height_function_and_its_slope(catalogue, trail):
+    from semloco.terrain import load_trail
+    from semloco.terrain.heights import TerrainHeights
+    from semloco.terrain.surface_kernel import height_at
+
+    spec = load_trail(trail)
+    heights = TerrainHeights(spec, catalogue, 1_000_000_003)
+    tables = tuple(heights.tables())
+    rng = np.random.default_rng(0)
+    x = rng.uniform(-1.0, spec.length_m + 1.0, 500)
+    y = rng.uniform(-2.5, 2.5, 500)
+    got = np.array([height_at(tables, a, b) for a, b in zip(x, y, strict=True)])
+    np.testing.assert_allclose(got[:, 0], heights(x, y), atol=1e-12)
+    e = 1e-6
+    np.testing.assert_allclose(got[:, 1], (heights(x + e, y) - heights(x - e, y)) / (2 * e), atol=1e-4)
+    np.testing.assert_allclose(got[:, 2], (heights(x, y + e) - heights(x, y - e)) / (2 * e), atol=1e-4)

@@ -21,14 +21,17 @@ camera draws, and are transparent.
 
 from __future__ import annotations
 
-from typing import Protocol
+import math
+from typing import NamedTuple
 
 import mujoco
 import numpy as np
 
+from semloco.jit import kernel
 from semloco.robot import a1
 from semloco.robot.a1 import GROUND_PRIORITY
 from semloco.terrain.drag import FOOT_RADIUS_M
+from semloco.terrain.surface_kernel import HeightTables, height_at
 
 FOOT_CONTACT_MODES = ("hfield", "surface")
 """``hfield``: feet collide with the height field's prisms (MuJoCo's own); ``surface``: with
@@ -40,9 +43,6 @@ PLATE_GROUP = 5
 PLATE_HALF_SIZE_M = (0.12, 0.12, 0.05)
 """Half extents of a plate (box): wider than a foot moves in one substep, thick enough that a
 foot pressed hard into it is still above its bottom."""
-
-SLOPE_STEP_M = 0.003
-"""Step of the finite differences that give the surface's slope under a foot."""
 
 TILE_BIT = 2
 """Collision bit (contype/conaffinity) of the height-field tiles and of the robot's non-foot geoms."""
@@ -103,12 +103,13 @@ def _robot_body_names(spec: mujoco.MjSpec) -> set[str]:
     return names
 
 
-class Ground(Protocol):
-    """What the plates are laid on: the ground's height and grip at points (x, y)."""
+class GripStrip(NamedTuple):
+    """The grip of a trail window's tiles, for the plates' kernel: tile ``k`` of ``grip``
+    spans ``x0_m + [k, k + 1) · tile_m`` (points beyond the window take its end tiles')."""
 
-    def ground_height(self, x_m, y_m) -> np.ndarray: ...
-
-    def grip_at(self, x_m, y_m) -> np.ndarray: ...
+    x0_m: float
+    tile_m: float
+    grip: np.ndarray
 
 
 class FootGround:
@@ -116,12 +117,16 @@ class FootGround:
 
     Parameters
     ----------
-    ground : the terrain world (its height function and tile grip).
+    tables : the ground's height function (`semloco.terrain.heights.TerrainHeights.tables`),
+        evaluated with its exact slope by a compiled kernel
+        (`semloco.terrain.surface_kernel.height_at`).
     model : the world's MuJoCo model, built with ``foot_contact="surface"``.
+
+    The world hands over the grip of the tiles under its window (`set_grip`) whenever the
+    window moves.
     """
 
-    def __init__(self, ground: Ground, model: mujoco.MjModel):
-        self.ground = ground
+    def __init__(self, tables: HeightTables, model: mujoco.MjModel):
         self.feet = np.array([mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, n) for n in a1.FOOT_BODIES])
         bodies = [mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, f"{leg}_ground") for leg in a1.LEG_NAMES]
         if min(bodies) < 0:
@@ -130,34 +135,52 @@ class FootGround:
         self.plates = np.array(
             [mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_GEOM, f"{leg}_ground") for leg in a1.LEG_NAMES]
         )
-        self._offsets = np.array([[0.0, 0.0], [SLOPE_STEP_M, 0.0], [0.0, SLOPE_STEP_M]])
+        self._tables = tuple(tables)  # the kernel's argument (`semloco.jit`: plain tuples)
+        self._grip: tuple | None = None
+
+    def set_grip(self, strip: GripStrip) -> None:
+        """The grip of the tiles under the world's window."""
+        self._grip = (float(strip.x0_m), float(strip.tile_m), np.ascontiguousarray(strip.grip, float))
 
     def place(self, model: mujoco.MjModel, data: mujoco.MjData) -> None:
         """Put every plate under its foot now: the tangent plane and grip of the ground at the
         point the foot sphere would touch (its centre less a radius along the normal there)."""
-        centre = data.xpos[self.feet, :2]
-        _, normal = self._surface(centre)
-        # one fixed-point step from the point below the centre to the touching point: exact on
-        # a plane, and on a stone's face it is the face the foot meets, not the ground beside it
-        touch = centre - FOOT_RADIUS_M * normal[:, :2]
-        h, normal = self._surface(touch)
-        data.mocap_pos[self.mocap, 0] = touch[:, 0]
-        data.mocap_pos[self.mocap, 1] = touch[:, 1]
-        data.mocap_pos[self.mocap, 2] = h
-        # the quaternion turning z onto the unit normal n is ∝ (1 + n_z, −n_y, n_x, 0)
-        nx, ny, nz = normal.T
-        quat = np.stack([1.0 + nz, -ny, nx, np.zeros_like(nz)], axis=1)
-        data.mocap_quat[self.mocap] = quat / np.linalg.norm(quat, axis=1, keepdims=True)
-        model.geom_friction[self.plates, 0] = self.ground.grip_at(touch[:, 0], touch[:, 1])
-
-    def _surface(self, xy: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """Ground height at the points ``xy`` (n, 2) and the unit normals there (n, 3)."""
-        pts = xy[:, None, :] + self._offsets[None, :, :]  # (n, here / +x / +y, 2)
-        h = self.ground.ground_height(pts[..., 0], pts[..., 1])
-        dhdx = (h[:, 1] - h[:, 0]) / SLOPE_STEP_M
-        dhdy = (h[:, 2] - h[:, 0]) / SLOPE_STEP_M
-        normal = np.stack([-dhdx, -dhdy, np.ones_like(dhdx)], axis=1)
-        return h[:, 0], normal / np.linalg.norm(normal, axis=1, keepdims=True)
+        if self._grip is None:
+            raise RuntimeError("the plates need the window's grip first (FootGround.set_grip)")
+        _place_plates(
+            data.xpos, self.feet, data.mocap_pos, data.mocap_quat, self.mocap, model.geom_friction,
+            self.plates, self._tables, self._grip,
+        )  # fmt: skip
 
     def __call__(self, model: mujoco.MjModel, data: mujoco.MjData) -> None:
         self.place(model, data)
+
+
+@kernel
+def _normal_at(tables, x: float, y: float) -> tuple[float, float, float, float]:
+    """Ground height and unit normal (h, nx, ny, nz) at (x, y)."""
+    h, dhdx, dhdy = height_at(tables, x, y)
+    norm = math.sqrt(dhdx * dhdx + dhdy * dhdy + 1.0)
+    return h, -dhdx / norm, -dhdy / norm, 1.0 / norm
+
+
+@kernel
+def _place_plates(xpos, feet, mocap_pos, mocap_quat, mocap, friction, plates, tables, grip) -> None:
+    """`FootGround.place`, in place; ``tables`` and ``grip`` are a `HeightTables` and a
+    `GripStrip` as plain tuples."""
+    x0, tile_m, grips = grip
+    for leg in range(feet.shape[0]):
+        cx, cy = xpos[feet[leg], 0], xpos[feet[leg], 1]
+        _, nx, ny, _ = _normal_at(tables, cx, cy)
+        # one fixed-point step from the point below the centre to the touching point: exact on
+        # a plane, and on a stone's face it is the face the foot meets, not the ground beside it
+        tx, ty = cx - FOOT_RADIUS_M * nx, cy - FOOT_RADIUS_M * ny
+        h, nx, ny, nz = _normal_at(tables, tx, ty)
+        k = mocap[leg]
+        mocap_pos[k, 0], mocap_pos[k, 1], mocap_pos[k, 2] = tx, ty, h
+        # the quaternion turning z onto the unit normal n is ∝ (1 + n_z, −n_y, n_x, 0)
+        qn = math.sqrt((1.0 + nz) * (1.0 + nz) + ny * ny + nx * nx)
+        mocap_quat[k, 0], mocap_quat[k, 1] = (1.0 + nz) / qn, -ny / qn
+        mocap_quat[k, 2], mocap_quat[k, 3] = nx / qn, 0.0
+        tile = min(max(math.floor((tx - x0) / tile_m), 0), grips.shape[0] - 1)
+        friction[plates[leg], 0] = grips[tile]

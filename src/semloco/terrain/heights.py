@@ -13,6 +13,7 @@ import numpy as np
 
 from semloco.terrain.catalogue import TerrainClass
 from semloco.terrain.cobbles import cobble_heights
+from semloco.terrain.surface_kernel import HeightTables
 from semloco.terrain.trail import TrailSpec
 
 BLEND_M = 0.3
@@ -119,6 +120,26 @@ class TerrainHeights:
         to_edge = np.where(last, np.minimum(x - self.bounds[i], np.inf), to_edge)
         blend = np.clip(to_edge / BLEND_M, 0.0, 1.0)
         return self.trail.altitude(x) + self.bumps(i, x, y) * blend
+
+    def tables(self) -> HeightTables:
+        """This function's numbers for the compiled point evaluator
+        (`semloco.terrain.surface_kernel.height_at`)."""
+        _, base, slope = self.trail.altitude_profile()
+        b = self.bumps
+        return HeightTables(
+            bounds_m=self.bounds.astype(float),
+            base_m=np.asarray(base, float),
+            slope=np.asarray(slope, float),
+            kx=b.kx,
+            ky=b.ky,
+            phase=b.phase,
+            amplitude_m=b.amplitude,
+            stones=b.stones,
+            stone_cap_m=b.stone_cap,
+            cobbles=np.ascontiguousarray(b.cobbles),
+            blend_m=float(BLEND_M),
+            salt=int(np.int64(self.seed) & np.int64(0x7FFFFFFFFFFF)),
+        )
 
 
 def shaped_bumps(noise: np.ndarray, stones, amplitude_m, stone_cap_m=None) -> np.ndarray:

@@ -38,7 +38,7 @@ from semloco.robot.model_check import load_robot_spec
 from semloco.terrain.catalogue import TerrainClass
 from semloco.terrain.drag import LayerGrid
 from semloco.terrain.field import FieldSpec
-from semloco.terrain.foot_ground import FootGround, add_plates
+from semloco.terrain.foot_ground import FootGround, GripStrip, add_plates
 from semloco.terrain.layouts import PARKED_Z_M, FieldLayout, FieldWorldConfig, TrailLayout, WorldConfig
 from semloco.terrain.rugd import RUGD_SKY, RUGD_VOID
 from semloco.terrain.texture import TextureSpec, make_texture
@@ -228,7 +228,8 @@ class TiledWorld:
         """The layout's tile each slot holds (None: parked)."""
         self._window = None
         self._grip: dict = {}  # tile key → its sliding friction (`grip_at`)
-        self.foot_ground = FootGround(self, m) if layout.foot_contact == "surface" else None
+        plates = layout.foot_contact == "surface"
+        self.foot_ground = FootGround(layout.heights.tables(), m) if plates else None
         self.hfield_versions = np.zeros(m.nhfield, dtype=np.int64)
         self.geom_labels = np.full(m.ngeom, RUGD_VOID, dtype=np.int32)
         self.layers: LayerGrid = layout.layers()
@@ -297,6 +298,13 @@ class TiledWorld:
             self.tile_keys[slot] = None
             self.model.body_pos[self.tile_bodies[slot]] = [-100.0 - slot, 0.0, PARKED_Z_M]
         self._window = window
+        if self.foot_ground is not None:  # plates only on trails: the window's tiles are consecutive
+            grips = np.array([self._tile_grip(key) for key in wanted])
+            self.foot_ground.set_grip(
+                GripStrip(
+                    wanted[0] * self.layout.config.tile_length_m, self.layout.config.tile_length_m, grips
+                )
+            )
 
     def _write_tile(self, slot: int, key) -> None:
         layout, m = self.layout, self.model

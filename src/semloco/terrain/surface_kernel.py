@@ -1,0 +1,148 @@
+"""The trail's ground height at one point, compiled: what `semloco.terrain.heights.TerrainHeights`
+computes with numpy over arrays, as a kernel over `HeightTables`.
+
+The foot plates (`semloco.terrain.foot_ground.FootGround`) ask for the ground under four feet
+before every physics substep, three points a foot; numpy's per-call overhead made that the
+largest cost of a step. The kernel evaluates the same function (the slope profile, each
+segment's sinusoids shaped by its class, the cobbles, the blend at segment boundaries) point
+by point; it agrees with the numpy function to rounding (`tests/test_foot_ground.py`).
+"""
+
+from __future__ import annotations
+
+import math
+from typing import NamedTuple
+
+import numpy as np
+
+from semloco.jit import kernel
+
+
+class HeightTables(NamedTuple):
+    """Everything the height of a trail's ground depends on, per segment ``i``.
+
+    ``bounds_m`` (n + 1,): segment starts and the trail's end; ``base_m``, ``slope``: the slope
+    profile (altitude ``base + slope · (x − start)``); ``kx``, ``ky``, ``phase`` (n,
+    components): the sinusoids; ``amplitude_m``, ``stones``, ``stone_cap_m``: their shaping;
+    ``cobbles`` (3, n): cobble height, radius and spacing (m); ``blend_m``: the fade at
+    boundaries; ``salt``: the cobbles' hash key from the terrain seed.
+    """
+
+    bounds_m: np.ndarray
+    base_m: np.ndarray
+    slope: np.ndarray
+    kx: np.ndarray
+    ky: np.ndarray
+    phase: np.ndarray
+    amplitude_m: np.ndarray
+    stones: np.ndarray
+    stone_cap_m: np.ndarray
+    cobbles: np.ndarray
+    blend_m: float
+    salt: int
+
+
+_MIX = np.uint64(0x9E3779B97F4A7C15)
+_M1 = np.uint64(0xBF58476D1CE4E5B9)
+_M2 = np.uint64(0x94D049BB133111EB)
+
+
+@kernel
+def _hash_unit(salt: int, seg: int, i: int, j: int, k: int) -> float:
+    """`semloco.terrain.cobbles._hash_unit` of five integer keys."""
+    h = np.uint64(0)
+    for key in (salt, seg, i, j, k):
+        h = (h ^ np.uint64(np.int64(key))) * _MIX
+        h ^= h >> np.uint64(30)
+        h *= _M1
+        h ^= h >> np.uint64(27)
+        h *= _M2
+        h ^= h >> np.uint64(31)
+    return float(h >> np.uint64(11)) / float(1 << 53)
+
+
+@kernel
+def _cobble_at(t, seg: int, x: float, y: float) -> tuple[float, float, float]:
+    """`semloco.terrain.cobbles.cobble_heights` at one point of segment ``seg``, and its
+    slope (d/dx, d/dy): the tallest stone's there."""
+    height, radius, spacing = t.cobbles[0, seg], t.cobbles[1, seg], t.cobbles[2, seg]
+    if height <= 0.0:
+        return 0.0, 0.0, 0.0
+    ci, cj = math.floor(x / spacing), math.floor(y / spacing)
+    best, bx, by = 0.0, 0.0, 0.0
+    for di in (-1, 0, 1):
+        for dj in (-1, 0, 1):
+            i, j = ci + di, cj + dj
+            # a stone's centre lies in its cell: skip cells wholly beyond a radius
+            gx = max(i * spacing - x, 0.0, x - (i + 1) * spacing)
+            gy = max(j * spacing - y, 0.0, y - (j + 1) * spacing)
+            if gx * gx + gy * gy >= radius * radius:
+                continue
+            cx = (i + _hash_unit(t.salt, seg, i, j, 1)) * spacing
+            cy = (j + _hash_unit(t.salt, seg, i, j, 2)) * spacing
+            d = math.hypot(x - cx, y - cy)
+            if d >= radius:
+                continue
+            tall = height * (0.5 + 0.5 * _hash_unit(t.salt, seg, i, j, 3))
+            bell = tall * 0.5 * (1.0 + math.cos(math.pi * d / radius))
+            if bell > best:
+                best = bell
+                dbell = -tall * 0.5 * math.sin(math.pi * d / radius) * math.pi / radius
+                bx = dbell * (x - cx) / d if d > 0.0 else 0.0
+                by = dbell * (y - cy) / d if d > 0.0 else 0.0
+    return best, bx, by
+
+
+@kernel
+def height_at(tables, x: float, y: float) -> tuple[float, float, float]:
+    """The ground height (m) at (x, y) and its slope (dh/dx, dh/dy); ``tables`` is a
+    `HeightTables` as a plain tuple."""
+    t = HeightTables(*tables)
+    bounds = t.bounds_m
+    n = bounds.shape[0] - 1
+    seg = 0
+    while seg < n - 1 and bounds[seg + 1] <= x:
+        seg += 1
+    xa = min(max(x, 0.0), bounds[n])
+    sa = 0
+    while sa < n - 1 and bounds[sa + 1] <= xa:
+        sa += 1
+    altitude = t.base_m[sa] + t.slope[sa] * (xa - bounds[sa])
+    altitude_dx = t.slope[sa] if 0.0 < x < bounds[n] else 0.0
+    to_edge, edge_dx = x - bounds[seg], 1.0
+    if bounds[seg + 1] - x < to_edge:
+        to_edge, edge_dx = bounds[seg + 1] - x, -1.0
+    if seg == 0 and x - bounds[seg] < to_edge:  # the first segment fades only at its end
+        to_edge, edge_dx = bounds[seg + 1] - x, -1.0
+    if seg == n - 1:  # the last only at its start
+        to_edge, edge_dx = x - bounds[seg], 1.0
+    blend, blend_dx = to_edge / t.blend_m, edge_dx / t.blend_m
+    if blend <= 0.0 or blend >= 1.0:
+        blend, blend_dx = min(max(blend, 0.0), 1.0), 0.0
+    components = t.kx.shape[1]
+    norm = math.sqrt(components / 2)
+    noise, noise_dx, noise_dy = 0.0, 0.0, 0.0
+    for c in range(components):
+        arg = t.kx[seg, c] * x + t.ky[seg, c] * y + t.phase[seg, c]
+        noise += math.sin(arg)
+        slope = math.cos(arg)
+        noise_dx += slope * t.kx[seg, c]
+        noise_dy += slope * t.ky[seg, c]
+    noise, noise_dx, noise_dy = noise / norm, noise_dx / norm, noise_dy / norm
+    stones = t.stones[seg]
+    up = max(noise, 0.0)
+    shaped = (1 - stones) * noise + stones * (2.0 * up**1.5 - 0.5)
+    gain = (1 - stones) + stones * 3.0 * math.sqrt(up)  # d shaped / d noise
+    half = 0.5 * t.amplitude_m[seg]
+    bump, bump_dx, bump_dy = half * shaped, half * gain * noise_dx, half * gain * noise_dy
+    cap = t.stone_cap_m[seg]
+    if cap > 0.0 and bump > 0.0:
+        th = math.tanh(bump / cap)
+        bump, bump_dx, bump_dy = cap * th, (1.0 - th * th) * bump_dx, (1.0 - th * th) * bump_dy
+    cobble, cobble_dx, cobble_dy = _cobble_at(t, seg, x, y)
+    bump, bump_dx, bump_dy = bump + cobble, bump_dx + cobble_dx, bump_dy + cobble_dy
+    return (
+        altitude + bump * blend,
+        altitude_dx + bump_dx * blend + bump * blend_dx,
+        bump_dy * blend,
+    )
