@@ -27,7 +27,10 @@ def test_an_unknown_foot_contact_is_refused_by_name():
 
 
 def test_a_world_without_plates_has_no_foot_ground(catalogue):
-    world = TiledWorld.of_trail(TrailSpec("a", (Segment("asphalt", 4.0),)), catalogue, textures=False)
+    world = TiledWorld.of_trail(
+        TrailSpec("a", (Segment("asphalt", 4.0),)), catalogue, config=WorldConfig(foot_contact="hfield"),
+        textures=False,
+    )  # fmt: skip
     assert world.foot_ground is None
     assert mujoco.mj_name2id(world.model, mujoco.mjtObj.mjOBJ_BODY, "FR_ground") == -1
 

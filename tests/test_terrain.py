@@ -159,7 +159,9 @@ def test_a_foot_contact_takes_the_terrain_friction_not_the_foots(catalogue):
     # the A1 foot geoms have contact priority 1; were the tiles below it, every contact would
     # take the foot's 0.8 and moss would grip like asphalt
     trail = TrailSpec("moss", (Segment("moss", 4.0),))
-    world = TiledWorld.of_trail(trail, catalogue, seed=0, config=WorldConfig(tiles=12, tiles_behind=2))
+    # the feet on the tiles themselves (plates take the tile's grip: tests/test_foot_ground.py)
+    config = WorldConfig(tiles=12, tiles_behind=2, foot_contact="hfield")
+    world = TiledWorld.of_trail(trail, catalogue, seed=0, config=config)
     m = world.model
     d = mujoco.MjData(m)
     d.qpos[:3] = [2.0, 0.0, world.ground_height(2.0, 0.0) + 0.30]

@@ -43,7 +43,7 @@ def test_wedge_bench_refuses_an_unknown_trail_and_bad_speeds_before_walking(tmp_
 def test_a_wedge_run_on_the_continuous_surface_is_stored_apart_from_one_on_the_height_field():
     from semloco.bench.wedges import WedgeRun
 
-    prisms = WedgeRun("course_gravel", 0.95, 0)
+    prisms = WedgeRun("course_gravel", 0.95, 0, foot_contact="hfield")
     plates = WedgeRun("course_gravel", 0.95, 0, foot_contact="surface")
     assert prisms.slug != plates.slug and "surface" in plates.slug
 
@@ -56,6 +56,10 @@ def test_a_wedge_run_on_another_catalogue_is_keyed_by_that_catalogues_physics(tm
     other = tmp_path / "terrains.toml"
     other.write_text(text.replace("cobble_height_m = 0.1", "cobble_height_m = 0.08", 1))
     assert physics_digest("course_gravel", str(other)) != physics_digest("course_gravel")
+    # what the feet stand on is part of a trail's physics
+    assert physics_digest("course_gravel", foot_contact="hfield") != physics_digest(
+        "course_gravel", foot_contact="surface"
+    )
     assert physics_digest("course_gravel", str(data_path("envs") / "terrains.toml")) == physics_digest(
         "course_gravel"
     )

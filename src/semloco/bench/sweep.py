@@ -252,6 +252,7 @@ def run_sweep(
     """
     from semloco.terrain import load_catalogue
     from semloco.terrain.catalogue import catalogue_digest
+    from semloco.terrain.foot_ground import DEFAULT_FOOT_CONTACT, contact_tag
 
     catalogue = load_catalogue(catalogue_path)
     terrains = list(terrains or catalogue)
@@ -266,7 +267,8 @@ def run_sweep(
         raise ValueError(f"distance_m must be at least 1 m per trial, got {distance_m} for {trials} trials")
     robot_profile(profile)  # an unknown profile fails before any walking
     # max_safe_speed_mps is what the sweep measures: leave it out, or --write would void every run
-    digest = {t: catalogue_digest([catalogue[t]], exclude=("max_safe_speed_mps",)) for t in terrains}
+    feet = contact_tag(DEFAULT_FOOT_CONTACT)  # the courses' feet: the world's default contact
+    digest = {t: catalogue_digest([catalogue[t]], exclude=("max_safe_speed_mps",)) + feet for t in terrains}
     controller = controller_for_runs(controller_config)
     per_trial = None if distance_m is None else round(float(distance_m) / trials, 6)
     specs = [

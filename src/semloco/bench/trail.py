@@ -102,14 +102,17 @@ class TrailRun:
         return f"{name}-{Path(self.trail).stem}{profile_suffix(self.profile)}-seed{self.seed}"
 
 
-def physics_digest(trail: str, catalogue_path: str | None = None) -> str:
-    """Digest of the trail's terrain classes (safe speeds included) for stored-run keys, from
-    the catalogue at ``catalogue_path`` (None: the shipped one)."""
+def physics_digest(trail: str, catalogue_path: str | None = None, foot_contact: str | None = None) -> str:
+    """Digest of the trail's terrain classes (safe speeds included) and of what the feet stand
+    on (``foot_contact``; None: the world's default) for stored-run keys, from the catalogue at
+    ``catalogue_path`` (None: the shipped one)."""
     from semloco.terrain import load_catalogue, load_trail
     from semloco.terrain.catalogue import catalogue_digest
+    from semloco.terrain.foot_ground import DEFAULT_FOOT_CONTACT, contact_tag
 
     catalogue = load_catalogue(catalogue_path)
-    return catalogue_digest([catalogue[name] for name in load_trail(trail, catalogue).terrains()])
+    classes = [catalogue[name] for name in load_trail(trail, catalogue).terrains()]
+    return catalogue_digest(classes) + contact_tag(foot_contact or DEFAULT_FOOT_CONTACT)
 
 
 def trail_runs(

@@ -33,6 +33,7 @@ from semloco.bench.runner import controller_for_runs, run_specs, spec_fields
 from semloco.robot import a1
 from semloco.robot.profiles import DEFAULT_PROFILE, robot_profile
 from semloco.sim.failures import Failure
+from semloco.terrain.foot_ground import DEFAULT_FOOT_CONTACT
 from semloco.terrain.seeds import CALIBRATION
 
 GROUND_WORDS = {
@@ -58,7 +59,7 @@ class WedgeRun:
     physics: str = ""  # digest of the trail's terrain classes: a stored run of other physics is re-run
     terrain_seed: int | None = None  # None: the calibration range's seed of ``seed``
     profile: str = DEFAULT_PROFILE  # the simulated robot (`semloco.robot.profiles`)
-    foot_contact: str = "hfield"  # what the feet stand on (`semloco.terrain.world.WorldConfig`)
+    foot_contact: str = DEFAULT_FOOT_CONTACT  # what the feet stand on (`semloco.terrain.layouts.WorldConfig`)
     catalogue: str | None = None  # terrain catalogue TOML (None: the shipped one; `physics` keys it)
     controller: ControllerConfig | None = None  # None: the env's default (`controller_for_runs`)
 
@@ -158,7 +159,7 @@ def run_wedge_bench(
     force_n: float = WEDGE_FORCE_N,
     hold_s: float = WEDGE_HOLD_S,
     profile: str = DEFAULT_PROFILE,
-    foot_contact: str = "hfield",
+    foot_contact: str = DEFAULT_FOOT_CONTACT,
     catalogue_path: str | None = None,
     controller_config: ControllerConfig | None = None,
 ) -> WedgeReport:
@@ -178,7 +179,7 @@ def run_wedge_bench(
         if not 0.0 < v <= 2.0:
             raise ValueError(f"speed {v} m/s outside (0, 2]")
     # an unreadable catalogue, an unknown trail or class, profile or foot contact fails before any walking
-    physics = physics_digest(trail, catalogue_path)
+    physics = physics_digest(trail, catalogue_path, "hfield")  # the feet's contact: a key field of its own
     robot_profile(profile)
     WorldConfig(foot_contact=foot_contact)
     catalogue = None if catalogue_path is None else str(catalogue_path)

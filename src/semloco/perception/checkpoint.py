@@ -19,6 +19,7 @@ import dataclasses
 import enum
 import os
 import pickle
+import zipfile
 from pathlib import Path
 from typing import Any
 
@@ -77,6 +78,12 @@ def save_checkpoint(path: Path | str, kind: str, payload: dict) -> Path:
     return path
 
 
+def _refused_a_global(path: Path, err: Exception) -> bool:
+    """Whether ``torch.load(weights_only=True)`` refused a well-formed archive for holding
+    pickled objects (a class or function it will not import), rather than failing to read it."""
+    return zipfile.is_zipfile(path) and "global" in str(err).lower()
+
+
 def load_checkpoint(path: Path | str, kind: str, map_location: str | torch.device = "cpu") -> dict:
     """Load a checkpoint and check that it is a ``kind`` checkpoint of a known version."""
     path = Path(path)
@@ -84,7 +91,10 @@ def load_checkpoint(path: Path | str, kind: str, map_location: str | torch.devic
         raise CheckpointError(f"{path}: no such checkpoint file")
     try:
         data = torch.load(path, map_location=map_location, weights_only=True)
-    except pickle.UnpicklingError as err:  # weights_only refused something before running it
+    except pickle.UnpicklingError as err:
+        if not _refused_a_global(path, err):  # not a torch archive, or a broken one
+            raise CheckpointError(f"{path}: not a readable checkpoint ({type(err).__name__}: {err})") from err
+        # weights_only refused an object before making it
         raise CheckpointError(
             f"{path}: needs pickle to load (it holds objects beyond tensors and plain data), and a "
             "checkpoint is loaded as tensors and data only, so that a crafted file cannot run code. "

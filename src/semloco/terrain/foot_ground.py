@@ -37,6 +37,20 @@ FOOT_CONTACT_MODES = ("hfield", "surface")
 """``hfield``: feet collide with the height field's prisms (MuJoCo's own); ``surface``: with
 their `FootGround` plates on the continuous ground."""
 
+DEFAULT_FOOT_CONTACT = "surface"
+"""What a trail's feet stand on unless told: their plates. On the height field's prisms a foot
+is wedged and held (hundreds to thousands of newtons, horizontal normals) about 6 times per
+100 m of rock at 0.5 m/s, a ground that cannot exist (docs/failures.md)."""
+
+
+def contact_tag(foot_contact: str) -> str:
+    """What stored-run keys add to a trail's physics digest for the feet's contact: nothing for
+    the height field (runs stored before plates existed keep their keys), ``"+surface"`` for plates."""
+    if foot_contact not in FOOT_CONTACT_MODES:
+        raise ValueError(f"foot_contact must be one of {FOOT_CONTACT_MODES}, got {foot_contact!r}")
+    return "" if foot_contact == "hfield" else f"+{foot_contact}"
+
+
 PLATE_GROUP = 5
 """Geom group of the plates: MuJoCo's renderer draws groups 0 to 2 by default, so cameras skip them."""
 

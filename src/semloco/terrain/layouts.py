@@ -25,7 +25,7 @@ from semloco.terrain.catalogue import TerrainClass
 from semloco.terrain.drag import LayerGrid
 from semloco.terrain.field import FieldSpec
 from semloco.terrain.field_heights import FieldHeights
-from semloco.terrain.foot_ground import FOOT_CONTACT_MODES, TILE_BIT
+from semloco.terrain.foot_ground import DEFAULT_FOOT_CONTACT, FOOT_CONTACT_MODES, TILE_BIT
 from semloco.terrain.heights import TerrainHeights, check_resolved, tile_friction
 from semloco.terrain.trail import TrailSpec
 
@@ -83,7 +83,8 @@ class WorldConfig:
     foot_contact : what the feet stand on (`semloco.terrain.foot_ground.FOOT_CONTACT_MODES`):
         ``"hfield"``, the height field's prisms (MuJoCo's own collision), or ``"surface"``, a
         plate per foot on the continuous ground under it (`FootGround`: no prism walls to
-        wedge a foot). The rest of the robot always collides with the height field.
+        wedge a foot; the default, `DEFAULT_FOOT_CONTACT`). The rest of the robot always
+        collides with the height field.
     """
 
     tile_length_m: float = 0.5
@@ -97,7 +98,7 @@ class WorldConfig:
     texture_size_px: int = 256
     texture_tile_m: float = 1.0
     start_x_m: float = 1.5
-    foot_contact: str = "hfield"
+    foot_contact: str = DEFAULT_FOOT_CONTACT
 
     def __post_init__(self):
         if self.foot_contact not in FOOT_CONTACT_MODES:

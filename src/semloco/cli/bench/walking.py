@@ -207,7 +207,7 @@ def _run_sweep(args) -> int:
 
 def add_wedges(bench) -> None:
     """Add ``semloco bench wedges``."""
-    from semloco.terrain.foot_ground import FOOT_CONTACT_MODES
+    from semloco.terrain.foot_ground import DEFAULT_FOOT_CONTACT, FOOT_CONTACT_MODES
 
     wd = bench.add_parser(
         "wedges", help="feet trapped by the height field, and failures, per 100 m at fixed speeds"
@@ -223,8 +223,9 @@ def add_wedges(bench) -> None:
     wd.add_argument(
         "--foot-contact",
         choices=FOOT_CONTACT_MODES,
-        default="hfield",
-        help="what the feet stand on: the height field's prisms, or the continuous ground surface",
+        default=DEFAULT_FOOT_CONTACT,
+        help="what the feet stand on: the height field's prisms, or plates on the continuous "
+        "ground surface (default: %(default)s)",
     )
     wd.add_argument("--catalogue", default=None, help="terrain catalogue TOML (default: the shipped one)")
     add_profile_option(wd)
