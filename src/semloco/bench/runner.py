@@ -9,6 +9,12 @@ atomically), and returns the results in the order of the specs. An interrupted b
 therefore loses at most the runs that were in flight, and the numbers do not depend on the
 worker count or on where a run ran.
 
+Every failure record an env keeps during a run (`semloco.envs.forensics`) is stored beside
+it, ``run_dir/<slug>.failures.npz`` (`semloco.sim.forensics.save_records`), with no help from
+the run's function (`KeepRecords`); a function may also return its result with files of its
+own (`Stored`). The files are written before the result, whose stored JSON names them
+(``"files"``), and a run walked again drops the old ones (`ATTACHMENT_SUFFIXES`).
+
 A stored result is reused only if it was produced for the same spec, extra arguments and
 failure rule (kept beside it as its ``key``); anything else in ``run_dir`` is run again. A
 spec's settings dataclass (the walking benchmarks' `ControllerConfig`, `controller_for_runs`)
@@ -37,6 +43,38 @@ if TYPE_CHECKING:
 R = TypeVar("R", bound=JsonRecord)
 
 FORMAT = "semloco-run-v1"
+
+FAILURE_RECORDS_SUFFIX = ".failures.npz"
+"""A run's failure records, beside its JSON (`semloco.sim.forensics.save_records`)."""
+ATTACHMENT_SUFFIXES = (FAILURE_RECORDS_SUFFIX,)
+"""The files a run may keep beside its JSON: a stored run walked again loses the old ones."""
+
+
+@dataclass(frozen=True)
+class Stored:
+    """A run's result and the files to store beside it (``files``: suffix → bytes, written at
+    ``run_dir/<slug><suffix>``; without a ``run_dir`` they are dropped)."""
+
+    result: Any
+    files: dict[str, bytes]
+
+
+@dataclass(frozen=True)
+class KeepRecords:
+    """``fn`` run with the failure records its envs keep collected (`semloco.envs.forensics`):
+    its result, as a `Stored` with the records' file where there are any. Picklable like ``fn``."""
+
+    fn: Callable[..., Any]
+
+    def __call__(self, spec: Any, *args: Any) -> Any:
+        from semloco.envs.forensics import collected_records
+        from semloco.sim.forensics import records_bytes
+
+        with collected_records() as records:
+            result = self.fn(spec, *args)
+        if not records or isinstance(result, Stored):
+            return result
+        return Stored(result, {FAILURE_RECORDS_SUFFIX: records_bytes(records)})
 
 
 def controller_for_runs(config: ControllerConfig | None = None) -> ControllerConfig:
@@ -84,13 +122,28 @@ def load_stored(path: Path, key: dict) -> dict | None:
     return stored.get("result")
 
 
-def store(path: Path, key: dict, result: dict | JsonRecord) -> None:
+def store(path: Path, key: dict, result: dict | JsonRecord, files: dict[str, bytes] | None = None) -> None:
     """Store ``result`` (a record as its ``to_json()``) at ``path`` with its ``key`` and the
-    version that computed it (`semloco.bench.report.stamped`), atomically."""
+    version that computed it (`semloco.bench.report.stamped`), atomically; ``files`` (suffix →
+    bytes) first, beside it (``NAME<suffix>`` for ``path`` ``NAME.json``), named in the JSON's
+    ``"files"``. Files of `ATTACHMENT_SUFFIXES` not given are removed (another walk's)."""
     data = result.to_json() if isinstance(result, JsonRecord) else result
     path.parent.mkdir(parents=True, exist_ok=True)
+    files = files or {}
+    stem = path.name[: -len(".json")] if path.name.endswith(".json") else path.name
+    for suffix in ATTACHMENT_SUFFIXES:
+        if suffix not in files:
+            path.with_name(stem + suffix).unlink(missing_ok=True)
+    for suffix, blob in files.items():
+        target = path.with_name(stem + suffix)
+        part = target.with_name(target.name + ".tmp")
+        part.write_bytes(blob)
+        part.replace(target)
+    stored = {"key": key, "result": data}
+    if files:
+        stored["files"] = {suffix: stem + suffix for suffix in files}
     tmp = path.with_name(path.name + ".tmp")
-    tmp.write_text(json.dumps(stamped({"key": key, "result": data})))
+    tmp.write_text(json.dumps(stamped(stored)))
     tmp.replace(path)
 
 
@@ -109,7 +162,8 @@ def run_all(
     Parameters
     ----------
     fn : callable
-        A module-level function (it is pickled to the workers).
+        A module-level function (it is pickled to the workers); it may return its result as a
+        `Stored`, with files to store beside it.
     specs : sequence
         One spec per run; its ``slug`` attribute names its stored result and must be unique.
     args : sequence
@@ -149,12 +203,17 @@ def run_all(
             todo.append(i)
 
     def done(i: int, result: Any) -> None:
+        files = None
+        if isinstance(result, Stored):
+            result, files = result.result, result.files
         results[i] = result
         if run_dir is not None:
-            store(run_dir / f"{slugs[i]}.json", key_of[i], result)
+            store(run_dir / f"{slugs[i]}.json", key_of[i], result, files)
         if progress:
             progress(result)
 
+    if run_dir is not None:  # the runs' failure records are stored beside them
+        fn = KeepRecords(fn)
     if ray_address is not None:
         _run_on_ray(fn, specs, todo, args, ray_address, done)
     elif todo:
@@ -176,6 +235,10 @@ def _as_record(result_type: type[JsonRecord], stored: Any) -> JsonRecord | None:
         return None  # not a result of this benchmark (edited, or another version's): run it again
 
 
+def _call(fn: Callable[..., Any], spec: Any, *args: Any) -> Any:
+    return fn(spec, *args)
+
+
 def _run_on_ray(fn, specs, todo, args, address: str, done) -> None:
     try:
         import ray
@@ -183,8 +246,8 @@ def _run_on_ray(fn, specs, todo, args, address: str, done) -> None:
         raise ValueError("--ray needs Ray: pip install 'semloco[ray]'") from err
     # "local" starts a Ray of its own even where a cluster runs; anything else finds one
     ray.init(address=address, ignore_reinit_error=True)
-    remote = ray.remote(fn)
-    pending = {remote.remote(specs[i], *args): i for i in todo}
+    remote = ray.remote(_call)  # a function: Ray takes no callable object (`KeepRecords`)
+    pending = {remote.remote(fn, specs[i], *args): i for i in todo}
     while pending:
         ready, _ = ray.wait(list(pending), num_returns=1)
         for ref in ready:

@@ -27,6 +27,7 @@ from typing import TYPE_CHECKING
 import mujoco
 import numpy as np
 
+from semloco.bench.fall_rules import WEDGE_FORCE_N, WEDGE_HOLD_S  # the wedge, as the fall rules see it
 from semloco.bench.report import markdown_table, profile_note, profile_suffix, write_report
 from semloco.bench.results import WedgeReport, WedgeResult, WedgeSummary
 from semloco.bench.runner import controller_for_runs, run_specs, spec_fields
@@ -37,11 +38,6 @@ from semloco.terrain.seeds import CALIBRATION
 
 if TYPE_CHECKING:
     from semloco.control import ControllerConfig
-
-WEDGE_FORCE_N = 400.0
-"""Contact-sensor reading that no walking load reaches for long (about 6 times a stance foot's)."""
-WEDGE_HOLD_S = 0.05
-"""How long a foot must stay above `WEDGE_FORCE_N` to count as wedged."""
 
 
 @dataclass(frozen=True)

@@ -30,6 +30,7 @@ from semloco.robot.udp.client import RobotLinkError
 from semloco.sensors import MujocoCamera
 from semloco.sensors.camera import CameraFrame
 from semloco.sim.failures import SlipWatch, fall_reason
+from semloco.sim.recorder import TickRecorder
 from semloco.terrain.catalogue import TerrainClass
 from semloco.terrain.drag import LayerDrag
 from semloco.terrain.world import TiledWorld
@@ -79,6 +80,8 @@ class MujocoBackend:
         self.robot.track_energy = True  # info["energy_j"]
         self.image_size, self.camera_samples = image_size, camera_samples
         self._slips = SlipWatch()  # tells a slip from a bump in each fall's record
+        self.recorder: TickRecorder | None = TickRecorder(robot, drag)
+        """The last 2 s of ticks, for failure records (`semloco.envs.forensics`); None: off."""
         self._camera: MujocoCamera | None = None
         self._chase: MujocoCamera | None = None
         self._viewer = None
@@ -99,6 +102,8 @@ class MujocoBackend:
         state = self.robot.reset(base_pos_m=(x, y, z), base_quat_wxyz=quat)
         self.drag.reset()
         self._slips.reset()
+        if self.recorder is not None:
+            self.recorder.reset()
         controller.reset(state, standing=True)
         with controller.one_thread:
             for _ in range(round(timing.settle_s / timing.control_dt_s)):
@@ -126,15 +131,18 @@ class MujocoBackend:
         return failure, robot.energy_j - energy0
 
     def _ticks(self, ticks, controller, odometry, timing, t0_s, skill, command) -> TickFailure | None:
-        robot, dt_s, every = self.robot, timing.control_dt_s, timing.fall_check_ticks
+        robot, dt_s, every, recorder = self.robot, timing.control_dt_s, timing.fall_check_ticks, self.recorder
         for k in range(ticks):
             if command is None:
-                cmd = controller.step(robot.read_state(), skill)
+                state = robot.read_state()
+                cmd = controller.step(state, skill)
                 # raw motor commands run no estimator: no odometry then (as on the robot)
                 odometry.advance(controller.diagnostics.velocity_world_mps, dt_s)
             else:
-                cmd = command
+                cmd, state = command, None
             robot.apply(cmd)
+            if recorder is not None:  # forensics: this tick's row (`semloco.sim.forensics`)
+                recorder.tick(t0_s + (k + 1) * dt_s, state, controller, skill)
             if k % every == every - 1 or k == ticks - 1:
                 self.world.update(float(robot.data.qpos[0]), float(robot.data.qpos[1]))
                 truth = robot.privileged_state()
@@ -233,6 +241,8 @@ class UdpBackend:
     """After a failure the link may be gone: the last image and zero proprioception."""
     render_modes: ClassVar[tuple[str, ...]] = ("rgb_array",)
     """``rgb_array``: the robot camera's last image."""
+    recorder: ClassVar[None] = None
+    """A robot keeps no failure records: it has no simulator state to replay them from."""
 
     def __init__(self, robot, camera=None, stand_up_s: float = 1.5):
         self.robot, self.camera, self.stand_up_s = robot, camera, float(stand_up_s)

@@ -97,6 +97,7 @@ from gymnasium import Env, spaces
 from semloco.control import GaitSelector, LocomotionController
 from semloco.envs.backends import Backend, TickFailure
 from semloco.envs.config import EnvConfig, EnvTiming
+from semloco.envs.forensics import FailureRecords
 from semloco.envs.judge import FailureLog, Pose, StuckRule
 from semloco.envs.odometry import Odometry, imu_yaw_rad
 from semloco.envs.spaces import PROPRIO_DIM, action_space, check_action, observation_space, proprio_of
@@ -184,6 +185,18 @@ class SemlocoEnv(Env):
         self._last_xy = (0.0, 0.0)
         self._walked_m = self._time_s = self._step_energy_j = 0.0
         self._failure: dict | None = None
+        self.forensics = FailureRecords()
+        """The records of this episode's failures (`semloco.envs.forensics`)."""
+
+    @property
+    def failure_records(self) -> list:
+        """One `semloco.sim.forensics.FailureRecord` per failure this episode, in the order of
+        ``info["failure_log"]`` (None where the backend records nothing: a real robot)."""
+        return self.forensics.records
+
+    def last_failure_record(self):
+        """The record of the episode's last failure (None: no failure, or none recorded)."""
+        return self.forensics.records[-1] if self.forensics.records else None
 
     @property
     def privileged_info_keys(self) -> tuple[str, ...]:
@@ -217,6 +230,7 @@ class SemlocoEnv(Env):
         self._walked_m = self._time_s = self._step_energy_j = 0.0
         self._failure = None
         self.failure_log.reset()
+        self.forensics.reset(seed)
         self.stuck.restart(0.0, self._last_xy)
         self._measure(render=True)
         # heading 0 is the pose's: the IMU yaw of the placed robot (a robot: of its first measurement)
@@ -290,6 +304,7 @@ class SemlocoEnv(Env):
             pose, imu_yaw_rad(proprio_of(placed)), self.backend.truth(), self.odometry.xy_m
         )
         self.odometry.reset(x0, y0, yaw0)
+        self.forensics.placed(self._time_s)
         self._failure = None
         self._last_xy = (pose.x_m, pose.y_m)
         self.stuck.restart(self._time_s, self._last_xy)
@@ -336,10 +351,12 @@ class SemlocoEnv(Env):
         x, y = xy
         terrain = self.backend.terrain_at(x, y)
         where = {"y_m": round(y, 6)} if self.task.records_y else {}
-        return Failure(
+        failure = Failure(
             kind, reason, x_m=round(x, 6), t_s=round(t_s, 6), terrain=terrain and terrain.name, cause=cause,
             **where,
-        ).to_json()  # fmt: skip
+        )  # fmt: skip
+        self.forensics.keep(failure, self)  # the last 2 s before it (`semloco.envs.forensics`)
+        return failure.to_json()
 
     def _measure(self, render: bool) -> None:
         """Read the robot (and, when ``render``, the camera) into the observation's buffers."""

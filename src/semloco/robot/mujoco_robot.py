@@ -360,6 +360,12 @@ class MujocoRobot:
         return limit_nm
 
     @property
+    def delivered_torque_nm(self) -> np.ndarray:
+        """(12,) the torque each motor delivered at the last physics step (Nm, A1 order): a view
+        that every step overwrites (copy it to keep it)."""
+        return self._tau
+
+    @property
     def torque_limit_nm(self) -> float:
         """The largest torque a joint motor delivers (Nm): the lower of the motor model's
         envelope peak and the model's actuator ``ctrlrange``."""

@@ -73,6 +73,9 @@ class DragState(NamedTuple):
 
 
 _CALLS, _LAYERED, _HOLDS_PREV, _HOLDS_FORCE = range(4)
+HOLDS_FORCE_COUNTER = _HOLDS_FORCE
+"""The `DragState.counters` entry that is non-zero while ``force`` is what the last substep
+applied (zero: no force acts)."""
 
 
 class LayerDrag:

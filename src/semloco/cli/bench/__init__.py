@@ -1,12 +1,13 @@
 """``semloco bench``: every benchmark subcommand, assembled here in their listed order.
 
 The walking benchmarks are in `semloco.cli.bench.walking`, the perception ones in
-`semloco.cli.bench.perception`, the navigation one in `semloco.cli.bench.navigation`.
+`semloco.cli.bench.perception`, the navigation one in `semloco.cli.bench.navigation`, the fall
+forensics (``explain``) in `semloco.cli.bench.forensics`.
 """
 
 from __future__ import annotations
 
-from semloco.cli.bench import navigation, perception, walking
+from semloco.cli.bench import forensics, navigation, perception, walking
 
 # the order of `semloco bench --help`
 _SUBCOMMANDS = (
@@ -23,6 +24,7 @@ _SUBCOMMANDS = (
     walking.add_trail,
     walking.add_unseen,
     navigation.add_field,
+    forensics.add_explain,
 )
 
 
