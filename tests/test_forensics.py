@@ -29,8 +29,8 @@ from semloco.sim.forensics import (
 )
 from semloco.sim.recorder import TickRecorder
 
-FALL_TRAIL, FALL_SPEED_MPS, FALL_SEED = "rock", 1.5, 0
-"""A fixed-fast walk on the rock course that falls 3.3 s in (10 steps)."""
+FALL_TRAIL, FALL_SPEED_MPS, FALL_SEED = "rock", 1.5, 3
+"""A fixed-fast walk on the rock course (terrain seed 3) that falls 2.96 s in (9 steps)."""
 
 
 # --- the recorder ----------------------------------------------------------------------------------
@@ -45,7 +45,12 @@ def _fake_controller():
         ground_up_world=np.array([0.0, 0.0, 1.0]), height_m=0.28,
         mpc=MpcSolution(True, np.zeros((4, 3)), 24, 48),
     )  # fmt: skip
-    return SimpleNamespace(diagnostics=diagnostics, scheduler=SimpleNamespace(phase_fr_rad=1.0))
+    solver = SimpleNamespace(iterations=6)  # `semloco.control.qp_solvers`: its last solve's count
+    return SimpleNamespace(
+        diagnostics=diagnostics,
+        scheduler=SimpleNamespace(phase_fr_rad=1.0),
+        mpc=SimpleNamespace(qp_solver=solver),
+    )
 
 
 def _fake_drag():
@@ -105,7 +110,7 @@ def test_a_row_holds_what_acted_and_what_the_controller_believed():
     np.testing.assert_array_equal(r.column("foot_force_sensed_n")[0], [1, 2, 3, 4])
     assert r.column("ctrl_mode")[0, 0] == 3 and r.column("mpc_num_variables")[0, 0] == 24
     assert np.isnan(r.column("skill")[0]).all() and r.column("skill")[1, 0] == 1.0
-    assert np.isnan(r.column("mpc_iterations")[:2]).all()  # the solver does not say
+    np.testing.assert_array_equal(r.column("mpc_iterations")[:2, 0], [6, 6])  # the solver's count
     belief = [name for name, _ in TICK_COLUMNS[TICK_COLUMNS.index(("ctrl_mode", 1)) :]]
     assert all(np.isnan(r.column(name)[2]).all() for name in belief)
     assert r.qpos.dtype == np.float64 and r.qpos.shape == (3, 19)
@@ -148,7 +153,7 @@ def test_a_fall_keeps_2_s_of_ticks_ending_at_its_time(fallen):
     assert (c.task, c.course, c.terrain_seed, c.reset_seed, c.put_backs, c.profile) == (
         "trail",
         "rock",
-        0,
+        FALL_SEED,
         0,
         0,
         "a1",
@@ -164,6 +169,7 @@ def test_a_fall_keeps_2_s_of_ticks_ending_at_its_time(fallen):
         "y_m",
     }  # the dict as before
     assert np.isfinite(record.column("mpc_force_n")).all() and (record.column("ctrl_mode") == 3).all()
+    assert (record.column("mpc_iterations") >= 0).all()  # DAQP reports its iterations
 
 
 def test_recording_only_watches(fallen):
@@ -311,7 +317,7 @@ def test_the_trail_benchmark_stores_its_failure_records_beside_its_runs(tmp_path
     from semloco.bench.trail import run_trail_bench
 
     report = run_trail_bench(
-        ["fixed-fast"], trail="rock", out=tmp_path, max_episode_s=12.0, steering="policy"
+        ["fixed-fast"], trail="rock", out=tmp_path, max_episode_s=12.0, steering="operator"
     )
     (run,) = report.runs
     stored = sorted((tmp_path / "runs").glob(f"*{FAILURE_RECORDS_SUFFIX}"))
@@ -326,28 +332,38 @@ def test_the_trail_benchmark_stores_its_failure_records_beside_its_runs(tmp_path
 
 
 _XVFB = shutil.which("Xvfb")
+_REQUIRE_DISPLAY = os.environ.get("SEMLOCO_REQUIRE_DISPLAY") == "1"
 
 
-@pytest.mark.skipif(_XVFB is None, reason="the viewer test needs the Xvfb binary (make setup-display)")
+def _virtual_display():
+    """tools/teleop_xvfb.py's Xvfb on a free display, and the environment that shows on it."""
+    import importlib.util
+    from pathlib import Path
+
+    path = Path(__file__).resolve().parents[1] / "tools" / "teleop_xvfb.py"
+    spec = importlib.util.spec_from_file_location("teleop_xvfb", path)
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module.virtual_display(), module.display_env
+
+
 def test_bench_explain_plays_a_record_in_the_viewer_on_a_virtual_display(fallen, tmp_path):
     import subprocess
     import sys
-    import time
 
+    if _XVFB is None:
+        if _REQUIRE_DISPLAY:
+            pytest.fail("SEMLOCO_REQUIRE_DISPLAY=1 but the Xvfb binary is missing (make setup-display)")
+        pytest.skip("the viewer test needs the Xvfb binary (make setup-display)")
     env, _ = fallen
     save_records(tmp_path / f"walk{FAILURE_RECORDS_SUFFIX}", [env.last_failure_record()])
-    display = ":93"
-    server = subprocess.Popen([_XVFB, display, "-screen", "0", "1024x768x24"], stderr=subprocess.DEVNULL)
-    try:
-        time.sleep(1.0)
+    display, display_env = _virtual_display()
+    with display as name:
         run = subprocess.run(
             [sys.executable, "-m", "semloco.cli", "bench", "explain", str(tmp_path), "--viewer", "--json"],
-            env={**os.environ, "DISPLAY": display, "MUJOCO_GL": "glfw"},
-            capture_output=True, text=True, timeout=300,
+            env=display_env(name), capture_output=True, text=True, timeout=300,
         )  # fmt: skip
-    finally:
-        server.terminate()
-        server.wait()
     assert run.returncode == 0, run.stderr
     (item,) = json.loads(run.stdout)["failures"]
     assert item["viewer_frames"] >= 800 // 7 - 1  # the whole record, ~60 frames a second
+    assert (tmp_path / "explain" / item["figure"]).exists()

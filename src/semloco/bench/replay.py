@@ -18,6 +18,7 @@ now; `Replay.world_changed` says so, and the explain summary flags the record.
 from __future__ import annotations
 
 import math
+import threading
 import time
 from collections.abc import Iterator
 
@@ -29,6 +30,8 @@ from semloco.control.gait import TROT_OFFSETS_RAD
 from semloco.robot import a1
 from semloco.sim.forensics import FailureRecord, RecordContext
 
+VIEWER_CLOSE_S = 10.0
+"""How long `play_in_viewer` waits for the closed viewer's thread to end (s)."""
 _CONTROLLED_MODES = (2.0, 3.0)  # `CONTROLLER_MODES` codes of "stand" and "walk"
 
 
@@ -282,7 +285,11 @@ def play_in_viewer(
     stride = max(1, round(1.0 / (60.0 * dt_s)))  # ~60 frames a second
     shown, loop = 0, 0
     replay.world.paint_textures()
+    running = set(threading.enumerate())
     handle = viewer if viewer is not None else mujoco.viewer.launch_passive(replay.model, replay.data)
+    # the viewer's thread, waited for after closing: one still drawing when the model is freed,
+    # or when GLFW terminates at exit, crashes or hangs the process
+    drawing = set(threading.enumerate()) - running
     try:
         while handle.is_running() and (loops == 0 or loop < loops):
             for _ in replay.rows(record, stride):
@@ -296,4 +303,6 @@ def play_in_viewer(
     finally:
         if viewer is None:
             handle.close()
+            for thread in drawing:
+                thread.join(VIEWER_CLOSE_S)
     return shown

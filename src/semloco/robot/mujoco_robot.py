@@ -237,7 +237,8 @@ class MujocoRobot:
         self._envelope = TorqueEnvelope(self._actuator, torque_limit_nm=self._ctrl_limit_nm(self._actuator))
         self._actuator.set_joint_friction(model, self._vadr)
         self._cmd = MotorCommand.damping(kd=0.0)
-        self._tau = np.zeros(a1.NUM_JOINTS)
+        self._tau = self.delivered_torque_nm = np.zeros(a1.NUM_JOINTS)
+        """(12,) the torque each motor delivered at the last physics step (Nm, A1 order), in place."""
         self._dt = float(self.config.sim_dt_s)
         self.energy_j = 0.0
         """Motor work Σ|τ·q̇|·dt (J) since the last `reset`, summed while ``track_energy``."""
@@ -363,12 +364,6 @@ class MujocoRobot:
                 stacklevel=3,
             )
         return limit_nm
-
-    @property
-    def delivered_torque_nm(self) -> np.ndarray:
-        """(12,) the torque each motor delivered at the last physics step (Nm, A1 order): a view
-        that every step overwrites (copy it to keep it)."""
-        return self._tau
 
     @property
     def torque_limit_nm(self) -> float:

@@ -15,9 +15,10 @@ record holds what is needed to watch the failure again and to work out why it ha
   vegetation layer's force and catch on each foot (float32);
 - what the controller believed and did: its mode, estimated trunk velocity, height and ground
   normal, the measured IMU quaternion and foot forces it read, each leg's mode and the
-  scheduler's phase, the MPC's solve status, iteration count (NaN where the solver does not
-  give it), size and step-0 forces (ground frame), and the commanded skill (float32; NaN where
-  the controller did not run, as under raw motor commands).
+  scheduler's phase, the MPC's solve status, its solver's iteration count
+  (`semloco.control.qp_solvers`), size and step-0 forces (ground frame; from them and μ the
+  rules tell the feet on their friction pyramid's edges), and the commanded skill (float32;
+  NaN where the controller did not run, as under raw motor commands).
 
 The two blocks' columns are named by a `RecordLayout` (`STATE_COLUMNS`, `TICK_COLUMNS`).
 `save_records` / `load_records` store a run's records in one compressed ``.npz`` (the float
@@ -64,7 +65,7 @@ TICK_COLUMNS: tuple[tuple[str, int], ...] = (
     ("leg_mode", NUM_LEGS),  # `semloco.control.LegMode` values
     ("phase_fr_rad", 1),  # the trot scheduler's FR phase after the tick's update
     ("mpc_found", 1),
-    ("mpc_iterations", 1),  # NaN where the solver does not report it
+    ("mpc_iterations", 1),  # the solver's count (`semloco.control.qp_solvers`; NaN: none)
     ("mpc_num_variables", 1),
     ("mpc_force_n", 3 * NUM_LEGS),  # step-0 ground reaction forces on the robot (ground frame)
     ("skill", 5),  # forward speed (m/s), yaw rate (rad/s), SF (Hz), SH (m), BH (m)

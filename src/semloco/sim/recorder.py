@@ -87,10 +87,10 @@ class TickRecorder:
             d = controller.diagnostics
             mpc = d.mpc
             if mpc is None:
-                forces, solved, found, nvar, iterations = self._no_belief[5], False, 0.0, 0.0, None
+                forces, solved, found, nvar, iterations = self._no_belief[5], False, 0.0, 0.0, np.nan
             else:
                 forces, solved, found, nvar = mpc.forces, True, float(mpc.found), float(mpc.num_variables)
-                iterations = getattr(mpc, "iterations", None)
+                iterations = _iterations_of(controller)
             # the skill's row and the mode's code are cached (they change once a step at most)
             skill_row = self._skill_of[1] if skill is self._skill_of[0] else self._skill_row(skill)
             mode = self._mode_index.get(d.mode)
@@ -100,8 +100,7 @@ class TickRecorder:
                 self._state, self._tick, i, t_s, *self._model_state, self._tau_src, pushed.force,
                 pushed.caught, pushed.counters, d.velocity_world_mps, d.ground_up_world, state.quat_wxyz,
                 state.foot_force_n, d.leg_modes, forces, skill_row, True, solved, mode,
-                d.height_m, controller.scheduler.phase_fr_rad, found,
-                np.nan if iterations is None else float(iterations), nvar,
+                d.height_m, controller.scheduler.phase_fr_rad, found, iterations, nvar,
             )  # fmt: skip
         self._head = (i + 1) % self.capacity
         self.count = min(self.count + 1, self.capacity)
@@ -138,6 +137,13 @@ class TickRecorder:
         """The rows held as the record of ``failure``."""
         state, tick = self.snapshot()
         return FailureRecord(failure, context, self.layout, state, tick)
+
+
+def _iterations_of(controller) -> float:
+    """The iteration count of the MPC's last solve (`semloco.control.qp_solvers`: its solver's
+    ``iterations``); NaN where the controller has no such solver."""
+    solver = getattr(getattr(controller, "mpc", None), "qp_solver", None)
+    return np.nan if solver is None else float(solver.iterations)
 
 
 # --- the per-tick kernel -------------------------------------------------------------------------
