@@ -73,7 +73,9 @@ motor_saturation       a joint motor delivering within `SATURATION_MARGIN` of it
 =====================  ======================================================================
 
 This module is pure numpy (no simulator), so the rules run, and are tested, on constructed
-timelines as well as on replayed ones.
+timelines as well as on replayed ones. The thresholds' notes on quiet walking come from a hand
+measurement on walks of the controller before DAQP became its default solver (not stored;
+docs/failures.md says how the thresholds were chosen).
 """
 
 from __future__ import annotations

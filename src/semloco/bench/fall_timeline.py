@@ -55,7 +55,8 @@ class Timeline:
     drag_caught : (n, 4) bool, the layer's stems hold the foot.
     tau_nm, tau_limit_nm : (n, 12) delivered torque, and the envelope's limit at the joint's
         speed in the torque's direction.
-    mpc_found : (n,) 1 solved, 0 not, NaN not run; ``mpc_variables`` (n,) its size.
+    mpc_found : (n,) 1 solved, 0 not, NaN not run; ``mpc_variables`` (n,) its size;
+        ``mpc_iterations`` (n,) its solver's iterations (None: not recorded).
     mpc_force_n : (n, 4, 3) its step-0 forces (ground frame).
     friction_coef, fz_max_n : its pyramid's μ and normal-force ceiling.
     skill : (n, 5) commanded speed, yaw rate, SF, SH, BH.
@@ -102,6 +103,7 @@ class Timeline:
     foot_terrain: np.ndarray | None = None
     terrain_names: tuple[str, ...] = ()
     ground_z_m: np.ndarray | None = None
+    mpc_iterations: np.ndarray | None = None
     x_m: float | None = None
     extra: dict = field(default_factory=dict)
 

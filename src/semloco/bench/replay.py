@@ -253,6 +253,7 @@ def _assemble(record: FailureRecord, replay: Replay, feet, foot_vel, trunk_conta
         tau_nm=tau, tau_limit_nm=tau_limits_nm(ctx.envelope, tau, dq),
         mpc_found=record.column("mpc_found")[:, 0].astype(float),
         mpc_variables=np.nan_to_num(record.column("mpc_num_variables")[:, 0]).astype(float),
+        mpc_iterations=record.column("mpc_iterations")[:, 0].astype(float),
         mpc_force_n=record.column("mpc_force_n").astype(float).reshape(-1, a1.NUM_LEGS, 3),
         skill=record.column("skill").astype(float), contact_force_threshold_n=ctx.contact_force_n,
         early_contact_after=ctx.early_contact_after, friction_coef=ctx.friction_coef, fz_max_n=ctx.fz_max_n,

@@ -7,7 +7,7 @@ from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 from matplotlib.patches import Patch
 
-from semloco.bench.fall_rules import LEG_MODES, LEGS, SLIP_SPEED_MPS, Diagnosis, Timeline
+from semloco.bench.fall_rules import CONE_EDGE_TOL, LEG_MODES, LEGS, SLIP_SPEED_MPS, Diagnosis, Timeline
 
 _LEG_COLORS = ("#1f77b4", "#ff7f0e", "#2ca02c", "#d62728")
 _MODE_COLORS = {
@@ -139,7 +139,7 @@ def _motors(ax, t, tl: Timeline) -> None:
 def _mpc(ax, t, tl: Timeline) -> None:
     f = np.nan_to_num(tl.mpc_force_n)
     fz = f[..., 2]
-    edge = np.maximum(np.abs(f[..., 0]), np.abs(f[..., 1])) >= 0.98 * tl.friction_coef * fz
+    edge = np.maximum(np.abs(f[..., 0]), np.abs(f[..., 1])) >= (1.0 - CONE_EDGE_TOL) * tl.friction_coef * fz
     ax.step(
         t,
         ((fz > 0) & edge).sum(axis=1),
@@ -156,7 +156,16 @@ def _mpc(ax, t, tl: Timeline) -> None:
         )
     ax.set_ylim(-0.2, 4.6)
     ax.set_ylabel("MPC")
-    _legend(ax, ncol=3)
+    if tl.mpc_iterations is None or not np.isfinite(tl.mpc_iterations).any():
+        _legend(ax, ncol=3)
+        return
+    other = ax.twinx()
+    other.step(
+        t, tl.mpc_iterations, where="post", color="tab:purple", lw=0.6, alpha=0.7, label="QP iterations"
+    )
+    other.set_ylabel("iterations")
+    other.set_ylim(bottom=0.0)
+    _legend(ax, other, ncol=4)
 
 
 def _skill(ax, t, tl: Timeline) -> None:
