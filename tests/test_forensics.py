@@ -159,6 +159,7 @@ def test_a_fall_keeps_2_s_of_ticks_ending_at_its_time(fallen):
         "a1",
     )
     assert c.envelope["peak_torque_nm"] == 33.5 and c.catalogue_digest
+    assert c.course_segments == ()  # a trail by name is rebuilt by its name
     assert set(info["failure"]) <= {
         "kind",
         "reason",
@@ -221,6 +222,28 @@ def test_replay_finds_the_contacts_the_feet_sensed(fallen):
     assert np.median(np.abs(true - sensed)[up]) < 6.0  # the sensors' offset and noise: 3 N and 2 N
     assert tl.trunk_contact[-1] or tl.tilt_deg[-1] > 60.0 or tl.height_m[-1] < 0.15  # it fell
     assert tl.terrain_names and set(tl.terrain_names) <= {"asphalt", "rock"}
+
+
+def test_a_trail_given_as_a_spec_is_rebuilt_from_its_segments():
+    from semloco.bench.replay import rebuild_env
+    from semloco.bench.sweep import long_course
+    from semloco.envs import make_terrain_env
+    from semloco.envs.forensics import static_context
+
+    course = long_course("rock", 5.0)  # the sweep's long course: a trail no name loads
+    env = make_terrain_env(trail=course, camera=False, terrain_seed=2)
+    try:
+        context = RecordContext.from_json(json.loads(json.dumps(static_context(env).to_json())))
+    finally:
+        env.close()
+    assert context.course == course.name and context.terrain_seed == 2
+    assert context.course_segments == tuple((s.terrain, s.length_m, s.slope_deg) for s in course.segments)
+    rebuilt = rebuild_env(context)
+    try:
+        assert rebuilt.task.trail.segments == course.segments
+        assert rebuilt.world.terrain_at(course.segment_start(1) + 1.0, 0.0).name == "rock"
+    finally:
+        rebuilt.close()
 
 
 # --- stored beside the runs, and explained ---------------------------------------------------------

@@ -188,10 +188,8 @@ def _replay_for(replays: dict, record: FailureRecord, camera: bool):
     from semloco.bench.replay import Replay
 
     c = record.context
-    key = json.dumps(
-        [c.task, c.course, c.terrain_seed, c.catalogue, c.world_config, c.profile, c.model_path],
-        sort_keys=True,
-    )
+    world = (c.task, c.course, c.course_segments, c.terrain_seed, c.catalogue, c.world_config)
+    key = json.dumps([*world, c.profile, c.model_path], sort_keys=True)
     if key not in replays:
         replays[key] = Replay(c, camera=camera)
     return replays[key]

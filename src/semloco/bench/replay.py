@@ -39,6 +39,7 @@ def rebuild_env(context: RecordContext, camera: bool = False):
     """The env a record was walked in (its world; the robot standing at the start)."""
     from semloco.envs import make_field_env, make_terrain_env
     from semloco.terrain.layouts import FieldWorldConfig, WorldConfig
+    from semloco.terrain.trail import Segment, TrailSpec
 
     options = {
         "terrain_seed": context.terrain_seed,
@@ -51,7 +52,10 @@ def rebuild_env(context: RecordContext, camera: bool = False):
         world = FieldWorldConfig(**context.world_config) if context.world_config else None
         return make_field_env(field=context.course, field_world=world, **options)
     world = WorldConfig(**context.world_config) if context.world_config else None
-    return make_terrain_env(trail=context.course, world_config=world, **options)
+    trail = context.course
+    if context.course_segments:  # the trail was given itself, not by name
+        trail = TrailSpec(context.course, tuple(Segment(*s) for s in context.course_segments))
+    return make_terrain_env(trail=trail, world_config=world, **options)
 
 
 class Replay:

@@ -84,12 +84,15 @@ def static_context(env) -> RecordContext:
     from semloco.terrain.catalogue import catalogue_digest
 
     cfg, task, world = env.config, env.task, env.world
+    segments: tuple[tuple[str, float, float], ...] = ()
     if hasattr(task, "field"):
         kind, spec = "field", task.field
         course = spec.name
     else:
         kind, spec = "trail", task.trail
         course = str(cfg.trail) if isinstance(cfg.trail, str | Path) else spec.name
+        if not isinstance(cfg.trail, str | Path):  # the trail itself: kept to be rebuilt
+            segments = tuple((s.terrain, float(s.length_m), float(s.slope_deg)) for s in spec.segments)
     classes = [world.catalogue[name] for name in spec.terrains()]
     ctrl = env.controller.config
     actuator = env.robot.config.actuator_model
@@ -104,6 +107,7 @@ def static_context(env) -> RecordContext:
         task=kind,
         course=course,
         terrain_seed=int(cfg.terrain_seed),
+        course_segments=segments,
         catalogue=None if cfg.catalogue_path is None else str(cfg.catalogue_path),
         catalogue_digest=catalogue_digest(classes),
         world_config=dataclasses.asdict(world.layout.config),

@@ -147,6 +147,9 @@ class RecordContext:
     ----------
     task : ``"trail"`` or ``"field"``.
     course : the trail (a name of ``envs/trails``, a terrain name or a TOML path) or field name.
+    course_segments : the trail's stretches, ``(terrain, length_m, slope_deg)`` each, where the
+        env was given the trail itself (a `semloco.terrain.trail.TrailSpec`, as the sweep's
+        courses are) rather than a name or a file: what rebuilds it (empty otherwise).
     terrain_seed : the world's seed (`semloco.envs.config.EnvConfig.terrain_seed`).
     catalogue : the terrain catalogue TOML (None: the shipped one).
     catalogue_digest : digest of the course's classes in it (`semloco.terrain.catalogue.catalogue_digest`).
@@ -168,6 +171,7 @@ class RecordContext:
     task: str
     course: str
     terrain_seed: int
+    course_segments: tuple[tuple[str, float, float], ...] = ()
     catalogue: str | None = None
     catalogue_digest: str = ""
     world_config: dict = field(default_factory=dict)
@@ -191,7 +195,10 @@ class RecordContext:
     @classmethod
     def from_json(cls, data: dict[str, Any]) -> RecordContext:
         known = {f.name for f in fields(cls)}
-        return cls(**{k: v for k, v in data.items() if k in known})
+        values = {k: v for k, v in data.items() if k in known}
+        segments = values.get("course_segments", ())
+        values["course_segments"] = tuple((str(t), float(m), float(s)) for t, m, s in segments)
+        return cls(**values)
 
 
 @dataclass(frozen=True, eq=False)
