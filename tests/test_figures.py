@@ -31,7 +31,7 @@ from semloco.bench.results import (
     TrailReport,
     TrailResult,
 )
-from semloco.bench.sweep import PAPER_MAX_SAFE_SPEED_MPS, sweep_figure
+from semloco.bench.sweep_report import PAPER_MAX_SAFE_SPEED_MPS, sweep_figure
 from semloco.bench.trail import format_trail, path_plot, summarize
 from semloco.cli import main
 from semloco.imageio import ImageReadError, read_image, write_png

@@ -23,7 +23,8 @@ from semloco.bench.results import (
     WedgeSummary,
 )
 from semloco.bench.runner import load_stored, run_all, run_key, spec_fields
-from semloco.bench.sweep import format_sweep, sweep_cell, sweep_csv, write_sweep_report
+from semloco.bench.sweep import sweep_cell
+from semloco.bench.sweep_report import format_sweep, sweep_csv, write_sweep_report
 from semloco.bench.trail import TrailRun, run_one, write_trail_report
 from semloco.envs.config import EnvConfig
 from semloco.sim.failures import Failure

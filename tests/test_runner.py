@@ -11,7 +11,8 @@ import pytest
 
 from semloco.bench.results import JsonRecord
 from semloco.bench.runner import run_all, run_specs
-from semloco.bench.sweep import run_sweep, write_sweep_report
+from semloco.bench.sweep import run_sweep
+from semloco.bench.sweep_report import write_sweep_report
 
 
 @dataclass(frozen=True)

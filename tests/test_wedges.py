@@ -49,7 +49,7 @@ def test_a_wedge_run_on_the_continuous_surface_is_stored_apart_from_one_on_the_h
 
 
 def test_a_wedge_run_on_another_catalogue_is_keyed_by_that_catalogues_physics(tmp_path):
-    from semloco.bench.trail import physics_digest
+    from semloco.bench.runner import physics_digest
     from semloco.resources import data_path
 
     text = (data_path("envs") / "terrains.toml").read_text()

@@ -87,7 +87,8 @@ def _ablation(out: Path, seeds: int, seg: Path, device: str, scratch_size: str) 
 
 def _sweep(out: Path, ckpt: Path, workers: int) -> dict:
     """Stage 5: the per-terrain safety sweep with the learned policy's speeds; returns its report."""
-    from semloco.bench.sweep import learned_speeds, run_sweep, write_sweep_report
+    from semloco.bench.sweep import learned_speeds, run_sweep
+    from semloco.bench.sweep_report import write_sweep_report
 
     _say("5/6 per-terrain safety sweep")
     sweep = run_sweep(list(SWEEP_TERRAINS), trials=5, workers=workers, run_dir=out / "sweep" / "runs")

@@ -5,7 +5,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 
-from semloco.bench.results import _OMIT_NONE, JsonRecord, _check_failure_count
+from semloco.bench.records import OMIT_NONE, JsonRecord, check_failure_count
 from semloco.sim.failures import Failure
 
 
@@ -24,7 +24,7 @@ class FieldResult(JsonRecord):
     seed: int
     terrain_seed: int
     profile: str
-    controller: str | None = field(default=None, metadata={_OMIT_NONE: True})
+    controller: str | None = field(default=None, metadata={OMIT_NONE: True})
     reached: bool
     time_s: float
     failures: int
@@ -37,7 +37,7 @@ class FieldResult(JsonRecord):
     wall_s: float = 0.0
 
     def __post_init__(self):
-        _check_failure_count(self)
+        check_failure_count(self)
         if len(self.path_x_m) != len(self.path_y_m):
             raise ValueError("FieldResult: path_x_m and path_y_m differ in length")
 

@@ -57,7 +57,7 @@ def redraw_report(path: Path | str) -> list[Path]:
         name = "trail_paths" if path.stem == "trail" else f"{path.stem}_paths"
         return list(save_figure(path_plot(TrailReport.from_json(data)), path.with_name(name)))
     if kind == "sweep":
-        from semloco.bench.sweep import sweep_figure
+        from semloco.bench.sweep_report import sweep_figure
 
         return list(save_figure(sweep_figure(SweepReport.from_json(data)), path.with_suffix("")))
     if kind == "perf":

@@ -21,89 +21,10 @@ A failure inside a run is a `semloco.sim.failures.Failure`.
 
 from __future__ import annotations
 
-import functools
-import types
-import typing
-from dataclasses import MISSING, dataclass, field, fields
-from typing import Any, TypeVar
+from dataclasses import dataclass, field
 
+from semloco.bench.records import OMIT_NONE, JsonRecord, check_failure_count
 from semloco.sim.failures import FALL_CAUSES, Failure
-
-R = TypeVar("R", bound="JsonRecord")
-
-_OMIT_NONE = "omit_none"  # field metadata: leave the key out of to_json() while the value is None
-
-
-class JsonRecord:
-    """Base of the records: `to_json` / `from_json` derived from the dataclass fields.
-
-    Values are written as they are, except nested records (their own ``to_json``) and tuples
-    (JSON lists); reading turns lists back into tuples and nested dicts back into records,
-    as the field's type hint says.
-    """
-
-    def to_json(self) -> dict[str, Any]:
-        """A JSON-able dict of the fields, in field order."""
-        out = {}
-        for f in fields(self):  # type: ignore[arg-type]
-            value = getattr(self, f.name)
-            if value is None and f.metadata.get(_OMIT_NONE):
-                continue
-            out[f.name] = _encode(value)
-        return out
-
-    @classmethod
-    def from_json(cls: type[R], data: dict[str, Any]) -> R:
-        """Read a record written by `to_json` (or by an earlier version, see the module)."""
-        if not isinstance(data, dict):
-            raise ValueError(f"{cls.__name__}: expected a JSON object, got {type(data).__name__}")
-        hints = _hints(cls)
-        kwargs = {}
-        for f in fields(cls):  # type: ignore[arg-type]
-            if f.name in data:
-                kwargs[f.name] = _decode(hints[f.name], data[f.name])
-            elif f.default is MISSING and f.default_factory is MISSING:
-                raise ValueError(f"{cls.__name__} record has no {f.name!r} (keys: {sorted(data)})")
-        return cls(**kwargs)
-
-
-@functools.cache
-def _hints(cls: type) -> dict[str, Any]:
-    return typing.get_type_hints(cls)
-
-
-def _encode(value: Any) -> Any:
-    if hasattr(value, "to_json"):
-        return value.to_json()
-    if isinstance(value, tuple | list):
-        return [_encode(v) for v in value]
-    if isinstance(value, dict):
-        return {k: _encode(v) for k, v in value.items()}
-    return value
-
-
-def _decode(hint: Any, value: Any) -> Any:
-    if value is None:
-        return None
-    origin = typing.get_origin(hint)
-    if origin in (typing.Union, types.UnionType):
-        args = [a for a in typing.get_args(hint) if a is not type(None)]
-        return _decode(args[0], value) if len(args) == 1 else value  # a union of scalars
-    if origin is tuple:
-        return tuple(_decode(typing.get_args(hint)[0], v) for v in value)
-    if origin is dict:
-        return {k: _decode(typing.get_args(hint)[1], v) for k, v in value.items()}
-    if isinstance(hint, type) and hasattr(hint, "from_json"):
-        return hint.from_json(value)
-    return value
-
-
-def _check_failure_count(record: Any) -> None:
-    if record.failures != len(record.failure_log):
-        raise ValueError(
-            f"{type(record).__name__}: failures = {record.failures} but the log holds "
-            f"{len(record.failure_log)} failures"
-        )
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -136,13 +57,13 @@ class TrailResult(JsonRecord):
     seed: int
     physics: str = ""  # absent in runs stored before the digests were keyed
     checkpoint: str = ""
-    terrain_seed: int | None = field(default=None, metadata={_OMIT_NONE: True})
+    terrain_seed: int | None = field(default=None, metadata={OMIT_NONE: True})
     profile: str | None = field(
-        default=None, metadata={_OMIT_NONE: True}
+        default=None, metadata={OMIT_NONE: True}
     )  # None: stored before profiles (ideal)
     # who steered (`semloco.bench.trail.STEERING`); None: stored before it was chosen (odometry)
-    steering: str | None = field(default=None, metadata={_OMIT_NONE: True})
-    controller: str | None = field(default=None, metadata={_OMIT_NONE: True})
+    steering: str | None = field(default=None, metadata={OMIT_NONE: True})
+    controller: str | None = field(default=None, metadata={OMIT_NONE: True})
     trail_length_m: float
     completed: bool
     traversal_time_s: float
@@ -156,7 +77,7 @@ class TrailResult(JsonRecord):
     wall_s: float
 
     def __post_init__(self) -> None:
-        _check_failure_count(self)
+        check_failure_count(self)
         if not self.traversal_time_s >= 0.0:
             raise ValueError(f"traversal_time_s must be ≥ 0, got {self.traversal_time_s}")
 
@@ -192,9 +113,9 @@ class TrailSummary(JsonRecord):
     paper_time_min: float | None
     paper_failures: int | str | None
     # "<kind> on <terrain>" → count over every seed; absent in reports written before it
-    failure_causes: dict[str, int] | None = field(default=None, metadata={_OMIT_NONE: True})
+    failure_causes: dict[str, int] | None = field(default=None, metadata={OMIT_NONE: True})
     # "<slip|bump> on <terrain>" → count of falls; absent where no fall recorded a cause
-    fall_causes: dict[str, int] | None = field(default=None, metadata={_OMIT_NONE: True})
+    fall_causes: dict[str, int] | None = field(default=None, metadata={OMIT_NONE: True})
 
     def __post_init__(self) -> None:
         if not 0 <= self.completed <= self.runs:
@@ -211,10 +132,10 @@ class TrailReport(JsonRecord):
 
     trail: str
     profile: str | None = field(
-        default=None, metadata={_OMIT_NONE: True}
+        default=None, metadata={OMIT_NONE: True}
     )  # None: stored before profiles (ideal)
     # who steered every run (`semloco.bench.trail.STEERING`); None: before it was chosen (odometry)
-    steering: str | None = field(default=None, metadata={_OMIT_NONE: True})
+    steering: str | None = field(default=None, metadata={OMIT_NONE: True})
     repeats: int
     workers: int
     wall_s: float
@@ -246,17 +167,17 @@ class SweepTrial(JsonRecord):
     terrain: str
     speed_mps: float
     trial: int
-    terrain_seed: int | None = field(default=None, metadata={_OMIT_NONE: True})
+    terrain_seed: int | None = field(default=None, metadata={OMIT_NONE: True})
     profile: str | None = field(
-        default=None, metadata={_OMIT_NONE: True}
+        default=None, metadata={OMIT_NONE: True}
     )  # None: stored before profiles (ideal)
     success: bool
     failure: str | None
-    cause: str | None = field(default=None, metadata={_OMIT_NONE: True})
+    cause: str | None = field(default=None, metadata={OMIT_NONE: True})
     x_m: float
     time_s: float
-    distance_m: float | None = field(default=None, metadata={_OMIT_NONE: True})
-    failure_kinds: tuple[str, ...] | None = field(default=None, metadata={_OMIT_NONE: True})
+    distance_m: float | None = field(default=None, metadata={OMIT_NONE: True})
+    failure_kinds: tuple[str, ...] | None = field(default=None, metadata={OMIT_NONE: True})
 
     def __post_init__(self) -> None:
         if self.failure_kinds is not None and (bool(self.failure_kinds) == self.success):
@@ -309,8 +230,8 @@ class SweepCell(JsonRecord):
     failures: tuple[str, ...]
     max_safe_speed_mps: float
     catalogue_max_safe_speed_mps: float
-    fall_causes: dict[str, int] | None = field(default=None, metadata={_OMIT_NONE: True})
-    fall_rates: dict[str, FallRate] | None = field(default=None, metadata={_OMIT_NONE: True})
+    fall_causes: dict[str, int] | None = field(default=None, metadata={OMIT_NONE: True})
+    fall_rates: dict[str, FallRate] | None = field(default=None, metadata={OMIT_NONE: True})
 
     def __post_init__(self) -> None:
         bad = {s: r for s, r in self.success_rate.items() if not 0.0 <= r <= 1.0}
@@ -339,16 +260,16 @@ class SweepReport(JsonRecord):
     """
 
     profile: str | None = field(
-        default=None, metadata={_OMIT_NONE: True}
+        default=None, metadata={OMIT_NONE: True}
     )  # None: stored before profiles (ideal)
     speeds_mps: tuple[float, ...]
     trials: int
     swing_height_m: float | None = None  # absent in sweeps stored before it could be set
-    distance_m: float | None = field(default=None, metadata={_OMIT_NONE: True})  # long-course: per cell
+    distance_m: float | None = field(default=None, metadata={OMIT_NONE: True})  # long-course: per cell
     terrains: dict[str, SweepCell]
     runs: tuple[SweepTrial, ...]
     wall_s: float
-    learned: dict[str, LearnedSpeedCell] | None = field(default=None, metadata={_OMIT_NONE: True})
+    learned: dict[str, LearnedSpeedCell] | None = field(default=None, metadata={OMIT_NONE: True})
 
     def __post_init__(self) -> None:
         if self.trials < 1 or not self.speeds_mps:
@@ -368,13 +289,13 @@ class WedgeResult(JsonRecord):
     speed_mps: float
     seed: int
     physics: str = ""
-    terrain_seed: int | None = field(default=None, metadata={_OMIT_NONE: True})
+    terrain_seed: int | None = field(default=None, metadata={OMIT_NONE: True})
     profile: str | None = field(
-        default=None, metadata={_OMIT_NONE: True}
+        default=None, metadata={OMIT_NONE: True}
     )  # None: stored before profiles (ideal)
     foot_contact: str = "hfield"  # what the feet stood on (`semloco.terrain.world.WorldConfig`)
-    catalogue: str | None = field(default=None, metadata={_OMIT_NONE: True})  # None: the shipped one
-    controller: str | None = field(default=None, metadata={_OMIT_NONE: True})
+    catalogue: str | None = field(default=None, metadata={OMIT_NONE: True})  # None: the shipped one
+    controller: str | None = field(default=None, metadata={OMIT_NONE: True})
     distance_m: float
     wedges: int
     failures: int
@@ -383,7 +304,7 @@ class WedgeResult(JsonRecord):
     wall_s: float
 
     def __post_init__(self) -> None:
-        _check_failure_count(self)
+        check_failure_count(self)
         if self.wedges < 0:
             raise ValueError(f"wedges must be ≥ 0, got {self.wedges}")
 
@@ -408,10 +329,10 @@ class WedgeReport(JsonRecord):
 
     trail: str
     profile: str | None = field(
-        default=None, metadata={_OMIT_NONE: True}
+        default=None, metadata={OMIT_NONE: True}
     )  # None: stored before profiles (ideal)
     foot_contact: str = "hfield"
-    catalogue: str | None = field(default=None, metadata={_OMIT_NONE: True})  # None: the shipped one
+    catalogue: str | None = field(default=None, metadata={OMIT_NONE: True})  # None: the shipped one
     seeds: int
     force_n: float
     hold_s: float
@@ -442,11 +363,11 @@ class ClosedLoopResult(JsonRecord):
     failure_log: tuple[Failure, ...]
     time_s: float
     segments: tuple[SegmentSpeed, ...]
-    terrain_seed: int | None = field(default=None, metadata={_OMIT_NONE: True})
-    profile: str | None = field(default=None, metadata={_OMIT_NONE: True})  # None: before profiles: ideal
+    terrain_seed: int | None = field(default=None, metadata={OMIT_NONE: True})
+    profile: str | None = field(default=None, metadata={OMIT_NONE: True})  # None: before profiles: ideal
 
     def __post_init__(self) -> None:
-        _check_failure_count(self)
+        check_failure_count(self)
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -473,7 +394,7 @@ class UnseenReport(JsonRecord):
 
     profile: str
     # who steered (`semloco.bench.trail.STEERING`); None: before it was chosen (odometry)
-    steering: str | None = field(default=None, metadata={_OMIT_NONE: True})
+    steering: str | None = field(default=None, metadata={OMIT_NONE: True})
     repeats: int
     rows: tuple[UnseenRow, ...]
     wall_s: float

@@ -33,8 +33,8 @@ from dataclasses import dataclass, fields, is_dataclass
 from pathlib import Path
 from typing import TYPE_CHECKING, Any, Generic, TypeVar
 
+from semloco.bench.records import JsonRecord
 from semloco.bench.report import stamped
-from semloco.bench.results import JsonRecord
 from semloco.config import settings_digest
 
 if TYPE_CHECKING:
@@ -286,3 +286,16 @@ def run_specs(
     started = time.perf_counter()
     results = run_all(fn, specs, args, workers, run_dir, ray_address, progress, result_type=result_type)
     return Runs(tuple(results), time.perf_counter() - started)
+
+
+def physics_digest(trail: str, catalogue_path: str | None = None, foot_contact: str | None = None) -> str:
+    """Digest of the trail's terrain classes (safe speeds included) and of what the feet stand
+    on (``foot_contact``; None: the world's default) for stored-run keys, from the catalogue at
+    ``catalogue_path`` (None: the shipped one)."""
+    from semloco.terrain import load_catalogue, load_trail
+    from semloco.terrain.catalogue import catalogue_digest
+    from semloco.terrain.foot_ground import DEFAULT_FOOT_CONTACT, contact_tag
+
+    catalogue = load_catalogue(catalogue_path)
+    classes = [catalogue[name] for name in load_trail(trail, catalogue).terrains()]
+    return catalogue_digest(classes) + contact_tag(foot_contact or DEFAULT_FOOT_CONTACT)

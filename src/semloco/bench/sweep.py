@@ -25,7 +25,7 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from semloco.bench.report import csv_text, markdown_table, profile_note, profile_suffix, write_report
+from semloco.bench.report import profile_suffix
 from semloco.bench.results import FallRate, LearnedSpeedCell, SweepCell, SweepReport, SweepTrial, TrailResult
 from semloco.bench.runner import controller_for_runs, run_specs
 from semloco.control import GaitSelector
@@ -34,8 +34,6 @@ from semloco.sim.failures import Failure
 from semloco.terrain.seeds import CALIBRATION
 
 if TYPE_CHECKING:
-    from matplotlib.figure import Figure
-
     from semloco.control import ControllerConfig
 
 DEFAULT_SPEEDS = (0.5, 0.75, 1.0, 1.25, 1.5)
@@ -221,6 +219,30 @@ def max_safe_speed(results: Sequence[SweepTrial], speeds) -> float:
     return safe
 
 
+def _check_sweep(catalogue, terrains, speeds, trials, workers, distance_m, profile) -> None:
+    """Refuse a sweep's bad arguments before any walking."""
+    unknown = sorted(set(terrains) - set(catalogue))
+    if unknown:
+        raise ValueError(f"unknown terrain(s) {unknown}; known: {', '.join(sorted(catalogue))}")
+    if trials < 1 or not speeds:
+        raise ValueError("need at least one trial and one speed")
+    if workers < 1:
+        raise ValueError(f"workers must be ≥ 1, got {workers}")
+    if distance_m is not None and not (np.isfinite(distance_m) and distance_m >= trials):
+        raise ValueError(f"distance_m must be at least 1 m per trial, got {distance_m} for {trials} trials")
+    robot_profile(profile)
+
+
+def _physics_digests(catalogue, terrains) -> dict[str, str]:
+    """Each class's physics for the trials' keys: its entry less ``max_safe_speed_mps`` (what the
+    sweep measures: ``--write`` would void every run) and the feet's contact on its course."""
+    from semloco.terrain.catalogue import catalogue_digest
+    from semloco.terrain.foot_ground import DEFAULT_FOOT_CONTACT, contact_tag
+
+    feet = contact_tag(DEFAULT_FOOT_CONTACT)
+    return {t: catalogue_digest([catalogue[t]], exclude=("max_safe_speed_mps",)) + feet for t in terrains}
+
+
 def run_sweep(
     terrains: list[str] | None = None,
     speeds=DEFAULT_SPEEDS,
@@ -251,24 +273,11 @@ def run_sweep(
     ``ray_address`` runs the trials on Ray (see `semloco.bench.runner.run_all`).
     """
     from semloco.terrain import load_catalogue
-    from semloco.terrain.catalogue import catalogue_digest
-    from semloco.terrain.foot_ground import DEFAULT_FOOT_CONTACT, contact_tag
 
     catalogue = load_catalogue(catalogue_path)
     terrains = list(terrains or catalogue)
-    unknown = sorted(set(terrains) - set(catalogue))
-    if unknown:
-        raise ValueError(f"unknown terrain(s) {unknown}; known: {', '.join(sorted(catalogue))}")
-    if trials < 1 or not speeds:
-        raise ValueError("need at least one trial and one speed")
-    if workers < 1:
-        raise ValueError(f"workers must be ≥ 1, got {workers}")
-    if distance_m is not None and not (np.isfinite(distance_m) and distance_m >= trials):
-        raise ValueError(f"distance_m must be at least 1 m per trial, got {distance_m} for {trials} trials")
-    robot_profile(profile)  # an unknown profile fails before any walking
-    # max_safe_speed_mps is what the sweep measures: leave it out, or --write would void every run
-    feet = contact_tag(DEFAULT_FOOT_CONTACT)  # the courses' feet: the world's default contact
-    digest = {t: catalogue_digest([catalogue[t]], exclude=("max_safe_speed_mps",)) + feet for t in terrains}
+    _check_sweep(catalogue, terrains, speeds, trials, workers, distance_m, profile)
+    digest = _physics_digests(catalogue, terrains)
     controller = controller_for_runs(controller_config)
     per_trial = None if distance_m is None else round(float(distance_m) / trials, 6)
     specs = [
@@ -340,13 +349,6 @@ def max_safe_speed_from_rates(rates: dict[str, FallRate], speeds) -> float:
     return safe
 
 
-def _failures_text(cell: SweepCell) -> str:
-    """The failure kinds of a cell, a fall with its causes: ``"fall (2 bump, 1 slip), stuck"``."""
-    causes = ", ".join(f"{n} {c}" for c, n in (cell.fall_causes or {}).items())
-    kinds = [f"fall ({causes})" if k == "fall" and causes else k for k in cell.failures]
-    return ", ".join(kinds) or "-"
-
-
 def set_catalogue_value(text: str, terrain: str, key: str, value: float) -> str:
     """``text`` of a catalogue TOML with ``key = value`` set in ``[terrain.<terrain>]`` (the
     rest of the file, comments included, unchanged)."""
@@ -373,26 +375,6 @@ def write_max_safe_speeds(report: SweepReport, catalogue_path: Path) -> None:
     for name, cell in report.terrains.items():
         text = set_catalogue_value(text, name, "max_safe_speed_mps", cell.max_safe_speed_mps)
     catalogue_path.write_text(text)
-
-
-def format_sweep(report: SweepReport) -> str:
-    """The success-rate table: one row per class, one column per speed (Markdown)."""
-    speeds = report.speeds_mps
-    header = ["terrain", *(f"{s:g} m/s" for s in speeds), "max safe (m/s)", "failures"]
-    rows = [
-        [
-            name,
-            *(f"{cell.rate(s):.0%}" for s in speeds),
-            f"{cell.max_safe_speed_mps:g}",
-            _failures_text(cell),
-        ]
-        for name, cell in report.terrains.items()
-    ]
-    return markdown_table(header, rows)
-
-
-# the paper's per-terrain safety facts (Fig. 5): the fastest fixed skill that never failed
-PAPER_MAX_SAFE_SPEED_MPS = {"asphalt": 1.25, "rock": 0.5}
 
 
 def learned_speeds(
@@ -433,91 +415,3 @@ def learned_speeds(
             failures=int(sum(r.failures for r in rs)),
         )
     return out
-
-
-def sweep_csv(report: SweepReport) -> str:
-    """One CSV line per trial; a last ``cause`` column once any trial has a fall cause."""
-    header = ["terrain", "speed_mps", "trial", "success", "failure", "x_m", "time_s"]
-    rows = [
-        [r.terrain, r.speed_mps, r.trial, r.success, r.failure or "", f"{r.x_m:.3f}", f"{r.time_s:.2f}"]
-        for r in report.runs
-    ]
-    if any(r.cause for r in report.runs):  # sweeps stored before causes were kept read as they were
-        header.append("cause")
-        rows = [[*row, r.cause or ""] for row, r in zip(rows, report.runs, strict=True)]
-    return csv_text(header, rows, line_end="\n")
-
-
-def sweep_markdown(report: SweepReport) -> str:
-    """The report's Markdown: the success-rate table, then safe speeds (ours, paper's) and the
-    learned policy's mean speed per class."""
-    learned = report.learned or {}
-    rows = []
-    for name, cell in report.terrains.items():
-        paper = PAPER_MAX_SAFE_SPEED_MPS.get(name)
-        lv = learned[name].mean_speed_mps if name in learned else None
-        rows.append(
-            [
-                name,
-                f"{cell.max_safe_speed_mps:g}",
-                "—" if paper is None else paper,
-                "—" if lv is None else f"{lv:.2f}",
-            ]
-        )
-    header = ["terrain", "max safe, ours (m/s)", "max safe, paper (m/s)", "learned policy's mean speed (m/s)"]
-    lines = [
-        f"Safe-speed sweep{profile_note(report.profile)}: success rate over {report.trials} "
-        "trials per cell (a trial succeeds "
-        "when the robot crosses the class's stretch without a failure).",
-        "",
-        format_sweep(report),
-        "",
-        markdown_table(header, rows),
-        *_fall_rate_lines(report),
-    ]
-    return "\n".join(lines) + "\n"
-
-
-def _fall_rate_lines(report: SweepReport) -> list[str]:
-    """A long-course sweep's failures per 100 m with their intervals, and P(5/5)."""
-    cells = {n: c for n, c in report.terrains.items() if c.fall_rates}
-    if not cells:
-        return []
-    speeds = report.speeds_mps
-    rows = [[name, *(_rate_text(cell.fall_rates[str(s)]) for s in speeds)] for name, cell in cells.items()]
-    return [
-        "",
-        f"Failures per 100 m [exact 95 % Poisson interval], over {report.distance_m:g} m of the class per "
-        f"cell in {report.trials} trials on fresh terrain, the robot put back after each; then the "
-        f"chance that five trials of {PAPER_TRIAL_M:g} m all succeed:",
-        "",
-        markdown_table(["terrain", *(f"{s:g} m/s" for s in speeds)], rows),
-    ]
-
-
-def _rate_text(rate: FallRate) -> str:
-    return (
-        f"{rate.per_100m:.2g} [{rate.low_per_100m:.2g}, {rate.high_per_100m:.2g}] ({rate.failures}); "
-        f"P(5/5) {rate.p_all_of_five:.2f}"
-    )
-
-
-def sweep_figure(report: SweepReport) -> Figure:
-    """The report's figure (the paper's Fig. 6 layout): success rate against commanded speed per
-    class, the paper's safe speeds (`PAPER_MAX_SAFE_SPEED_MPS`) and, where measured, the
-    learned policy's mean speed marked (`semloco.bench.figures.sweep_success_figure`)."""
-    from semloco.bench.figures import sweep_success_figure
-
-    return sweep_success_figure(report, PAPER_MAX_SAFE_SPEED_MPS)
-
-
-def write_sweep_report(report: SweepReport, out: Path) -> None:
-    """``sweep.json``, ``sweep.csv``, ``sweep.md``, ``sweep.png`` and ``sweep.svg`` in ``out``."""
-    write_report(
-        out,
-        "sweep",
-        report.to_json(),
-        csv=sweep_csv(report),
-        markdown=sweep_markdown(report),
-        picture=sweep_figure(report),
-    )

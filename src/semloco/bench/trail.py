@@ -38,7 +38,7 @@ from semloco.bench.report import (
     write_report,
 )
 from semloco.bench.results import TrailPath, TrailReport, TrailResult, TrailSummary
-from semloco.bench.runner import controller_for_runs, run_specs, spec_fields
+from semloco.bench.runner import controller_for_runs, physics_digest, run_specs, spec_fields
 from semloco.bench.steering import STEERING, operator_steers
 from semloco.policies import display_name, make_policy, policy_info
 from semloco.robot.profiles import DEFAULT_PROFILE, robot_profile
@@ -100,19 +100,6 @@ class TrailRun:
     def slug(self) -> str:
         name = re.sub(r"[^A-Za-z0-9_.-]+", "_", self.policy.replace("/", "_"))[-80:]
         return f"{name}-{Path(self.trail).stem}{profile_suffix(self.profile)}-seed{self.seed}"
-
-
-def physics_digest(trail: str, catalogue_path: str | None = None, foot_contact: str | None = None) -> str:
-    """Digest of the trail's terrain classes (safe speeds included) and of what the feet stand
-    on (``foot_contact``; None: the world's default) for stored-run keys, from the catalogue at
-    ``catalogue_path`` (None: the shipped one)."""
-    from semloco.terrain import load_catalogue, load_trail
-    from semloco.terrain.catalogue import catalogue_digest
-    from semloco.terrain.foot_ground import DEFAULT_FOOT_CONTACT, contact_tag
-
-    catalogue = load_catalogue(catalogue_path)
-    classes = [catalogue[name] for name in load_trail(trail, catalogue).terrains()]
-    return catalogue_digest(classes) + contact_tag(foot_contact or DEFAULT_FOOT_CONTACT)
 
 
 def trail_runs(

@@ -30,7 +30,7 @@ import numpy as np
 from semloco.bench.fall_rules import WEDGE_FORCE_N, WEDGE_HOLD_S  # the wedge, as the fall rules see it
 from semloco.bench.report import markdown_table, profile_note, profile_suffix, write_report
 from semloco.bench.results import WedgeReport, WedgeResult, WedgeSummary
-from semloco.bench.runner import controller_for_runs, run_specs, spec_fields
+from semloco.bench.runner import controller_for_runs, physics_digest, run_specs, spec_fields
 from semloco.robot import a1
 from semloco.robot.profiles import DEFAULT_PROFILE, robot_profile
 from semloco.sim.failures import Failure
@@ -166,7 +166,6 @@ def run_wedge_bench(
     settings (None: the env's defaults); all three are part of every run's key, and so is the
     digest of the trail's classes in ``catalogue_path`` (None: the shipped catalogue).
     """
-    from semloco.bench.trail import physics_digest
     from semloco.terrain.world import WorldConfig
 
     if seeds < 1 or workers < 1:

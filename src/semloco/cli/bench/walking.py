@@ -150,7 +150,8 @@ def add_sweep(bench) -> None:
 
 
 def _run_sweep(args) -> int:
-    from semloco.bench.sweep import format_sweep, run_sweep, write_max_safe_speeds
+    from semloco.bench.sweep import run_sweep, write_max_safe_speeds
+    from semloco.bench.sweep_report import format_sweep
     from semloco.resources import data_path
 
     def progress(r):
@@ -193,7 +194,7 @@ def _run_sweep(args) -> int:
         )
         report = replace(report, learned=learned)  # reports are frozen
     if args.report is not None:
-        from semloco.bench.sweep import write_sweep_report
+        from semloco.bench.sweep_report import write_sweep_report
 
         write_sweep_report(report, args.report)
     if args.write:
