@@ -34,8 +34,16 @@ setup-display:  ## a virtual X display (Xvfb) for the teleop test, when apt-get 
 demo: setup  ## the main job: record demonstrations, train the speed policy, walk a trail, write reports/demo/
 	$(BIN)/semloco demo --out reports/demo
 
-test: setup  ## the default test run (fast; no slow-marked tests)
-	$(BIN)/python -m pytest
+# The default run on parallel workers (pytest-xdist: PYTEST_WORKERS processes, `auto` one per
+# core; `--dist loadgroup` from pyproject.toml keeps the tests that share a costly module fixture,
+# e.g. a Ray cluster, on one worker), its wall time printed at the end; PYTEST_WORKERS=0 runs
+# them one after another in one process. PYTEST_ARGS adds options, e.g. PYTEST_ARGS=--durations=20
+PYTEST_WORKERS ?= auto
+PYTEST_ARGS ?=
+test: setup  ## the default test run (parallel workers; no slow-marked tests), its wall time printed
+	@start=$$(date +%s); $(BIN)/python -m pytest -n $(PYTEST_WORKERS) $(PYTEST_ARGS); status=$$?; \
+	echo "make test: $$(( $$(date +%s) - start )) s wall time (pytest -n $(PYTEST_WORKERS), exit $$status)"; \
+	exit $$status
 
 test-all: setup
 	$(BIN)/python -m pytest -m "slow or not slow"

@@ -45,6 +45,11 @@ def _demos(root, n: int, seed: int):
     return root
 
 
+# on parallel workers (`make test`), the whole module on one worker: its tests share the
+# fixtures' folder (demonstrations, their feature cache, checkpoints)
+pytestmark = pytest.mark.xdist_group("bc")
+
+
 @pytest.fixture(scope="module")
 def setup(tmp_path_factory):
     d = tmp_path_factory.mktemp("bc")
@@ -57,18 +62,12 @@ def setup(tmp_path_factory):
     return _demos(d / "train", 32, 0), _demos(d / "val", 12, 1), seg, d
 
 
-def test_region_mask_on_the_feature_grid_is_the_trapezoid():
-    m = region_mask_for((240, 424), 0.0, (60, 106))
-    assert abs(int(m.sum()) - int(trapezoid_mask(60, 106).sum())) <= 0.1 * m.sum()
-    cropped = region_mask_for((240, 424), 0.5, (15, 53))
-    assert cropped.any() and not cropped[: 15 // 2].any()  # the region is in the bottom quarter
-
-
-@pytest.mark.parametrize("embedding", ["hidden", "class-label"])
-def test_frozen_embeddings_train_the_head_on_cached_region_features(setup, embedding):
+def _two_epochs_then_resumed(setup, embedding: str, epochs: int) -> tuple[dict, dict, object]:
+    """Train ``embedding`` for two epochs, then resume the run to ``epochs``: both results and
+    the checkpoint."""
     train, val, seg, d = setup
     out = d / f"{embedding}.pt"
-    r = train_speed_policy(
+    first = train_speed_policy(
         train,
         out,
         TrainConfig(embedding=embedding, epochs=2, batch_size=4),
@@ -77,18 +76,57 @@ def test_frozen_embeddings_train_the_head_on_cached_region_features(setup, embed
         device="cpu",
         progress=False,
     )
-    assert r["epoch"] == 2 and r["val_mse"] is not None
-    assert list((train / "cache").glob("hidden-*.npz"))
-    r = train_speed_policy(
+    resumed = train_speed_policy(
         train,
         out,
-        TrainConfig(embedding=embedding, epochs=40, batch_size=4),
+        TrainConfig(embedding=embedding, epochs=epochs, batch_size=4),
         val_demos=val,
         segmentation=seg,
         device="cpu",
         resume=True,
         progress=False,
     )  # resumed from epoch 2
+    return first, resumed, out
+
+
+@pytest.fixture(scope="module")
+def hidden_policy(setup):
+    """The ``hidden`` head trained 2 epochs, then resumed to 40 (batches of 4): the trained
+    policy of the tests that judge what the head learned."""
+    return _two_epochs_then_resumed(setup, "hidden", 40)
+
+
+@pytest.fixture(scope="module")
+def one_epoch_policy(setup):
+    """A speed policy after one epoch of the default recipe: for the tests that use a policy."""
+    train, _, seg, d = setup
+    ck = d / "one_epoch.pt"
+    train_speed_policy(train, ck, TrainConfig(epochs=1), segmentation=seg, device="cpu", progress=False)
+    return ck
+
+
+# the epochs each embedding's run is resumed to: what the hidden head learned is judged (it needs
+# 40); the class-label run is judged on its resume and its outputs only
+RESUMED_EPOCHS = {"hidden": 40, "class-label": 4}
+
+
+def test_region_mask_on_the_feature_grid_is_the_trapezoid():
+    m = region_mask_for((240, 424), 0.0, (60, 106))
+    assert abs(int(m.sum()) - int(trapezoid_mask(60, 106).sum())) <= 0.1 * m.sum()
+    cropped = region_mask_for((240, 424), 0.5, (15, 53))
+    assert cropped.any() and not cropped[: 15 // 2].any()  # the region is in the bottom quarter
+
+
+@pytest.mark.parametrize("embedding", ["hidden", "class-label"])
+def test_frozen_embeddings_train_the_head_on_cached_region_features(setup, embedding, request):
+    train, val, _, _ = setup
+    if embedding == "hidden":
+        first, r, out = request.getfixturevalue("hidden_policy")
+    else:
+        first, r, out = _two_epochs_then_resumed(setup, embedding, RESUMED_EPOCHS[embedding])
+    assert first["epoch"] == 2 and first["val_mse"] is not None
+    assert list((train / "cache").glob("hidden-*.npz"))
+    assert r["epoch"] == RESUMED_EPOCHS[embedding]  # resumed from epoch 2
     policy = SpeedPolicy.from_checkpoint(out)
     if embedding == "hidden":
         assert r["val_mse"] < 0.5 * 0.16  # the variance of the commands: the head learned the looks
@@ -133,12 +171,9 @@ def test_scratch_trains_the_whole_network_end_to_end(setup):
     assert isinstance(policy(_frame_of(val, 1)), float)
 
 
-def test_per_segment_r2_and_pictures(setup):
-    train, val, seg, d = setup
-    out = d / "r2.pt"
-    train_speed_policy(
-        train, out, TrainConfig(epochs=40, batch_size=4), segmentation=seg, device="cpu", progress=False
-    )
+def test_per_segment_r2_and_pictures(setup, hidden_policy):
+    _, val, _, _ = setup
+    *_, out = hidden_policy  # the default recipe's embedding, 40 epochs in batches of 4
     policy = SpeedPolicy.from_checkpoint(out)
     report = segment_r2(policy, val)
     assert report["r2"] > 0.8 and len(report["segments"]) == 2
@@ -219,13 +254,10 @@ def test_bad_input_is_reported_before_work(setup, tmp_path, capsys):
     assert (tmp_path / "p_curves.png").exists()  # training curves beside the checkpoint
 
 
-def test_policy_drives_the_env_from_its_camera(setup):
+def test_policy_drives_the_env_from_its_camera(one_epoch_policy):
     from semloco.envs import make_terrain_env
 
-    train, _, seg, d = setup
-    ck = d / "env.pt"
-    train_speed_policy(train, ck, TrainConfig(epochs=1), segmentation=seg, device="cpu", progress=False)
-    policy = SpeedPolicy.from_checkpoint(ck)
+    policy = SpeedPolicy.from_checkpoint(one_epoch_policy)
     env = make_terrain_env(trail="grass", image_size=(W, H))
     try:
         obs, _ = env.reset(seed=0)
@@ -253,10 +285,9 @@ def test_class_label_cache_matches_the_policy_features(setup):
     assert (cached[3].astype(np.float32).argmax(-1) == direct.argmax(-1)).mean() > 0.95
 
 
-def test_closed_loop_walks_the_trail_with_the_policy(setup, capsys):
-    train, val, seg, d = setup
-    ck = d / "loop.pt"
-    train_speed_policy(train, ck, TrainConfig(epochs=1), segmentation=seg, device="cpu", progress=False)
+def test_closed_loop_walks_the_trail_with_the_policy(setup, one_epoch_policy, capsys):
+    _, val, _, _ = setup
+    ck = one_epoch_policy
     assert (
         main(
             [
@@ -326,14 +357,10 @@ def test_ablation_bench_runs_every_embedding_and_resumes(setup, tmp_path, capsys
     assert "unknown embeddings" in capsys.readouterr().err
 
 
-def test_video_of_the_learned_policy_walking(setup, tmp_path):
+def test_video_of_the_learned_policy_walking(one_epoch_policy, tmp_path):
     pytest.importorskip("imageio_ffmpeg")
     from semloco.demo import record_video
 
-    train, _, seg, d = setup
-    ck = d / "video.pt"
-    if not ck.exists():
-        train_speed_policy(train, ck, TrainConfig(epochs=1), segmentation=seg, device="cpu", progress=False)
-    path = record_video(ck, "grass", tmp_path / "walk.mp4", max_steps=3)
+    path = record_video(one_epoch_policy, "grass", tmp_path / "walk.mp4", max_steps=3)
     data = path.read_bytes()
     assert data[4:8] == b"ftyp" and len(data) > 1000  # an MP4 container with frames in it

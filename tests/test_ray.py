@@ -18,6 +18,9 @@ ray = pytest.importorskip("ray")
 from semloco.bench.trail import run_trail_bench  # noqa: E402
 from semloco.cli import main  # noqa: E402
 
+# on parallel workers (`make test`), both tests on one worker: one cluster (the module's fixture)
+pytestmark = pytest.mark.xdist_group("ray")
+
 RAY = Path(sys.executable).with_name("ray")
 # small: two fixed policies, 2 s each, on the short mixed trail
 POLICIES = ["fixed-slow", "fixed-fast"]

@@ -329,6 +329,7 @@ def test_robot_env_refuses_simulator_settings_given_in_a_config_and_unknown_opti
 def test_udp_bench_reports_the_link_figures(capsys):
     from semloco.cli import main
 
+    capsys.readouterr()  # a retried attempt (`realtime`) reads its own output, not the one before
     assert main(["bench", "udp", "--duration", "1", "--watchdog-ms", "500", "--json"]) == 0
     r = json.loads(capsys.readouterr().out)
     assert set(r) >= {"link", "emulator", "tick_ms_median", "mean_speed_mps", "falls", "error", "machine"}

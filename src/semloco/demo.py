@@ -1,12 +1,16 @@
 """``semloco demo``: the whole pipeline at laptop size, on the shipped defaults.
 
-1. record a short scripted demonstration on the training trails, and a validation one on
-   another trail;
-2. behaviour-clone the speed policy on the shipped pre-trained FCHarDNet-70 (``hidden``);
-3. walk a short mixed trail with Fixed-Slow, Fixed-Fast and the learned policy;
+1. record a short scripted demonstration on the training trails (`DEFAULT`: 300 frames, about
+   100 s of walking), and a validation one (150 frames) on another trail, the two in parallel
+   processes;
+2. behaviour-clone the speed policy on the shipped pre-trained FCHarDNet-70 (``hidden``,
+   30 epochs);
+3. walk a short mixed trail (``mixed_short``, 30 m) with Fixed-Slow, Fixed-Fast and the learned
+   policy, on two worker processes (the runs are the same whatever the worker count);
 4. write a report folder: the table (Markdown/JSON/CSV); figures (PNG and SVG) of the paths,
    the training curves, speed maps over camera frames and demonstration frames; and an MP4 of
-   the learned policy walking (chase view | camera view with the speed map).
+   the learned policy walking the trail's first 40 s (chase view | camera view with the speed
+   map).
 
 Every stage reuses what an earlier, interrupted run left in the folder.
 """
@@ -20,6 +24,16 @@ from pathlib import Path
 import numpy as np
 
 from semloco.bench.report import write_json
+
+DEFAULT = {"frames": 300, "val_frames": 150, "trail": "mixed_short", "epochs": 30, "video_steps": 120}
+"""``semloco demo``'s sizes: a few minutes on two cores. 300 + 150 demonstration frames (the
+training walk sees every class of ``mixed_train_a`` up to its mulch), 30 epochs (the
+validation MSE has levelled off by then), whole walks of the 30 m trail, a video of its first
+120 skill periods (40 s). Issue 31 halved them from 600 + 300 frames, 60 epochs and a video
+of the whole learned walk, for a demo within five minutes of a fresh clone."""
+
+WALK_WORKERS = 2
+"""Processes the trail walks and the two recordings run on (the results do not depend on it)."""
 
 QUICK = {"frames": 30, "val_frames": 15, "trail": "grass", "epochs": 2, "walk_s": 5.0, "video_steps": 3}
 """``semloco demo --quick``: every stage at smoke size (a minute or two on two cores): 30 + 15
@@ -82,14 +96,21 @@ def record_video(
 def _record_demonstrations(out: Path, frames: int, val_frames: int, seed: int, stages: dict) -> None:
     """Stage 1: training and validation demonstrations, and a figure of some of their frames."""
     from semloco.bench.figures import demonstrations_figure, save_figure
+    from semloco.bench.procs import reproducible_pool
     from semloco.demos import DemoDataset
     from semloco.demos.collect import collect
 
-    _say(f"1/4 recording {frames} demonstration frames (scripted demonstrator) …")
+    _say(f"1/4 recording {frames} + {val_frames} demonstration frames (scripted demonstrator) …")
     t = time.perf_counter()
-    # whole walks, so that every class of the training trails is seen
-    collect(out / "demos_train", ["mixed_train_a", "mixed_train_b"], frames, seed=seed)
-    collect(out / "demos_val", ["mixed_val"], val_frames, seed=seed + 1)
+    # whole walks, so that every class of the training trails is seen; the training and the
+    # validation demonstrations in two processes at once (the validation one without a bar)
+    with reproducible_pool(WALK_WORKERS) as pool:
+        recordings = [
+            pool.submit(collect, out / "demos_train", ["mixed_train_a", "mixed_train_b"], frames, seed=seed),
+            pool.submit(collect, out / "demos_val", ["mixed_val"], val_frames, seed=seed + 1, progress=False),
+        ]
+        for recording in recordings:
+            recording.result()
     stages["record_s"] = round(time.perf_counter() - t, 1)
     sheet = DemoDataset(out / "demos_train").sample(12)
     save_figure(demonstrations_figure(sheet["image"], sheet["speed_cmd_mps"]), out / "demonstrations")
@@ -143,8 +164,8 @@ def _walk_trail(out: Path, ckpt: Path, trail: str, stages: dict, walk_s: float |
     _say(f"3/4 walking {trail} with fixed-slow, fixed-fast and the learned policy …")
     t = time.perf_counter()
     report = run_trail_bench(
-        ["fixed-slow", "fixed-fast", f"learned:{ckpt}"], trail, 1, 1, out / "trail", progress_line,
-        max_episode_s=walk_s,
+        ["fixed-slow", "fixed-fast", f"learned:{ckpt}"], trail, 1, WALK_WORKERS, out / "trail",
+        progress_line, max_episode_s=walk_s,
     )  # fmt: skip
     stages["walk_s"] = round(time.perf_counter() - t, 1)
     return report
@@ -165,20 +186,20 @@ def _write_readme(out: Path, summary: dict, train: dict, r2: dict, table: str) -
 
 def run_demo(
     out: Path | str = "reports/demo",
-    frames: int = 600,
-    val_frames: int = 300,
-    trail: str = "mixed_short",
+    frames: int = DEFAULT["frames"],
+    val_frames: int = DEFAULT["val_frames"],
+    trail: str = DEFAULT["trail"],
     seed: int = 0,
-    epochs: int = 60,
+    epochs: int = DEFAULT["epochs"],
     video: bool = True,
     walk_s: float | None = None,
-    video_steps: int | None = None,
+    video_steps: int | None = DEFAULT["video_steps"],
 ) -> dict:
     """Run the demo pipeline into ``out``; returns the summary (also ``out/summary.json``).
 
     ``walk_s`` stops each walk after that long (None: at the trail's end) and ``video_steps``
-    the video after that many skill periods (None: with the walk); `QUICK` is the smallest
-    run that still goes through every stage."""
+    the video after that many skill periods (None: with the walk); `DEFAULT` holds the
+    default sizes, `QUICK` the smallest run that still goes through every stage."""
     from semloco.bench.trail import format_trail
     from semloco.demos import dataset_info
     from semloco.terrain import load_trail

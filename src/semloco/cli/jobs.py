@@ -1,7 +1,7 @@
 """The whole-pipeline jobs: ``semloco demo`` (laptop size) and ``semloco reproduce`` (paper size).
 
 semloco demo [--out DIR] [--frames N] [--val-frames N] [--trail NAME] [--epochs N] [--seed K]
-             [--no-video] [--quick]
+             [--video-steps N] [--no-video] [--quick]
 semloco reproduce [--out DIR] [--rugd DIR] [--segmentation CKPT] [--device D] [--workers N]
                   [--repeats N] [--seeds N] [--scratch-size paper|cpu]
 """
@@ -17,15 +17,25 @@ from semloco.cli.args import positive_int
 def add_demo(sub) -> None:
     """Add ``semloco demo``."""
     p = sub.add_parser(
-        "demo", help="the whole pipeline at laptop size: record, train, walk, report (≈ 10 min)"
+        "demo", help="the whole pipeline at laptop size: record, train, walk, report (a few minutes)"
     )
     p.add_argument(
         "--out", type=Path, default=Path("reports/demo"), help="report folder (resumed if present)"
     )
-    p.add_argument("--frames", type=positive_int("--frames"), default=600, help="demonstration frames")
-    p.add_argument("--val-frames", type=positive_int("--val-frames"), default=300)
-    p.add_argument("--trail", default="mixed_short", help="trail the three policies walk")
-    p.add_argument("--epochs", type=positive_int("--epochs"), default=60)
+    from semloco.demo import DEFAULT
+
+    p.add_argument(
+        "--frames", type=positive_int("--frames"), default=DEFAULT["frames"], help="demonstration frames"
+    )
+    p.add_argument("--val-frames", type=positive_int("--val-frames"), default=DEFAULT["val_frames"])
+    p.add_argument("--trail", default=DEFAULT["trail"], help="trail the three policies walk")
+    p.add_argument("--epochs", type=positive_int("--epochs"), default=DEFAULT["epochs"])
+    p.add_argument(
+        "--video-steps",
+        type=positive_int("--video-steps"),
+        default=DEFAULT["video_steps"],
+        help="skill periods the video shows (%(default)s; 0.33 s each)",
+    )
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--no-video", action="store_true", help="skip the MP4")
     p.add_argument(
@@ -42,6 +52,7 @@ def _run_demo(args) -> int:
 
     size = dict(QUICK) if args.quick else {
         "frames": args.frames, "val_frames": args.val_frames, "trail": args.trail, "epochs": args.epochs,
+        "video_steps": args.video_steps,
     }  # fmt: skip
     run_demo(args.out, seed=args.seed, video=not args.no_video, **size)
     return 0
