@@ -15,7 +15,7 @@ from semloco.robot import a1
 from semloco.robot.actuator import ActuatorModel, TorqueEnvelope, absolute_power_w
 from semloco.robot.model_check import check_model
 from semloco.robot.profiles import DEFAULT_PROFILE, RobotProfile, robot_profile
-from semloco.robot.safety import SafetyLimits, clamp_command
+from semloco.robot.safety import SafetyLimits
 from semloco.robot.sensing import RECORD_ACC as _ACC
 from semloco.robot.sensing import RECORD_DQ as _DQ
 from semloco.robot.sensing import RECORD_FF as _FF
@@ -190,6 +190,10 @@ class MujocoRobot:
         self.model = model
         self.model.opt.timestep = self.config.sim_dt_s
         self.data = mujoco.MjData(model)
+        # its arrays, read once: each attribute read makes a new numpy view (~0.5 µs), and the
+        # buffers live as long as the MjData
+        self._qpos, self._qvel, self._ctrl = self.data.qpos, self.data.qvel, self.data.ctrl
+        self._sensordata = self.data.sensordata
         self.control_dt_s = self.config.control_dt_s
         self.rng = rng if rng is not None else np.random.default_rng(0)
         self.before_substep: list[SubstepCallback] = []
@@ -305,23 +309,24 @@ class MujocoRobot:
         With a command latency the command starts acting that many physics steps later (the
         previous one acting meanwhile), as a command sent over the A1's UDP link does.
         """
-        self._cmd = clamp_command(cmd, self.config.limits)
+        # `clamp_command`, then the drivers' inputs, in one compiled call
+        inputs = self._actuator.clamped_driver_inputs(cmd, self.config.limits)
         if self._cmd_lag:
-            self._pending.append((self._substep + self._cmd_lag, self._motor_inputs(self._cmd)))
+            self._pending.append((self._substep + self._cmd_lag, inputs))
         else:
-            self._acting = self._motor_inputs(self._cmd)
+            self._acting = inputs
         data, qadr, vadr, act = self.data, self._qadr_ix, self._vadr_ix, self._act_ix
-        pending, envelope = self._pending, self._envelope
+        pending, envelope, qpos, qvel = self._pending, self._envelope, self._qpos, self._qvel
         for _ in range(self.config.substeps):
             while pending and pending[0][0] <= self._substep:
                 self._acting = pending.popleft()[1]
             for callback in self.before_substep:
                 callback(self.model, data)
-            envelope.motor_torque(self._acting, data.qpos[qadr], data.qvel[vadr], self._tau)
-            data.ctrl[act] = self._tau  # the delivered torque
+            envelope.motor_torque(self._acting, qpos[qadr], qvel[vadr], self._tau)
+            self._ctrl[act] = self._tau  # the delivered torque
             mujoco.mj_step(self.model, data)
             if self.track_energy:  # motor work Σ|τ·q̇|·dt, for benchmarks (off in the plain walk)
-                self.energy_j += absolute_power_w(self._tau, data.qvel[vadr]) * self._dt
+                self.energy_j += absolute_power_w(self._tau, qvel[vadr]) * self._dt
             self._substep += 1
             if self._lag_steps:
                 self._record()
@@ -382,8 +387,9 @@ class MujocoRobot:
     # --- measurements ---------------------------------------------------------------------
     def _record(self) -> None:
         self._head = (self._head + 1) % len(self._history)
-        d = self.data
-        record_into(self._history[self._head], d.qpos, d.qvel, self._tau, d.sensordata, self._record_src)
+        record_into(
+            self._history[self._head], self._qpos, self._qvel, self._tau, self._sensordata, self._record_src
+        )
 
     def read_state(self) -> RobotState:
         """The A1's own measurements, ``latency_s`` old, with noise (or as the profile says)."""
