@@ -36,9 +36,11 @@ demo: setup  ## the main job: record demonstrations, train the speed policy, wal
 
 # The default run on parallel workers (pytest-xdist: PYTEST_WORKERS processes, `auto` one per
 # core; `--dist loadgroup` from pyproject.toml keeps the tests that share a costly module fixture,
-# e.g. a Ray cluster, on one worker), its wall time printed at the end; PYTEST_WORKERS=0 runs
-# them one after another in one process. PYTEST_ARGS adds options, e.g. PYTEST_ARGS=--durations=20
-PYTEST_WORKERS ?= auto
+# e.g. a Ray cluster, on one worker), its wall time printed at the end. PYTEST_WORKERS: one per
+# core up to 4 (each worker holds torch and MuJoCo, ~0.6 GB; past 4 the Ray and training
+# groups bound the run); PYTEST_WORKERS=0 runs them one after another in one process.
+# PYTEST_ARGS adds options, e.g. PYTEST_ARGS=--durations=20
+PYTEST_WORKERS ?= $(shell n=$$(nproc 2>/dev/null || echo 1); echo $$(( n < 4 ? n : 4 )))
 PYTEST_ARGS ?=
 test: setup  ## the default test run (parallel workers; no slow-marked tests), its wall time printed
 	@start=$$(date +%s); $(BIN)/python -m pytest -n $(PYTEST_WORKERS) $(PYTEST_ARGS); status=$$?; \
