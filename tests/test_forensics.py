@@ -146,7 +146,9 @@ def test_a_fall_keeps_2_s_of_ticks_ending_at_its_time(fallen):
     env, info = fallen
     (record,) = env.failure_records
     assert record is env.last_failure_record() and len(record) == 800
-    assert record.failure == Failure.from_json(info["failure"]) and record.t_s[-1] == info["failure"]["t_s"]
+    assert record.failure == Failure.from_json(info["failure"]) and record.t_s[-1] == pytest.approx(
+        info["failure"]["t_s"], abs=1e-9
+    )
     np.testing.assert_allclose(np.diff(record.t_s), 0.0025, atol=1e-9)
     np.testing.assert_allclose(record.qpos[-1], env.robot.data.qpos, atol=1e-6)  # the fallen robot
     c = record.context

@@ -78,8 +78,14 @@ def test_the_sim_env_documents_every_odometry_key(key):
 
 def test_a_put_back_on_stones_restarts_the_heading_from_the_trail_not_from_the_settled_pose():
     # settling on gravel turns the robot by a few degrees; steering from that pose as heading 0
-    # walked it off the trail, so the put-back counts heading and offset from the trail itself
-    env = make_terrain_env(trail="falls_gravel", action_mode="skill", camera=False, terrain_seed=1001)
+    # walked it off the trail, so the put-back counts heading and offset from the trail itself.
+    # On the height field's prisms the settling feet catch and turn it most: the case to test
+    from semloco.terrain.layouts import WorldConfig
+
+    env = make_terrain_env(
+        trail="falls_gravel", action_mode="skill", camera=False, terrain_seed=1001,
+        world_config=WorldConfig(foot_contact="hfield"),
+    )  # fmt: skip
     try:
         env.reset(seed=0)
         turns = []
