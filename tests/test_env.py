@@ -279,3 +279,46 @@ def test_the_physics_does_not_depend_on_rendering():
         finally:
             e.close()
     assert runs[0] == runs[1]
+
+
+def _camera_walks(threaded: bool) -> list:
+    """Every step's image, labels, proprioception, reward and info of two walks with labels: a
+    weaving skill walk across tile edges (tiles rewritten and uploaded), and a limp collapse
+    that the env puts back itself."""
+    import threading
+
+    def gl_threads() -> set:
+        return {t for t in threading.enumerate() if t.name.startswith("semloco-camera")}
+
+    before, steps = gl_threads(), []
+    for mode in ("skill", "motor"):
+        e = make_terrain_env(trail=SHORT, action_mode=mode, image_size=(96, 64), segmentation=True)
+        e.backend.camera_thread = threaded
+        e.max_failures = 1
+        try:
+            e.reset(seed=2)
+            limp = {k: np.zeros(12, np.float32) for k in ("q_des", "dq_des", "kp", "kd", "tau_ff")}
+            if mode == "motor":
+                box = e.action_space["q_des"]
+                limp["q_des"] = np.clip(limp["q_des"], box.low, box.high)
+            for k in range(10 if mode == "skill" else 1200):  # a limp robot collapses within a second or two
+                turn = 0.4 if k % 4 < 2 else -0.4
+                action = np.array([1.0, turn, 2.5, 0.12, 0.28], np.float32) if mode == "skill" else limp
+                obs, reward, terminated, _, info = e.step(action)
+                seen = (obs["image"].tobytes(), info.pop("labels").tobytes(), obs["proprio"].tobytes())
+                steps.append((*seen, reward, repr(info)))
+                if info["failures"] or terminated:
+                    break
+            if mode == "motor":
+                assert info["failures"] == 1 and not terminated  # put back by the env
+            assert len(gl_threads() - before) == threaded
+        finally:
+            e.close()
+        assert gl_threads() <= before  # joined
+    return steps
+
+
+def test_frames_drawn_on_the_camera_thread_are_the_frames_drawn_inline():
+    threaded, inline = _camera_walks(True), _camera_walks(False)
+    assert len(threaded) == len(inline) > 10
+    assert threaded == inline

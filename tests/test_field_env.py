@@ -153,7 +153,7 @@ def test_tiles_culled_outside_the_view_leave_every_frame_unchanged():
             a, b = e.camera.read(labels=True), plain.read(labels=True)
             np.testing.assert_array_equal(a.rgb, b.rgb)
             np.testing.assert_array_equal(a.labels, b.labels)
-            culled.append(len(e.camera.outside_view()))
+            culled.append(int(np.isin(e.camera.outside_view(), w.tile_geoms).sum()))
         assert min(culled) > 0 and max(culled) < len(w.tile_geoms)
         plain.close()
     finally:

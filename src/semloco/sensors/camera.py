@@ -11,6 +11,9 @@ from __future__ import annotations
 import ctypes.util
 import os
 import sys
+import threading
+import weakref
+from concurrent.futures import Future, ThreadPoolExecutor
 from dataclasses import dataclass
 from typing import Protocol, runtime_checkable
 
@@ -79,6 +82,76 @@ def _check_not_forked_after_rendering() -> None:
         raise RenderBackendError(FORK_HINT)
 
 
+class _Inline:
+    """Runs a camera's GL calls on the calling thread (a camera without a GL thread)."""
+
+    def __init__(self) -> None:
+        self.pid = os.getpid()
+
+    @staticmethod
+    def submit(fn, *args) -> Future:
+        done: Future = Future()
+        try:
+            done.set_result(fn(*args))
+        except BaseException as err:  # handed to whoever takes the result, as from a thread
+            done.set_exception(err)
+        return done
+
+    @staticmethod
+    def run(fn):
+        return fn()
+
+    def close(self) -> None:
+        pass
+
+
+class _GLThread:
+    """The one thread that makes, uses and frees a camera's GL context: an EGL or OSMesa
+    context is current on one thread at a time, so every GL call of the camera runs here, in
+    order."""
+
+    def __init__(self) -> None:
+        self.pid = os.getpid()
+        self._pool = ThreadPoolExecutor(max_workers=1, thread_name_prefix="semloco-camera")
+        self._ident = self._pool.submit(threading.get_ident).result()
+
+    def submit(self, fn, *args) -> Future:
+        return self._pool.submit(fn, *args)
+
+    def run(self, fn):
+        """``fn()`` on the thread (at once when called there)."""
+        return fn() if threading.get_ident() == self._ident else self._pool.submit(fn).result()
+
+    def close(self) -> None:
+        self._pool.shutdown(wait=threading.get_ident() != self._ident)
+
+
+def _free(gl: _Inline | _GLThread, renderer) -> None:
+    """Free ``renderer`` on its GL thread and end the thread (a camera's close, or its
+    finaliser when it was never closed)."""
+    if os.getpid() != gl.pid:
+        return  # inherited across a fork: the context (and thread) are the parent's; freeing hangs
+    try:
+        gl.run(renderer.close)
+    except RuntimeError:  # at interpreter exit the thread is gone, and so is the EGL display
+        pass
+    finally:
+        gl.close()
+
+
+def gl_thread_supported() -> bool:
+    """Whether this process's GL back end lets a camera render on a thread of its own: EGL and
+    OSMesa do; GLFW wants its windows on the main thread."""
+    return (os.environ.get("MUJOCO_GL") or "").lower().strip() in ("egl", "osmesa")
+
+
+def _ids(ids, count: int, name: str, kind: str) -> np.ndarray:
+    out = np.zeros(0, int) if ids is None else np.asarray(ids, int)
+    if out.size and not (np.all(out >= 0) and np.all(out < count)):
+        raise ValueError(f"{name} must be {kind} ids in 0...{count - 1}")
+    return out
+
+
 def _render_hint() -> str:
     gl = os.environ.get("MUJOCO_GL")
     gl_module = sys.modules.get("mujoco.rendering.classic.gl_context")
@@ -126,6 +199,12 @@ class MujocoCamera:
     Shadows and reflections are off (they cost ~10× on a CPU renderer). Height-field tiles
     rewritten by a `semloco.terrain.world.TiledWorld` are re-uploaded before the next render.
 
+    A frame is taken in two halves: `start` builds the scene of this instant (it reads the
+    model and the data) and hands the drawing to the GL context; the returned future holds
+    the frame. With ``gl_thread`` the context lives on a thread of the camera's own, so the
+    caller goes on (say, with the rest of an env step) while Mesa draws; `read` is both
+    halves at once. The frames are the same either way, pixel for pixel.
+
     Parameters
     ----------
     model, data : the simulation.
@@ -137,10 +216,15 @@ class MujocoCamera:
     samples : multisampling (MSAA) samples of the offscreen buffer; None keeps the model's
         ``visual/quality/offsamples`` (MuJoCo's default 4). On a CPU renderer 4 samples cost
         1.9× the frame (`docs/env.md`).
-    cull_geoms : geom ids (the streamed terrain tiles) left out of a frame's scene when their
-        bounding box lies wholly outside the camera's view, and whose height fields are
-        uploaded only once they come into it. The frame is the same pixel for pixel (a CPU
-        renderer draws every triangle it is given, seen or not).
+    cull_geoms : geom ids (the streamed terrain tiles, the robot's own geoms) left out of a
+        frame's scene when their bounding box lies wholly outside the camera's view, and
+        whose height fields are uploaded only once they come into it. The frame is the same
+        pixel for pixel (a CPU renderer draws every triangle it is given, seen or not).
+    cull_sites : site ids left out of a frame's scene when wholly outside the view (the
+        robot's IMU and foot sites, drawn as small spheres), likewise.
+    gl_thread : make, use and free the GL context on a thread of the camera's own (EGL and
+        OSMesa only: `gl_thread_supported`). The context is made when the camera is, so
+        build the camera in the process that renders.
     """
 
     def __init__(
@@ -155,6 +239,8 @@ class MujocoCamera:
         hfield_versions: np.ndarray | None = None,
         samples: int | None = None,
         cull_geoms: np.ndarray | None = None,
+        cull_sites: np.ndarray | None = None,
+        gl_thread: bool = False,
     ):
         import mujoco
 
@@ -169,96 +255,175 @@ class MujocoCamera:
         self._camera_id = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_CAMERA, camera)
         if self._camera_id < 0:
             raise ValueError(f"model has no camera named {camera!r}")
+        if gl_thread and not gl_thread_supported():
+            gl = os.environ.get("MUJOCO_GL")
+            raise ValueError(f"a GL thread needs MUJOCO_GL=egl or osmesa, not {gl!r}")
         self._mujoco = mujoco
         self.model, self.data, self.camera = model, data, camera
         self.width, self.height = width, height
+        self.geom_labels = geom_labels if geom_labels is not None else np.zeros(model.ngeom, np.int32)
+        self.background_label = background_label
+        self._hfield_versions = hfield_versions
+        self._uploaded = np.full(model.nhfield, -1, dtype=np.int64)
+        self.cull_geoms = _ids(cull_geoms, model.ngeom, "cull_geoms", "geom")  # empty: no culling
+        self.cull_sites = _ids(cull_sites, model.nsite, "cull_sites", "site")
+        self._pending: Future | None = None  # the frame being drawn
+        self._uploading: Future | None = None  # the height fields being uploaded
+        _check_not_forked_after_rendering()
+        self._gl = _GLThread() if gl_thread else _Inline()
+        try:
+            self._renderer = self._gl.submit(self._make_renderer, samples).result()
+        except BaseException:
+            self._gl.close()
+            raise
+        self._finalizer = weakref.finalize(self, _free, self._gl, self._renderer)
+
+    def _make_renderer(self, samples: int | None):
+        mujoco, model = self._mujoco, self.model
         model_samples = model.vis.quality.offsamples
         if samples is not None:  # read when the renderer's context is made, then restored
             model.vis.quality.offsamples = samples
-        _check_not_forked_after_rendering()
         try:
-            self._renderer = mujoco.Renderer(model, height=height, width=width)
+            renderer = mujoco.Renderer(model, height=self.height, width=self.width)
             _RENDERED_IN[:] = _RENDERED_IN or [os.getpid()]
         except Exception as err:  # GL back ends fail with many exception types
             raise RenderBackendError(f"{_render_hint()} ({type(err).__name__}: {err})") from err
         finally:
             model.vis.quality.offsamples = model_samples
-        flags = self._renderer.scene.flags
+        flags = renderer.scene.flags
         flags[mujoco.mjtRndFlag.mjRND_SHADOW] = False
         flags[mujoco.mjtRndFlag.mjRND_REFLECTION] = False
         flags[mujoco.mjtRndFlag.mjRND_SKYBOX] = True
-        self.geom_labels = geom_labels if geom_labels is not None else np.zeros(model.ngeom, np.int32)
-        self.background_label = background_label
-        self._hfield_versions = hfield_versions
-        self._uploaded = np.full(model.nhfield, -1, dtype=np.int64)
-        cull = np.zeros(0, int) if cull_geoms is None else np.asarray(cull_geoms, int)
-        if cull.size and not (np.all(cull >= 0) and np.all(cull < model.ngeom)):
-            raise ValueError(f"cull_geoms must be geom ids in 0...{model.ngeom - 1}")
-        self.cull_geoms = cull  # an empty array switches culling off
+        return renderer
 
     def outside_view(self) -> np.ndarray:
         """The ids among ``cull_geoms`` whose bounding box lies wholly outside the view: beyond
         one of the four side planes of the camera's frustum, or behind it."""
-        g = self.cull_geoms
+        g, m, d = self.cull_geoms, self.model, self.data
         if not g.size:
             return g
-        m, d = self.model, self.data
         aabb = m.geom_aabb[g]  # centre and half sizes, in the geom's frame
-        corners = aabb[:, None, :3] + aabb[:, None, 3:] * _BOX_CORNERS
-        rotations = d.geom_xmat[g].reshape(-1, 3, 3)
-        world = d.geom_xpos[g][:, None, :] + np.einsum("nij,nkj->nki", rotations, corners)
-        cam = (world - d.cam_xpos[self._camera_id]) @ d.cam_xmat[self._camera_id].reshape(3, 3)
-        x, y, depth = cam[..., 0], cam[..., 1], -cam[..., 2]  # a MuJoCo camera looks along −z
-        tan_y = np.tan(np.radians(m.cam_fovy[self._camera_id]) / 2)
+        return g[self._outside(aabb[:, :3], aabb[:, 3:], d.geom_xpos[g], d.geom_xmat[g])]
+
+    def sites_outside_view(self) -> np.ndarray:
+        """The ids among ``cull_sites`` wholly outside the view (as `outside_view`), each in a
+        box of half side the sum of its sizes (which holds a site of any shape)."""
+        s, m, d = self.cull_sites, self.model, self.data
+        if not s.size:
+            return s
+        half = np.repeat(m.site_size[s].sum(axis=1, keepdims=True), 3, axis=1)
+        return s[self._outside(np.zeros_like(half), half, d.site_xpos[s], d.site_xmat[s])]
+
+    def _outside(self, centre, half, xpos, xmat) -> np.ndarray:
+        """Which boxes (``centre`` and ``half`` sizes in frames at ``xpos``, ``xmat``) lie wholly
+        beyond one side plane of the camera's frustum, or behind it."""
+        corners = centre[:, None, :] + half[:, None, :] * _BOX_CORNERS
+        world = xpos[:, None, :] + np.matmul(corners, xmat.reshape(-1, 3, 3).transpose(0, 2, 1))
+        d, cam = self.data, self._camera_id
+        local = (world - d.cam_xpos[cam]) @ d.cam_xmat[cam].reshape(3, 3)
+        x, y, depth = local[..., 0], local[..., 1], -local[..., 2]  # a MuJoCo camera looks along −z
+        tan_y = np.tan(np.radians(self.model.cam_fovy[cam]) / 2)
         tan_x = tan_y * self.width / self.height
-        out = (
+        return (
             np.all(x > depth * tan_x, axis=1)
             | np.all(x < -depth * tan_x, axis=1)
             | np.all(y > depth * tan_y, axis=1)
             | np.all(y < -depth * tan_y, axis=1)
             | np.all(depth < 0, axis=1)
         )
-        return g[out]
 
-    def _upload_changed_hfields(self, culled: np.ndarray) -> None:
+    def _hfields_to_upload(self, culled: np.ndarray) -> np.ndarray:
+        """The rewritten height fields in view, marked uploaded (their upload is queued before
+        any later draw)."""
         if self._hfield_versions is None:
-            return
+            return np.zeros(0, int)
         changed = self._hfield_versions != self._uploaded
         hfields = culled[self.model.geom_type[culled] == self._mujoco.mjtGeom.mjGEOM_HFIELD]
         changed[self.model.geom_dataid[hfields]] = False  # uploaded once in view
         changed = np.flatnonzero(changed)
-        if changed.size:
-            r = self._renderer
-            r._gl_context.make_current()  # mujoco.Renderer has no public upload call
-            for hf in changed:
-                self._mujoco.mjr_uploadHField(self.model, r._mjr_context, int(hf))
-            self._uploaded[changed] = self._hfield_versions[changed]
+        self._uploaded[changed] = self._hfield_versions[changed]
+        return changed
 
-    def read(self, labels: bool = False, depth: bool = False) -> CameraFrame:
-        culled = self.outside_view()
-        self._upload_changed_hfields(culled)
-        r = self._renderer
-        groups = self.model.geom_group[culled].copy()
-        self.model.geom_group[culled] = CULLED_GROUP  # read only while the scene is built
+    def start(self, labels: bool = False, depth: bool = False) -> Future:
+        """Build the scene of this instant and draw it; a future of the `CameraFrame`.
+
+        Once this returns, the caller may change the data and the model, except the height
+        fields of the world, which are read while they upload: `wait` first (`TiledWorld`
+        rewrites them only while the ticks run, and `MujocoBackend` waits before those).
+        """
+        _check_not_forked_after_rendering()  # a context or thread inherited across a fork hangs
+        self.wait()  # one frame at a time: the scene is the camera's
+        m, culled, sites = self.model, self.outside_view(), self.sites_outside_view()
+        uploads = self._hfields_to_upload(culled)
+        if uploads.size:  # before the draw (one thread, in order); the draw reads no model
+            self._uploading = self._gl.submit(self._upload, uploads)
+        groups, site_groups = m.geom_group[culled].copy(), m.site_group[sites].copy()
+        m.geom_group[culled], m.site_group[sites] = CULLED_GROUP, CULLED_GROUP  # read by the scene only
         try:
-            r.update_scene(self.data, camera=self.camera)
+            self._renderer.update_scene(self.data, camera=self._camera_id)
         finally:
-            self.model.geom_group[culled] = groups
-        frame = CameraFrame(rgb=r.render(), t_s=float(self.data.time))
-        if labels:
+            m.geom_group[culled], m.site_group[sites] = groups, site_groups
+        geom_labels = self.geom_labels.copy() if labels else None  # rewritten with the tiles
+        self._pending = self._gl.submit(self._draw, geom_labels, depth, float(self.data.time))
+        return self._pending
+
+    def _draw(self, geom_labels: np.ndarray | None, depth: bool, t_s: float) -> CameraFrame:
+        mujoco, r = self._mujoco, self._renderer
+        frame = CameraFrame(rgb=r.render(), t_s=t_s)
+        if geom_labels is not None:
             r.enable_segmentation_rendering()
             seg = r.render()
             r.disable_segmentation_rendering()
-            geom = seg[..., 1] == self._mujoco.mjtObj.mjOBJ_GEOM
+            geom = seg[..., 1] == mujoco.mjtObj.mjOBJ_GEOM
             ids = np.clip(seg[..., 0], 0, self.model.ngeom - 1)
-            frame.labels = np.where(geom, self.geom_labels[ids], self.background_label).astype(np.int32)
+            frame.labels = np.where(geom, geom_labels[ids], self.background_label).astype(np.int32)
         if depth:
             r.enable_depth_rendering()
             frame.depth = r.render().astype(np.float32)
             r.disable_depth_rendering()
         return frame
 
+    def prefetch(self) -> None:
+        """Upload the rewritten height fields now in view on the GL thread, while the caller
+        goes on (without a GL thread: nothing, the next frame uploads them). The height fields
+        must not change until `wait`."""
+        if isinstance(self._gl, _Inline) or self._hfield_versions is None:
+            return
+        if np.array_equal(self._hfield_versions, self._uploaded):
+            return
+        self.wait_uploads()
+        uploads = self._hfields_to_upload(self.outside_view())
+        if uploads.size:
+            self._uploading = self._gl.submit(self._upload, uploads)
+
+    def _upload(self, hfields: np.ndarray) -> None:
+        r = self._renderer
+        r._gl_context.make_current()  # mujoco.Renderer has no public upload call
+        for hf in hfields:
+            self._mujoco.mjr_uploadHField(self.model, r._mjr_context, int(hf))
+
+    def wait_uploads(self) -> None:
+        """Wait for the height-field uploads under way (their errors are raised here): until
+        then the world must not rewrite its tiles. A frame being drawn reads no model."""
+        uploading, self._uploading = self._uploading, None
+        if uploading is not None:
+            uploading.result()
+
+    def wait(self) -> None:
+        """Wait for the uploads, and for the frame being drawn (its errors are raised by its
+        future)."""
+        self.wait_uploads()
+        drawing, self._pending = self._pending, None
+        if drawing is not None:
+            drawing.exception()
+
+    def read(self, labels: bool = False, depth: bool = False) -> CameraFrame:
+        """The frame of this instant (`start` and its result)."""
+        return self.start(labels=labels, depth=depth).result()
+
     def close(self) -> None:
-        if _RENDERED_IN and _RENDERED_IN[0] != os.getpid():
-            return  # a renderer inherited across a fork: freeing its context here would hang
-        self._renderer.close()
+        """Free the renderer (on its GL thread) and end the thread; once, in the process that
+        made them."""
+        if os.getpid() == self._gl.pid:
+            self.wait()
+        self._finalizer()
