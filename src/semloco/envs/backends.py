@@ -14,7 +14,6 @@ from __future__ import annotations
 
 import math
 import os
-from concurrent.futures import Future
 from dataclasses import dataclass
 from typing import ClassVar
 
@@ -29,7 +28,7 @@ from semloco.robot.a1 import FRONT_CAMERA, PLACE_HEIGHT_M
 from semloco.robot.geometry import quat_yaw_rad
 from semloco.robot.udp.client import RobotLinkError
 from semloco.sensors import MujocoCamera
-from semloco.sensors.camera import CameraFrame, gl_thread_supported
+from semloco.sensors.camera import CameraFrame
 from semloco.sim.failures import SlipWatch, fall_reason
 from semloco.terrain.catalogue import TerrainClass
 from semloco.terrain.drag import LayerDrag
@@ -59,9 +58,6 @@ class MujocoBackend:
         (`semloco.sim.world_robot.robot_on_world`).
     image_size : (width, height) of the front camera.
     camera_samples : its multisampling.
-    camera_thread : draw the front camera's frames on a GL thread of its own (`MujocoCamera`,
-        ``gl_thread``), so that an env step works out its terms while Mesa draws; None: where
-        the GL back end allows it (EGL, OSMesa). The frames are the same either way.
     """
 
     privileged: ClassVar[bool] = True
@@ -78,12 +74,10 @@ class MujocoBackend:
         drag: LayerDrag,
         image_size: tuple[int, int],
         camera_samples: int = 0,
-        camera_thread: bool | None = None,
     ):
         self.world, self.robot, self.drag = world, robot, drag
         self.robot.track_energy = True  # info["energy_j"]
         self.image_size, self.camera_samples = image_size, camera_samples
-        self.camera_thread = camera_thread
         self._slips = SlipWatch()  # tells a slip from a bump in each fall's record
         self._camera: MujocoCamera | None = None
         self._chase: MujocoCamera | None = None
@@ -98,7 +92,6 @@ class MujocoBackend:
         """Stand the robot at ``pose`` above the ground and let it settle standing; the last
         state read (its IMU heading is the pose's)."""
         x, y = pose.x_m, pose.y_m
-        self._camera_idle()  # the tiles are about to be rewritten
         self.world.reset(x, y)
         z = self.world.stand_height_m(x, y) + PLACE_HEIGHT_M
         yaw = pose.heading_rad
@@ -128,14 +121,12 @@ class MujocoBackend:
         work Σ|τ·q̇|·dt (J)."""
         robot = self.robot
         energy0 = robot.energy_j
-        self._camera_idle()  # the ticks rewrite tiles
         with controller.one_thread:  # the ticks' BLAS on one thread, switched once
             failure = self._ticks(ticks, controller, odometry, timing, t0_s, skill, command)
         return failure, robot.energy_j - energy0
 
     def _ticks(self, ticks, controller, odometry, timing, t0_s, skill, command) -> TickFailure | None:
         robot, dt_s, every = self.robot, timing.control_dt_s, timing.fall_check_ticks
-        camera = self._camera
         for k in range(ticks):
             if command is None:
                 cmd = controller.step(robot.read_state(), skill)
@@ -145,11 +136,7 @@ class MujocoBackend:
                 cmd = command
             robot.apply(cmd)
             if k % every == every - 1 or k == ticks - 1:
-                if camera is not None:
-                    camera.wait_uploads()  # they read the tiles
                 self.world.update(float(robot.data.qpos[0]), float(robot.data.qpos[1]))
-                if camera is not None:  # on its GL thread, the tiles rewritten earlier (placed by now)
-                    camera.prefetch()
                 truth = robot.privileged_state()
                 t_s = t0_s + (k + 1) * dt_s
                 self._slips.sample(truth, t_s)
@@ -184,31 +171,18 @@ class MujocoBackend:
         if self._camera is None:
             width, height = self.image_size
             self.world.paint_textures()
-            threaded = gl_thread_supported() if self.camera_thread is None else self.camera_thread
-            m = self.world.model
-            # all that a frame draws (groups 0 to 2) is culled out of view: the tiles, and the
-            # robot's own geoms and sites, which the camera ahead of the trunk rarely sees
+            m = self.world.model  # all that a frame draws (groups 0 to 2) is culled out of view
             self._camera = MujocoCamera(
                 m, self.robot.data, FRONT_CAMERA, width, height,
                 geom_labels=self.world.geom_labels, background_label=self.world.background_label(),
                 hfield_versions=self.world.hfield_versions, samples=self.camera_samples,
                 cull_geoms=np.flatnonzero(m.geom_group <= 2), cull_sites=np.flatnonzero(m.site_group <= 2),
-                gl_thread=threaded,
             )  # fmt: skip
         return self._camera
-
-    def _camera_idle(self) -> None:
-        if self._camera is not None:
-            self._camera.wait()
 
     def frame(self, labels: bool) -> CameraFrame:
         """The front camera's frame (with RUGD labels when asked for)."""
         return self.camera.read(labels=labels)
-
-    def start_frame(self, labels: bool) -> Future:
-        """The front camera's frame of this instant, drawn while the caller goes on (see
-        `MujocoCamera.start`): a future of it."""
-        return self.camera.start(labels=labels)
 
     def render(self, mode: str | None, image: np.ndarray):
         """The chase camera's RGB (``"rgb_array"``), or MuJoCo's viewer (``"human"``)."""
@@ -327,12 +301,6 @@ class UdpBackend:
     def frame(self, labels: bool) -> CameraFrame | None:
         """The camera's frame (RGB only: nobody labels the real ground), or None without one."""
         return None if self.camera is None else self.camera.read()
-
-    def start_frame(self, labels: bool) -> Future:
-        """`frame`, read now, as a future."""
-        done: Future = Future()
-        done.set_result(self.frame(labels))
-        return done
 
     def render(self, mode: str | None, image: np.ndarray):
         """The camera's last image (``"rgb_array"``)."""

@@ -91,8 +91,6 @@ world, the ``seed`` of ``reset`` the robot's measurement noise.
 
 from __future__ import annotations
 
-from concurrent.futures import Future
-
 import numpy as np
 from gymnasium import Env, spaces
 
@@ -235,9 +233,6 @@ class SemlocoEnv(Env):
             )
         start_xy = self.backend.position_xy(self.odometry)
         tick_failure, ticks, render = self._run(action)
-        # drawn (on the camera's GL thread) while the step's terms are worked out; a backend
-        # that may not observe after a failure is read only once the step is judged
-        frame = self._start_frame() if render and self.backend.observes_after_failure else None
         xy = self.backend.position_xy(self.odometry)
         progress, walked = self.task.step_terms(start_xy, self._last_xy, xy)
         self._walked_m += walked
@@ -247,29 +242,22 @@ class SemlocoEnv(Env):
         # rounded to 1 nm, so that a replay on another machine (other BLAS kernels, other last
         # bits) still reports the same reward; on one machine runs repeat bit for bit
         terms = {"progress": round(progress, 9), "failure": -self.failure_penalty if failure else 0.0}
-        reward = float(sum(terms.values()))
         terminated = failure is None and self.task.reached(xy)
         put_back = False
         if failure is not None:
             self._failure = failure
             put_back = self.failure_log.record(failure)
             if put_back:
-                self.recover()  # the robot stands again: the frame to show is of that
-                frame = self._start_frame()
+                self.recover()
             else:
                 terminated = True
         truncated = not terminated and (self.task.at_end(xy) or self._time_s >= self.max_episode_s)
         if failure is not None and not put_back and not self.backend.observes_after_failure:
             obs = self._observation(blank=True)
-            return obs, reward, terminated, truncated, self._info(speed, terms, failure)
-        if frame is None and render:
-            frame = self._start_frame()
-        self._proprio = proprio_of(self.robot.read_state())
-        info = self._info(speed, terms, failure, labels=False)
-        self._take_frame(frame)
-        if self._segmentation:
-            info["labels"] = self._labels.copy()  # last, as `_info` puts it
-        return self._observation(), reward, terminated, truncated, info
+        else:
+            self._measure(render=render or put_back)
+            obs = self._observation()
+        return obs, float(sum(terms.values())), terminated, truncated, self._info(speed, terms, failure)
 
     def render(self):
         return self.backend.render(self.render_mode, self._image)
@@ -355,24 +343,14 @@ class SemlocoEnv(Env):
 
     def _measure(self, render: bool) -> None:
         """Read the robot (and, when ``render``, the camera) into the observation's buffers."""
-        frame = self._start_frame() if render else None
+        if render and self._camera_on:
+            frame = self.backend.frame(labels=self._segmentation)
+            if frame is not None:
+                self._image = frame.rgb
+                if self._segmentation:
+                    self._labels = frame.labels.astype(np.uint8)
+            self._ticks_since_render = 0
         self._proprio = proprio_of(self.robot.read_state())
-        self._take_frame(frame)
-
-    def _start_frame(self) -> Future | None:
-        """The camera's frame of this instant, drawn while the caller goes on (None: no camera)."""
-        if not self._camera_on:
-            return None
-        self._ticks_since_render = 0
-        return self.backend.start_frame(labels=self._segmentation)
-
-    def _take_frame(self, frame: Future | None) -> None:
-        """The frame into the observation's buffers (a robot's camera may have none)."""
-        shown = None if frame is None else frame.result()
-        if shown is not None:
-            self._image = shown.rgb
-            if self._segmentation:
-                self._labels = shown.labels.astype(np.uint8)
 
     def _observation(self, blank: bool = False) -> dict:
         """The observation from the buffers (``blank``: zero proprioception, after a robot's
@@ -381,8 +359,7 @@ class SemlocoEnv(Env):
         extra = self.task.observe(self.odometry.info(self._proprio))
         return {"image": self._image.copy(), "proprio": proprio, **extra}
 
-    def _info(self, speed: float, terms: dict, failure: dict | None, labels: bool = True) -> dict:
-        """The step's ``info`` (``labels``: with the label image, when the env makes one)."""
+    def _info(self, speed: float, terms: dict, failure: dict | None) -> dict:
         x, y = xy = self.backend.position_xy(self.odometry)
         heading = self.backend.heading_rad(self.odometry, self._proprio)
         # positions rounded to 1 nm, like the reward: replayed episodes report identical info
@@ -405,5 +382,5 @@ class SemlocoEnv(Env):
             **self.odometry.info(self._proprio),
             **self.task.info(xy, heading, self._start, self._walked_m, failure is not None),
             **self.backend.extra_info(),
-            **({"labels": self._labels.copy()} if labels and self._segmentation else {}),
+            **({"labels": self._labels.copy()} if self._segmentation else {}),
         }

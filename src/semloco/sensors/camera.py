@@ -11,9 +11,6 @@ from __future__ import annotations
 import ctypes.util
 import os
 import sys
-import threading
-import weakref
-from concurrent.futures import Future, ThreadPoolExecutor
 from dataclasses import dataclass
 from typing import Protocol, runtime_checkable
 
@@ -82,69 +79,6 @@ def _check_not_forked_after_rendering() -> None:
         raise RenderBackendError(FORK_HINT)
 
 
-class _Inline:
-    """Runs a camera's GL calls on the calling thread (a camera without a GL thread)."""
-
-    def __init__(self) -> None:
-        self.pid = os.getpid()
-
-    @staticmethod
-    def submit(fn, *args) -> Future:
-        done: Future = Future()
-        try:
-            done.set_result(fn(*args))
-        except BaseException as err:  # handed to whoever takes the result, as from a thread
-            done.set_exception(err)
-        return done
-
-    @staticmethod
-    def run(fn):
-        return fn()
-
-    def close(self) -> None:
-        pass
-
-
-class _GLThread:
-    """The one thread that makes, uses and frees a camera's GL context: an EGL or OSMesa
-    context is current on one thread at a time, so every GL call of the camera runs here, in
-    order."""
-
-    def __init__(self) -> None:
-        self.pid = os.getpid()
-        self._pool = ThreadPoolExecutor(max_workers=1, thread_name_prefix="semloco-camera")
-        self._ident = self._pool.submit(threading.get_ident).result()
-
-    def submit(self, fn, *args) -> Future:
-        return self._pool.submit(fn, *args)
-
-    def run(self, fn):
-        """``fn()`` on the thread (at once when called there)."""
-        return fn() if threading.get_ident() == self._ident else self._pool.submit(fn).result()
-
-    def close(self) -> None:
-        self._pool.shutdown(wait=threading.get_ident() != self._ident)
-
-
-def _free(gl: _Inline | _GLThread, renderer) -> None:
-    """Free ``renderer`` on its GL thread and end the thread (a camera's close, or its
-    finaliser when it was never closed)."""
-    if os.getpid() != gl.pid:
-        return  # inherited across a fork: the context (and thread) are the parent's; freeing hangs
-    try:
-        gl.run(renderer.close)
-    except RuntimeError:  # at interpreter exit the thread is gone, and so is the EGL display
-        pass
-    finally:
-        gl.close()
-
-
-def gl_thread_supported() -> bool:
-    """Whether this process's GL back end lets a camera render on a thread of its own: EGL and
-    OSMesa do; GLFW wants its windows on the main thread."""
-    return (os.environ.get("MUJOCO_GL") or "").lower().strip() in ("egl", "osmesa")
-
-
 def _ids(ids, count: int, name: str, kind: str) -> np.ndarray:
     out = np.zeros(0, int) if ids is None else np.asarray(ids, int)
     if out.size and not (np.all(out >= 0) and np.all(out < count)):
@@ -199,17 +133,18 @@ class MujocoCamera:
     Shadows and reflections are off (they cost ~10× on a CPU renderer). Height-field tiles
     rewritten by a `semloco.terrain.world.TiledWorld` are re-uploaded before the next render.
 
-    A frame is taken in two halves: `start` builds the scene of this instant (it reads the
-    model and the data) and hands the drawing to the GL context; the returned future holds
-    the frame. With ``gl_thread`` the context lives on a thread of the camera's own, so the
-    caller goes on (say, with the rest of an env step) while Mesa draws; `read` is both
-    halves at once. The frames are the same either way, pixel for pixel.
+    A frame is one scene update and one draw per channel, the pixels those of
+    ``mujoco.Renderer.render`` bit for bit: the offscreen buffer is made at the camera's size
+    (not the model's ``offwidth`` × ``offheight``, which a CPU renderer would clear and resolve
+    whole), the RGB and segment draws are read back into buffers made once, and a label image
+    is one table look-up from the segment colours.
 
     Parameters
     ----------
     model, data : the simulation.
     camera : camera name (`semloco.robot.a1.FRONT_CAMERA` on the A1, ``chase`` in a terrain world).
-    width, height : image size in pixels (default 424×240, the paper's).
+    width, height : image size in pixels (default 424×240, the paper's); at most the model's
+        offscreen buffer.
     geom_labels : (ngeom,) RUGD id of each geom, for label images.
     background_label : label of pixels that hit no geom (the sky).
     hfield_versions : per-hfield rewrite counters (from `TiledWorld`), to know what to upload.
@@ -222,9 +157,6 @@ class MujocoCamera:
         pixel for pixel (a CPU renderer draws every triangle it is given, seen or not).
     cull_sites : site ids left out of a frame's scene when wholly outside the view (the
         robot's IMU and foot sites, drawn as small spheres), likewise.
-    gl_thread : make, use and free the GL context on a thread of the camera's own (EGL and
-        OSMesa only: `gl_thread_supported`). The context is made when the camera is, so
-        build the camera in the process that renders.
     """
 
     def __init__(
@@ -240,7 +172,6 @@ class MujocoCamera:
         samples: int | None = None,
         cull_geoms: np.ndarray | None = None,
         cull_sites: np.ndarray | None = None,
-        gl_thread: bool = False,
     ):
         import mujoco
 
@@ -255,9 +186,6 @@ class MujocoCamera:
         self._camera_id = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_CAMERA, camera)
         if self._camera_id < 0:
             raise ValueError(f"model has no camera named {camera!r}")
-        if gl_thread and not gl_thread_supported():
-            gl = os.environ.get("MUJOCO_GL")
-            raise ValueError(f"a GL thread needs MUJOCO_GL=egl or osmesa, not {gl!r}")
         self._mujoco = mujoco
         self.model, self.data, self.camera = model, data, camera
         self.width, self.height = width, height
@@ -267,29 +195,29 @@ class MujocoCamera:
         self._uploaded = np.full(model.nhfield, -1, dtype=np.int64)
         self.cull_geoms = _ids(cull_geoms, model.ngeom, "cull_geoms", "geom")  # empty: no culling
         self.cull_sites = _ids(cull_sites, model.nsite, "cull_sites", "site")
-        self._pending: Future | None = None  # the frame being drawn
-        self._uploading: Future | None = None  # the height fields being uploaded
-        _check_not_forked_after_rendering()
-        self._gl = _GLThread() if gl_thread else _Inline()
-        try:
-            self._renderer = self._gl.submit(self._make_renderer, samples).result()
-        except BaseException:
-            self._gl.close()
-            raise
-        self._finalizer = weakref.finalize(self, _free, self._gl, self._renderer)
+        self._option = mujoco.MjvOption()  # mujoco.Renderer's default
+        self._view = mujoco.MjvCamera()
+        self._view.type, self._view.fixedcamid = mujoco.mjtCamera.mjCAMERA_FIXED, self._camera_id
+        self._rgb = np.empty((height, width, 3), np.uint8)  # read-back buffers, bottom row first
+        self._segments = np.empty((height, width, 3), np.uint8)
+        self._renderer = self._make_renderer(samples)
 
     def _make_renderer(self, samples: int | None):
-        mujoco, model = self._mujoco, self.model
-        model_samples = model.vis.quality.offsamples
-        if samples is not None:  # read when the renderer's context is made, then restored
-            model.vis.quality.offsamples = samples
+        """A ``mujoco.Renderer`` with an offscreen buffer of the camera's size and ``samples``
+        (the model's settings are read when its context is made, then restored)."""
+        mujoco, vis = self._mujoco, self.model.vis
+        saved = vis.quality.offsamples, vis.global_.offwidth, vis.global_.offheight
+        if samples is not None:
+            vis.quality.offsamples = samples
+        vis.global_.offwidth, vis.global_.offheight = self.width, self.height
+        _check_not_forked_after_rendering()
         try:
-            renderer = mujoco.Renderer(model, height=self.height, width=self.width)
+            renderer = mujoco.Renderer(self.model, height=self.height, width=self.width)
             _RENDERED_IN[:] = _RENDERED_IN or [os.getpid()]
         except Exception as err:  # GL back ends fail with many exception types
             raise RenderBackendError(f"{_render_hint()} ({type(err).__name__}: {err})") from err
         finally:
-            model.vis.quality.offsamples = model_samples
+            vis.quality.offsamples, vis.global_.offwidth, vis.global_.offheight = saved
         flags = renderer.scene.flags
         flags[mujoco.mjtRndFlag.mjRND_SHADOW] = False
         flags[mujoco.mjtRndFlag.mjRND_REFLECTION] = False
@@ -332,98 +260,73 @@ class MujocoCamera:
             | np.all(depth < 0, axis=1)
         )
 
-    def _hfields_to_upload(self, culled: np.ndarray) -> np.ndarray:
-        """The rewritten height fields in view, marked uploaded (their upload is queued before
-        any later draw)."""
+    def _upload_changed_hfields(self, culled: np.ndarray) -> None:
         if self._hfield_versions is None:
-            return np.zeros(0, int)
+            return
         changed = self._hfield_versions != self._uploaded
         hfields = culled[self.model.geom_type[culled] == self._mujoco.mjtGeom.mjGEOM_HFIELD]
         changed[self.model.geom_dataid[hfields]] = False  # uploaded once in view
         changed = np.flatnonzero(changed)
-        self._uploaded[changed] = self._hfield_versions[changed]
-        return changed
+        if changed.size:
+            r = self._renderer
+            r._gl_context.make_current()  # mujoco.Renderer has no public upload call
+            for hf in changed:
+                self._mujoco.mjr_uploadHField(self.model, r._mjr_context, int(hf))
+            self._uploaded[changed] = self._hfield_versions[changed]
 
-    def start(self, labels: bool = False, depth: bool = False) -> Future:
-        """Build the scene of this instant and draw it; a future of the `CameraFrame`.
-
-        Once this returns, the caller may change the data and the model, except the height
-        fields of the world, which are read while they upload: `wait` first (`TiledWorld`
-        rewrites them only while the ticks run, and `MujocoBackend` waits before those).
-        """
-        _check_not_forked_after_rendering()  # a context or thread inherited across a fork hangs
-        self.wait()  # one frame at a time: the scene is the camera's
-        m, culled, sites = self.model, self.outside_view(), self.sites_outside_view()
-        uploads = self._hfields_to_upload(culled)
-        if uploads.size:  # before the draw (one thread, in order); the draw reads no model
-            self._uploading = self._gl.submit(self._upload, uploads)
+    def _update_scene(self) -> None:
+        """The scene of this instant, what is culled left out (`outside_view`)."""
+        mujoco, m = self._mujoco, self.model
+        culled, sites = self.outside_view(), self.sites_outside_view()
+        self._upload_changed_hfields(culled)
         groups, site_groups = m.geom_group[culled].copy(), m.site_group[sites].copy()
         m.geom_group[culled], m.site_group[sites] = CULLED_GROUP, CULLED_GROUP  # read by the scene only
+        every = mujoco.mjtCatBit.mjCAT_ALL.value
         try:
-            self._renderer.update_scene(self.data, camera=self._camera_id)
+            mujoco.mjv_updateScene(m, self.data, self._option, None, self._view, every, self._renderer.scene)
         finally:
             m.geom_group[culled], m.site_group[sites] = groups, site_groups
-        geom_labels = self.geom_labels.copy() if labels else None  # rewritten with the tiles
-        self._pending = self._gl.submit(self._draw, geom_labels, depth, float(self.data.time))
-        return self._pending
 
-    def _draw(self, geom_labels: np.ndarray | None, depth: bool, t_s: float) -> CameraFrame:
+    def _draw(self, out: np.ndarray) -> np.ndarray:
+        """Draw the scene and read its colours into ``out`` ((H, W, 3) uint8); ``out`` upright
+        (a view: EGL, OSMesa and GLFW read the bottom row first, as ``mujoco.Renderer`` flips)."""
         mujoco, r = self._mujoco, self._renderer
-        frame = CameraFrame(rgb=r.render(), t_s=t_s)
-        if geom_labels is not None:
-            r.enable_segmentation_rendering()
-            seg = r.render()
-            r.disable_segmentation_rendering()
-            geom = seg[..., 1] == mujoco.mjtObj.mjOBJ_GEOM
-            ids = np.clip(seg[..., 0], 0, self.model.ngeom - 1)
-            frame.labels = np.where(geom, geom_labels[ids], self.background_label).astype(np.int32)
+        if r._gl_context is not None:  # mujoco.Renderer has no public call to draw into a buffer
+            r._gl_context.make_current()
+        mujoco.mjr_render(r._rect, r.scene, r._mjr_context)
+        mujoco.mjr_readPixels(out, None, r._rect, r._mjr_context)
+        return out[::-1] if r._gl_context is not None else out
+
+    def _labels(self) -> np.ndarray:
+        """The (H, W) int32 RUGD labels of the scene: drawn in segment colours (scene index + 1,
+        0 where no geom is hit), each colour mapped to its geom's label by one table look-up."""
+        mujoco, scene = self._mujoco, self._renderer.scene
+        flags = scene.flags.copy()
+        scene.flags[mujoco.mjtRndFlag.mjRND_SEGMENT] = scene.flags[mujoco.mjtRndFlag.mjRND_IDCOLOR] = True
+        try:
+            colours = self._draw(self._segments)
+        finally:
+            np.copyto(scene.flags, flags)
+        table = np.full(scene.ngeom + 1, self.background_label, np.int32)  # what sites and the sky show
+        for g in scene.geoms[: scene.ngeom]:
+            if g.segid != -1 and g.objtype == mujoco.mjtObj.mjOBJ_GEOM:
+                table[g.segid + 1] = self.geom_labels[g.objid]
+        ids = colours.astype(np.int32)
+        return table[ids[..., 0] | ids[..., 1] << 8 | ids[..., 2] << 16]
+
+    def read(self, labels: bool = False, depth: bool = False) -> CameraFrame:
+        self._update_scene()
+        frame = CameraFrame(rgb=self._draw(self._rgb).copy(), t_s=float(self.data.time))
+        if labels:
+            frame.labels = self._labels()
         if depth:
+            r = self._renderer
             r.enable_depth_rendering()
             frame.depth = r.render().astype(np.float32)
             r.disable_depth_rendering()
         return frame
 
-    def prefetch(self) -> None:
-        """Upload the rewritten height fields now in view on the GL thread, while the caller
-        goes on (without a GL thread: nothing, the next frame uploads them). The height fields
-        must not change until `wait`."""
-        if isinstance(self._gl, _Inline) or self._hfield_versions is None:
-            return
-        if np.array_equal(self._hfield_versions, self._uploaded):
-            return
-        self.wait_uploads()
-        uploads = self._hfields_to_upload(self.outside_view())
-        if uploads.size:
-            self._uploading = self._gl.submit(self._upload, uploads)
-
-    def _upload(self, hfields: np.ndarray) -> None:
-        r = self._renderer
-        r._gl_context.make_current()  # mujoco.Renderer has no public upload call
-        for hf in hfields:
-            self._mujoco.mjr_uploadHField(self.model, r._mjr_context, int(hf))
-
-    def wait_uploads(self) -> None:
-        """Wait for the height-field uploads under way (their errors are raised here): until
-        then the world must not rewrite its tiles. A frame being drawn reads no model."""
-        uploading, self._uploading = self._uploading, None
-        if uploading is not None:
-            uploading.result()
-
-    def wait(self) -> None:
-        """Wait for the uploads, and for the frame being drawn (its errors are raised by its
-        future)."""
-        self.wait_uploads()
-        drawing, self._pending = self._pending, None
-        if drawing is not None:
-            drawing.exception()
-
-    def read(self, labels: bool = False, depth: bool = False) -> CameraFrame:
-        """The frame of this instant (`start` and its result)."""
-        return self.start(labels=labels, depth=depth).result()
-
     def close(self) -> None:
-        """Free the renderer (on its GL thread) and end the thread; once, in the process that
-        made them."""
-        if os.getpid() == self._gl.pid:
-            self.wait()
-        self._finalizer()
+        if _RENDERED_IN and _RENDERED_IN[0] != os.getpid():
+            return  # a renderer inherited across a fork: freeing its context here would hang
+        self._renderer.close()
