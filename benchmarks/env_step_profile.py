@@ -2,8 +2,8 @@
 
 Run it from the repository with the project's venv python::
 
-    python benchmarks/env_step_profile.py [--steps 200] [--trail paper_test_trail]
-                                          [--no-camera] [--out build/env-step-profile.json]
+    python benchmarks/env_step_profile.py [--steps 200] [--trail paper_test_trail] [--no-camera]
+                                          [--clock cpu|wall] [--out build/env-step-profile.json]
 
 The env is ``gym.make("semloco/A1Terrain-v0", trail=...)`` walked at 1 m/s straight ahead.
 Each part is timed by wrapping the function that does it (a wrapper costs about a
@@ -13,6 +13,8 @@ height-field uploads, scene update (``mjv_updateScene``), draw (``mjr_render``) 
 (``mjr_readPixels``, with the flip); and the step's tail (proprioception, observation, info).
 The state read (`MujocoRobot.read_state`) is counted in the ticks and in the tail alike.
 ``other`` is the rest of the step. Medians are over the steps, parts summed within a step.
+``--clock cpu`` (the default) times in CPU seconds of the process (``time.process_time``: Mesa's
+rasteriser threads included, and nothing that other programs on a shared machine take).
 """
 
 from __future__ import annotations
@@ -32,6 +34,8 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 from compare import machine_info, write_report
 
 _SPENT: dict[str, float] = defaultdict(float)
+_CLOCK = {"cpu": time.process_time, "wall": time.perf_counter}
+clock = time.process_time
 
 
 def _timed(owner, name: str, part: str) -> None:
@@ -39,11 +43,11 @@ def _timed(owner, name: str, part: str) -> None:
     inner = getattr(owner, name)
 
     def wrapper(*args, **kwargs):
-        t0 = time.perf_counter()
+        t0 = clock()
         try:
             return inner(*args, **kwargs)
         finally:
-            _SPENT[part] += time.perf_counter() - t0
+            _SPENT[part] += clock() - t0
 
     setattr(owner, name, wrapper)
 
@@ -86,8 +90,11 @@ def main() -> None:
     parser.add_argument("--steps", type=int, default=200)
     parser.add_argument("--trail", default="paper_test_trail")
     parser.add_argument("--no-camera", action="store_true")
+    parser.add_argument("--clock", choices=sorted(_CLOCK), default="cpu")
     parser.add_argument("--out", type=Path, default=Path("build/env-step-profile.json"))
     args = parser.parse_args()
+    global clock
+    clock = _CLOCK[args.clock]
 
     env = gym.make("semloco/A1Terrain-v0", trail=args.trail, camera=not args.no_camera).unwrapped
     instrument(env)
@@ -97,9 +104,9 @@ def main() -> None:
         env.reset(seed=0)
         for k in range(args.steps + 3):
             _SPENT.clear()
-            t0 = time.perf_counter()
+            t0 = clock()
             *_, terminated, truncated, _ = env.step(action)
-            total = time.perf_counter() - t0
+            total = clock() - t0
             if k >= 3:  # warm-up: the first frames upload every texture and tile
                 parts["step"].append(total)
                 for part, spent in _SPENT.items():
@@ -117,6 +124,7 @@ def main() -> None:
         "command": ["python", *sys.argv],
         "trail": args.trail,
         "camera": not args.no_camera,
+        "clock": args.clock,
         "steps": steps,
         "machine": machine_info(),
         "median_ms": median_ms,
