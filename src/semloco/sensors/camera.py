@@ -315,6 +315,8 @@ class MujocoCamera:
         return table[ids[..., 0] | ids[..., 1] << 8 | ids[..., 2] << 16]
 
     def read(self, labels: bool = False, depth: bool = False) -> CameraFrame:
+        """The frame of this instant; ``labels`` / ``depth`` add those channels. Its arrays are
+        its own (the read-back buffers are copied out)."""
         self._update_scene()
         frame = CameraFrame(rgb=self._draw(self._rgb).copy(), t_s=float(self.data.time))
         if labels:
