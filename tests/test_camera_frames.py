@@ -38,7 +38,8 @@ class PlainRender:
         seg = r.render()
         r.disable_segmentation_rendering()
         ids = np.clip(seg[..., 0], 0, m.ngeom - 1)
-        labels = np.where(seg[..., 1] == mujoco.mjtObj.mjOBJ_GEOM, self.geom_labels[ids], self.background)
+        geom = seg[..., 1] == int(mujoco.mjtObj.mjOBJ_GEOM)  # an int: numpy compares an enum pixel by pixel
+        labels = np.where(geom, self.geom_labels[ids], self.background)
         return rgb, labels.astype(np.int32)
 
     def close(self) -> None:
