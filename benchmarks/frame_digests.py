@@ -26,7 +26,7 @@ import sys
 from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-from compare import ROOT, Tree, machine_info, ref_worktree, resolve_ref, tree_env, write_report
+from compare import ROOT, Tree, checkout_sha, machine_info, ref_worktree, resolve_ref, tree_env, write_report
 
 WALKS = {
     "trail": ("semloco/A1Terrain-v0", {"trail": "paper_test_trail", "segmentation": True}),
@@ -141,7 +141,8 @@ def main() -> None:
         b = walk_digests(args.python, new, walk, args.steps, args.solver)
         walks[walk] = compare_walks(a, b)
         print(f"{walk}: {walks[walk]}")
-    report = {"command": ["python", *sys.argv], "ref": args.ref, "ref_sha": sha, "solver": args.solver}
+    report = {"command": ["python", *sys.argv], "ref": args.ref, "ref_sha": sha}
+    report["new_sha"], report["solver"] = checkout_sha(ROOT), args.solver
     report["machine"] = machine_info()
     write_report(args.out, {**report, "walks": walks})
     if not all(w["frames_identical"] and w["rest_identical"] for w in walks.values()):
