@@ -135,8 +135,8 @@ class MujocoCamera:
 
     A frame is one scene update and one draw per channel, the pixels those of
     ``mujoco.Renderer.render`` bit for bit: the offscreen buffer is made at the camera's size
-    (not the model's ``offwidth`` × ``offheight``, which a CPU renderer would clear and resolve
-    whole), the RGB and segment draws are read back into buffers made once, and a label image
+    (not the model's ``offwidth`` × ``offheight``: a little less for a CPU renderer to do each
+    frame), the RGB and segment draws are read back into buffers made once, and a label image
     is one table look-up from the segment colours.
 
     Parameters
