@@ -179,11 +179,12 @@ class MujocoBackend:
         if self._camera is None:
             width, height = self.image_size
             self.world.paint_textures()
+            m = self.world.model  # all that a frame draws (groups 0 to 2) is culled out of view
             self._camera = MujocoCamera(
-                self.world.model, self.robot.data, FRONT_CAMERA, width, height,
+                m, self.robot.data, FRONT_CAMERA, width, height,
                 geom_labels=self.world.geom_labels, background_label=self.world.background_label(),
                 hfield_versions=self.world.hfield_versions, samples=self.camera_samples,
-                cull_geoms=self.world.tile_geoms,
+                cull_geoms=np.flatnonzero(m.geom_group <= 2), cull_sites=np.flatnonzero(m.site_group <= 2),
             )  # fmt: skip
         return self._camera
 

@@ -79,6 +79,13 @@ def _check_not_forked_after_rendering() -> None:
         raise RenderBackendError(FORK_HINT)
 
 
+def _ids(ids, count: int, name: str, kind: str) -> np.ndarray:
+    out = np.zeros(0, int) if ids is None else np.asarray(ids, int)
+    if out.size and not (np.all(out >= 0) and np.all(out < count)):
+        raise ValueError(f"{name} must be {kind} ids in 0...{count - 1}")
+    return out
+
+
 def _render_hint() -> str:
     gl = os.environ.get("MUJOCO_GL")
     gl_module = sys.modules.get("mujoco.rendering.classic.gl_context")
@@ -126,21 +133,30 @@ class MujocoCamera:
     Shadows and reflections are off (they cost ~10× on a CPU renderer). Height-field tiles
     rewritten by a `semloco.terrain.world.TiledWorld` are re-uploaded before the next render.
 
+    A frame is one scene update and one draw per channel, the pixels those of
+    ``mujoco.Renderer.render`` bit for bit: the offscreen buffer is made at the camera's size
+    (not the model's ``offwidth`` × ``offheight``: a little less for a CPU renderer to do each
+    frame), the RGB and segment draws are read back into buffers made once, and a label image
+    is one table look-up from the segment colours.
+
     Parameters
     ----------
     model, data : the simulation.
     camera : camera name (`semloco.robot.a1.FRONT_CAMERA` on the A1, ``chase`` in a terrain world).
-    width, height : image size in pixels (default 424×240, the paper's).
+    width, height : image size in pixels (default 424×240, the paper's); at most the model's
+        offscreen buffer.
     geom_labels : (ngeom,) RUGD id of each geom, for label images.
     background_label : label of pixels that hit no geom (the sky).
     hfield_versions : per-hfield rewrite counters (from `TiledWorld`), to know what to upload.
     samples : multisampling (MSAA) samples of the offscreen buffer; None keeps the model's
         ``visual/quality/offsamples`` (MuJoCo's default 4). On a CPU renderer 4 samples cost
         1.9× the frame (`docs/env.md`).
-    cull_geoms : geom ids (the streamed terrain tiles) left out of a frame's scene when their
-        bounding box lies wholly outside the camera's view, and whose height fields are
-        uploaded only once they come into it. The frame is the same pixel for pixel (a CPU
-        renderer draws every triangle it is given, seen or not).
+    cull_geoms : geom ids (the streamed terrain tiles, the robot's own geoms) left out of a
+        frame's scene when their bounding box lies wholly outside the camera's view, and
+        whose height fields are uploaded only once they come into it. The frame is the same
+        pixel for pixel (a CPU renderer draws every triangle it is given, seen or not).
+    cull_sites : site ids left out of a frame's scene when wholly outside the view (the
+        robot's IMU and foot sites, drawn as small spheres), likewise.
     """
 
     def __init__(
@@ -155,6 +171,7 @@ class MujocoCamera:
         hfield_versions: np.ndarray | None = None,
         samples: int | None = None,
         cull_geoms: np.ndarray | None = None,
+        cull_sites: np.ndarray | None = None,
     ):
         import mujoco
 
@@ -172,53 +189,76 @@ class MujocoCamera:
         self._mujoco = mujoco
         self.model, self.data, self.camera = model, data, camera
         self.width, self.height = width, height
-        model_samples = model.vis.quality.offsamples
-        if samples is not None:  # read when the renderer's context is made, then restored
-            model.vis.quality.offsamples = samples
-        _check_not_forked_after_rendering()
-        try:
-            self._renderer = mujoco.Renderer(model, height=height, width=width)
-            _RENDERED_IN[:] = _RENDERED_IN or [os.getpid()]
-        except Exception as err:  # GL back ends fail with many exception types
-            raise RenderBackendError(f"{_render_hint()} ({type(err).__name__}: {err})") from err
-        finally:
-            model.vis.quality.offsamples = model_samples
-        flags = self._renderer.scene.flags
-        flags[mujoco.mjtRndFlag.mjRND_SHADOW] = False
-        flags[mujoco.mjtRndFlag.mjRND_REFLECTION] = False
-        flags[mujoco.mjtRndFlag.mjRND_SKYBOX] = True
         self.geom_labels = geom_labels if geom_labels is not None else np.zeros(model.ngeom, np.int32)
         self.background_label = background_label
         self._hfield_versions = hfield_versions
         self._uploaded = np.full(model.nhfield, -1, dtype=np.int64)
-        cull = np.zeros(0, int) if cull_geoms is None else np.asarray(cull_geoms, int)
-        if cull.size and not (np.all(cull >= 0) and np.all(cull < model.ngeom)):
-            raise ValueError(f"cull_geoms must be geom ids in 0...{model.ngeom - 1}")
-        self.cull_geoms = cull  # an empty array switches culling off
+        self.cull_geoms = _ids(cull_geoms, model.ngeom, "cull_geoms", "geom")  # empty: no culling
+        self.cull_sites = _ids(cull_sites, model.nsite, "cull_sites", "site")
+        self._option = mujoco.MjvOption()  # mujoco.Renderer's default
+        self._view = mujoco.MjvCamera()
+        self._view.type, self._view.fixedcamid = mujoco.mjtCamera.mjCAMERA_FIXED, self._camera_id
+        self._rgb = np.empty((height, width, 3), np.uint8)  # read-back buffers, bottom row first
+        self._segments = np.empty((height, width, 3), np.uint8)
+        self._renderer = self._make_renderer(samples)
+
+    def _make_renderer(self, samples: int | None):
+        """A ``mujoco.Renderer`` with an offscreen buffer of the camera's size and ``samples``
+        (the model's settings are read when its context is made, then restored)."""
+        mujoco, vis = self._mujoco, self.model.vis
+        saved = vis.quality.offsamples, vis.global_.offwidth, vis.global_.offheight
+        if samples is not None:
+            vis.quality.offsamples = samples
+        vis.global_.offwidth, vis.global_.offheight = self.width, self.height
+        _check_not_forked_after_rendering()
+        try:
+            renderer = mujoco.Renderer(self.model, height=self.height, width=self.width)
+            _RENDERED_IN[:] = _RENDERED_IN or [os.getpid()]
+        except Exception as err:  # GL back ends fail with many exception types
+            raise RenderBackendError(f"{_render_hint()} ({type(err).__name__}: {err})") from err
+        finally:
+            vis.quality.offsamples, vis.global_.offwidth, vis.global_.offheight = saved
+        flags = renderer.scene.flags
+        flags[mujoco.mjtRndFlag.mjRND_SHADOW] = False
+        flags[mujoco.mjtRndFlag.mjRND_REFLECTION] = False
+        flags[mujoco.mjtRndFlag.mjRND_SKYBOX] = True
+        return renderer
 
     def outside_view(self) -> np.ndarray:
         """The ids among ``cull_geoms`` whose bounding box lies wholly outside the view: beyond
         one of the four side planes of the camera's frustum, or behind it."""
-        g = self.cull_geoms
+        g, m, d = self.cull_geoms, self.model, self.data
         if not g.size:
             return g
-        m, d = self.model, self.data
         aabb = m.geom_aabb[g]  # centre and half sizes, in the geom's frame
-        corners = aabb[:, None, :3] + aabb[:, None, 3:] * _BOX_CORNERS
-        rotations = d.geom_xmat[g].reshape(-1, 3, 3)
-        world = d.geom_xpos[g][:, None, :] + np.einsum("nij,nkj->nki", rotations, corners)
-        cam = (world - d.cam_xpos[self._camera_id]) @ d.cam_xmat[self._camera_id].reshape(3, 3)
-        x, y, depth = cam[..., 0], cam[..., 1], -cam[..., 2]  # a MuJoCo camera looks along −z
-        tan_y = np.tan(np.radians(m.cam_fovy[self._camera_id]) / 2)
+        return g[self._outside(aabb[:, :3], aabb[:, 3:], d.geom_xpos[g], d.geom_xmat[g])]
+
+    def sites_outside_view(self) -> np.ndarray:
+        """The ids among ``cull_sites`` wholly outside the view (as `outside_view`), each in a
+        box of half side the sum of its sizes (which holds a site of any shape)."""
+        s, m, d = self.cull_sites, self.model, self.data
+        if not s.size:
+            return s
+        half = np.repeat(m.site_size[s].sum(axis=1, keepdims=True), 3, axis=1)
+        return s[self._outside(np.zeros_like(half), half, d.site_xpos[s], d.site_xmat[s])]
+
+    def _outside(self, centre, half, xpos, xmat) -> np.ndarray:
+        """Which boxes (``centre`` and ``half`` sizes in frames at ``xpos``, ``xmat``) lie wholly
+        beyond one side plane of the camera's frustum, or behind it."""
+        corners = centre[:, None, :] + half[:, None, :] * _BOX_CORNERS
+        world = xpos[:, None, :] + np.matmul(corners, xmat.reshape(-1, 3, 3).transpose(0, 2, 1))
+        d, cam = self.data, self._camera_id
+        local = (world - d.cam_xpos[cam]) @ d.cam_xmat[cam].reshape(3, 3)
+        x, y, depth = local[..., 0], local[..., 1], -local[..., 2]  # a MuJoCo camera looks along −z
+        tan_y = np.tan(np.radians(self.model.cam_fovy[cam]) / 2)
         tan_x = tan_y * self.width / self.height
-        out = (
+        return (
             np.all(x > depth * tan_x, axis=1)
             | np.all(x < -depth * tan_x, axis=1)
             | np.all(y > depth * tan_y, axis=1)
             | np.all(y < -depth * tan_y, axis=1)
             | np.all(depth < 0, axis=1)
         )
-        return g[out]
 
     def _upload_changed_hfields(self, culled: np.ndarray) -> None:
         if self._hfield_versions is None:
@@ -234,25 +274,55 @@ class MujocoCamera:
                 self._mujoco.mjr_uploadHField(self.model, r._mjr_context, int(hf))
             self._uploaded[changed] = self._hfield_versions[changed]
 
-    def read(self, labels: bool = False, depth: bool = False) -> CameraFrame:
-        culled = self.outside_view()
+    def _update_scene(self) -> None:
+        """The scene of this instant, what is culled left out (`outside_view`)."""
+        mujoco, m = self._mujoco, self.model
+        culled, sites = self.outside_view(), self.sites_outside_view()
         self._upload_changed_hfields(culled)
-        r = self._renderer
-        groups = self.model.geom_group[culled].copy()
-        self.model.geom_group[culled] = CULLED_GROUP  # read only while the scene is built
+        groups, site_groups = m.geom_group[culled].copy(), m.site_group[sites].copy()
+        m.geom_group[culled], m.site_group[sites] = CULLED_GROUP, CULLED_GROUP  # read by the scene only
+        every = mujoco.mjtCatBit.mjCAT_ALL.value
         try:
-            r.update_scene(self.data, camera=self.camera)
+            mujoco.mjv_updateScene(m, self.data, self._option, None, self._view, every, self._renderer.scene)
         finally:
-            self.model.geom_group[culled] = groups
-        frame = CameraFrame(rgb=r.render(), t_s=float(self.data.time))
+            m.geom_group[culled], m.site_group[sites] = groups, site_groups
+
+    def _draw(self, out: np.ndarray) -> np.ndarray:
+        """Draw the scene and read its colours into ``out`` ((H, W, 3) uint8); ``out`` upright
+        (a view: EGL, OSMesa and GLFW read the bottom row first, as ``mujoco.Renderer`` flips)."""
+        mujoco, r = self._mujoco, self._renderer
+        if r._gl_context is not None:  # mujoco.Renderer has no public call to draw into a buffer
+            r._gl_context.make_current()
+        mujoco.mjr_render(r._rect, r.scene, r._mjr_context)
+        mujoco.mjr_readPixels(out, None, r._rect, r._mjr_context)
+        return out[::-1] if r._gl_context is not None else out
+
+    def _labels(self) -> np.ndarray:
+        """The (H, W) int32 RUGD labels of the scene: drawn in segment colours (scene index + 1,
+        0 where no geom is hit), each colour mapped to its geom's label by one table look-up."""
+        mujoco, scene = self._mujoco, self._renderer.scene
+        flags = scene.flags.copy()
+        scene.flags[mujoco.mjtRndFlag.mjRND_SEGMENT] = scene.flags[mujoco.mjtRndFlag.mjRND_IDCOLOR] = True
+        try:
+            colours = self._draw(self._segments)
+        finally:
+            np.copyto(scene.flags, flags)
+        table = np.full(scene.ngeom + 1, self.background_label, np.int32)  # what sites and the sky show
+        for g in scene.geoms[: scene.ngeom]:
+            if g.segid != -1 and g.objtype == mujoco.mjtObj.mjOBJ_GEOM:
+                table[g.segid + 1] = self.geom_labels[g.objid]
+        ids = colours.astype(np.int32)
+        return table[ids[..., 0] | ids[..., 1] << 8 | ids[..., 2] << 16]
+
+    def read(self, labels: bool = False, depth: bool = False) -> CameraFrame:
+        """The frame of this instant; ``labels`` / ``depth`` add those channels. Its arrays are
+        its own (the read-back buffers are copied out)."""
+        self._update_scene()
+        frame = CameraFrame(rgb=self._draw(self._rgb).copy(), t_s=float(self.data.time))
         if labels:
-            r.enable_segmentation_rendering()
-            seg = r.render()
-            r.disable_segmentation_rendering()
-            geom = seg[..., 1] == self._mujoco.mjtObj.mjOBJ_GEOM
-            ids = np.clip(seg[..., 0], 0, self.model.ngeom - 1)
-            frame.labels = np.where(geom, self.geom_labels[ids], self.background_label).astype(np.int32)
+            frame.labels = self._labels()
         if depth:
+            r = self._renderer
             r.enable_depth_rendering()
             frame.depth = r.render().astype(np.float32)
             r.disable_depth_rendering()
