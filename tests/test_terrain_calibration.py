@@ -30,9 +30,10 @@ def _failures(terrain: str, speed_mps: float, distance_m: float) -> int:
     return sum(len(run_distance_trial(run).failure_kinds) for run in runs)
 
 
-def test_rock_fails_more_often_at_one_metre_per_second_than_at_half():
+def test_rock_fails_more_often_at_one_and_a_quarter_metres_per_second_than_at_half():
+    # on plates rock's falls rise between 0.8 and 1.1 m/s (docs/failures.md)
     slow = _failures("rock", 0.5, ROCK_COURSE_M)
-    fast = _failures("rock", 1.0, ROCK_COURSE_M)
+    fast = _failures("rock", 1.25, ROCK_COURSE_M)
     assert fast >= 3
     assert fast > slow
 
