@@ -20,6 +20,7 @@ The report says, walk by walk, whether the trees agree and at which step they fi
 from __future__ import annotations
 
 import argparse
+import inspect
 import json
 import subprocess
 import sys
@@ -27,30 +28,21 @@ from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 from compare import ROOT, Tree, checkout_sha, machine_info, ref_worktree, resolve_ref, tree_env, write_report
+from env_equivalence import _canon
 
 WALKS = {
     "trail": ("semloco/A1Terrain-v0", {"trail": "paper_test_trail", "segmentation": True}),
     "field": ("semloco/A1Field-v0", {"field": "road_around_deep_grass", "segmentation": True}),
 }
 
-_WALK = """
+# the child hashes info values as env_equivalence does: its `_canon`, by source, first
+_WALK = (
+    inspect.getsource(_canon)
+    + """
 import hashlib, json, sys
 import gymnasium as gym
 import numpy as np
 import semloco
-
-def canon(value):
-    if isinstance(value, dict):
-        return {str(k): canon(v) for k, v in sorted(value.items())}
-    if isinstance(value, list | tuple):
-        return [canon(v) for v in value]
-    if isinstance(value, np.ndarray):
-        return hashlib.sha256(np.ascontiguousarray(value).tobytes()).hexdigest()
-    if isinstance(value, float | np.floating):
-        return repr(float(value))
-    if isinstance(value, np.integer | np.bool_):
-        return value.item()
-    return value
 
 env_id, kwargs, steps, solver = sys.argv[1], json.loads(sys.argv[2]), int(sys.argv[3]), sys.argv[4]
 if solver != "default":  # the stance-QP solver named (a tree with a choice of solvers)
@@ -73,7 +65,7 @@ try:
             "frame": sha(obs["image"].tobytes() + labels.tobytes()),
             "proprio": sha(obs["proprio"].tobytes()),
             "step": repr((reward, terminated, truncated)),
-            "info": {key: sha(json.dumps(canon(v), sort_keys=True).encode()) for key, v in info.items()},
+            "info": {key: sha(json.dumps(_canon(v), sort_keys=True).encode()) for key, v in info.items()},
         })
         if terminated or truncated:
             obs, info = env.reset(seed=k + 1)
@@ -81,6 +73,7 @@ finally:
     env.close()
 print(json.dumps(digests))
 """
+)
 
 
 def walk_digests(python: str, tree: Tree, walk: str, steps: int, solver: str) -> list[str]:
