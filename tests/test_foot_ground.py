@@ -1,5 +1,6 @@
-"""Feet on the continuous ground (``WorldConfig(foot_contact="surface")``): each foot touches its
-own plate, laid on the tangent plane of the height function under it, and never a tile."""
+"""Feet on plates (``WorldConfig(foot_contact="surface")`` on the continuous ground, ``"sampled"``
+on the height field's own surface): each foot touches its own plate, laid on the tangent plane
+of the ground under it, and never a tile."""
 
 import mujoco
 import numpy as np
@@ -111,3 +112,57 @@ def test_the_rest_of_the_robot_still_collides_with_the_height_field(catalogue):
     assert any(n and n.startswith("tile") for n in names)
     plates = [mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_GEOM, f"{leg}_ground") for leg in a1.LEG_NAMES]
     assert set(m.geom_group[plates]) == {PLATE_GROUP}  # no camera draws them
+
+
+def test_the_sampled_surface_passes_through_the_height_fields_samples(catalogue):
+    world = TiledWorld.of_trail(
+        TrailSpec("r", (Segment("asphalt", 2.0), Segment("rock", 8.0))), catalogue, seed=5,
+        config=WorldConfig(foot_contact="sampled"), textures=False,
+    )  # fmt: skip
+    cfg, layout = world.layout.config, world.layout
+    for slot, key in enumerate(world.tile_keys):
+        if key is None:
+            continue
+        xs = key * cfg.tile_length_m + np.linspace(0.0, cfg.tile_length_m, cfg.ncol)
+        ys = np.linspace(-cfg.width_m / 2, cfg.width_m / 2, cfg.nrow)
+        X, Y = np.meshgrid(xs, ys)
+        np.testing.assert_allclose(world.sampled_height(X, Y), layout.tile_heights(key), atol=1e-12)
+        # between the samples: the bilinear mean of a cell's corners at its centre
+        Z = layout.tile_heights(key)
+        mid = world.sampled_height((X[:-1, :-1] + X[1:, 1:]) / 2, (Y[:-1, :-1] + Y[1:, 1:]) / 2)
+        np.testing.assert_allclose(mid, (Z[:-1, :-1] + Z[1:, 1:] + Z[1:, :-1] + Z[:-1, 1:]) / 4, atol=1e-12)
+
+
+def test_sampled_plates_lie_on_the_height_fields_surface_where_each_foot_would_touch_it():
+    env, touched, _ = _walk("sampled", "rock", 6)
+    try:
+        fg, d, m, world = env.world.foot_ground, env.robot.data, env.robot.model, env.world
+        fg.place(m, d)
+        feet = d.xpos[fg.feet]
+        for leg in range(a1.NUM_LEGS):
+            x, y, z = d.mocap_pos[fg.mocap[leg]]
+            assert z == pytest.approx(float(world.sampled_height(x, y)), abs=1e-12)
+            rot = np.zeros(9)
+            mujoco.mju_quat2Mat(rot, d.mocap_quat[fg.mocap[leg]])
+            normal = rot.reshape(3, 3)[:, 2]
+            e = 1e-5
+            slope_x = float(world.sampled_height(x + e, y) - world.sampled_height(x - e, y)) / (2 * e)
+            slope_y = float(world.sampled_height(x, y + e) - world.sampled_height(x, y - e)) / (2 * e)
+            want = np.array([-slope_x, -slope_y, 1.0])
+            np.testing.assert_allclose(normal, want / np.linalg.norm(want), atol=0.02)
+            np.testing.assert_allclose(feet[leg, :2] - [x, y], FOOT_RADIUS_M * normal[:2], atol=2e-3)
+            assert m.geom_friction[fg.plates[leg], 0] == pytest.approx(world.grip_at(x, y)[0])
+        assert touched and not any(name.startswith("tile") for name in touched)
+    finally:
+        env.close()
+
+
+def test_on_flat_ground_sampled_plates_carry_the_robot_as_the_height_field_does():
+    env_s, touched_s, z_s = _walk("sampled", "asphalt", 12)
+    env_h, _, z_h = _walk("hfield", "asphalt", 12)
+    try:
+        assert touched_s and touched_s <= {f"{leg}_ground" for leg in a1.LEG_NAMES}
+        np.testing.assert_allclose(z_s, z_h, atol=3e-3)
+    finally:
+        env_s.close()
+        env_h.close()

@@ -35,6 +35,13 @@ from semloco.robot.profiles import DEFAULT_PROFILE, robot_profile
 from semloco.sim.failures import Failure
 from semloco.terrain.seeds import CALIBRATION
 
+GROUND_WORDS = {
+    "hfield": "height field",
+    "surface": "continuous surface",
+    "sampled": "height field's surface (plates, no prism walls)",
+}
+"""How a report names what the feet stood on (`semloco.terrain.foot_ground.FOOT_CONTACT_MODES`)."""
+
 if TYPE_CHECKING:
     from semloco.control import ControllerConfig
 
@@ -251,7 +258,7 @@ def format_wedges(report: WedgeReport) -> str:
         ]
         for row in report.summary
     ]
-    ground = "height field" if report.foot_contact == "hfield" else "continuous surface"
+    ground = GROUND_WORDS.get(report.foot_contact, report.foot_contact)
     return (
         f"Wedged feet on {report.trail}{profile_note(report.profile)}, feet on the {ground} "
         f"({report.seeds} terrain "

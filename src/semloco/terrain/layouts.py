@@ -25,7 +25,7 @@ from semloco.terrain.catalogue import TerrainClass
 from semloco.terrain.drag import LayerGrid
 from semloco.terrain.field import FieldSpec
 from semloco.terrain.field_heights import FieldHeights
-from semloco.terrain.foot_ground import FOOT_CONTACT_MODES, TILE_BIT
+from semloco.terrain.foot_ground import FOOT_CONTACT_MODES, PLATE_MODES, TILE_BIT
 from semloco.terrain.heights import TerrainHeights, check_resolved, tile_friction
 from semloco.terrain.trail import TrailSpec
 
@@ -50,6 +50,22 @@ def _layer_rows(classes: list[TerrainClass]) -> np.ndarray:
             for t in classes
         ]
     ).reshape(-1, 3)
+
+
+def lattice_heights(heights, x_m, y_m, origin_m: tuple[float, float], spacing_m: tuple[float, float]):
+    """The surface through a height field's samples at points (x, y): ``heights`` evaluated on
+    the lattice ``origin + (i, j) · spacing`` around each point, bilinearly interpolated (MuJoCo
+    draws two triangles through the same four samples of a cell)."""
+    x, y = np.broadcast_arrays(np.asarray(x_m, float), np.asarray(y_m, float))
+    u = (x - origin_m[0]) / spacing_m[0]
+    v = (y - origin_m[1]) / spacing_m[1]
+    i, j = np.floor(u), np.floor(v)
+    fu, fv = u - i, v - j
+    x0, y0 = origin_m[0] + i * spacing_m[0], origin_m[1] + j * spacing_m[1]
+    x1, y1 = x0 + spacing_m[0], y0 + spacing_m[1]
+    h00, h10 = heights(x0, y0), heights(x1, y0)
+    h01, h11 = heights(x0, y1), heights(x1, y1)
+    return (1 - fv) * ((1 - fu) * h00 + fu * h10) + fv * ((1 - fu) * h01 + fu * h11)
 
 
 def _check_classes(classes: list[TerrainClass], what: str, spacing_m: float) -> None:
@@ -81,9 +97,9 @@ class WorldConfig:
     texture_size_px, texture_tile_m : texture resolution and its size on the ground.
     start_x_m : distance along the trail where the robot starts.
     foot_contact : what the feet stand on (`semloco.terrain.foot_ground.FOOT_CONTACT_MODES`):
-        ``"hfield"``, the height field's prisms (MuJoCo's own collision), or ``"surface"``, a
+        ``"hfield"``, the height field's prisms (MuJoCo's own collision), ``"surface"``, a
         plate per foot on the continuous ground under it (`FootGround`: no prism walls to
-        wedge a foot). The rest of the robot always collides with the height field.
+        wedge a foot), or ``"sampled"``, a plate per foot on the height field's own surface. The rest of the robot always collides with the height field.
     """
 
     tile_length_m: float = 0.5
@@ -195,7 +211,7 @@ class TrailLayout:
         self.unplaced_z_m = 0.0  # where the model holds its slots before the first layout
         self.foot_contact = cfg.foot_contact
         # feet on plates: the tiles answer only the rest of the robot (`add_plates`)
-        self.contact_bits = TILE_BIT if cfg.foot_contact == "surface" else 1
+        self.contact_bits = TILE_BIT if cfg.foot_contact in PLATE_MODES else 1
         self.num_tiles = math.ceil(trail.length_m / cfg.tile_length_m)
         self.start_xy_m = (cfg.start_x_m, 0.0)
 
@@ -216,6 +232,13 @@ class TrailLayout:
         ys = np.linspace(-cfg.width_m / 2, cfg.width_m / 2, cfg.nrow)
         X, Y = np.meshgrid(xs, ys)
         return self.heights(X, Y)
+
+    def sampled_heights(self, x_m, y_m) -> np.ndarray:
+        """The height field's surface at points (x, y): `tile_heights`' samples interpolated
+        (`lattice_heights`; the tiles share one lattice)."""
+        cfg = self.config
+        spacing = (cfg.tile_length_m / (cfg.ncol - 1), cfg.width_m / (cfg.nrow - 1))
+        return lattice_heights(self.heights, x_m, y_m, (0.0, -cfg.width_m / 2), spacing)
 
     def tile_centre(self, tile: int) -> tuple[float, float]:
         return tile * self.config.tile_length_m + self.config.tile_length_m / 2, 0.0
@@ -314,6 +337,12 @@ class FieldLayout:
         s = np.linspace(0.0, t, self.config.samples)
         X, Y = np.meshgrid(ix * t + s, iy * t + s)
         return self.heights(X, Y)
+
+    def sampled_heights(self, x_m, y_m) -> np.ndarray:
+        """The height field's surface at points (x, y): `tile_heights`' samples interpolated
+        (`lattice_heights`)."""
+        step = self.config.tile_m / (self.config.samples - 1)
+        return lattice_heights(self.heights, x_m, y_m, (0.0, 0.0), (step, step))
 
     def tile_centre(self, tile: tuple[int, int]) -> tuple[float, float]:
         iy, ix = tile

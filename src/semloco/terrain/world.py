@@ -38,7 +38,7 @@ from semloco.robot.model_check import load_robot_spec
 from semloco.terrain.catalogue import TerrainClass
 from semloco.terrain.drag import LayerGrid
 from semloco.terrain.field import FieldSpec
-from semloco.terrain.foot_ground import FootGround, add_plates
+from semloco.terrain.foot_ground import PLATE_MODES, FootGround, SampleGrid, add_plates
 from semloco.terrain.layouts import PARKED_Z_M, FieldLayout, FieldWorldConfig, TrailLayout, WorldConfig
 from semloco.terrain.rugd import RUGD_SKY, RUGD_VOID
 from semloco.terrain.texture import TextureSpec, make_texture
@@ -228,7 +228,9 @@ class TiledWorld:
         """The layout's tile each slot holds (None: parked)."""
         self._window = None
         self._grip: dict = {}  # tile key → its sliding friction (`grip_at`)
-        self.foot_ground = FootGround(self, m) if layout.foot_contact == "surface" else None
+        self._slot_heights: list = [None] * layout.slots  # the samples each slot's height field holds
+        plates = layout.foot_contact in PLATE_MODES
+        self.foot_ground = FootGround(self, m, layout.foot_contact) if plates else None
         self.hfield_versions = np.zeros(m.nhfield, dtype=np.int64)
         self.geom_labels = np.full(m.ngeom, RUGD_VOID, dtype=np.int32)
         self.layers: LayerGrid = layout.layers()
@@ -261,7 +263,7 @@ class TiledWorld:
                 spec, f"tile{k}", layout.tile_half_size_m, layout.tile_samples,
                 (-100.0 - k, 0.0, layout.unplaced_z_m), f"{self.classes[0].name}_0", layout.contact_bits,
             )  # fmt: skip
-        if layout.foot_contact == "surface":
+        if layout.foot_contact in PLATE_MODES:
             add_plates(spec, self.classes[0].friction, HFIELD_SOLREF, HFIELD_SOLIMP)
         return spec.compile()
 
@@ -297,10 +299,24 @@ class TiledWorld:
             self.tile_keys[slot] = None
             self.model.body_pos[self.tile_bodies[slot]] = [-100.0 - slot, 0.0, PARKED_Z_M]
         self._window = window
+        if self.foot_ground is not None and self.foot_ground.mode == "sampled":
+            self.foot_ground.set_samples(self._window_samples(wanted))
+
+    def _window_samples(self, tiles: list) -> SampleGrid:
+        """The samples of a trail window's tiles (consecutive along x) side by side."""
+        cfg, layout = self.layout.config, self.layout
+        Z = [self._slot_heights[self.tile_keys.index(key)] for key in tiles]
+        heights = np.concatenate([Z[0], *(z[:, 1:] for z in Z[1:])], axis=1)
+        return SampleGrid(
+            heights_m=heights, x0_m=tiles[0] * cfg.tile_length_m, dx_m=cfg.tile_length_m / (cfg.ncol - 1),
+            y0_m=-cfg.width_m / 2, dy_m=cfg.width_m / (cfg.nrow - 1),
+            grip=np.array([self._tile_grip(key) for key in tiles]), tile_columns=cfg.ncol - 1,
+        )  # fmt: skip
 
     def _write_tile(self, slot: int, key) -> None:
         layout, m = self.layout, self.model
         Z = layout.tile_heights(key)
+        self._slot_heights[slot] = Z
         base = float(Z.min()) - 0.01
         hf = self.tile_hfields[slot]
         adr = m.hfield_adr[hf]
@@ -324,6 +340,10 @@ class TiledWorld:
     def ground_height(self, x_m, y_m) -> np.ndarray:
         """Ground height (m) at points (x, y) (any matching shapes)."""
         return self.layout.heights(x_m, y_m)
+
+    def sampled_height(self, x_m, y_m) -> np.ndarray:
+        """The height field's surface (m) at points (x, y): its samples interpolated (`TrailLayout.sampled_heights`)."""
+        return self.layout.sampled_heights(x_m, y_m)
 
     def stand_height_m(self, x_m: float, y_m: float) -> float:
         """The highest ground under a robot placed at (x, y) (`layouts` say where they probe)."""

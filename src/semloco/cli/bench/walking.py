@@ -224,7 +224,8 @@ def add_wedges(bench) -> None:
         "--foot-contact",
         choices=FOOT_CONTACT_MODES,
         default="hfield",
-        help="what the feet stand on: the height field's prisms, or the continuous ground surface",
+        help="what the feet stand on: the height field's prisms, plates on the continuous ground "
+        "surface, or plates on the height field's own (sampled) surface",
     )
     wd.add_argument("--catalogue", default=None, help="terrain catalogue TOML (default: the shipped one)")
     add_profile_option(wd)
