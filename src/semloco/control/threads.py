@@ -108,7 +108,10 @@ class OneThread:
 def _c_functions(lib):
     """``lib``'s ``int get(void)`` and ``void set(int)`` thread-count functions (ctypes), where
     semloco knows their names; else None."""
-    dynlib = lib.dynlib
+    # threadpoolctl ≥ 3.2 names the loaded library `dynlib`; 3.1 kept it as `_dynlib`
+    dynlib = getattr(lib, "dynlib", None) or getattr(lib, "_dynlib", None)
+    if dynlib is None:
+        return None
     if lib.internal_api == "openmp":
         return dynlib.omp_get_max_threads, dynlib.omp_set_num_threads
     if lib.internal_api == "openblas" and getattr(lib, "threading_layer", None) == "pthreads":
