@@ -103,12 +103,10 @@ def height_at(tables, x: float, y: float) -> tuple[float, float, float]:
     seg = 0
     while seg < n - 1 and bounds[seg + 1] <= x:
         seg += 1
+    # the slope profile holds its ends beyond the trail; x clipped to it falls in segment seg too
     xa = min(max(x, 0.0), bounds[n])
-    sa = 0
-    while sa < n - 1 and bounds[sa + 1] <= xa:
-        sa += 1
-    altitude = t.base_m[sa] + t.slope[sa] * (xa - bounds[sa])
-    altitude_dx = t.slope[sa] if 0.0 < x < bounds[n] else 0.0
+    altitude = t.base_m[seg] + t.slope[seg] * (xa - bounds[seg])
+    altitude_dx = t.slope[seg] if 0.0 < x < bounds[n] else 0.0
     to_edge, edge_dx = x - bounds[seg], 1.0
     if bounds[seg + 1] - x < to_edge:
         to_edge, edge_dx = bounds[seg + 1] - x, -1.0
