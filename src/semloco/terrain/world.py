@@ -299,12 +299,9 @@ class TiledWorld:
             self.model.body_pos[self.tile_bodies[slot]] = [-100.0 - slot, 0.0, PARKED_Z_M]
         self._window = window
         if self.foot_ground is not None:  # plates only on trails: the window's tiles are consecutive
+            tile_m = self.layout.config.tile_length_m
             grips = np.array([self._tile_grip(key) for key in wanted])
-            self.foot_ground.set_grip(
-                GripStrip(
-                    wanted[0] * self.layout.config.tile_length_m, self.layout.config.tile_length_m, grips
-                )
-            )
+            self.foot_ground.set_grip(GripStrip(wanted[0] * tile_m, tile_m, grips))
 
     def _write_tile(self, slot: int, key) -> None:
         layout, m = self.layout, self.model
