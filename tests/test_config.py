@@ -45,11 +45,14 @@ def test_a_controller_digest_changes_with_the_mpc_horizon_and_is_the_same_in_ano
 
 
 def test_settings_without_a_stable_text_are_refused_by_name():
+    def callback() -> None:
+        return None
+
     @dataclasses.dataclass(frozen=True)
     class WithHook:
-        hook: object = print
+        hook: object = callback
 
-    with pytest.raises(TypeError, match=r"WithHook\.hook holds a builtin_function_or_method"):
+    with pytest.raises(TypeError, match=r"WithHook\.hook holds a function"):
         settings_digest(WithHook())
     with pytest.raises(TypeError, match="needs a dataclass instance"):
         settings_digest({"horizon": 10})
