@@ -138,6 +138,26 @@ def test_controller_recipe_with_a_typo_names_the_key(tmp_path, capsys):
     assert "mpc.horizon_stesp" in capsys.readouterr().err
 
 
+@pytest.mark.parametrize("bench", ["wedges", "sweep", "trail"])
+def test_bench_controller_file_with_a_typo_is_refused_before_any_walk(bench, tmp_path, capsys):
+    f = tmp_path / "gains.toml"
+    f.write_text("[controller.scheduler]\ncontact_lost_aftr_s = inf\n")
+    assert main(["bench", bench, "--controller", str(f), "--json"]) == 2
+    assert "scheduler.contact_lost_aftr_s" in capsys.readouterr().err
+
+
+def test_controller_file_sets_a_nested_setting():
+    from pathlib import Path
+
+    from semloco.cli.args import controller_from_toml
+    from semloco.control import ControllerConfig
+
+    f = Path(__file__).parent / "data" / "controller_contact_off.toml"
+    config = controller_from_toml(f)
+    assert config.scheduler.contact_lost_after_s == float("inf")
+    assert config.mpc == ControllerConfig().mpc and controller_from_toml(None) is None
+
+
 def test_python_m_semloco_cli_prints_the_help():
     import subprocess
     import sys

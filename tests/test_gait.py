@@ -3,7 +3,7 @@ import math
 import numpy as np
 import pytest
 
-from semloco.control import GaitParams, GaitSelector, LegMode, Skill, TrotScheduler
+from semloco.control import GaitParams, GaitSelector, LegMode, SchedulerConfig, Skill, TrotScheduler
 
 # the paper's Fig. 3 / table (SF Hz, SH m, BH m), rounded as printed
 PAPER_TABLE = {0.5: (2.8, 0.16, 0.29), 0.8: (3.0, 0.15, 0.28), 1.0: (3.1, 0.14, 0.28), 1.5: (3.5, 0.12, 0.27)}
@@ -60,24 +60,65 @@ def test_trot_phase_advances_by_two_pi_f_dt_and_swing_is_first_half():
 
 def test_scheduler_holds_early_touchdown_as_stance_and_reaches_for_late_ground():
     sched = TrotScheduler()
-    no_contact = np.zeros(4, bool)
     f, dt = 2.0, 0.0025
+    stance_feet = np.array([False, True, True, False])  # FL/RR stand on their ground
     # swing FR/RL to 80 % of their swing without contact
     for _ in range(int(0.8 * 0.25 / dt)):
-        sched.update(dt, f, no_contact)
+        sched.update(dt, f, stance_feet)
     assert sched.modes[0] == LegMode.SWING
-    touch = np.array([True, False, False, True])
-    modes = sched.update(dt, f, touch)
+    modes = sched.update(dt, f, np.ones(4, bool))
     assert modes[0] == LegMode.EARLY_CONTACT and modes[3] == LegMode.EARLY_CONTACT
-    # FL/RR are scheduled stance but have seen no ground since their stance began? they
-    # started in stance at reset (touched), so they stay STANCE
-    assert modes[1] == LegMode.STANCE
+    assert modes[1] == LegMode.STANCE and modes[2] == LegMode.STANCE
     # run into FR's stance phase without ever touching: lost contact
     sched = TrotScheduler()
+    no_contact = np.zeros(4, bool)
     for _ in range(int(0.27 / dt)):
         modes = sched.update(dt, f, no_contact)
     assert TrotScheduler.scheduled_stance(sched.phases())[0]
     assert modes[0] == LegMode.LOST_CONTACT
+
+
+def test_a_stance_leg_that_loses_its_ground_is_unloaded_until_it_reads_contact_again():
+    f, dt = 2.0, 0.0025
+    lost_after_s = SchedulerConfig().contact_lost_after_s
+    sched = TrotScheduler()
+    stance_feet = np.array([False, True, True, False])
+    sched.update(dt, f, stance_feet)
+    fl_off = np.array([False, False, True, False])
+    quiet_ticks = []
+    for k in range(1, 12):
+        modes = sched.update(dt, f, fl_off)
+        if modes[1] == LegMode.LOST_CONTACT:
+            quiet_ticks.append(k)
+    # unloaded from the first tick its sensor has been quiet for contact_lost_after_s, on
+    assert quiet_ticks[0] == math.ceil(lost_after_s / dt - 1e-9)
+    assert quiet_ticks == list(range(quiet_ticks[0], 12))
+    assert modes[2] == LegMode.STANCE
+    modes = sched.update(dt, f, stance_feet)
+    assert modes[1] == LegMode.STANCE
+    # switched off, a leg that touched down stays loaded through its stance
+    sched = TrotScheduler(SchedulerConfig(contact_lost_after_s=math.inf))
+    sched.update(dt, f, stance_feet)
+    for _ in range(40):
+        modes = sched.update(dt, f, fl_off)
+    assert modes[1] == LegMode.STANCE
+
+
+def test_an_early_touchdown_that_lifts_off_again_goes_back_to_swing():
+    f, dt = 2.0, 0.0025
+    sched = TrotScheduler()
+    stance_feet = np.array([False, True, True, False])
+    for _ in range(int(0.7 * 0.25 / dt)):
+        sched.update(dt, f, stance_feet)
+    assert sched.update(dt, f, np.ones(4, bool))[0] == LegMode.EARLY_CONTACT
+    for _ in range(8):
+        modes = sched.update(dt, f, stance_feet)
+    assert modes[0] == LegMode.SWING
+
+
+def test_scheduler_config_refuses_a_non_positive_contact_lost_time():
+    with pytest.raises(ValueError, match="contact_lost_after_s"):
+        SchedulerConfig(contact_lost_after_s=0.0)
 
 
 def test_predicted_stance_covers_the_horizon_with_the_trot_pattern():

@@ -95,3 +95,28 @@ def add_profile_option(parser: argparse.ArgumentParser) -> None:
         help="simulated robot: 'a1' (the real one's motor limits, sensor noise, latency, IMU drift) "
         "or 'ideal' (exact sensing, a plain torque clip)",
     )
+
+
+def add_controller_option(parser: argparse.ArgumentParser) -> None:
+    """Add ``--controller TOML``: the controller's settings as data (`controller_from_toml`)."""
+    from pathlib import Path
+
+    parser.add_argument(
+        "--controller",
+        type=Path,
+        default=None,
+        metavar="TOML",
+        help="controller settings: a [controller] table of `ControllerConfig` fields, a table per "
+        "nested one (see train/controller_gains.toml); default: the library's",
+    )
+
+
+def controller_from_toml(path):
+    """The `ControllerConfig` of a ``--controller`` file's ``[controller]`` table (keys left out
+    keep their defaults; an unknown key is refused by its dotted name); None for no file."""
+    if path is None:
+        return None
+    from semloco.config import load_toml
+    from semloco.control import ControllerConfig
+
+    return load_toml(ControllerConfig, path, table="controller")

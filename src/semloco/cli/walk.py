@@ -13,7 +13,7 @@ import json
 import sys
 from pathlib import Path
 
-from semloco.cli.args import add_profile_option, finite
+from semloco.cli.args import add_controller_option, add_profile_option, controller_from_toml, finite
 
 
 def add_walk(sub) -> None:
@@ -39,12 +39,7 @@ def add_walk(sub) -> None:
     p.add_argument("--friction", type=finite("--friction"), default=0.8, help="ground friction coefficient")
     p.add_argument("--model", type=Path, default=None, help="another A1 MJCF with the documented names")
     p.add_argument("--seed", type=int, default=0, help="seed of the sensor noise")
-    p.add_argument(
-        "--controller",
-        type=Path,
-        default=None,
-        help="controller gains TOML (see train/controller_gains.toml)",
-    )
+    add_controller_option(p)
     p.add_argument(
         "--robot",
         default=None,
@@ -58,15 +53,12 @@ def add_walk(sub) -> None:
 def _run_walk(args) -> int:
     if args.robot is not None:
         return _run_udp_walk(args)
-    from semloco.config import load_toml
     from semloco.control import ControllerConfig
     from semloco.robot import MujocoRobotConfig
     from semloco.sim.scene import WalkSceneSpec
     from semloco.sim.walk import WalkConfig, run_walk
 
-    controller = ControllerConfig()
-    if args.controller is not None:
-        controller = load_toml(ControllerConfig, args.controller, table="controller")
+    controller = controller_from_toml(args.controller) or ControllerConfig()
 
     scene = WalkSceneSpec(
         model_path=args.model, slope_deg=args.slope_deg, friction=args.friction, payload_kg=args.payload_kg

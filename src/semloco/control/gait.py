@@ -134,11 +134,22 @@ class SchedulerConfig:
     early_contact_after : swing progress after which a touchdown ends the swing early.
     lost_contact_before : stance progress until which a foot without contact keeps reaching
         down instead of being loaded by the MPC.
+    contact_lost_after_s : a loaded leg whose sensor has read no contact for this long has
+        lost its ground (a foot rolled off a stone, or the ground under it lower than the leg
+        reaches): it is unloaded and reaches down (`LegMode.LOST_CONTACT`) until it reads
+        contact again, so the MPC plans with the feet that carry. ``math.inf`` (``inf`` in
+        TOML) switches it off: a leg that touched down stays loaded to the end of its stance.
     """
 
     contact_force_n: float = 12.0
     early_contact_after: float = 0.6
     lost_contact_before: float = 0.5
+    contact_lost_after_s: float = 0.01
+
+    def __post_init__(self) -> None:
+        if not self.contact_lost_after_s > 0.0:
+            lost = self.contact_lost_after_s
+            raise ValueError(f"contact_lost_after_s must be positive (inf: off), got {lost}")
 
 
 class TrotScheduler:
@@ -148,7 +159,8 @@ class TrotScheduler:
     its phase is in ``[0, π)`` and stands in ``[π, 2π)``. Measured contact refines this:
     an early touchdown late in swing is held as stance (`LegMode.EARLY_CONTACT`), and a leg
     that should stand but has not touched down keeps reaching for the ground
-    (`LegMode.LOST_CONTACT`) until it does or half the stance has passed.
+    (`LegMode.LOST_CONTACT`) until it does or half the stance has passed; a leg that stood
+    but reads no contact for ``contact_lost_after_s`` reaches again until it reads one.
     """
 
     def __init__(self, config: SchedulerConfig | None = None, initial_phase_rad: float = 0.0):
@@ -156,6 +168,7 @@ class TrotScheduler:
         self.phase_fr_rad = float(initial_phase_rad)
         self.modes = np.full(NUM_LEGS, _STANCE)
         self._touched = np.ones(NUM_LEGS, bool)  # touched down since this phase began
+        self._quiet_s = np.zeros(NUM_LEGS)  # how long each sensor has read no contact
         self.reset(initial_phase_rad)
 
     def _set_phase(self, phase_fr_rad: float) -> None:
@@ -168,6 +181,7 @@ class TrotScheduler:
         self.modes[:] = _STANCE
         # standing legs have ground; legs that start in swing have yet to touch down
         self._touched[:] = self.scheduled_stance(self._phases)
+        self._quiet_s[:] = 0.0
 
     def phases(self, phase_fr_rad: float | np.ndarray | None = None) -> np.ndarray:
         """Leg phases in ``[0, 2π)`` (shape (4,), or (..., 4) for an array of FR phases)."""
@@ -210,9 +224,10 @@ class TrotScheduler:
         `LegMode` per leg and the legs the MPC loads (arrays of their own)."""
         self.phase_fr_rad = float(self.phase_fr_rad + 2.0 * np.pi * frequency_hz * dt_s) % (2.0 * np.pi)
         cfg = self.config
+        settings = (cfg.early_contact_after, cfg.lost_contact_before, float(cfg.contact_lost_after_s))
         phases, modes, loaded = _advanced(
             self._phases, self.phase_fr_rad, np.asarray(foot_contact, bool), self._touched,
-            cfg.early_contact_after, cfg.lost_contact_before,
+            self._quiet_s, float(dt_s), settings,
         )  # fmt: skip
         self._phases, self._progress = phases[0], phases[1]
         self.modes = modes[0]
@@ -263,23 +278,26 @@ def _predicted_stance(phase_fr_rad, frequency_hz, dt_s, steps, modes) -> np.ndar
 
 
 @kernel
-def _advanced(old_phases, phase_fr_rad, contact, touched, early_after, lost_before):
+def _advanced(old_phases, phase_fr_rad, contact, touched, quiet_s, dt_s, settings):
     """`TrotScheduler.advance`: the leg phases and progress (`_leg_phases`), the refined modes
-    twice (rows 0 and 1: the scheduler's own and the caller's) and the loaded legs."""
+    twice (rows 0 and 1: the scheduler's own and the caller's) and the loaded legs.
+    ``settings``: early-contact progress, lost-contact progress, contact-lost time."""
     before = np.empty(4, np.bool_)
     for leg in range(4):
         before[leg] = old_phases[leg] >= np.pi
+        quiet_s[leg] = 0.0 if contact[leg] else quiet_s[leg] + dt_s
     phases = _leg_phases(phase_fr_rad)
     modes = np.empty((2, 4), np.int64)
-    modes[0] = _refine_modes(before, phases[0], phases[1], contact, touched, early_after, lost_before)
+    modes[0] = _refine_modes(before, phases[0], phases[1], contact, touched, quiet_s, settings)
     modes[1] = modes[0]
     return phases, modes, loaded_legs(modes[0])
 
 
 @kernel
-def _refine_modes(before, phases, progress, contact, touched, early_after, lost_before) -> np.ndarray:
+def _refine_modes(before, phases, progress, contact, touched, quiet_s, settings) -> np.ndarray:
     """`TrotScheduler.update`'s modes from the scheduled stance and measured contact; updates
     ``touched`` in place."""
+    early_after, lost_before, lost_after_s = settings
     modes = np.empty(4, np.int64)
     for leg in range(4):
         stance = phases[leg] >= np.pi
@@ -290,7 +308,11 @@ def _refine_modes(before, phases, progress, contact, touched, early_after, lost_
         if contact[leg] and (stance or progress[leg] > early_after):
             touched[leg] = True
         if stance:
-            modes[leg] = _LOST if not touched[leg] and progress[leg] < lost_before else _STANCE
+            if not touched[leg]:
+                modes[leg] = _LOST if progress[leg] < lost_before else _STANCE
+            else:
+                modes[leg] = _LOST if quiet_s[leg] >= lost_after_s else _STANCE
         else:
-            modes[leg] = _EARLY if touched[leg] and progress[leg] > early_after else _SWING
+            held = touched[leg] and progress[leg] > early_after and quiet_s[leg] < lost_after_s
+            modes[leg] = _EARLY if held else _SWING
     return modes
