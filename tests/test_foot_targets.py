@@ -1,4 +1,5 @@
 import numpy as np
+import pytest
 
 from semloco.control import ControllerConfig, GaitSelector, LegMode
 from semloco.control.foot_targets import FootPlanner
@@ -6,7 +7,8 @@ from semloco.control.stages import MotionTarget, Schedule, TickEstimate
 
 HIPS_B_M = np.array([[0.18, -0.13, 0.0], [0.18, 0.13, 0.0], [-0.18, -0.13, 0.0], [-0.18, 0.13, 0.0]])
 FEET_B_M = HIPS_B_M + np.array([0.0, 0.0, -0.28])
-SWING, STANCE = int(LegMode.SWING), int(LegMode.STANCE)
+SWING, STANCE, LOST = int(LegMode.SWING), int(LegMode.STANCE), int(LegMode.LOST_CONTACT)
+DT_S = 0.0025
 
 
 def _level_estimate() -> TickEstimate:
@@ -15,37 +17,28 @@ def _level_estimate() -> TickEstimate:
     return TickEstimate(eye, eye, eye, up, up, -up, 0.3, v, v, v)
 
 
-def _swing_apexes(config: ControllerConfig, touch_at: float | None) -> np.ndarray:
-    """FR's target height through one swing (FR and RL swing; FR's sensor reads contact at
-    progress ``touch_at``)."""
+def test_a_stance_foot_that_lost_its_ground_reaches_down_from_where_it_was():
+    config = ControllerConfig()
     planner = FootPlanner(config, HIPS_B_M)
     planner.reset(FEET_B_M)
     target = MotionTarget.trot(GaitSelector().skill(0.5))
-    modes = np.array([SWING, STANCE, STANCE, SWING])
-    loaded = modes == STANCE
-    heights = []
-    for progress in np.linspace(0.0, 0.95, 40):
-        schedule = Schedule(modes, loaded, np.full(4, progress))
-        contact = loaded.copy()
-        contact[0] = touch_at is not None and abs(progress - touch_at) < 0.02
-        planner.track_events(0.0025, schedule, FEET_B_M, contact)
-        heights.append(planner.plan(0.0025, _level_estimate(), target, schedule, FEET_B_M).position_b_m[0, 2])
-    return np.array(heights)
-
-
-def test_a_swing_stopped_by_the_ground_rises_for_the_rest_of_the_swing():
-    config = ControllerConfig()
-    clear = _swing_apexes(config, None)
-    stubbed = _swing_apexes(config, 0.4)
-    progress = np.linspace(0.0, 0.95, 40)
-    np.testing.assert_allclose(stubbed[progress < 0.38], clear[progress < 0.38])
-    assert np.all(stubbed[progress > 0.42] > clear[progress > 0.42])
-    assert np.max(stubbed - clear) <= config.stub_lift_m + 1e-9
-
-
-def test_a_touch_right_after_lift_off_or_late_in_the_swing_is_no_stub():
-    config = ControllerConfig()
-    clear = _swing_apexes(config, None)
-    np.testing.assert_allclose(_swing_apexes(config, 0.1), clear)  # the load just left
-    np.testing.assert_allclose(_swing_apexes(config, 0.8), clear)  # a touchdown: the scheduler's
-    np.testing.assert_allclose(_swing_apexes(ControllerConfig(stub_lift_m=0.0), 0.4), clear)
+    est = _level_estimate()
+    stance = np.array([SWING, STANCE, STANCE, SWING])
+    feet = FEET_B_M.copy()
+    for k in range(20):  # FL stands while the trunk moves on: its foot drifts back under it
+        feet[1, 0] = FEET_B_M[1, 0] - 0.002 * k
+        schedule = Schedule(stance, stance == STANCE, np.full(4, 0.05 * k))
+        planner.track_events(DT_S, schedule, feet)
+        planner.plan(DT_S, est, target, schedule, feet)
+    lost = stance.copy()
+    lost[1] = LOST
+    reach = []
+    for _ in range(80):
+        schedule = Schedule(lost, lost == STANCE, np.full(4, 0.5))
+        planner.track_events(DT_S, schedule, feet)
+        reach.append(planner.plan(DT_S, est, target, schedule, feet).position_b_m[1].copy())
+    reach = np.array(reach)
+    np.testing.assert_allclose(reach[:, :2], np.broadcast_to(feet[1, :2], (80, 2)))
+    depth = feet[1, 2] - reach[:, 2]
+    assert np.all(np.diff(depth) >= 0.0) and depth[0] > 0.0
+    assert depth[-1] == pytest.approx(config.lost_contact_reach_max_m)

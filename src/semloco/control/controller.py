@@ -224,7 +224,7 @@ class LocomotionController:
         """Walk or balance: the stages of `semloco.control.stages`, in their order."""
         sensed = self._sense(state)
         target, schedule = self._schedule(dt, skill, sensed.contact)
-        self._feet.track_events(dt, schedule, sensed.feet_b_m, sensed.contact)
+        self._feet.track_events(dt, schedule, sensed.feet_b_m)
         est = self._estimator.update(dt, sensed, schedule, target.walking)
         self._references.update(dt, est, target)
         feet = self._feet.plan(dt, est, target, schedule, sensed.feet_b_m)

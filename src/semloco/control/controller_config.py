@@ -28,11 +28,6 @@ class ControllerConfig:
     swing_vertical_speed_mps : speed at which a swing foot leaves and meets the ground.
     lost_contact_reach_mps, lost_contact_reach_max_m : how fast and how far a foot that
         found no ground keeps reaching down.
-    stub_lift_m, stub_detect_after : a swinging foot that reads contact between
-        ``stub_detect_after`` of its swing and the scheduler's ``early_contact_after`` was
-        stopped by the ground before its landing (a stone's face): its swing apex rises by
-        ``stub_lift_m`` for the rest of that swing (0: off). Before ``stub_detect_after`` the
-        sensor may still read the load the foot has just left.
     stand_kp, stand_kd : joint PD of the stand-up / sit-down blends.
     damping_kd : joint damping of the damping behaviour.
     max_tick_dt_s : longest control period taken from timestamps (a stalled clock is clipped).
@@ -70,8 +65,6 @@ class ControllerConfig:
     swing_vertical_speed_mps: float = 0.5
     lost_contact_reach_mps: float = 0.4
     lost_contact_reach_max_m: float = 0.06
-    stub_lift_m: float = 0.04
-    stub_detect_after: float = 0.2
     stand_kp: float = 100.0
     stand_kd: float = 3.0
     damping_kd: float = 5.0

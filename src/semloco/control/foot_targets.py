@@ -33,8 +33,6 @@ class FootMemory(NamedTuple):
     landing_b_m : (4, 3) where each swinging foot is planned to land.
     p_ref_b_m : (4, 3) stance reference of each foot.
     lost_for_s : (4,) how long each leg has been in `LegMode.LOST_CONTACT`.
-    stub_lift_m : (4,) extra apex height of each leg's current swing: ``stub_lift_m`` of the
-        config once the ground stopped the foot on its way (`_track_events`), else 0.
     """
 
     hip_neutral_b_m: np.ndarray
@@ -42,7 +40,6 @@ class FootMemory(NamedTuple):
     landing_b_m: np.ndarray
     p_ref_b_m: np.ndarray
     lost_for_s: np.ndarray
-    stub_lift_m: np.ndarray
 
 
 class _SwingSettings(NamedTuple):
@@ -77,8 +74,7 @@ class FootPlanner:
     def __init__(self, config: ControllerConfig, hip_neutral_b_m: np.ndarray):
         self.config = config
         legs = np.zeros((3, NUM_LEGS, 3))
-        per_leg = np.zeros((2, NUM_LEGS))
-        self.memory = FootMemory(np.array(hip_neutral_b_m, float), *legs, *per_leg)
+        self.memory = FootMemory(np.array(hip_neutral_b_m, float), *legs, np.zeros(NUM_LEGS))
         self._memory_fields = tuple(self.memory)  # as the kernels take it (`semloco.jit`)
         self.prev_modes = np.full(NUM_LEGS, LegMode.STANCE)
 
@@ -105,24 +101,16 @@ class FootPlanner:
     def reset(self, feet_b_m: np.ndarray) -> None:
         """Start with every foot standing where it is."""
         self.lost_for_s[:] = 0.0
-        self.memory.stub_lift_m[:] = 0.0
         self.lift_off_b_m[:] = feet_b_m
         self.landing_b_m[:] = feet_b_m
         self.p_ref_b_m[:] = feet_b_m
         self.prev_modes[:] = LegMode.STANCE
 
-    def track_events(
-        self, dt_s: float, schedule: Schedule, feet_b_m: np.ndarray, contact: np.ndarray | None = None
-    ) -> None:
-        """Record lift-off positions, reset stance references at touchdown, time lost contact,
-        and raise a swing the ground stopped (``contact``: each foot's sensed contact; None:
-        no reading, no stub)."""
-        cfg = self.config
-        stub = (cfg.stub_detect_after, cfg.scheduler.early_contact_after, cfg.stub_lift_m)
-        touching = np.zeros(NUM_LEGS, bool) if contact is None else np.asarray(contact, bool)
+    def track_events(self, dt_s: float, schedule: Schedule, feet_b_m: np.ndarray) -> None:
+        """Record lift-off positions, reset stance references at touchdown, time lost contact."""
         _track_events(
-            float(dt_s), tuple(schedule), feet_b_m, touching, stub, self.prev_modes, self._memory_fields
-        )  # fmt: skip
+            float(dt_s), schedule.modes, schedule.loaded, feet_b_m, self.prev_modes, self._memory_fields
+        )
         self.prev_modes = schedule.modes
 
     def plan(
@@ -151,21 +139,14 @@ class FootPlanner:
 
 
 @kernel
-def _track_events(dt_s, schedule, feet, contact, stub, prev_modes, memory) -> None:
-    """`FootPlanner.track_events` on its memory, in place: ``schedule`` is this tick's
-    (`Schedule`), ``prev_modes`` the last tick's; ``stub``: the swing progress window in which
-    a sensed contact is a stub, and the lift it adds."""
-    memory, schedule = FootMemory(*memory), Schedule(*schedule)
-    modes, loaded, progress = schedule.modes, schedule.loaded, schedule.progress
-    stub_after, stub_before, stub_lift = stub
+def _track_events(dt_s, modes, loaded, feet, prev_modes, memory) -> None:
+    """`FootPlanner.track_events` on its memory, in place: ``modes`` and ``loaded`` are this
+    tick's (`Schedule`), ``prev_modes`` the last tick's."""
+    memory = FootMemory(*memory)
     for leg in range(modes.shape[0]):
         was_loaded = is_loaded(prev_modes[leg])
         if not loaded[leg] and was_loaded and modes[leg] == _SWING:
             memory.lift_off_b_m[leg] = feet[leg]
-            memory.stub_lift_m[leg] = 0.0
-        # stopped by the ground on its way: clear it for the rest of the swing (a stumble reflex)
-        if modes[leg] == _SWING and contact[leg] and stub_after < progress[leg] < stub_before:
-            memory.stub_lift_m[leg] = stub_lift
         if loaded[leg] and not was_loaded:
             memory.p_ref_b_m[leg] = feet[leg]
         if modes[leg] == _LOST:
@@ -227,7 +208,7 @@ def _foot_targets(dt_s, settings, v_des, est, schedule, feet, memory) -> np.ndar
             p, v = swing_kernel(
                 lift_off[leg],
                 land,
-                swing_h + memory.stub_lift_m[leg],
+                swing_h,
                 up,
                 progress[leg],
                 stance_s,

@@ -144,7 +144,7 @@ class SchedulerConfig:
     contact_force_n: float = 12.0
     early_contact_after: float = 0.6
     lost_contact_before: float = 0.5
-    contact_lost_after_s: float = 0.01
+    contact_lost_after_s: float = 0.025
 
     def __post_init__(self) -> None:
         if not self.contact_lost_after_s > 0.0:
