@@ -86,13 +86,15 @@ def test_a_stance_leg_that_loses_its_ground_is_unloaded_until_it_reads_contact_a
     sched.update(dt, f, stance_feet)
     fl_off = np.array([False, False, True, False])
     quiet_ticks = []
-    for k in range(1, 12):
+    for k in range(1, 16):
         modes = sched.update(dt, f, fl_off)
         if modes[1] == LegMode.LOST_CONTACT:
             quiet_ticks.append(k)
     # unloaded from the first tick its sensor has been quiet for contact_lost_after_s, on
-    assert quiet_ticks[0] == math.ceil(lost_after_s / dt - 1e-9)
-    assert quiet_ticks == list(range(quiet_ticks[0], 12))
+    quiet_s, first = 0.0, 0
+    while quiet_s < lost_after_s:  # the ticks' periods summed as the scheduler sums them
+        quiet_s, first = quiet_s + dt, first + 1
+    assert quiet_ticks == list(range(first, 16))
     assert modes[2] == LegMode.STANCE
     modes = sched.update(dt, f, stance_feet)
     assert modes[1] == LegMode.STANCE
@@ -111,7 +113,7 @@ def test_an_early_touchdown_that_lifts_off_again_goes_back_to_swing():
     for _ in range(int(0.7 * 0.25 / dt)):
         sched.update(dt, f, stance_feet)
     assert sched.update(dt, f, np.ones(4, bool))[0] == LegMode.EARLY_CONTACT
-    for _ in range(8):
+    for _ in range(math.ceil(SchedulerConfig().contact_lost_after_s / dt) + 2):
         modes = sched.update(dt, f, stance_feet)
     assert modes[0] == LegMode.SWING
 
