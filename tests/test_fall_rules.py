@@ -132,6 +132,16 @@ def _slip(speed_mps: float):
     return copy(tl, foot_pos_m=feet)
 
 
+def _flickering_slip(load_n: float):
+    """FR sliding at 1.5 m/s through its stance, its load 0 and ``load_n`` every other tick."""
+    tl = _slip(1.5)
+    force = tl.foot_force_n.copy()
+    rows = fr_stance()
+    force[rows[1::2], FR] = 0.0
+    force[rows[::2], FR] = load_n
+    return copy(tl, foot_force_n=force)
+
+
 def _stems(made_mps: float):
     tl = quiet()
     caught, v = tl.drag_caught.copy(), tl.v_true_mps.copy()
@@ -198,6 +208,8 @@ def test_more_cases_of_the_rules():
     assert R.diagnose(_put_back(1.0, put_backs=0)).hits == ()  # a reset is no put-back
     assert R.diagnose(_held(150.0, in_swing=False)).hits == ()  # a planted foot squeezed
     assert R.diagnose(_on_the_cone(100)).cause == "qp_limits"
+    assert R.diagnose(_flickering_slip(90.0)).cause == "stance_slip"  # over 40 N on average
+    assert R.diagnose(_flickering_slip(50.0)).hits == ()  # under 40 N on average
     assert R.diagnose(_on_the_cone(60)).hits == ()
     hit = R.diagnose(_saturated(50)).root
     assert hit.where == "FR_calf" and hit.value == pytest.approx(33.5)

@@ -54,7 +54,9 @@ stubbed_swing          a swinging leg (scheduled swing, progress between `STUB_P
                        and ``early_contact_after``, mode swing) whose foot is pushed by the
                        ground with over `STUB_FORCE_N` for `STUB_HOLD_S`: stopped before its
                        landing point
-stance_slip            a foot carrying over `SLIP_LOAD_N` throughout `SLIP_WINDOW_S` that
+stance_slip            a foot carrying over `SLIP_LOAD_N` throughout `SLIP_WINDOW_S` (or, in
+                       scheduled stance throughout, on average: a foot sliding down a
+                       stone's face loses and regains contact tick by tick) that
                        moves along the ground faster than `SLIP_SPEED_MPS` over it
                        (`semloco.sim.failures.SlipWatch`'s thresholds and sample spacing, at
                        every tick)
@@ -301,9 +303,14 @@ def stance_slip(tl: Timeline) -> RuleHit | None:
     if len(tl) > w:
         moved = np.linalg.norm(tl.foot_pos_m[w:, :, :2] - tl.foot_pos_m[:-w, :, :2], axis=2)
         speed[:-w] = moved / (w * tl.dt_s)
-        windows = np.lib.stride_tricks.sliding_window_view(tl.foot_force_n, w + 1, axis=0)
-        up = np.lib.stride_tricks.sliding_window_view(tl.upright, w + 1, axis=0).all(axis=1)
-        mask[:-w] = (windows.min(axis=2) > SLIP_LOAD_N) & (speed[:-w] > SLIP_SPEED_MPS) & up[:, None]
+        view = np.lib.stride_tricks.sliding_window_view
+        windows = view(tl.foot_force_n, w + 1, axis=0)
+        up = view(tl.upright, w + 1, axis=0).all(axis=1)
+        # a foot sliding down a stone's face loses and regains its contact from tick to tick:
+        # in scheduled stance throughout, its load counts on average
+        standing = view(tl.scheduled_stance, w + 1, axis=0).all(axis=2)
+        carried = (windows.min(axis=2) > SLIP_LOAD_N) | (standing & (windows.mean(axis=2) > SLIP_LOAD_N))
+        mask[:-w] = carried & (speed[:-w] > SLIP_SPEED_MPS) & up[:, None]
     onset = held_onset(mask, 1)
     return _hit(tl, "stance_slip", onset, LEGS, speed, "{where} foot slid at {value:.2f} m/s")
 
