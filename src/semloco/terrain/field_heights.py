@@ -4,6 +4,8 @@ The same bumps as a trail's (`semloco.terrain.heights`: seeded sinusoids at the 
 wavelength, sharp-topped for stony classes, capped stones, cobbles), drawn once per class of
 the field, and faded out over `BLEND_M` on both sides of every cell edge or corner where the
 class changes, so neighbouring cells always meet. A field is level: its altitude is 0.
+`FieldHeights.tables` hands the same function to its compiled twin
+(`semloco.terrain.surface_kernel.field_height_at`), which the feet's plates read.
 """
 
 from __future__ import annotations
@@ -13,6 +15,7 @@ import numpy as np
 from semloco.terrain.catalogue import TerrainClass
 from semloco.terrain.field import FieldSpec
 from semloco.terrain.heights import BLEND_M, Bumps
+from semloco.terrain.surface_kernel import FieldTables
 
 # neighbour offsets (di, dj) in the order of `_differing_neighbours`' last axis: the four
 # edges (−x, +x, −y, +y), then the four corners
@@ -64,3 +67,14 @@ class FieldHeights:
         for k, d in enumerate(edges + corners):
             to_change = np.where(differs[..., k], np.minimum(to_change, d), to_change)
         return np.clip(to_change / BLEND_M, 0.0, 1.0)
+
+    def tables(self) -> FieldTables:
+        """This function's numbers for the compiled point evaluator
+        (`semloco.terrain.surface_kernel.field_height_at`)."""
+        return FieldTables(
+            cell_m=float(self.field.cell_m),
+            index=np.array(self._index, dtype=np.int64),  # a writable copy of the read-only view
+            differs=np.ascontiguousarray(self._differs, dtype=bool),
+            blend_m=float(BLEND_M),
+            **self.bumps.table_fields(),
+        )

@@ -97,6 +97,22 @@ class Bumps:
             bump = bump + cobble_heights(x, y, self.seed, patch, h, r, sp)
         return bump
 
+    def table_fields(self) -> dict[str, np.ndarray | int]:
+        """The bumps' fields of the compiled evaluators' tables (`HeightTables`,
+        `semloco.terrain.surface_kernel.FieldTables`), by name: ``kx``, ``ky``, ``phase``,
+        ``amplitude_m``, ``stones``, ``stone_cap_m``, ``cobbles``, ``salt``."""
+        return {
+            "kx": self.kx,
+            "ky": self.ky,
+            "phase": self.phase,
+            "amplitude_m": self.amplitude,
+            "stones": self.stones,
+            "stone_cap_m": self.stone_cap,
+            "cobbles": np.ascontiguousarray(self.cobbles),
+            # the cobbles' hash key, as `cobble_heights` derives it from the seed
+            "salt": int(np.int64(self.seed) & np.int64(0x7FFFFFFFFFFF)),
+        }
+
 
 class TerrainHeights:
     """The trail's ground height as a continuous, seeded function of world (x, y): the slope
@@ -125,20 +141,12 @@ class TerrainHeights:
         """This function's numbers for the compiled point evaluator
         (`semloco.terrain.surface_kernel.height_at`)."""
         _, base, slope = self.trail.altitude_profile()
-        b = self.bumps
         return HeightTables(
             bounds_m=self.bounds.astype(float),
             base_m=np.asarray(base, float),
             slope=np.asarray(slope, float),
-            kx=b.kx,
-            ky=b.ky,
-            phase=b.phase,
-            amplitude_m=b.amplitude,
-            stones=b.stones,
-            stone_cap_m=b.stone_cap,
-            cobbles=np.ascontiguousarray(b.cobbles),
             blend_m=float(BLEND_M),
-            salt=int(np.int64(self.seed) & np.int64(0x7FFFFFFFFFFF)),
+            **self.bumps.table_fields(),
         )
 
 
