@@ -85,7 +85,8 @@ def make_field_env(
 
     ``max_failures`` (default `FIELD_MAX_FAILURES` in simulation) failures are put back by the
     env before one ends the episode; on a robot it must be 0: only its operator can put it
-    back. ``field_world`` is the simulated field's window geometry.
+    back. ``field_world`` is the simulated field's window geometry and what its feet stand on
+    (``FieldWorldConfig(foot_contact="surface")``: plates on the continuous ground).
     """
     trail_only = sorted(set(options) & set(TRAIL_ONLY_OPTIONS))
     if trail_only:

@@ -25,7 +25,13 @@ from semloco.terrain.catalogue import TerrainClass
 from semloco.terrain.drag import LayerGrid
 from semloco.terrain.field import FieldSpec
 from semloco.terrain.field_heights import FieldHeights
-from semloco.terrain.foot_ground import DEFAULT_FOOT_CONTACT, FOOT_CONTACT_MODES, TILE_BIT
+from semloco.terrain.foot_ground import (
+    DEFAULT_FIELD_FOOT_CONTACT,
+    DEFAULT_FOOT_CONTACT,
+    FOOT_CONTACT_MODES,
+    TILE_BIT,
+    GripGrid,
+)
 from semloco.terrain.heights import TerrainHeights, check_resolved, tile_friction
 from semloco.terrain.trail import TrailSpec
 
@@ -57,6 +63,11 @@ def _check_classes(classes: list[TerrainClass], what: str, spacing_m: float) -> 
         raise ValueError(f"a {what} may hold at most {MAX_CLASSES} classes, got {len(classes)}")
     for cls in classes:
         check_resolved(cls, spacing_m)
+
+
+def _check_foot_contact(foot_contact: str) -> None:
+    if foot_contact not in FOOT_CONTACT_MODES:
+        raise ValueError(f"foot_contact must be one of {FOOT_CONTACT_MODES}, got {foot_contact!r}")
 
 
 def _check_variants(variants: int) -> None:
@@ -101,8 +112,7 @@ class WorldConfig:
     foot_contact: str = DEFAULT_FOOT_CONTACT
 
     def __post_init__(self):
-        if self.foot_contact not in FOOT_CONTACT_MODES:
-            raise ValueError(f"foot_contact must be one of {FOOT_CONTACT_MODES}, got {self.foot_contact!r}")
+        _check_foot_contact(self.foot_contact)
         if self.tiles_behind >= self.tiles - 4:
             raise ValueError(f"tiles_behind={self.tiles_behind} leaves no window ahead of {self.tiles} tiles")
         if self.tile_length_m < 2 * self.resolution_x_m:
@@ -134,6 +144,9 @@ class FieldWorldConfig:
         so one spacing; the trail's along-track 0.05 m).
     elevation_m : height range one tile can hold.
     texture_variants, texture_size_px, texture_tile_m : as `WorldConfig`.
+    foot_contact : what the feet stand on, as `WorldConfig`'s: ``"hfield"`` (the default on a
+        field, `DEFAULT_FIELD_FOOT_CONTACT`) or ``"surface"``, a plate per foot on the field's
+        continuous ground (`FootGround`).
     """
 
     tile_m: float = 2.0
@@ -143,8 +156,10 @@ class FieldWorldConfig:
     texture_variants: int = 3
     texture_size_px: int = 256
     texture_tile_m: float = 1.0
+    foot_contact: str = DEFAULT_FIELD_FOOT_CONTACT
 
     def __post_init__(self):
+        _check_foot_contact(self.foot_contact)
         if self.tiles_across < 3 or self.tiles_across % 2 == 0:
             raise ValueError(f"tiles_across must be odd and ≥ 3, got {self.tiles_across}")
         steps = self.tile_m / self.resolution_m
@@ -227,6 +242,12 @@ class TrailLayout:
         centre = self.tile_centre(tile)[0]
         return self.spec.terrain_at(centre), int(self.spec.segment_index(centre))
 
+    def grip_grid(self, tiles: list[int], grips: np.ndarray) -> GripGrid:
+        """The grip ``grips`` of the window's ``tiles`` (`window_tiles`) as the plates read it:
+        one row of consecutive tiles."""
+        tile_m = self.config.tile_length_m
+        return GripGrid(tiles[0] * tile_m, 0.0, tile_m, np.asarray(grips, float)[None, :])
+
     def grip_tile(self, x_m: float, y_m: float) -> int:
         """The tile whose grip the ground at (x, y) has."""
         return math.floor(x_m / self.config.tile_length_m)
@@ -290,8 +311,9 @@ class FieldLayout:
         self.tile_half_size_m = (cfg.tile_m / 2, cfg.tile_m / 2, cfg.elevation_m)
         self.tile_samples = (cfg.samples, cfg.samples)
         self.unplaced_z_m = PARKED_Z_M
-        self.foot_contact = "hfield"  # feet always collide with the height field on a field
-        self.contact_bits = 1
+        self.foot_contact = cfg.foot_contact
+        # feet on plates: the tiles answer only the rest of the robot (`add_plates`)
+        self.contact_bits = TILE_BIT if cfg.foot_contact == "surface" else 1
         self.start_xy_m = field.start_xy_m
 
     def window(self, x_m: float, y_m: float) -> tuple[int, int]:
@@ -326,6 +348,13 @@ class FieldLayout:
         x, y = self.tile_centre(tile)
         j, i = self.spec.cell_of(x, y)
         return self.spec.terrain_at(x, y), self.spec.regions[int(j)][int(i)] + 1
+
+    def grip_grid(self, tiles: list[tuple[int, int]], grips: np.ndarray) -> GripGrid:
+        """The grip ``grips`` of the window's ``tiles`` (`window_tiles`: a rectangle of them,
+        row by row) as the plates read it."""
+        rows = len({iy for iy, _ in tiles})
+        (iy0, ix0), t = tiles[0], self.config.tile_m
+        return GripGrid(ix0 * t, iy0 * t, t, np.asarray(grips, float).reshape(rows, -1))
 
     def grip_tile(self, x_m: float, y_m: float) -> tuple[int, int]:
         """The tile whose grip the ground at (x, y) has (the nearest edge tile's outside)."""

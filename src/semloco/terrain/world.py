@@ -38,7 +38,7 @@ from semloco.robot.model_check import load_robot_spec
 from semloco.terrain.catalogue import TerrainClass
 from semloco.terrain.drag import LayerGrid
 from semloco.terrain.field import FieldSpec
-from semloco.terrain.foot_ground import FootGround, GripStrip, add_plates
+from semloco.terrain.foot_ground import FootGround, add_plates
 from semloco.terrain.layouts import PARKED_Z_M, FieldLayout, FieldWorldConfig, TrailLayout, WorldConfig
 from semloco.terrain.rugd import RUGD_SKY, RUGD_VOID
 from semloco.terrain.texture import TextureSpec, make_texture
@@ -298,10 +298,9 @@ class TiledWorld:
             self.tile_keys[slot] = None
             self.model.body_pos[self.tile_bodies[slot]] = [-100.0 - slot, 0.0, PARKED_Z_M]
         self._window = window
-        if self.foot_ground is not None:  # plates only on trails: the window's tiles are consecutive
-            tile_m = self.layout.config.tile_length_m
+        if self.foot_ground is not None and wanted:  # far beyond a field: no tiles, the grip stays
             grips = np.array([self._tile_grip(key) for key in wanted])
-            self.foot_ground.set_grip(GripStrip(wanted[0] * tile_m, tile_m, grips))
+            self.foot_ground.set_grip(self.layout.grip_grid(wanted, grips))
 
     def _write_tile(self, slot: int, key) -> None:
         layout, m = self.layout, self.model
