@@ -108,7 +108,9 @@ def test_trail_bench_on_a_ray_cluster_equals_one_local_worker(head_address, tmp_
 
 
 def test_trail_bench_cli_runs_on_the_address_given_to_ray(head_address, tmp_path, capsys):
-    args = ["bench", "trail", "--policies", "fixed-slow", "--trail", "grass", "--json"]
+    trail = tmp_path / "short_grass.toml"  # a trail of the user's own, 4 m: small
+    trail.write_text('[[segment]]\nterrain = "grass"\nlength_m = 4.0\n')
+    args = ["bench", "trail", "--policies", "fixed-slow", "--trail", str(trail), "--json"]
     assert main([*args, "--ray", head_address, "--out", str(tmp_path / "ray")]) == 0
     on_ray = json.loads(capsys.readouterr().out)
     assert main([*args, "--workers", "1", "--out", str(tmp_path / "local")]) == 0
