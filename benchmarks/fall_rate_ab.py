@@ -1,12 +1,14 @@
-"""Fall rates of settings side by side, from `semloco bench wedges` reports, with a test of each
-against a base setting.
+"""Fall rates of settings side by side, from `semloco bench wedges` or long-course
+`semloco bench sweep` reports, with a test of each against a base setting.
 
 Run it from the repository with the project's venv python::
 
-    python benchmarks/fall_rate_ab.py NAME=WEDGES_JSON [NAME=WEDGES_JSON ...] --base NAME --out FILE
+    python benchmarks/fall_rate_ab.py NAME=REPORT_JSON [NAME=REPORT_JSON ...] --base NAME --out FILE
 
 Each report holds the falls of one setting (a controller file, a contact model) on the same
-course, speeds and seeds. Per setting: falls and metres pooled over its speeds, the rate per
+courses, speeds and seeds. A sweep report (``--distance`` cells) is read class by class, as
+settings ``NAME/CLASS``, counting every failure of its cells (falls, off the trail, stuck).
+Per setting: falls and metres pooled over its speeds, the rate per
 100 m with its exact 95 % Poisson interval (`semloco.bench.stats.poisson_rate`), the falls per
 speed; and against the base, the exact conditional test of two Poisson counts over (nearly)
 equal distances: the chance of this few falls or fewer if both settings fell at one rate. The
@@ -25,9 +27,7 @@ from pathlib import Path
 from semloco.bench.stats import poisson_rate
 
 
-def pooled(report: dict) -> dict:
-    falls = sum(row["falls"] for row in report["summary"])
-    metres = sum(row["distance_m"] for row in report["summary"])
+def _row(falls: int, metres: float, per_speed: dict) -> dict:
     rate = poisson_rate(falls, metres)
     return {
         "falls": falls,
@@ -35,8 +35,28 @@ def pooled(report: dict) -> dict:
         "per_100m": round(rate.rate, 2),
         "low_per_100m": round(rate.low, 3),
         "high_per_100m": round(rate.high, 3),
-        "falls_per_speed": {f"{row['speed_mps']:g}": row["falls"] for row in report["summary"]},
+        "falls_per_speed": per_speed,
     }
+
+
+def pooled(report: dict) -> dict:
+    """A wedges report's falls over all its speeds."""
+    rows = report["summary"]
+    per_speed = {f"{row['speed_mps']:g}": row["falls"] for row in rows}
+    return _row(sum(row["falls"] for row in rows), sum(row["distance_m"] for row in rows), per_speed)
+
+
+def pooled_by_class(report: dict) -> dict[str, dict]:
+    """A long-course sweep report's failures of each class over all its speeds."""
+    out = {}
+    for name, cell in report["terrains"].items():
+        rates = cell.get("fall_rates") or {}
+        if not rates:
+            raise ValueError(f"the sweep's class {name!r} has no long-course cells (--distance)")
+        per_speed = {speed: rate["failures"] for speed, rate in rates.items()}
+        metres = sum(rate["distance_m"] for rate in rates.values())
+        out[name] = _row(sum(per_speed.values()), metres, per_speed)
+    return out
 
 
 def fewer_by_chance(k: int, base: int, share: float) -> float:
@@ -57,11 +77,18 @@ def main(argv: list[str]) -> int:
         name, sep, path = item.partition("=")
         if not sep:
             parser.error(f"{item!r} is not NAME=WEDGES_JSON")
-        rows[name] = pooled(json.loads(Path(path).read_text())) | {"report": path}
-    if args.base not in rows:
-        parser.error(f"--base {args.base!r} is none of {sorted(rows)}")
-    base = rows[args.base]
-    for row in rows.values():
+        report = json.loads(Path(path).read_text())
+        if "terrains" in report:
+            for cls, row in pooled_by_class(report).items():
+                rows[f"{name}/{cls}"] = row | {"report": path}
+        else:
+            rows[name] = pooled(report) | {"report": path}
+    names = {name.partition("=")[0] for name in args.settings}
+    if args.base not in names:
+        parser.error(f"--base {args.base!r} is none of {sorted(names)}")
+    for key, row in rows.items():
+        base_key = args.base + key[len(key.split("/")[0]) :]  # the same class of the base
+        base = rows[base_key]
         share = row["distance_m"] / (row["distance_m"] + base["distance_m"])
         row["p_this_few_at_the_base_rate"] = round(fewer_by_chance(row["falls"], base["falls"], share), 3)
     command = shlex.join(["python", "benchmarks/fall_rate_ab.py", *argv])

@@ -112,7 +112,10 @@ class MpcConfig:
     horizon_steps, dt_s : prediction horizon (10 × 0.025 s in the paper).
     weights : state tracking weights.
     force_regularization : α, weight on ‖f‖² (1e-5).
-    friction_coef : μ of the friction pyramid (0.4–0.45 in the authors' controller).
+    friction_coef : μ of the friction pyramid, below the grip of every ground the robot may
+        meet (the catalogue's slipperiest, mud and moss, have 0.3): a QP that counts on more
+        grip than the ground has plans forces the foot cannot hold (the authors used 0.4–0.45;
+        at 0.45 moss failed 24 times per 100 m on plates, at 0.25 2.5; docs/failures.md).
     fz_min_n, fz_max_n : normal-force bounds per stance foot (N).
     eps_abs : ProxQP's absolute tolerance (solver ``"proxqp"``).
     warm_start : start the solver from the previous tick's primal and dual solution.
@@ -128,7 +131,7 @@ class MpcConfig:
     dt_s: float = 0.025
     weights: MpcWeights = field(default_factory=MpcWeights)
     force_regularization: float = 1e-5
-    friction_coef: float = 0.45
+    friction_coef: float = 0.25
     fz_min_n: float = 5.0
     fz_max_n: float = 300.0
     eps_abs: float = 1e-4
