@@ -23,14 +23,8 @@ from dataclasses import replace
 from pathlib import Path
 
 from semloco.bench.report import write_json
-from semloco.cli.args import (
-    add_controller_option,
-    add_profile_option,
-    controller_from_toml,
-    finite,
-    positive_float,
-    positive_int,
-)
+from semloco.cli import args as cli_args
+from semloco.cli.args import add_profile_option, finite, positive_float, positive_int
 
 
 def add_perf(bench) -> None:
@@ -153,7 +147,7 @@ def add_sweep(bench) -> None:
     sw.add_argument("--json", action="store_true")
     sw.add_argument("--out", type=Path, default=None, help="also write the JSON report here")
     add_profile_option(sw)
-    add_controller_option(sw)
+    cli_args.add_controller_option(sw)
     sw.set_defaults(run=_run_sweep)
 
 
@@ -184,7 +178,7 @@ def _run_sweep(args) -> int:
         run_dir=args.report / "runs" if args.report is not None else None,
         ray_address=args.ray,
         profile=args.profile,
-        controller_config=controller_from_toml(args.controller),
+        controller_config=cli_args.controller_from_toml(args.controller),
         distance_m=args.distance,
     )
     if args.learned is not None:
@@ -239,7 +233,7 @@ def add_wedges(bench) -> None:
     )
     wd.add_argument("--catalogue", default=None, help="terrain catalogue TOML (default: the shipped one)")
     add_profile_option(wd)
-    add_controller_option(wd)
+    cli_args.add_controller_option(wd)
     wd.set_defaults(run=_run_wedges)
 
 
@@ -263,7 +257,7 @@ def _run_wedges(args) -> int:
         profile=args.profile,
         foot_contact=args.foot_contact,
         catalogue_path=args.catalogue,
-        controller_config=controller_from_toml(args.controller),
+        controller_config=cli_args.controller_from_toml(args.controller),
     )
     print(json.dumps(report.to_json()) if args.json else format_wedges(report))
     return 0
@@ -352,7 +346,7 @@ def add_trail(bench) -> None:
     )
     _add_run_options(p, 1, "seeds per policy", "runs/trail", "report folder (runs/ inside: resume)")
     p.add_argument("--max-failures", type=positive_int("--max-failures"), default=50)
-    add_controller_option(p)
+    cli_args.add_controller_option(p)
     p.set_defaults(run=_run_trail)
 
 
@@ -404,7 +398,7 @@ def _run_trail(args) -> int:
         ray_address=args.ray,
         profile=args.profile,
         steering=args.steering,
-        controller_config=controller_from_toml(args.controller),
+        controller_config=cli_args.controller_from_toml(args.controller),
     )
     print(
         json.dumps(report.to_json()) if args.json else format_trail(report) + f"\nreport: {args.out}/trail.md"
