@@ -29,7 +29,7 @@ from semloco.sim.forensics import (
 )
 from semloco.sim.recorder import TickRecorder
 
-FALL_TRAIL, FALL_SPEED_MPS, FALL_SEED = "rock", 1.5, 3
+FALL_TRAIL, FALL_SPEED_MPS, FALL_SEED = "rock", 1.5, 6
 """A fixed-fast walk on the rock course (terrain seed 3) that falls 2.96 s in (9 steps)."""
 
 

@@ -12,6 +12,7 @@ from semloco.control.qp_solvers import QP_SOLVERS
 DATA = Path(__file__).parent / "data" / "stance_qps.npz"
 FIELDS = ("x0", "x_ref", "foot_pos_rel_com", "stance", "inertia", "mass_kg", "gravity_dir")
 SHIPPED = ("daqp", "proxqp", "qpsolvers:proxqp")
+RECORDED_MU = 0.45  # the friction pyramid of the controller whose walks the QPs come from
 
 
 @pytest.fixture(scope="module")
@@ -27,7 +28,7 @@ def recorded():
 
 
 def _qp(problem: MpcProblem):
-    mpc = ConvexMpc(MpcConfig(solver="proxqp"))
+    mpc = ConvexMpc(MpcConfig(solver="proxqp", friction_coef=RECORDED_MU))
     H, g = mpc.condensed_cost(problem)
     G, h = mpc._constraint_rows(g.size // 3)
     return H, g, G, h
@@ -55,7 +56,7 @@ def test_the_stored_solutions_are_the_exact_optima_of_the_recorded_qps(recorded)
 def test_every_shipped_solver_gives_the_exact_forces_on_recorded_walk_qps(recorded, solver):
     problems, _, exact_forces = recorded
     # ProxQP is exact only to its tolerance: 5227cf5's 1e-4 left up to 1.3 N (docs/controller.md)
-    config = MpcConfig(solver=solver, eps_abs=1e-11, warm_start=False)
+    config = MpcConfig(solver=solver, eps_abs=1e-11, warm_start=False, friction_coef=RECORDED_MU)
     for problem, forces in zip(problems, exact_forces, strict=True):
         solution = ConvexMpc(config).solve(problem)
         assert solution.found
@@ -65,7 +66,7 @@ def test_every_shipped_solver_gives_the_exact_forces_on_recorded_walk_qps(record
 def test_daqp_warm_started_along_a_walk_gives_the_exact_forces(recorded):
     # the warm start only chooses DAQP's first active set; the optimum stays the same
     problems, _, exact_forces = recorded
-    mpc = ConvexMpc(MpcConfig(solver="daqp"))
+    mpc = ConvexMpc(MpcConfig(solver="daqp", friction_coef=RECORDED_MU))
     for _ in range(2):
         for problem, forces in zip(problems, exact_forces, strict=True):
             np.testing.assert_allclose(mpc.solve(problem).forces, forces, rtol=0.0, atol=1e-6)
@@ -111,7 +112,11 @@ def test_a_walk_on_proxqp_is_the_walk_of_5227cf5_bit_for_bit(tmp_path, capsys):
     from semloco.cli import main
 
     gains = tmp_path / "proxqp.toml"
-    gains.write_text('[controller.mpc]\nsolver = "proxqp"\n')
+    # 5227cf5's controller: its solver and friction, no contact-loss rule
+    gains.write_text(
+        '[controller.mpc]\nsolver = "proxqp"\nfriction_coef = 0.45\n\n'
+        "[controller.scheduler]\ncontact_lost_after_s = inf\n"
+    )
     assert main(["walk", "--speed", "1.0", "--duration", "4", "--json", "--controller", str(gains)]) == 0
     result = json.loads(capsys.readouterr().out)
     for timing in ("tick_ms_median", "tick_ms_p99", "realtime_factor"):
