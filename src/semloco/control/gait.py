@@ -165,6 +165,8 @@ class TrotScheduler:
 
     def __init__(self, config: SchedulerConfig | None = None, initial_phase_rad: float = 0.0):
         self.config = config or SchedulerConfig()
+        cfg = self.config  # the refinement's settings as its kernel takes them, once
+        self._settings = (cfg.early_contact_after, cfg.lost_contact_before, float(cfg.contact_lost_after_s))
         self.phase_fr_rad = float(initial_phase_rad)
         self.modes = np.full(NUM_LEGS, _STANCE)
         self._touched = np.ones(NUM_LEGS, bool)  # touched down since this phase began
@@ -223,11 +225,9 @@ class TrotScheduler:
         """`update` and `in_contact_modes` of the new modes, in one compiled call: the new
         `LegMode` per leg and the legs the MPC loads (arrays of their own)."""
         self.phase_fr_rad = float(self.phase_fr_rad + 2.0 * np.pi * frequency_hz * dt_s) % (2.0 * np.pi)
-        cfg = self.config
-        settings = (cfg.early_contact_after, cfg.lost_contact_before, float(cfg.contact_lost_after_s))
         phases, modes, loaded = _advanced(
             self._phases, self.phase_fr_rad, np.asarray(foot_contact, bool), self._touched,
-            self._quiet_s, float(dt_s), settings,
+            self._quiet_s, float(dt_s), self._settings,
         )  # fmt: skip
         self._phases, self._progress = phases[0], phases[1]
         self.modes = modes[0]
