@@ -17,13 +17,16 @@ STAMP := $(VENV)/.semloco-installed-$(EXTRAS)
 
 setup: $(STAMP)
 
+# --no-compile: byte-compiling every installed module took half the set-up; Python writes the
+# bytecode of the modules a run imports at their first import instead
+PIP_INSTALL := -m pip install --quiet --no-compile
 $(STAMP): pyproject.toml constraints.txt
 	$(PYTHON) -m venv $(VENV)
-	$(BIN)/python -m pip install --quiet --upgrade pip
+	$(BIN)/python $(PIP_INSTALL) --upgrade pip
 	# torch first, pinned: an unpinned torch would pull a multi-GB CUDA build
-	$(BIN)/python -m pip install --quiet "$(TORCH)"
+	$(BIN)/python $(PIP_INSTALL) "$(TORCH)"
 	grep -vE "^torch==" constraints.txt > $(PINS)
-	$(BIN)/python -m pip install --quiet -e ".[$(EXTRAS)]" "$(TORCH)" -c $(PINS)
+	$(BIN)/python $(PIP_INSTALL) -e ".[$(EXTRAS)]" "$(TORCH)" -c $(PINS)
 	touch $@
 
 # Xvfb for the teleop test (tests/test_teleop_xvfb.py), with apt-get where it can run (root or

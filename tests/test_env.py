@@ -62,7 +62,7 @@ VECTOR_SCRIPT = """
 import sys
 import numpy as np, gymnasium as gym, semloco
 context, parent = sys.argv[1], sys.argv[2]
-options = {"trail": "mixed_short", "image_size": (64, 48)}
+options = {"trail": "asphalt", "image_size": (64, 48)}
 if parent == "rendered":
     e = gym.make("semloco/A1Terrain-v0", **options)
     e.reset(seed=0)

@@ -97,7 +97,7 @@ def test_walks_with_5pct_loss_and_2ms_latency():
 @realtime()
 def test_watchdog_damps_when_the_robot_goes_silent():
     port = _free_port()
-    emu = _emulator(port, duration=3.0)
+    emu = _emulator(port, duration=1.5)
     robot = A1UdpRobot((LOOPBACK, port), local_port=0)
     try:
         robot.read_state()

@@ -28,7 +28,7 @@ def _serve(conn, faults: Faults, duration_s: float, seed: int, profile: str) -> 
     emulator = A1Emulator(0, host=LOOPBACK, faults=faults, seed=seed, profile=profile)
     try:
         conn.send(emulator.address[1])
-        emulator.serve(duration_s)
+        emulator.serve(duration_s, stop=conn.poll)  # the bench says when its walk is over
     finally:
         emulator.close()
         conn.send({"received": emulator.received, "rejected": emulator.rejected, "sent": emulator.sent})
@@ -81,6 +81,7 @@ def run_udp_bench(
             raise RuntimeError("the emulator did not start within 120 s")
         port = ours.recv()
         result = run_udp_walk(replace(walk, url=f"udp://{LOOPBACK}:{port}"))
+        ours.send("stop")
         counts = ours.recv() if ours.poll(serve_s + 30.0) else None
     finally:
         emulator.join(timeout=serve_s + 30.0)

@@ -18,6 +18,7 @@ from __future__ import annotations
 import heapq
 import socket
 import time
+from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
@@ -141,11 +142,15 @@ class A1Emulator:
         state = self.robot.read_state()
         return encode_state(state, rpy_rad=matrix_to_rpy(quat_to_matrix(state.quat_wxyz)))
 
-    def serve(self, duration_s: float | None = None) -> None:
-        """Run in real time until ``duration_s`` has passed (forever when None)."""
+    def serve(self, duration_s: float | None = None, stop: Callable[[], bool] | None = None) -> None:
+        """Run in real time until ``duration_s`` has passed (forever when None) or, checked
+        once a tick, ``stop()`` is true."""
         dt = self.robot.control_dt_s
         start = next_tick = time.monotonic()
         while duration_s is None or time.monotonic() - start < duration_s:
+            if stop is not None and stop():
+                self._drain_commands()  # what the client sent before it said stop is counted
+                return
             self._drain_commands()
             self.robot.apply(self.command)
             if self.world is not None:

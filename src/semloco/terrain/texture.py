@@ -60,18 +60,21 @@ def _mottled(rng, size, palette, scale):
 def _cells(rng, size, n, jitter=1.0):
     """Voronoi-like cell ids and distance to the nearest seed, for pebbles / stones / slabs."""
     pts = rng.random((n, 2)) * size
-    yy, xx = np.mgrid[0:size, 0:size]
+    axis = np.arange(size)
     d = np.full((size, size), np.inf)
     d2 = np.full((size, size), np.inf)
     cid = np.zeros((size, size), int)
     for i, (py, px) in enumerate(pts):
-        dy = np.abs(yy - py)
-        dx = np.abs(xx - px)
-        dist = np.hypot(np.minimum(dy, size - dy), np.minimum(dx, size - dx)) * jitter
+        # wrapped distances per row and per column: the plane's distance is their hypot
+        dy = np.abs(axis - py)
+        dx = np.abs(axis - px)
+        dist = np.hypot(np.minimum(dy, size - dy)[:, None], np.minimum(dx, size - dx)[None, :])
+        if jitter != 1.0:
+            dist *= jitter
         closer = dist < d
         d2 = np.where(closer, d, np.minimum(d2, dist))
-        cid = np.where(closer, i, cid)
-        d = np.minimum(d, dist)
+        cid[closer] = i
+        np.minimum(d, dist, out=d)
     return cid, d, d2
 
 
@@ -117,11 +120,11 @@ def _chips(rng, size, palette, scale):
     for _ in range(n):  # elongated wood chips
         y, x = rng.integers(0, size, 2)
         length, angle = rng.integers(4, 12), rng.uniform(0, np.pi)
-        shade = rng.random()
+        colour = _blend(palette, np.array([rng.random()]))[0]
         for s in range(length):
             yy = int(y + s * np.sin(angle)) % size
             xx = int(x + s * np.cos(angle)) % size
-            img[yy, xx : xx + 2] = _blend(palette, np.array([shade]))[0]
+            img[yy, xx : xx + 2] = colour
     return img
 
 
@@ -137,12 +140,14 @@ def _blades(rng, size, palette, scale, length=(3, 8)):
     n = int(size * size / 6 * scale / 12)
     ys, xs = rng.integers(0, size, n), rng.integers(0, size, n)
     lengths = rng.integers(length[0], length[1], n)
-    shades = rng.random(n)
-    for y, x, ln, sh in zip(ys, xs, lengths, shades, strict=True):
-        col = _blend(palette, np.array([sh]))[0]
-        lean = rng.integers(-1, 2)
-        for s in range(ln):  # a blade: a short, mostly vertical stroke
-            img[(y - s) % size, (x + (s * lean) // 3) % size] = col
+    colours = _blend(palette, rng.random(n))
+    leans = rng.integers(-1, 2, n)
+    # a blade: a short, mostly vertical stroke of `lengths` pixels; later blades cover earlier
+    blade = np.repeat(np.arange(n), lengths)
+    step = np.arange(len(blade)) - np.repeat(np.cumsum(lengths) - lengths, lengths)
+    pixel = ((ys[blade] - step) % size) * size + (xs[blade] + (step * leans[blade]) // 3) % size
+    last = len(pixel) - 1 - np.unique(pixel[::-1], return_index=True)[1]
+    img.reshape(-1, 3)[pixel[last]] = colours[blade[last]]
     return img
 
 
