@@ -17,8 +17,9 @@ STAMP := $(VENV)/.semloco-installed-$(EXTRAS)
 
 setup: $(STAMP)
 
-# --no-compile: byte-compiling every installed module took half the set-up; Python writes the
-# bytecode of the modules a run imports at their first import instead
+# pip installs without byte-compiling (one core, half the set-up); the bytecode is compiled after,
+# on every core, beside the compiled kernels (`semloco precompile`), which the first walk would
+# otherwise spend most of a minute on. Both are caches: a failure there fails nothing.
 PIP_INSTALL := -m pip install --quiet --no-compile
 $(STAMP): pyproject.toml constraints.txt
 	$(PYTHON) -m venv $(VENV)
@@ -27,6 +28,8 @@ $(STAMP): pyproject.toml constraints.txt
 	$(BIN)/python $(PIP_INSTALL) "$(TORCH)"
 	grep -vE "^torch==" constraints.txt > $(PINS)
 	$(BIN)/python $(PIP_INSTALL) -e ".[$(EXTRAS)]" "$(TORCH)" -c $(PINS)
+	($(BIN)/python -m compileall -q -j 0 $(VENV)/lib > /dev/null 2>&1 || true) & \
+	$(BIN)/semloco precompile || echo "make setup: the kernels will compile at their first use"; wait
 	touch $@
 
 # Xvfb for the teleop test (tests/test_teleop_xvfb.py), with apt-get where it can run (root or

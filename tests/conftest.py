@@ -79,18 +79,14 @@ SHARED_ENV = "SEMLOCO_TEST_SHARED_DIR"
 """The folder the controller and its workers share for one run: the warm-up's done-file and
 the realtime lock."""
 
-# every compiled kernel (`semloco.jit`) is first called by one env step on deep grass (the
-# terrain drag) with the realistic A1 (actuator, sensing, safety) and the controller
+# every compiled kernel (`semloco.jit`) compiled into the cache by `semloco.envs.precompile`, its
+# two parts side by side (a few seconds when `make setup` has done it already)
 WARM_UP = """
 import sys
 done = sys.argv[1]
 try:
-    import numpy as np
-    from semloco.envs import make_terrain_env
-    env = make_terrain_env(trail="deep_grass", camera=False)
-    env.reset(seed=0)
-    env.step(np.array([1.0, 0.0], np.float32))
-    env.close()
+    from semloco.envs.precompile import precompile
+    precompile(workers=2)
 finally:
     open(done, "w").close()
 """

@@ -2,7 +2,7 @@
 
 One module per command family; this one assembles them into the ``semloco`` parser:
 
-semloco walk | emulate                                   `semloco.cli.walk`
+semloco walk | emulate | precompile                      `semloco.cli.walk`
 semloco terrains | render                                `semloco.cli.terrain`
 semloco collect | teleop | data | offroad-sim | pretrain | train | speedmap
                                                          `semloco.cli.learning`
@@ -35,6 +35,7 @@ def build_parser() -> argparse.ArgumentParser:
     terrain.add_terrains(sub)
     terrain.add_render(sub)
     walk.add_emulate(sub)
+    walk.add_precompile(sub)
     jobs.add_demo(sub)
     jobs.add_reproduce(sub)
     learning.add_collect(sub)

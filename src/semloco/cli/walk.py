@@ -13,7 +13,13 @@ import json
 import sys
 from pathlib import Path
 
-from semloco.cli.args import add_controller_option, add_profile_option, controller_from_toml, finite
+from semloco.cli.args import (
+    add_controller_option,
+    add_profile_option,
+    controller_from_toml,
+    finite,
+    positive_int,
+)
 
 
 def add_walk(sub) -> None:
@@ -129,4 +135,23 @@ def _run_emulate(args) -> int:
     finally:
         emu.close()
         print(f"received {emu.received}, rejected {emu.rejected}, sent {emu.sent}", file=sys.stderr)
+    return 0
+
+
+def add_precompile(sub) -> None:
+    """Add ``semloco precompile``."""
+    p = sub.add_parser(
+        "precompile", help="compile the controller's and the simulator's kernels into their cache now"
+    )
+    p.add_argument(
+        "--workers", type=positive_int("--workers"), default=2, help="processes to compile in (default 2)"
+    )
+    p.set_defaults(run=_run_precompile)
+
+
+def _run_precompile(args) -> int:
+    from semloco.envs.precompile import precompile
+
+    wall_s = precompile(args.workers)
+    print(f"semloco precompile: kernels compiled and cached in {wall_s:.1f} s", file=sys.stderr)
     return 0
