@@ -79,14 +79,14 @@ SHARED_ENV = "SEMLOCO_TEST_SHARED_DIR"
 """The folder the controller and its workers share for one run: the warm-up's done-file and
 the realtime lock."""
 
-# every compiled kernel (`semloco.jit`) compiled into the cache by `semloco.envs.precompile`, its
-# two parts side by side (a few seconds when `make setup` has done it already)
+# every compiled kernel (`semloco.jit`) compiled into the cache by `semloco.envs.precompile` (a
+# few seconds when `make setup` has done it already)
 WARM_UP = """
 import sys
 done = sys.argv[1]
 try:
     from semloco.envs.precompile import precompile
-    precompile(workers=2)
+    precompile()
 finally:
     open(done, "w").close()
 """

@@ -1,26 +1,16 @@
 """`semloco precompile`: the kernels a walk calls are compiled (or loaded from the cache)."""
 
-import pytest
-
 from semloco.cli import main
 
 
-def test_precompile_compiles_the_controllers_and_the_worlds_kernels_in_this_process():
+def test_precompile_compiles_the_kernels_of_a_trail_and_a_field_walk(capsys):
     from semloco.control.stance_qp import _fill_problem_and_qp
-    from semloco.envs.precompile import precompile
     from semloco.robot.actuator import _driver_inputs
     from semloco.terrain.drag import _drag_substep
+    from semloco.terrain.foot_ground import _place_on_field
 
-    assert precompile(workers=1) > 0.0
-    # one part each: the stance QP, the motor model, the stems' drag
-    assert _fill_problem_and_qp.signatures and _driver_inputs.signatures and _drag_substep.signatures
-
-
-def test_precompile_refuses_no_workers(capsys):
-    with pytest.raises(SystemExit):
-        main(["precompile", "--workers", "0"])
-    assert "--workers" in capsys.readouterr().err
-    from semloco.envs.precompile import precompile
-
-    with pytest.raises(ValueError, match="workers must be ≥ 1"):
-        precompile(workers=0)
+    assert main(["precompile"]) == 0
+    assert "kernels compiled and cached in" in capsys.readouterr().err
+    # the stance QP, the motor model, the stems' drag, the plates on a field
+    kernels = (_fill_problem_and_qp, _driver_inputs, _drag_substep, _place_on_field)
+    assert all(kernel.signatures for kernel in kernels)

@@ -18,7 +18,6 @@ from semloco.cli.args import (
     add_profile_option,
     controller_from_toml,
     finite,
-    positive_int,
 )
 
 
@@ -143,15 +142,12 @@ def add_precompile(sub) -> None:
     p = sub.add_parser(
         "precompile", help="compile the controller's and the simulator's kernels into their cache now"
     )
-    p.add_argument(
-        "--workers", type=positive_int("--workers"), default=2, help="processes to compile in (default 2)"
-    )
     p.set_defaults(run=_run_precompile)
 
 
 def _run_precompile(args) -> int:
     from semloco.envs.precompile import precompile
 
-    wall_s = precompile(args.workers)
+    wall_s = precompile()
     print(f"semloco precompile: kernels compiled and cached in {wall_s:.1f} s", file=sys.stderr)
     return 0
