@@ -3,12 +3,13 @@
 Run it from the repository with the project's venv python::
 
     python benchmarks/throughput.py [--trail paper_test_trail] [--policies fixed-slow,fixed-fast]
-        [--workers 1 2] [--out build/throughput.json]
+        [--repeats 1] [--workers 1 2] [--ray] [--out build/throughput.json]
 
-Each worker count runs ``semloco bench trail --trail T --policies P --workers W --json`` into a
-fresh folder (nothing resumed). The report gives the wall time and runs per hour of each, and
-whether every run's results (times, failures and their places, speeds, motor work) are the
-same whatever the worker count.
+Each worker count runs ``semloco bench trail --trail T --policies P --repeats N --workers W
+--json`` into a fresh folder (nothing resumed); ``--ray`` adds a run on a local Ray cluster
+(``--ray local``, started by the bench, its start included in the wall time). The report gives
+the wall time and runs per hour of each, and whether every run's results (times, failures and
+their places, speeds, motor work) are the same whatever ran them.
 """
 
 from __future__ import annotations
@@ -23,8 +24,8 @@ from compare import ROOT, Tree, checkout_sha, machine_info, run_cli_json, write_
 TIMING_KEYS = {"wall_s"}  # what may differ between worker counts
 
 
-def run_bench(python: str, tree: Tree, trail: str, policies: str, workers: int) -> tuple[dict, float]:
-    args = ["bench", "trail", "--trail", trail, "--policies", policies, "--workers", str(workers)]
+def run_bench(python: str, tree: Tree, trail: str, policies: str, how: list[str]) -> tuple[dict, float]:
+    args = ["bench", "trail", "--trail", trail, "--policies", policies, *how]
     return run_cli_json(python, tree, args, "throughput-")
 
 
@@ -38,29 +39,37 @@ def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--trail", default="paper_test_trail")
     parser.add_argument("--policies", default="fixed-slow,fixed-fast")
+    parser.add_argument("--repeats", type=int, default=1, help="seeds per policy")
     parser.add_argument("--workers", type=int, nargs="+", default=[1, 2])
+    parser.add_argument("--ray", action="store_true", help="also on a local Ray cluster")
     parser.add_argument("--out", type=Path, default=ROOT / "build" / "throughput.json")
     parser.add_argument("--python", default=sys.executable)
     args = parser.parse_args(argv)
-    if min(args.workers) < 1:
-        parser.error("--workers must be ≥ 1")
+    if min(args.workers) < 1 or args.repeats < 1:
+        parser.error("--workers and --repeats must be ≥ 1")
     tree = Tree("new", ROOT, checkout_sha(ROOT))
     counts, first = {}, None
     identical = True
-    for workers in args.workers:
-        report, wall_s = run_bench(args.python, tree, args.trail, args.policies, workers)
+    ways = {str(w): ["--workers", str(w)] for w in args.workers}
+    if args.ray:
+        ways["ray"] = ["--ray", "local"]
+    for name, how in ways.items():
+        report, wall_s = run_bench(
+            args.python, tree, args.trail, args.policies, [*how, "--repeats", str(args.repeats)]
+        )
         runs = results_of(report)
         first = runs if first is None else first
         identical = identical and runs == first
-        counts[str(workers)] = {
+        counts[name] = {
             "wall_s": round(wall_s, 1),
             "runs": len(runs),
             "runs_per_hour": round(3600.0 * len(runs) / wall_s, 2),
         }
-        print(f"--workers {workers}: {counts[str(workers)]}")
+        print(f"{' '.join(how)}: {counts[name]}")
     out = {
         "command": ["python", "benchmarks/throughput.py", *(argv or sys.argv[1:])],
-        "bench": f"semloco bench trail --trail {args.trail} --policies {args.policies} --workers W --json",
+        "bench": f"semloco bench trail --trail {args.trail} --policies {args.policies} "
+        f"--repeats {args.repeats} (--workers W | --ray local) --json",
         "commit": tree.sha,
         "machine": machine_info(),
         "workers": counts,
