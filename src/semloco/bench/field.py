@@ -76,12 +76,14 @@ class FieldRun:
 
 
 def field_digest(field_name: str) -> str:
-    """Digest of a field's layout and of its classes (safe speeds included)."""
+    """Digest of a field's layout, of its classes (safe speeds included) and of what its feet
+    stand on (`contact_tag`: nothing for the height field, the fields' default)."""
     import hashlib
 
     from semloco.terrain import load_catalogue
     from semloco.terrain.catalogue import catalogue_digest
     from semloco.terrain.field import load_field
+    from semloco.terrain.foot_ground import DEFAULT_FIELD_FOOT_CONTACT, contact_tag
 
     catalogue = load_catalogue()
     spec = load_field(field_name, catalogue)
@@ -89,7 +91,8 @@ def field_digest(field_name: str) -> str:
         (spec.cells, spec.cell_m, spec.start_xy_m, spec.start_heading_rad, spec.goal_xy_m, spec.goal_radius_m)
     )
     layout = hashlib.sha256(layout.encode()).hexdigest()
-    return f"{layout[:12]}-{catalogue_digest([catalogue[n] for n in spec.terrains()])}"
+    classes = catalogue_digest([catalogue[n] for n in spec.terrains()])
+    return f"{layout[:12]}-{classes}{contact_tag(DEFAULT_FIELD_FOOT_CONTACT)}"
 
 
 def run_one(run: FieldRun, max_failures: int = 10, max_episode_s: float | None = None) -> FieldResult:
