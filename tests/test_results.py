@@ -271,3 +271,21 @@ def test_closed_loop_result_round_trips_and_refuses_a_failure_count_that_disagre
     ]
     with pytest.raises(ValueError, match="failures = 2 but the log holds 1"):
         ClosedLoopResult(**{**fields, "failures": 2})
+
+
+def test_trail_summary_states_failures_per_km_with_their_interval_over_the_distance_walked():
+    from semloco.bench.trail import format_trail, summarize
+
+    results = [TrailResult.from_json(r) for r in load("trail/trail.json")["runs"]]
+    rows = {row.policy: row for row in summarize(results)}
+    fast, slow = rows["fixed-fast"], rows["fixed-slow"]
+    walked_km = sum(r.reached_m - r.path.x_m[0] for r in results if r.policy == "fixed-fast") / 1e3
+    assert fast.distance_km == pytest.approx(walked_km, abs=1e-3) and 0.0 < walked_km < 0.45
+    assert fast.failures_per_km == pytest.approx(51 / walked_km, rel=1e-3)
+    assert fast.failures_per_km_low < fast.failures_per_km < fast.failures_per_km_high
+    # no failure: the rate is 0 and its interval's top the exact 3.69 / distance (95 %)
+    assert slow.failures_per_km == slow.failures_per_km_low == 0.0
+    assert slow.failures_per_km_high == pytest.approx(3.689 / slow.distance_km, rel=1e-3)
+    report = replace(TrailReport.from_json(load("trail/trail.json")), summary=tuple(rows.values()))
+    text = format_trail(report)
+    assert "failures per km (95 %)" in text and f"{fast.failures_per_km:.2f} (" in text

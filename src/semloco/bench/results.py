@@ -96,6 +96,10 @@ class TrailSummary(JsonRecord):
     ``failure_causes`` counts the failures of every seed by kind and terrain class, e.g.
     ``{"stuck on deep_grass": 7, "fall on gravel": 1}``; ``fall_causes`` counts the falls by
     cause and class, e.g. ``{"bump on gravel": 1}`` (`semloco.sim.failures.FALL_CAUSES`).
+    ``distance_km`` is the distance the runs walked in all, and ``failures_per_km`` with
+    ``failures_per_km_low`` and ``failures_per_km_high`` the failures per kilometre over it
+    with their exact 95 % Poisson interval (`semloco.bench.stats.poisson_rate`); reports
+    written before them lack the four.
     """
 
     policy: str
@@ -116,6 +120,10 @@ class TrailSummary(JsonRecord):
     failure_causes: dict[str, int] | None = field(default=None, metadata={OMIT_NONE: True})
     # "<slip|bump> on <terrain>" → count of falls; absent where no fall recorded a cause
     fall_causes: dict[str, int] | None = field(default=None, metadata={OMIT_NONE: True})
+    distance_km: float | None = field(default=None, metadata={OMIT_NONE: True})
+    failures_per_km: float | None = field(default=None, metadata={OMIT_NONE: True})
+    failures_per_km_low: float | None = field(default=None, metadata={OMIT_NONE: True})
+    failures_per_km_high: float | None = field(default=None, metadata={OMIT_NONE: True})
 
     def __post_init__(self) -> None:
         if not 0 <= self.completed <= self.runs:

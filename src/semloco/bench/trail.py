@@ -39,6 +39,7 @@ from semloco.bench.report import (
 )
 from semloco.bench.results import TrailPath, TrailReport, TrailResult, TrailSummary
 from semloco.bench.runner import controller_for_runs, physics_digest, run_specs, spec_fields
+from semloco.bench.stats import PER_M, poisson_rate
 from semloco.bench.steering import STEERING, operator_steers
 from semloco.policies import display_name, make_policy, policy_info
 from semloco.robot.profiles import DEFAULT_PROFILE, robot_profile
@@ -267,6 +268,9 @@ def summarize(results: Sequence[TrailResult]) -> tuple[TrailSummary, ...]:
             for k, v in r.speed_by_terrain_mps.items():
                 terr.setdefault(k, []).append(v)
         paper = PAPER_TRAIL.get(_paper_key(policy))
+        metres = float(sum(r.reached_m - r.path.x_m[0] for r in rs))  # walked, start to end
+        rate = poisson_rate(int(fails.sum()), metres) if metres > 0 else None
+        per_km = 1000.0 / PER_M
         rows.append(
             TrailSummary(
                 policy=policy,
@@ -285,6 +289,10 @@ def summarize(results: Sequence[TrailResult]) -> tuple[TrailSummary, ...]:
                 paper_failures=None if paper is None else paper[1],
                 failure_causes=failure_causes(rs),
                 fall_causes=fall_causes(rs) or None,
+                distance_km=round(metres / 1000.0, 3),
+                failures_per_km=None if rate is None else round(rate.rate * per_km, 3),
+                failures_per_km_low=None if rate is None else round(rate.low * per_km, 3),
+                failures_per_km_high=None if rate is None else round(rate.high * per_km, 3),
             )
         )
     return tuple(rows)
@@ -348,6 +356,7 @@ def format_trail(report: TrailReport) -> str:
     """The report's Markdown: the summary table, the mean speed by terrain and the failure
     causes."""
     paper_trail = Path(str(report.trail)).stem == "paper_test_trail"  # the paper's numbers are for it
+    rated = any(r.failures_per_km is not None for r in report.summary)
     rows = []
     for r in report.summary:
         paper_failures = r.paper_failures if paper_trail else None
@@ -356,11 +365,16 @@ def format_trail(report: TrailReport) -> str:
         time_txt = f"{r.time_min_mean:.2f} ± {r.time_min_std:.2f}"
         if r.completed < r.runs:  # gave up after max_failures
             time_txt = f"∞ ({r.runs - r.completed}/{r.runs} stopped, at ≥ {r.reached_m_min:.0f} m)"
+        per_km = []  # reports stored before the rates lack their column
+        if rated:
+            low, high = r.failures_per_km_low, r.failures_per_km_high
+            per_km = ["—" if low is None else f"{r.failures_per_km:.2f} ({low:.2f} to {high:.2f})"]
         rows.append(
             [
                 display_name(r.policy),
                 time_txt,
                 f"{r.failures_mean:g}",
+                *per_km,
                 f"{r.mean_speed_mps:.3f}",
                 f"{r.energy_kj_mean:.1f}",
                 pt,
@@ -371,6 +385,7 @@ def format_trail(report: TrailReport) -> str:
         "policy",
         "time (min)",
         "failures",
+        *(["failures per km (95 %)"] if rated else []),
         "mean speed (m/s)",
         "energy (kJ)",
         "paper time (min)",
@@ -385,7 +400,13 @@ def format_trail(report: TrailReport) -> str:
         f"Trail benchmark: {report.trail}{profile_note(report.profile)}{steering_note(report.steering)}, "
         f"{report.repeats} repeat(s) per policy. Time is the "
         "traversal time with failed robots put back on their feet; the paper writes ∞ for any run "
-        "with a failure.",
+        "with a failure."
+        + (
+            " Failures per km are counted over the distance every seed walked, with their exact "
+            "95 % Poisson interval."
+            if rated
+            else ""
+        ),
         "",
         markdown_table(header, rows),
         "",
