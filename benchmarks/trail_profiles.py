@@ -16,7 +16,7 @@ from collections import Counter
 from pathlib import Path
 
 from semloco.bench.results import TrailReport
-from semloco.bench.trail import PAPER_TRAIL
+from semloco.bench.trail_report import PAPER_TRAIL
 from semloco.policies import display_name, policy_info
 
 

@@ -32,7 +32,7 @@ from semloco.bench.results import (
     TrailResult,
 )
 from semloco.bench.sweep_report import PAPER_MAX_SAFE_SPEED_MPS, sweep_figure
-from semloco.bench.trail import format_trail, path_plot, summarize
+from semloco.bench.trail_report import format_trail, path_plot, summarize
 from semloco.cli import main
 from semloco.imageio import ImageReadError, read_image, write_png
 from semloco.sim.failures import Failure

@@ -1,7 +1,8 @@
 import numpy as np
 import pytest
 
-from semloco.bench.trail import path_plot, run_trail_bench
+from semloco.bench.trail import run_trail_bench
+from semloco.bench.trail_report import path_plot
 from semloco.cli import main
 from semloco.control import GaitSelector, Skill
 from semloco.control.gait import GaitParams

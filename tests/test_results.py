@@ -25,7 +25,8 @@ from semloco.bench.results import (
 from semloco.bench.runner import load_stored, run_all, run_key, spec_fields
 from semloco.bench.sweep import sweep_cell
 from semloco.bench.sweep_report import format_sweep, sweep_csv, write_sweep_report
-from semloco.bench.trail import TrailRun, run_one, write_trail_report
+from semloco.bench.trail import TrailRun, run_one
+from semloco.bench.trail_report import write_trail_report
 from semloco.envs.config import EnvConfig
 from semloco.sim.failures import Failure
 
@@ -274,7 +275,7 @@ def test_closed_loop_result_round_trips_and_refuses_a_failure_count_that_disagre
 
 
 def test_trail_summary_states_failures_per_km_with_their_interval_over_the_distance_walked():
-    from semloco.bench.trail import format_trail, summarize
+    from semloco.bench.trail_report import format_trail, summarize
 
     results = [TrailResult.from_json(r) for r in load("trail/trail.json")["runs"]]
     rows = {row.policy: row for row in summarize(results)}

@@ -10,7 +10,7 @@ from matplotlib.figure import Figure
 from semloco.bench.figures import unseen_speeds_figure
 from semloco.bench.redraw import report_kind
 from semloco.bench.results import TrailReport, UnseenReport
-from semloco.bench.trail import summarize
+from semloco.bench.trail_report import summarize
 from semloco.bench.unseen import UNSEEN_TRAILS, format_unseen, run_unseen_bench, unseen_rows
 from semloco.cli import main
 from semloco.sim.failures import Failure

@@ -200,7 +200,7 @@ def run_demo(
     ``walk_s`` stops each walk after that long (None: at the trail's end) and ``video_steps``
     the video after that many skill periods (None: with the walk); `DEFAULT` holds the
     default sizes, `QUICK` the smallest run that still goes through every stage."""
-    from semloco.bench.trail import format_trail
+    from semloco.bench.trail_report import format_trail
     from semloco.demos import dataset_info
     from semloco.terrain import load_trail
 

@@ -52,7 +52,7 @@ def redraw_report(path: Path | str) -> list[Path]:
     data = json.loads(path.read_text())
     kind = report_kind(data)
     if kind == "trail":
-        from semloco.bench.trail import path_plot
+        from semloco.bench.trail_report import path_plot
 
         name = "trail_paths" if path.stem == "trail" else f"{path.stem}_paths"
         return list(save_figure(path_plot(TrailReport.from_json(data)), path.with_name(name)))

@@ -384,7 +384,8 @@ def _policy_list(text: str) -> list[str]:
 
 
 def _run_trail(args) -> int:
-    from semloco.bench.trail import format_trail, progress_line, run_trail_bench
+    from semloco.bench.trail import progress_line, run_trail_bench
+    from semloco.bench.trail_report import format_trail
 
     policies = _policy_list(args.policies)
     report = run_trail_bench(
