@@ -139,7 +139,7 @@ def failure_rates(old: list[dict], new: list[dict]) -> dict:
     (k_old, m_old), (k_new, m_new) = counts
     total = k_old + k_new
     share_new = m_new / (m_old + m_new)
-    out["p_value"] = 1.0 if total == 0 else round(stats.binomtest(k_new, total, share_new).pvalue, 4)
+    out["p_value"] = 1.0 if total == 0 else round(float(stats.binomtest(k_new, total, share_new).pvalue), 4)
     return out
 
 
@@ -158,8 +158,9 @@ def summarize_policies(rows: list[dict], old: list[dict], new: list[dict]) -> di
                 entry[key]["difference"] = welch_difference(a, b)
         entry["failures"] = failure_rates(runs_old, runs_new)
         diffs = [entry[k].get("difference") for k in ("traversal_time_s", "energy_j")]
-        entry["equivalent"] = all(d is not None and d["low"] <= 0.0 <= d["high"] for d in diffs) and (
-            entry["failures"]["p_value"] > 0.05
+        entry["equivalent"] = bool(
+            all(d is not None and d["low"] <= 0.0 <= d["high"] for d in diffs)
+            and (entry["failures"]["p_value"] > 0.05)
         )
         out[policy] = entry
     return out
