@@ -30,7 +30,7 @@ from semloco.sim.forensics import (
 from semloco.sim.recorder import TickRecorder
 
 FALL_TRAIL, FALL_SPEED_MPS, FALL_SEED = "rock", 1.5, 6
-"""A fixed-fast walk on the rock course (terrain seed 3) that falls 2.96 s in (9 steps)."""
+"""A fixed-fast walk on the rock course (terrain seed 6) that falls 3.96 s in (12 steps)."""
 
 
 # --- the recorder ----------------------------------------------------------------------------------

@@ -60,8 +60,6 @@ def summarize(results: Sequence[TrailResult]) -> tuple[TrailSummary, ...]:
                 terr.setdefault(k, []).append(v)
         paper = PAPER_TRAIL.get(_paper_key(policy))
         metres = float(sum(r.reached_m - r.path.x_m[0] for r in rs))  # walked, start to end
-        rate = poisson_rate(int(fails.sum()), metres) if metres > 0 else None
-        per_km = 1000.0 / PER_M
         rows.append(
             TrailSummary(
                 policy=policy,
@@ -81,12 +79,22 @@ def summarize(results: Sequence[TrailResult]) -> tuple[TrailSummary, ...]:
                 failure_causes=failure_causes(rs),
                 fall_causes=fall_causes(rs) or None,
                 distance_km=round(metres / 1000.0, 3),
-                failures_per_km=None if rate is None else round(rate.rate * per_km, 3),
-                failures_per_km_low=None if rate is None else round(rate.low * per_km, 3),
-                failures_per_km_high=None if rate is None else round(rate.high * per_km, 3),
+                **_per_km(int(fails.sum()), metres),
             )
         )
     return tuple(rows)
+
+
+def _per_km(failures: int, metres: float) -> dict[str, float | None]:
+    """`TrailSummary`'s failures per km with the ends of their interval (None: nothing walked)."""
+    if metres <= 0.0:
+        return {"failures_per_km": None, "failures_per_km_low": None, "failures_per_km_high": None}
+    rate, scale = poisson_rate(failures, metres), 1000.0 / PER_M
+    return {
+        "failures_per_km": round(rate.rate * scale, 3),
+        "failures_per_km_low": round(rate.low * scale, 3),
+        "failures_per_km_high": round(rate.high * scale, 3),
+    }
 
 
 def _paper_key(policy: str) -> str | None:

@@ -13,12 +13,7 @@ import json
 import sys
 from pathlib import Path
 
-from semloco.cli.args import (
-    add_controller_option,
-    add_profile_option,
-    controller_from_toml,
-    finite,
-)
+from semloco.cli.args import add_controller_option, add_profile_option, controller_from_toml, finite
 
 
 def add_walk(sub) -> None:

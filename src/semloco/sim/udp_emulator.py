@@ -148,10 +148,9 @@ class A1Emulator:
         dt = self.robot.control_dt_s
         start = next_tick = time.monotonic()
         while duration_s is None or time.monotonic() - start < duration_s:
+            self._drain_commands()  # first: what the client sent before it said stop is counted
             if stop is not None and stop():
-                self._drain_commands()  # what the client sent before it said stop is counted
                 return
-            self._drain_commands()
             self.robot.apply(self.command)
             if self.world is not None:
                 self.world.update(float(self.robot.data.qpos[0]), float(self.robot.data.qpos[1]))
