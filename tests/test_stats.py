@@ -71,3 +71,48 @@ def test_a_long_course_sweep_walks_the_distance_on_fresh_terrain_and_reports_rat
     assert rate.failures == 0 and rate.distance_m == pytest.approx(4.0, abs=0.1) and rate.p_all_of_five == 1.0
     again = SweepReport.from_json(report.to_json())
     assert again.terrains["asphalt"].fall_rates["0.5"] == rate and again.distance_m == 4.0
+
+
+def test_a_mean_over_runs_has_a_bootstrap_interval_that_brackets_it_and_repeats_for_a_seed():
+    from semloco.bench.stats import bootstrap_mean
+
+    times = [11.7, 11.8, 11.75, 11.9, 11.6]
+    ci = bootstrap_mean(times, seed=3)
+    assert ci.value == pytest.approx(11.75) and ci.low < ci.value < ci.high and ci.high - ci.low < 0.3
+    assert bootstrap_mean(times, seed=3) == ci
+    assert bootstrap_mean([12.0]) == bootstrap_mean([12.0, 12.0]) == type(ci)(12.0, 12.0, 12.0)
+    with pytest.raises(ValueError, match="finite values"):
+        bootstrap_mean([1.0, math.inf])
+
+
+def test_a_success_rate_has_the_wilson_interval():
+    from semloco.bench.stats import wilson
+
+    four_of_five = wilson(4, 5)
+    assert four_of_five.value == 0.8
+    # the Wilson score interval of 4/5 at 95 %: (0.3755, 0.9638)
+    assert (four_of_five.low, four_of_five.high) == pytest.approx((0.3755, 0.9638), abs=1e-4)
+    assert wilson(5, 5).high == 1.0 and wilson(0, 5).low == 0.0
+    with pytest.raises(ValueError, match="successes ≤ trials"):
+        wilson(6, 5)
+
+
+def test_the_rate_ratio_test_tells_clear_differences_from_equal_rates():
+    from semloco.bench.stats import rate_ratio_test
+
+    equal = rate_ratio_test(5, 1000.0, 5, 1000.0)
+    assert equal.p_value == pytest.approx(1.0) and equal.statistic == 1.0
+    clear = rate_ratio_test(20, 1000.0, 2, 1000.0)
+    assert clear.p_value < 0.001 and clear.statistic == 10.0
+    # three failures against none over the same distance cannot be told apart at 5 %
+    assert rate_ratio_test(3, 1350.0, 0, 1350.0).p_value == pytest.approx(0.25)
+    assert rate_ratio_test(0, 100.0, 0, 100.0).p_value == 1.0
+
+
+def test_the_permutation_test_is_exact_for_three_runs_a_side():
+    from semloco.bench.stats import permutation_test_means
+
+    apart = permutation_test_means([11.7, 11.8, 11.75], [16.4, 16.3, 16.35])
+    # 20 ways to split six runs in three and three; the observed split is one of the two extremes
+    assert apart.p_value == pytest.approx(0.1) and apart.statistic == pytest.approx(-4.6)
+    assert permutation_test_means([1.0, 2.0, 3.0], [2.0, 1.0, 3.0]).p_value == pytest.approx(1.0)

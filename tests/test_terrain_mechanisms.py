@@ -12,7 +12,7 @@ from semloco.terrain import Segment, TrailSpec, load_catalogue
 from semloco.terrain.catalogue import OPTIONAL_KEYS
 from semloco.terrain.catalogue import load_catalogue as load_catalogue_file
 from semloco.terrain.drag import FOOT_RADIUS_M, TREAD_BAND_M, LayerDrag
-from semloco.terrain.heights import TerrainHeights, tile_friction
+from semloco.terrain.heights import TerrainHeights, patch_layer_height, tile_friction
 from semloco.terrain.world import TiledWorld
 
 
@@ -39,6 +39,75 @@ def test_a_world_writes_each_tiles_own_friction(catalogue):
     got = world.model.geom_friction[world.tile_geoms[held], 0]
     want = [tile_friction(cat["rock"], 3, world.tile_keys[slot]) for slot in held]
     np.testing.assert_allclose(got, want)
+
+
+def test_patch_layer_heights_vary_about_the_class_height_within_the_spread(catalogue):
+    grass = dataclasses.replace(catalogue["deep_grass"], layer_height_m=0.14, layer_height_spread=0.25)
+    heights = np.array([patch_layer_height(grass, 7, patch) for patch in range(400)])
+    assert heights.min() >= 0.14 * 0.75 and heights.max() <= 0.14 * 1.25
+    assert abs(heights.mean() - 0.14) < 0.005  # the class's height stays the mean
+    assert heights.std() > 0.01
+    assert list(heights) == [patch_layer_height(grass, 7, patch) for patch in range(400)]
+    assert list(heights) != [patch_layer_height(grass, 8, patch) for patch in range(400)]
+    even = dataclasses.replace(grass, layer_height_spread=0.0)
+    assert {patch_layer_height(even, 7, patch) for patch in range(20)} == {0.14}
+
+
+def test_a_layer_whose_tallest_patch_is_above_the_limit_is_refused(catalogue):
+    with pytest.raises(ValueError, match="tallest patch"):
+        dataclasses.replace(catalogue["deep_grass"], layer_height_m=0.3, layer_height_spread=0.5)
+
+
+def test_a_trail_layer_follows_each_patchs_height_and_the_slope(catalogue):
+    grass = dataclasses.replace(catalogue["deep_grass"], layer_height_spread=0.3)
+    cat = dict(catalogue, deep_grass=grass)
+    trail = TrailSpec("g", (Segment("asphalt", 2.2), Segment("deep_grass", 5.0, slope_deg=5.0)))
+    world = TiledWorld.of_trail(trail, cat, seed=4, textures=False)
+    layers = world.layers
+    starts, tops = layers.x_starts_m, layers.table[0, :, 1]
+    # the asphalt segment, then deep grass from 2.2 m cut at every 0.5 m patch edge to 7.2 m
+    np.testing.assert_allclose(starts, [0.0, 2.2, 2.5, 3.0, 3.5, 4.0, 4.5, 5.0, 5.5, 6.0, 6.5, 7.0])
+    assert tops[0] == 0.0
+    want = [patch_layer_height(grass, 4, int(np.floor(x / 0.5 + 1e-9))) for x in starts[1:]]
+    np.testing.assert_allclose(tops[1:], want)
+    rise = np.tan(np.radians(5.0))
+    np.testing.assert_allclose(layers.table[0, 1:, 3], (starts[1:] - 2.2) * rise, atol=1e-12)
+    even = TiledWorld.of_trail(trail, catalogue, seed=4, textures=False).layers
+    np.testing.assert_allclose(even.x_starts_m, [0.0, 2.2])  # no spread: one cell a segment
+
+
+def test_a_fixed_low_swing_is_caught_on_tall_patches_and_free_over_short_ones(catalogue):
+    grass = dataclasses.replace(
+        catalogue["deep_grass"], layer_height_m=0.14, layer_drag_nspm2=0.0, layer_catch_npm2=10000.0,
+        layer_height_spread=0.3,
+    )  # fmt: skip
+    cat = dict(catalogue, deep_grass=grass)
+    world = TiledWorld.of_trail(TrailSpec("g", (Segment("deep_grass", 30.0),)), cat, seed=2, textures=False)
+    m = world.model
+    data = SimpleNamespace(xpos=np.zeros((m.nbody, 3)), xfrc_applied=np.zeros((m.nbody, 6)))
+    drag = LayerDrag(world.layers, m, refresh_every=1)
+    caught = []
+    for tile in range(4, 56):  # one short sweep in the middle of each patch, its bottom at 0.14 m
+        x0 = tile * 0.5 + 0.2
+        force = _sweep(drag, m, data, [(x0, 0.0), (x0 + 0.02, 0.14), (x0 + 0.08, 0.14)])[-1, 0]
+        caught.append(force < 0.0)
+        assert caught[-1] == (patch_layer_height(grass, 2, tile) > 0.14)  # its top above the foot
+    assert 0 < sum(caught) < len(caught)  # a rate, not a wall
+
+
+def test_a_field_layer_varies_patch_by_patch(catalogue):
+    from semloco.terrain.field import FieldSpec
+
+    grass = dataclasses.replace(catalogue["deep_grass"], layer_height_spread=0.3)
+    field = FieldSpec("f", 2.0, (("deep_grass", "asphalt"),), (1.0, 1.0), (3.0, 1.0))
+    world = TiledWorld.of_field(field, dict(catalogue, deep_grass=grass), seed=5, textures=False)
+    table = world.layers.table
+    ntx = table.shape[1]
+    grass_tiles = [(iy, ix) for iy in range(table.shape[0]) for ix in range(ntx) if table[iy, ix, 0] > 0]
+    assert len(grass_tiles) == 16 and all(ix * 0.5 < 2.0 for _, ix in grass_tiles)  # 2 × 2 m of 0.5 m patches
+    got = [table[iy, ix, 1] for iy, ix in grass_tiles]
+    np.testing.assert_allclose(got, [patch_layer_height(grass, 5, iy * ntx + ix) for iy, ix in grass_tiles])
+    assert len(set(got)) > 1
 
 
 def test_a_catalogue_without_the_optional_keys_loads_with_them_off(tmp_path):

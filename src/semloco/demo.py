@@ -165,7 +165,7 @@ def _walk_trail(out: Path, ckpt: Path, trail: str, stages: dict, walk_s: float |
     t = time.perf_counter()
     report = run_trail_bench(
         ["fixed-slow", "fixed-fast", f"learned:{ckpt}"], trail, 1, WALK_WORKERS, out / "trail",
-        progress_line, max_episode_s=walk_s,
+        progress_line, max_episode_s=walk_s, inline=False,
     )  # fmt: skip
     stages["walk_s"] = round(time.perf_counter() - t, 1)
     return report

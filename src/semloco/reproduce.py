@@ -144,7 +144,7 @@ def run_reproduce(
     policies = [
         p if p not in ("speed-only", "gait-only", "learned") else f"{p}:{ckpt}" for p in PAPER_POLICIES
     ]
-    trail = run_trail_bench(policies, "paper_test_trail", repeats, workers, out / "trail")
+    trail = run_trail_bench(policies, "paper_test_trail", repeats, workers, out / "trail", inline=False)
     sweep = _sweep(out, ckpt, workers)
     unseen = _unseen(out, ckpt, repeats, workers)
     summary = {

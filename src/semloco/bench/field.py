@@ -23,15 +23,16 @@ import math
 import re
 import time
 from collections.abc import Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
 from semloco.bench.field_results import FieldReport, FieldResult, FieldSummary
+from semloco.bench.policy_specs import PolicyChoice, policy_choices
 from semloco.bench.report import markdown_table, profile_note, profile_suffix, write_report
-from semloco.bench.runner import controller_for_runs, run_specs, spec_fields
+from semloco.bench.runner import NOT_KEYED, controller_for_runs, run_specs, spec_fields
 from semloco.robot.profiles import DEFAULT_PROFILE, robot_profile
 from semloco.sim.failures import Failure
 from semloco.terrain.seeds import EVALUATION
@@ -63,6 +64,8 @@ class FieldRun:
     terrain_seed: int | None = None  # None: the evaluation range's seed of ``seed``
     profile: str = DEFAULT_PROFILE
     controller: ControllerConfig | None = None  # None: the env's default (`controller_for_runs`)
+    # a policy object handed in from Python (keyed by ``policy``, its name, and ``checkpoint``)
+    instance: Any = field(default=None, compare=False, repr=False, metadata={NOT_KEYED: True})
 
     def __post_init__(self):
         if self.terrain_seed is None:
@@ -98,9 +101,8 @@ def field_digest(field_name: str) -> str:
 def run_one(run: FieldRun, max_failures: int = 10, max_episode_s: float | None = None) -> FieldResult:
     """Walk ``run.field`` with ``run.policy`` to its goal; the run's result."""
     from semloco.envs import make_field_env
-    from semloco.policies import make_policy
 
-    policy = make_policy(run.policy, seed=run.seed)
+    policy = PolicyChoice.of_run(run.policy, run.instance).build(run.seed)
     env = make_field_env(
         field=run.field,
         max_failures=max_failures,
@@ -175,7 +177,7 @@ def summarize(results: Sequence[FieldResult]) -> tuple[FieldSummary, ...]:
 
 
 def run_field_bench(
-    policies: list[str],
+    policies: Sequence[str | Any],
     fields: Sequence[str] = FIELDS,
     repeats: int = 3,
     workers: int = 1,
@@ -186,13 +188,14 @@ def run_field_bench(
     ray_address: str | None = None,
     profile: str = DEFAULT_PROFILE,
     controller_config: ControllerConfig | None = None,
+    inline: bool | None = None,
 ) -> FieldReport:
     """Every policy × field × ``repeats`` seeds; with ``out``, runs stored in ``out/runs/``
     (resume) and the report and paths figure written there. Fields, policies and the profile
     are checked before any walking. ``controller_config``: the controller's settings (None:
     the env's defaults); they, the profile, the field's physics and the policy's checkpoint
-    are part of every stored run's key."""
-    from semloco.policies import make_policy
+    are part of every stored run's key. ``policies`` (specs or policy objects) and ``inline``
+    as in `semloco.bench.trail.run_trail_bench`."""
     from semloco.terrain.field import load_field
 
     if repeats < 1 or workers < 1:
@@ -202,14 +205,17 @@ def run_field_bench(
     for name in fields:
         load_field(name)  # an unknown field fails here
     robot_profile(profile)
-    # an unknown name or a bad checkpoint fails here
-    checkpoints = {p: make_policy(p).describe()["checkpoint"] for p in dict.fromkeys(policies)}
+    inline = workers == 1 if inline is None else inline
+    # an unknown name, a bad checkpoint or an object that cannot travel fails here
+    choices = policy_choices(policies, check=True, picklable=not inline or ray_address is not None)
     physics = {f: field_digest(f) for f in fields}
     controller = controller_for_runs(controller_config)
     specs = [
-        FieldRun(p, f, seed, physics[f], checkpoints[p], profile=profile, controller=controller)
+        FieldRun(
+            c.name, f, seed, physics[f], c.digest, profile=profile, controller=controller, instance=c.instance
+        )
         for f in fields
-        for p in policies
+        for c in choices
         for seed in range(repeats)
     ]
     runs = run_specs(
@@ -221,12 +227,13 @@ def run_field_bench(
         run_dir=Path(out) / "runs" if out is not None else None,
         ray_address=ray_address,
         progress=progress,
+        inline=inline,
     )
     report = FieldReport(
         profile=profile,
         repeats=repeats,
         fields=tuple(fields),
-        policies=tuple(policies),
+        policies=tuple(c.name for c in choices),
         wall_s=round(runs.wall_s, 1),
         summary=summarize(runs.results),
         runs=runs.results,

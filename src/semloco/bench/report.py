@@ -105,6 +105,7 @@ def write_report(
     markdown: str | None = None,
     picture: Figure | np.ndarray | None = None,
     picture_name: str | None = None,
+    settings: dict[str, Any] | None = None,
 ) -> list[Path]:
     """Write a report folder: ``out/NAME.json`` and the optional CSV, Markdown and figure files.
 
@@ -115,21 +116,27 @@ def write_report(
     name : str
         File stem: ``NAME.json``, ``NAME.csv``, ``NAME.md``.
     data : dict
-        The report's JSON (a record's ``to_json()``), written with an indent of 2 and the
-        version that wrote it (`stamped`).
+        The report's JSON (a record's ``to_json()``), written with an indent of 2, the
+        version that wrote it (`stamped`) and its ``"provenance"``
+        (`semloco.bench.provenance.provenance`, with ``settings``).
     csv, markdown : str, optional
         The CSV and Markdown texts, written as they are.
     picture : matplotlib.figure.Figure or (H, W, 3) uint8 array, optional
         A figure is written as ``picture_name`` (default ``NAME.png``) and an SVG beside it
         (`semloco.bench.figures.save_figure`); an image array as that PNG only.
+    settings : dict, optional
+        The benchmark's settings that change its numbers, for the provenance.
 
     Returns
     -------
     list of Path
         The files written, in the order above.
     """
+    from semloco.bench.provenance import provenance
+
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
+    data = {**data, "provenance": provenance(settings)}
     texts = {f"{name}.json": json.dumps(stamped(data), indent=2), f"{name}.csv": csv, f"{name}.md": markdown}
     written = []
     for file_name, text in texts.items():

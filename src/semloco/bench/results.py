@@ -75,6 +75,8 @@ class TrailResult(JsonRecord):
     energy_j: float
     path: TrailPath
     wall_s: float
+    # the policy read the simulator's ground truth; None: stored before it was kept
+    privileged: bool | None = field(default=None, metadata={OMIT_NONE: True})
 
     def __post_init__(self) -> None:
         check_failure_count(self)
@@ -99,7 +101,10 @@ class TrailSummary(JsonRecord):
     ``distance_km`` is the distance the runs walked in all, and ``failures_per_km`` with
     ``failures_per_km_low`` and ``failures_per_km_high`` the failures per kilometre over it
     with their exact 95 % Poisson interval (`semloco.bench.stats.poisson_rate`); reports
-    written before them lack the four.
+    written before them lack the four. ``privileged``: the policy read the simulator's ground
+    truth (tables mark it), None where its runs were stored before it was kept;
+    ``time_min_low`` and ``time_min_high`` the mean time's 95 % bootstrap interval over the
+    runs (`semloco.bench.stats.bootstrap_mean`).
     """
 
     policy: str
@@ -124,6 +129,11 @@ class TrailSummary(JsonRecord):
     failures_per_km: float | None = field(default=None, metadata={OMIT_NONE: True})
     failures_per_km_low: float | None = field(default=None, metadata={OMIT_NONE: True})
     failures_per_km_high: float | None = field(default=None, metadata={OMIT_NONE: True})
+    # the policy read the simulator's ground truth; None: runs stored before it was kept
+    privileged: bool | None = field(default=None, metadata={OMIT_NONE: True})
+    # the mean time's 95 % bootstrap interval over the runs (min); None: reports before it
+    time_min_low: float | None = field(default=None, metadata={OMIT_NONE: True})
+    time_min_high: float | None = field(default=None, metadata={OMIT_NONE: True})
 
     def __post_init__(self) -> None:
         if not 0 <= self.completed <= self.runs:

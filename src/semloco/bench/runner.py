@@ -87,11 +87,19 @@ def controller_for_runs(config: ControllerConfig | None = None) -> ControllerCon
     return config if config is not None else ControllerConfig(control_dt_s=EnvTiming().control_dt_s)
 
 
+NOT_KEYED = "not_keyed"
+"""Metadata flag of a run spec's field that its stored key leaves out (a policy object handed in
+from Python: it is keyed by its name and digest, fields that are keyed)."""
+
+
 def spec_fields(spec: Any) -> dict[str, Any]:
     """A run spec's fields as its stored key holds them: a nested settings dataclass by its
-    `semloco.config.settings_digest`, every other value as it is."""
+    `semloco.config.settings_digest`, every other value as it is; fields marked `NOT_KEYED`
+    left out."""
     out = {}
     for f in fields(spec):
+        if f.metadata.get(NOT_KEYED):
+            continue
         value = getattr(spec, f.name)
         out[f.name] = settings_digest(value) if is_dataclass(value) else value
     return out
@@ -156,6 +164,7 @@ def run_all(
     ray_address: str | None = None,
     progress: Callable[[Any], None] | None = None,
     result_type: type[JsonRecord] | None = None,
+    inline: bool = False,
 ) -> list[Any]:
     """``[fn(spec, *args) for spec in specs]``, run as described in the module docstring.
 
@@ -183,6 +192,12 @@ def run_all(
         The record ``fn`` returns: stored results are read back with its ``from_json``, so
         every result in the list is one, and a stored result it refuses is run again (without
         it, stored results come back as dicts).
+    inline : bool
+        With one worker, run the runs one after another in this process instead of a fresh
+        process each: a script needs no ``if __name__ == "__main__":`` guard and its policy
+        objects need not pickle. A run computes the same numbers either way where nothing
+        else in the process changes them (`semloco.bench.procs` lists what the fresh process
+        fixes: BLAS and OpenMP threads, hash seed, address randomisation).
     """
     if workers < 1:
         raise ValueError(f"workers must be ≥ 1, got {workers}")
@@ -216,6 +231,9 @@ def run_all(
         fn = KeepRecords(fn)
     if ray_address is not None:
         _run_on_ray(fn, specs, todo, args, ray_address, done)
+    elif todo and workers == 1 and inline:
+        for i in todo:
+            done(i, fn(specs[i], *args))
     elif todo:
         from semloco.bench.procs import reproducible_pool
 
@@ -276,6 +294,7 @@ def run_specs(
     run_dir: Path | str | None = None,
     ray_address: str | None = None,
     progress: Callable[[R], None] | None = None,
+    inline: bool = False,
 ) -> Runs[R]:
     """Run a benchmark's specs (stored runs reused) into typed results: `run_all` with a record.
 
@@ -284,7 +303,9 @@ def run_specs(
     again. Parameters as for `run_all`; every result, stored or new, is a ``result_type``.
     """
     started = time.perf_counter()
-    results = run_all(fn, specs, args, workers, run_dir, ray_address, progress, result_type=result_type)
+    results = run_all(
+        fn, specs, args, workers, run_dir, ray_address, progress, result_type=result_type, inline=inline
+    )
     return Runs(tuple(results), time.perf_counter() - started)
 
 

@@ -6,6 +6,11 @@ process in the distance walked: ``k`` failures over ``d`` metres give the rate `
 the exact (Garwood) interval from the chi-squared quantiles (`scipy.stats.chi2`), and, under
 the same model, the chance that ``n`` trials of ``L`` metres each all succeed is
 ``exp(−n · L · rate)``.
+
+The other figures of a benchmark come with intervals too, each from `scipy.stats`: a mean over
+runs (traversal time) with its bootstrap interval (`bootstrap_mean`), a success rate with its
+Wilson interval (`wilson`); and whether two policies differ, by an exact rate-ratio test for
+failures (`rate_ratio_test`) and a permutation test for times (`permutation_test_means`).
 """
 
 from __future__ import annotations
@@ -13,6 +18,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
+import numpy as np
 from scipy import stats
 
 PER_M = 100.0
@@ -68,3 +74,92 @@ def poisson_rate(events: int, distance_m: float, level: float = 0.95) -> RateInt
     low = 0.0 if k == 0 else 0.5 * stats.chi2.ppf(alpha / 2, 2 * k) * scale
     high = 0.5 * stats.chi2.ppf(1 - alpha / 2, 2 * k + 2) * scale
     return RateInterval(k, float(distance_m), k * scale, float(low), float(high), level)
+
+
+@dataclass(frozen=True)
+class Interval:
+    """A point estimate with its two-sided interval: ``value`` in [``low``, ``high``]."""
+
+    value: float
+    low: float
+    high: float
+    level: float = 0.95
+
+
+def bootstrap_mean(values, seed: int = 0, level: float = 0.95, resamples: int = 9999) -> Interval:
+    """The mean of ``values`` with its percentile bootstrap interval over them
+    (`scipy.stats.bootstrap`, resampling seeded by ``seed``); a single value, or values all
+    equal, give an interval of width 0.
+
+    Raises
+    ------
+    ValueError
+        No values, or a value that is not finite.
+    """
+    data = np.asarray(values, float).ravel()
+    if data.size == 0 or not np.all(np.isfinite(data)):
+        raise ValueError(f"bootstrap_mean needs finite values, got {data.tolist()!r}")
+    mean = float(data.mean())
+    if data.size == 1 or np.all(data == data[0]):
+        return Interval(mean, mean, mean, level)
+    found = stats.bootstrap(
+        (data,), np.mean, confidence_level=level, n_resamples=resamples, method="percentile",
+        rng=np.random.default_rng(seed),
+    )  # fmt: skip
+    ci = found.confidence_interval
+    return Interval(mean, float(ci.low), float(ci.high), level)
+
+
+def wilson(successes: int, trials: int, level: float = 0.95) -> Interval:
+    """A success rate with its Wilson score interval (`scipy.stats.binomtest`).
+
+    Raises
+    ------
+    ValueError
+        Counts that are not whole, or more successes than trials, or no trials.
+    """
+    if trials < 1 or not 0 <= successes <= trials or int(successes) != successes or int(trials) != trials:
+        raise ValueError(f"wilson needs 0 ≤ successes ≤ trials and trials ≥ 1, got {successes}, {trials}")
+    ci = stats.binomtest(int(successes), int(trials)).proportion_ci(level, method="wilson")
+    return Interval(successes / trials, float(ci.low), float(ci.high), level)
+
+
+@dataclass(frozen=True)
+class Difference:
+    """Whether two policies differ in one figure: the test named, its p-value (two-sided)."""
+
+    test: str
+    p_value: float
+    statistic: float
+
+
+def rate_ratio_test(events_a: int, distance_a_m: float, events_b: int, distance_b_m: float) -> Difference:
+    """Whether two failure rates differ: the exact conditional test (given ``events_a +
+    events_b`` failures, ``events_a`` is binomial with the share ``distance_a / (distance_a +
+    distance_b)`` when the rates are equal; `scipy.stats.binomtest`). The statistic is the
+    rate ratio a / b (inf when b saw none and a some, nan when neither saw any)."""
+    for k, d in ((events_a, distance_a_m), (events_b, distance_b_m)):
+        poisson_rate(k, d)  # checks the counts and distances
+    total = int(events_a) + int(events_b)
+    if total == 0:
+        return Difference("exact conditional rate-ratio test", 1.0, math.nan)
+    ratio = math.inf if events_b == 0 else (events_a / distance_a_m) / (events_b / distance_b_m)
+    share = distance_a_m / (distance_a_m + distance_b_m)
+    p_value = stats.binomtest(int(events_a), total, share).pvalue
+    return Difference("exact conditional rate-ratio test", float(min(p_value, 1.0)), ratio)
+
+
+def permutation_test_means(a, b, seed: int = 0, resamples: int = 9999) -> Difference:
+    """Whether two samples' means differ: a two-sided permutation test of the difference of
+    means (`scipy.stats.permutation_test`, exact where there are fewer distinct splits than
+    ``resamples``, seeded by ``seed`` otherwise). The statistic is mean(a) − mean(b)."""
+    xa, xb = np.asarray(a, float).ravel(), np.asarray(b, float).ravel()
+    if xa.size == 0 or xb.size == 0 or not (np.all(np.isfinite(xa)) and np.all(np.isfinite(xb))):
+        raise ValueError("permutation_test_means needs finite values in both samples")
+    found = stats.permutation_test(
+        (xa, xb), lambda x, y: np.mean(x) - np.mean(y), permutation_type="independent",
+        n_resamples=resamples, alternative="two-sided", rng=np.random.default_rng(seed),
+    )  # fmt: skip
+    return Difference(
+        "permutation test of the difference of means", float(found.pvalue), float(found.statistic)
+    )

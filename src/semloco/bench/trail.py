@@ -23,18 +23,18 @@ import re
 import sys
 import time
 from collections.abc import Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
+from semloco.bench.policy_specs import PolicyChoice, policy_choices
 from semloco.bench.report import profile_suffix
 from semloco.bench.results import TrailPath, TrailReport, TrailResult
-from semloco.bench.runner import controller_for_runs, physics_digest, run_specs, spec_fields
+from semloco.bench.runner import NOT_KEYED, controller_for_runs, physics_digest, run_specs, spec_fields
 from semloco.bench.steering import STEERING, operator_steers
 from semloco.bench.trail_report import summarize, write_trail_report
-from semloco.policies import make_policy, policy_info
 from semloco.robot.profiles import DEFAULT_PROFILE, robot_profile
 from semloco.sim.failures import Failure
 from semloco.terrain.seeds import EVALUATION
@@ -56,6 +56,8 @@ class TrailRun:
     profile: str = DEFAULT_PROFILE  # the simulated robot (`semloco.robot.profiles`)
     steering: str = "operator"  # who steers (`STEERING`)
     controller: ControllerConfig | None = None  # None: the env's default (`controller_for_runs`)
+    # a policy object handed in from Python (keyed by ``policy``, its name, and ``checkpoint``)
+    instance: Any = field(default=None, compare=False, repr=False, metadata={NOT_KEYED: True})
 
     def __post_init__(self):
         if self.terrain_seed is None:
@@ -71,24 +73,33 @@ class TrailRun:
 
 
 def trail_runs(
-    policies: Sequence[str],
+    policies: Sequence[str | Any],
     trail: str,
     repeats: int = 1,
     profile: str = DEFAULT_PROFILE,
     steering: str = "operator",
     controller_config: ControllerConfig | None = None,
 ) -> list[TrailRun]:
-    """Every policy × ``repeats`` seeds on ``trail`` as run specs, with the digests they are
-    stored by: a run walked with other terrain physics, another checkpoint under the same file
-    name or other controller settings is walked again, not reused."""
-    checkpoints = {p: policy_info(p).checkpoint_digest() for p in policies}
+    """Every policy (a spec, or a policy object: `semloco.bench.policy_specs`) × ``repeats``
+    seeds on ``trail`` as run specs, with the digests they are stored by: a run walked with
+    other terrain physics, another checkpoint under the same file name or other controller
+    settings is walked again, not reused."""
+    choices = policy_choices(policies)
     physics = physics_digest(trail)
     controller = controller_for_runs(controller_config)
     return [
         TrailRun(
-            p, trail, seed, physics, checkpoints[p], profile=profile, steering=steering, controller=controller
+            c.name,
+            trail,
+            seed,
+            physics,
+            c.digest,
+            profile=profile,
+            steering=steering,
+            controller=controller,
+            instance=c.instance,
         )
-        for p in policies
+        for c in choices
         for seed in range(repeats)
     ]
 
@@ -99,7 +110,7 @@ def run_one(run: TrailRun, max_failures: int = 50, max_episode_s: float | None =
     from semloco.envs.tasks import TRAIL_END_MARGIN_M
     from semloco.envs.wrappers import RecoverFromFailures
 
-    policy = make_policy(run.policy, seed=run.seed)
+    policy = PolicyChoice.of_run(run.policy, run.instance).build(run.seed)
     # a policy that reads no image gets none: the frame is most of a step's cost outside the
     # controller, and the physics does not depend on rendering
     base = make_terrain_env(
@@ -158,11 +169,12 @@ def run_one(run: TrailRun, max_failures: int = 50, max_episode_s: float | None =
         energy_j=round(energy, 1),
         path=TrailPath(x_m=tuple(round(xs[i], 3) for i in keep), y_m=tuple(round(ys[i], 3) for i in keep)),
         wall_s=round(time.perf_counter() - t0, 1),
+        privileged=bool(policy.privileged),
     )
 
 
 def run_trail_bench(
-    policies: list[str],
+    policies: Sequence[str | Any],
     trail: str = "paper_test_trail",
     repeats: int = 1,
     workers: int = 1,
@@ -174,8 +186,15 @@ def run_trail_bench(
     profile: str = DEFAULT_PROFILE,
     steering: str = "operator",
     controller_config: ControllerConfig | None = None,
+    inline: bool | None = None,
 ) -> TrailReport:
     """Every policy × ``repeats`` seeds on ``trail``; returns the report (runs + summary table).
+
+    ``policies`` are specs (``"fixed-slow"``, ``"learned:CKPT"``, a plug-in
+    ``"module:factory?key=value"``) or policy objects (`semloco.policies.protocol`); an
+    object is named in tables by its ``describe()["spec"]`` or ``name`` and stored runs are
+    keyed by that name and a digest of the pickled object. ``inline`` runs the runs in this
+    process one after another (`semloco.bench.runner.run_all`); None: when ``workers`` is 1.
 
     ``profile`` is the simulated robot (`semloco.robot.profiles`: ``"a1"``, the real one's
     actuators and sensing, or ``"ideal"``); ``steering`` who steers (`STEERING`);
@@ -195,8 +214,9 @@ def run_trail_bench(
         raise ValueError(f"repeats and workers must be ≥ 1, got {repeats}, {workers}")
     load_trail(trail)  # an unknown trail fails here
     robot_profile(profile)  # an unknown profile too (an unknown steering: building the specs)
-    for spec in policies:
-        make_policy(spec)  # an unknown name or a bad checkpoint fails here
+    inline = workers == 1 if inline is None else inline
+    # an unknown name, a bad checkpoint or an object that cannot travel fails here
+    policy_choices(policies, check=True, picklable=not inline or ray_address is not None)
     specs = trail_runs(policies, trail, repeats, profile, steering, controller_config)
     runs = run_specs(
         run_one,
@@ -207,6 +227,7 @@ def run_trail_bench(
         run_dir=Path(out) / "runs" if out is not None else None,
         ray_address=ray_address,
         progress=progress,
+        inline=inline,
     )
     report = TrailReport(
         trail=trail,

@@ -9,13 +9,13 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 from pathlib import Path
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
 from semloco.bench.report import csv_text, markdown_table, profile_note, steering_note, write_report
 from semloco.bench.results import TrailReport, TrailResult, TrailSummary
-from semloco.bench.stats import PER_M, poisson_rate
+from semloco.bench.stats import PER_M, bootstrap_mean, poisson_rate
 from semloco.policies import display_name, policy_info
 from semloco.sim.failures import SLIP_LOOKBACK_S, SLIP_SPEED_MPS
 
@@ -53,6 +53,7 @@ def summarize(results: Sequence[TrailResult]) -> tuple[TrailSummary, ...]:
     for policy in dict.fromkeys(r.policy for r in results):
         rs = [r for r in results if r.policy == policy]
         t = np.array([r.traversal_time_s for r in rs]) / 60.0
+        t_ci = bootstrap_mean(t)
         fails = np.array([r.failures for r in rs])
         terr = {}
         for r in rs:
@@ -80,9 +81,18 @@ def summarize(results: Sequence[TrailResult]) -> tuple[TrailSummary, ...]:
                 fall_causes=fall_causes(rs) or None,
                 distance_km=round(metres / 1000.0, 3),
                 **_per_km(int(fails.sum()), metres),
+                privileged=_privileged(rs),
+                time_min_low=round(t_ci.low, 2),
+                time_min_high=round(t_ci.high, 2),
             )
         )
     return tuple(rows)
+
+
+def _privileged(results: Sequence[TrailResult]) -> bool | None:
+    """Whether the runs' policy was privileged; None where no run kept it."""
+    known = [r.privileged for r in results if r.privileged is not None]
+    return any(known) if known else None
 
 
 def _per_km(failures: int, metres: float) -> dict[str, float | None]:
@@ -162,6 +172,8 @@ def format_trail(report: TrailReport) -> str:
         pt = "—" if paper_failures is None else ("∞" if r.paper_time_min is None else f"{r.paper_time_min}")
         pf = "—" if paper_failures is None else str(paper_failures)
         time_txt = f"{r.time_min_mean:.2f} ± {r.time_min_std:.2f}"
+        if r.time_min_low is not None and r.runs > 1:
+            time_txt += f" ({r.time_min_low:.2f} to {r.time_min_high:.2f})"
         if r.completed < r.runs:  # gave up after max_failures
             time_txt = f"∞ ({r.runs - r.completed}/{r.runs} stopped, at ≥ {r.reached_m_min:.0f} m)"
         per_km = []  # reports stored before the rates lack their column
@@ -170,7 +182,7 @@ def format_trail(report: TrailReport) -> str:
             per_km = ["—" if low is None else f"{r.failures_per_km:.2f} ({low:.2f} to {high:.2f})"]
         rows.append(
             [
-                display_name(r.policy),
+                display_name(r.policy) + (" (privileged)" if r.privileged else ""),
                 time_txt,
                 f"{r.failures_mean:g}",
                 *per_km,
@@ -247,4 +259,22 @@ def write_trail_report(report: TrailReport, out: Path) -> None:
         markdown=format_trail(report),
         picture=path_plot(report),
         picture_name="trail_paths.png",
+        settings=trail_settings(report),
     )
+
+
+def trail_settings(report: TrailReport) -> dict[str, Any]:
+    """What a trail report's numbers depend on beside the policies, from its runs: the trail,
+    its physics digests, the controller settings digests, the robot profile and the steering
+    (the runs' own keys), and the digest of the catalogue as it is now."""
+    from semloco.terrain import load_catalogue
+    from semloco.terrain.catalogue import catalogue_digest
+
+    return {
+        "trail": report.trail,
+        "physics": sorted({r.physics for r in report.runs}),
+        "controller": sorted({r.controller or "" for r in report.runs}),
+        "profile": report.profile,
+        "steering": report.steering,
+        "catalogue": catalogue_digest(list(load_catalogue().values())),
+    }

@@ -78,12 +78,16 @@ def run_unseen_bench(
     profile: str = DEFAULT_PROFILE,
     steering: str = "operator",
     controller_config: ControllerConfig | None = None,
+    inline: bool | None = None,
+    max_failures: int = 50,
+    max_episode_s: float | None = None,
 ) -> UnseenReport:
     """Every policy × ``repeats`` seeds on each trail; with ``out``, each trail's runs and
     report go to ``out/<trail>/`` (resumable) and the summary to ``out/unseen.{json,md}``.
     ``steering``: who steers (`semloco.bench.trail.STEERING`); ``controller_config``: the
     controller's settings (None: the env's defaults), part of every stored run's key as in
-    `semloco.bench.trail.run_trail_bench`."""
+    `semloco.bench.trail.run_trail_bench`; ``policies``, ``inline``, ``max_failures`` and
+    ``max_episode_s`` as there."""
     from semloco.bench.trail import run_trail_bench
     from semloco.terrain import load_trail
 
@@ -100,10 +104,13 @@ def run_unseen_bench(
             workers,
             None if out is None else Path(out) / Path(trail).stem,
             progress,
+            max_failures,
+            max_episode_s,
             ray_address=ray_address,
             profile=profile,
             steering=steering,
             controller_config=controller_config,
+            inline=inline,
         )
         for trail in trails
     }

@@ -1,7 +1,9 @@
 """``semloco report redraw DIR``: every figure of a results folder, redrawn from its stored JSON.
+``semloco report compare A B``: two trail results side by side, if they may be compared.
 
 See `semloco.bench.redraw` for which files give which figures; ``make results`` runs it on
-``docs/results``.
+``docs/results``. See `semloco.bench.compare` for when two results are comparable and which
+tests tell whether two policies differ.
 """
 
 from __future__ import annotations
@@ -18,6 +20,21 @@ def add_report(sub) -> None:
     redraw.add_argument("dir", type=Path, help="a results folder (searched with its sub-folders)")
     redraw.add_argument("--json", action="store_true", help="print the written files as a JSON list")
     redraw.set_defaults(run=_run_redraw)
+    compare = actions.add_parser(
+        "compare",
+        help="two trail results (trail.json or its folder) side by side, with tests, if comparable",
+    )
+    compare.add_argument("a", type=Path, help="result A")
+    compare.add_argument("b", type=Path, help="result B")
+    compare.add_argument(
+        "--pair",
+        nargs=2,
+        action="append",
+        metavar=("POLICY_A", "POLICY_B"),
+        help="compare POLICY_A of A with POLICY_B of B (repeatable; default: every policy in both, by name)",
+    )
+    compare.add_argument("--json", action="store_true", help="print the comparison as JSON")
+    compare.set_defaults(run=_run_compare)
 
 
 def _run_redraw(args) -> int:
@@ -31,3 +48,36 @@ def _run_redraw(args) -> int:
             print(path)
         print(f"{len(written)} figure files written")
     return 0
+
+
+def _run_compare(args) -> int:
+    """Exit status 0 when the results are comparable (the table printed), 1 when not (the
+    reasons printed)."""
+    import sys
+
+    from semloco.bench.compare import (
+        comparability,
+        compare_reports,
+        comparison_json,
+        format_comparison,
+        load_trail_report,
+    )
+
+    a, b = load_trail_report(args.a), load_trail_report(args.b)
+    verdict = comparability(a, b)
+    rows = (
+        compare_reports(a, b, [tuple(p) for p in args.pair] if args.pair else None)
+        if verdict.comparable
+        else ()
+    )
+    if args.json:
+        print(json.dumps(comparison_json(verdict, rows)))
+    elif not verdict.comparable:
+        print(f"{args.a} and {args.b} are not comparable:", file=sys.stderr)
+        for reason in verdict.reasons:
+            print(f"  - {reason}", file=sys.stderr)
+    elif not rows:
+        print("comparable, but no policy is in both; name pairs with --pair POLICY_A POLICY_B")
+    else:
+        print(format_comparison(rows))
+    return 0 if verdict.comparable else 1

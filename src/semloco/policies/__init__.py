@@ -40,6 +40,11 @@ the paper's Table 1 and its name in tables; the built-in ones in `semloco.polici
 `policy_info` says what a name stands for without building it. `from_callable` wraps a user's
 ``image -> speed`` or ``obs -> Skill`` function.
 
+A user's own policy is any object of the protocol in `semloco.policies.protocol` (``policy(obs,
+info) -> action``, with optional ``needs_image``, ``image_size``, ``privileged``, ``reset``):
+the benchmarks take it as an object from Python, or by the spec
+``module.path:factory[?key=value&…]`` (`semloco.policies.plugins`) on the command line.
+
 Each policy describes itself: whether it reads the camera (`SkillPolicy.needs_image`: the
 fixed, oracle and demonstrator policies do not, so the benchmarks build their env with
 ``camera=False`` and skip the frame; their ``image`` is then black, and the physics does not
@@ -50,6 +55,7 @@ privileged (`SkillPolicy.privileged`) and all of that with its spec (`SkillPolic
 from __future__ import annotations
 
 from semloco.policies import builtin as _builtin  # noqa: F401  (registers the built-in kinds)
+from semloco.policies.protocol import UserPolicy, as_policy
 from semloco.policies.registry import (
     REGISTRY,
     PolicyArgument,
@@ -61,6 +67,7 @@ from semloco.policies.registry import (
 from semloco.policies.skills import (
     DEFAULT_IMAGE_SIZE,
     CallableSkill,
+    CallableSpeed,
     Demonstrator,
     FixedSpeed,
     LearnedSpeed,
@@ -116,6 +123,7 @@ __all__ = [
     "DEFAULT_IMAGE_SIZE",
     "REGISTRY",
     "CallableSkill",
+    "CallableSpeed",
     "Demonstrator",
     "FixedSpeed",
     "LearnedSpeed",
@@ -126,6 +134,8 @@ __all__ = [
     "PolicyRegistry",
     "PolicyRequest",
     "SkillPolicy",
+    "UserPolicy",
+    "as_policy",
     "display_name",
     "from_callable",
     "make_policy",

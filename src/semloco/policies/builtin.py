@@ -9,6 +9,7 @@ from __future__ import annotations
 from pathlib import Path
 
 from semloco.control.gait import GaitSelector
+from semloco.policies.plugins import PLUGIN_USAGE, resolve_plugin
 from semloco.policies.registry import REGISTRY, PolicyArgument, PolicyKind, PolicyRequest
 from semloco.policies.skills import Demonstrator, FixedSpeed, LearnedSpeed, Oracle, SkillPolicy
 
@@ -115,3 +116,5 @@ def _register() -> None:
 
 
 _register()
+
+REGISTRY.add_resolver(resolve_plugin, (PLUGIN_USAGE,))

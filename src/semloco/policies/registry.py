@@ -16,7 +16,7 @@ from __future__ import annotations
 
 import hashlib
 from collections.abc import Callable
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
@@ -71,6 +71,9 @@ class PolicyInfo:
     paper_key : its row of the paper's Table 1 (``fully-adaptive`` → ``"learned"``); None for
         kinds the paper has no row for.
     argument_is_file : the argument names a file the policy reads (`PolicyArgument.is_file`).
+    digest_of : what `checkpoint_digest` returns for the spec, for kinds whose policy is made
+        of more than one file (a plug-in's module and the files its spec names); None: the
+        argument's file.
     """
 
     spec: str
@@ -79,6 +82,7 @@ class PolicyInfo:
     privileged: bool = False
     paper_key: str | None = None
     argument_is_file: bool = False
+    digest_of: Callable[[str], str] | None = field(default=None, compare=False, repr=False)
 
     @property
     def display_name(self) -> str:
@@ -88,7 +92,10 @@ class PolicyInfo:
         return self.spec
 
     def checkpoint_digest(self) -> str:
-        """16 hex digits of the SHA-256 of the file the argument names; "" without one."""
+        """16 hex digits of the SHA-256 of the file the argument names (or `digest_of`'s);
+        "" without one."""
+        if self.digest_of is not None:
+            return self.digest_of(self.spec)
         if self.argument_is_file and self.argument and Path(self.argument).is_file():
             return hashlib.sha256(Path(self.argument).read_bytes()).hexdigest()[:16]
         return ""
@@ -106,6 +113,7 @@ class PolicyKind:
     argument : what it takes after ``:`` (None: nothing).
     privileged : it reads the simulator's ground truth.
     paper_key : its row of the paper's Table 1 (None: none).
+    digest_of : the digest of what a spec of this kind reads (`PolicyInfo.digest_of`).
     """
 
     name: str
@@ -114,6 +122,7 @@ class PolicyKind:
     argument: PolicyArgument | None = None
     privileged: bool = False
     paper_key: str | None = None
+    digest_of: Callable[[str], str] | None = None
 
     def __post_init__(self) -> None:
         if not self.name or ":" in self.name:
@@ -135,6 +144,7 @@ class PolicyKind:
             privileged=self.privileged,
             paper_key=self.paper_key,
             argument_is_file=self.argument is not None and self.argument.is_file,
+            digest_of=self.digest_of,
         )
 
 

@@ -239,6 +239,15 @@ class Demonstrator(SkillPolicy):
         return self._demo(info["x_m"], info["y_m"], imu_yaw_rad(obs["proprio"]))[0]
 
 
+class CallableSpeed(LearnedSpeed):
+    """A user's ``image -> speed_mps`` function used as Fully-Adaptive: the speed from the
+    function, the gait from the selector at that speed (`from_callable`)."""
+
+    @property
+    def kind(self) -> str:  # type: ignore[override]
+        return "callable"
+
+
 class CallableSkill(SkillPolicy):
     """A user's ``obs -> Skill`` function (its yaw rate is kept; no added steering)."""
 
@@ -264,7 +273,7 @@ def from_callable(fn: Callable, name: str = "user", returns: str = "speed") -> S
     The policy describes itself as kind ``"callable"`` named ``name`` (`SkillPolicy.describe`).
     """
     if returns == "speed":
-        policy: SkillPolicy = LearnedSpeed(name, fn, "learned")
+        policy: SkillPolicy = CallableSpeed(name, fn, "learned")
     elif returns == "skill":
         policy = CallableSkill(name, fn)
     else:

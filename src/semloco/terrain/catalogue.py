@@ -23,12 +23,15 @@ class TerrainClass:
     field; ``layer_height_m`` / ``layer_drag_nspm2`` → the drag on feet moving through
     vegetation or mud (`semloco.terrain.drag.LayerDrag`), which is how soft ground is felt.
     Contact softness is the same stiff one on every class (`semloco.terrain.world.HFIELD_SOLIMP`
-    says why). Six keys are optional (0 = off), so catalogues written before them still load:
+    says why). Seven keys are optional (0 = off), so catalogues written before them still load:
     ``friction_spread`` → each height-field tile's friction is ``friction · (1 − spread · u)``
     with ``u`` uniform in [0, 1) per tile and terrain seed (wet or dusty patches);
     ``layer_catch_npm2`` → the pull of the stems a foot gathers while it sweeps through the
     layer below its top, ``k · d²`` for ``d`` swept (`semloco.terrain.drag.LayerDrag`: a
-    foot swung over the top sheds them); ``stone_height_m`` → the tallest a bump rises above the mean
+    foot swung over the top sheds them); ``layer_height_spread`` → each patch's layer is
+    ``layer_height_m · (1 + spread · (2u − 1))`` high, ``u`` uniform in [0, 1) per patch and
+    terrain seed (`semloco.terrain.heights.patch_layer_height`: stems taller in one place,
+    shorter a stride on); ``stone_height_m`` → the tallest a bump rises above the mean
     ground: higher bumps saturate smoothly there (`semloco.terrain.heights.TerrainHeights`),
     so a class can have many mid-sized stones without rare outliers taller than any swing;
     ``cobble_height_m`` / ``cobble_radius_m`` / ``cobble_spacing_m`` → sparse single stones on
@@ -52,6 +55,7 @@ class TerrainClass:
     cobble_height_m: float = 0.0
     cobble_radius_m: float = 0.0
     cobble_spacing_m: float = 0.0
+    layer_height_spread: float = 0.0
 
     def __post_init__(self):
         def bad(msg):
@@ -78,6 +82,7 @@ class TerrainClass:
             "cobble_height_m": (0.0, 0.2),
             "cobble_radius_m": (0.0, 1.0),
             "cobble_spacing_m": (0.0, 5.0),
+            "layer_height_spread": (0.0, 0.9),
         }
         for key, (lo, hi) in ranges.items():
             value = getattr(self, key)
@@ -88,6 +93,12 @@ class TerrainClass:
                 f"cobbles need 0 < cobble_radius_m ≤ cobble_spacing_m, got radius {self.cobble_radius_m} "
                 f"and spacing {self.cobble_spacing_m}"
             )
+        tallest_m = self.layer_height_m * (1.0 + self.layer_height_spread)
+        if tallest_m > ranges["layer_height_m"][1]:
+            raise bad(
+                f"layer_height_m · (1 + layer_height_spread) = {tallest_m:g} m: its tallest patch is "
+                f"above {ranges['layer_height_m'][1]} m"
+            )
 
 
 OPTIONAL_KEYS = (
@@ -97,6 +108,7 @@ OPTIONAL_KEYS = (
     "cobble_height_m",
     "cobble_radius_m",
     "cobble_spacing_m",
+    "layer_height_spread",
 )
 """Catalogue keys that may be left out (they default to 0: no effect)."""
 

@@ -175,3 +175,27 @@ def tile_friction(cls: TerrainClass, terrain_seed: int, tile: int) -> float:
         return float(cls.friction)
     u = np.random.default_rng((terrain_seed, tile)).random()
     return float(cls.friction * (1.0 - cls.friction_spread * u))
+
+
+LAYER_PATCH_M = 0.5
+"""Side (m) of the square patches whose layer heights differ (`patch_layer_height`): about a
+trot's stride, so consecutive steps of one foot land in different patches."""
+
+LAYER_STREAM = 1
+"""Third entry of a patch's generator seed for its layer height: a stream apart from the tile's
+friction draw (``(terrain seed, tile)``), so turning one on leaves the other's draws alone."""
+
+
+def patch_layer_height(cls: TerrainClass, terrain_seed: int, patch: int) -> float:
+    """Layer height (m) of one `LAYER_PATCH_M` patch: the class's, varied by up to
+    ``layer_height_spread``.
+
+    Stems in a patch of meadow stand taller in one place and shorter a stride on: each patch
+    draws ``u`` uniform in [0, 1) from (terrain seed, patch, `LAYER_STREAM`), and its layer is
+    ``layer_height_m · (1 + spread · (2u − 1))`` high, so the mean height stays the class's and
+    a swing that barely clears the mean is caught on some patches, not on all.
+    """
+    if cls.layer_height_spread == 0.0 or cls.layer_height_m == 0.0:
+        return float(cls.layer_height_m)
+    u = np.random.default_rng((terrain_seed, patch, LAYER_STREAM)).random()
+    return float(cls.layer_height_m * (1.0 + cls.layer_height_spread * (2.0 * u - 1.0)))

@@ -32,7 +32,13 @@ from semloco.terrain.foot_ground import (
     TILE_BIT,
     GripGrid,
 )
-from semloco.terrain.heights import TerrainHeights, check_resolved, tile_friction
+from semloco.terrain.heights import (
+    LAYER_PATCH_M,
+    TerrainHeights,
+    check_resolved,
+    patch_layer_height,
+    tile_friction,
+)
 from semloco.terrain.trail import TrailSpec
 
 MAX_TEXTURE_VARIANTS = 10
@@ -266,12 +272,27 @@ class TrailLayout:
         return [x_m - 0.2, x_m, x_m + 0.2], [0.0, 0.0, 0.0]
 
     def layers(self) -> LayerGrid:
-        """One row of cells, one per segment, following the trail's slope profile."""
-        rows = _layer_rows([self.catalogue[s.terrain] for s in self.spec.segments])
+        """One row of cells following the trail's slope profile: one per segment, and one per
+        `LAYER_PATCH_M` patch on a segment whose layer height varies (`patch_layer_height`)."""
+        classes = [self.catalogue[s.terrain] for s in self.spec.segments]
+        rows = _layer_rows(classes)
         starts, base, slopes = self.spec.altitude_profile()
-        c, h, catch = rows.T
-        table = np.column_stack([c, h, np.maximum(h, 1e-6), base, slopes, catch, starts]).astype(float)
-        return LayerGrid(starts, np.zeros(1), table[None], 0.0, float(self.spec.length_m))
+        ends = np.append(starts[1:], self.spec.length_m)
+        patch_m = LAYER_PATCH_M
+        cells = []  # (c, h, altitude at the cell's start, slope, catch, start) per cell
+        for i, cls in enumerate(classes):
+            c, h, catch = rows[i]
+            cuts, varies = [float(starts[i])], cls.layer_height_spread > 0.0 and h > 0.0
+            if varies:
+                first, last = math.floor(starts[i] / patch_m) + 1, math.ceil(ends[i] / patch_m)
+                cuts += [k * patch_m for k in range(first, last)]
+            for x0 in cuts:
+                patch = math.floor(x0 / patch_m + 1e-9)
+                height = patch_layer_height(cls, self.seed, patch) if varies else h
+                cells.append((c, height, base[i] + slopes[i] * (x0 - starts[i]), slopes[i], catch, x0))
+        c, h, alt, slope, catch, x0 = np.array(cells, float).T
+        table = np.column_stack([c, h, np.maximum(h, 1e-6), alt, slope, catch, x0])
+        return LayerGrid(x0.copy(), np.zeros(1), table[None], 0.0, float(self.spec.length_m))
 
 
 class FieldLayout:
@@ -380,7 +401,10 @@ class FieldLayout:
     def layers(self) -> LayerGrid:
         """One cell per class cell of the (level) field."""
         ny, nx = self.spec.shape
-        rows = _layer_rows([self.catalogue[n] for r in self.spec.cells for n in r])
+        classes = [self.catalogue[n] for r in self.spec.cells for n in r]
+        if any(cls.layer_height_spread > 0.0 for cls in classes):
+            return self._patch_layers()
+        rows = _layer_rows(classes)
         c, h, catch = rows.T
         zero = np.zeros_like(c)
         table = np.column_stack([c, h, np.maximum(h, 1e-6), zero, zero, catch, zero])
@@ -389,3 +413,19 @@ class FieldLayout:
             np.arange(nx) * cell, np.arange(ny) * cell, np.ascontiguousarray(table.reshape(ny, nx, 7)),
             0.0, math.inf,
         )  # fmt: skip
+
+    def _patch_layers(self) -> LayerGrid:
+        """One cell per `LAYER_PATCH_M` patch, each patch's layer height its own
+        (`patch_layer_height`; patch ``iy · columns + ix``)."""
+        width_m, depth_m = self.spec.size_m
+        nx, ny = math.ceil(width_m / LAYER_PATCH_M - 1e-9), math.ceil(depth_m / LAYER_PATCH_M - 1e-9)
+        table = np.zeros((ny, nx, 7))
+        for iy in range(ny):
+            for ix in range(nx):
+                centre = ((ix + 0.5) * LAYER_PATCH_M, (iy + 0.5) * LAYER_PATCH_M)
+                cls = self.catalogue[self.spec.terrain_at(*centre)]
+                c, _, catch = _layer_rows([cls])[0]
+                h = patch_layer_height(cls, self.seed, iy * nx + ix)
+                table[iy, ix, [0, 1, 2, 5]] = c, h, max(h, 1e-6), catch
+        starts = np.arange(max(nx, ny)) * LAYER_PATCH_M
+        return LayerGrid(starts[:nx].copy(), starts[:ny].copy(), table, 0.0, math.inf)

@@ -26,6 +26,7 @@ from semloco.perception.fchardnet import FCHarDNet
 from semloco.perception.policy import EMBEDDINGS, SpeedPolicy, feature_channels
 from semloco.perception.segload import load_backbone
 from semloco.perception.speed_head import SpeedHead
+from semloco.resources import default_segmentation_checkpoint
 from semloco.terrain.rugd import NUM_RUGD_CLASSES
 from semloco.training.checkpoints import restore_policy_run, save_policy_epoch
 from semloco.training.features import BcTensors, training_inputs
@@ -115,7 +116,9 @@ def train_speed_policy(
     config : the recipe (default: the paper's).
     val_demos : a demonstration folder from another trail, as in the paper: gives the
         validation MSE after every epoch; the final epoch's is ``val_mse``.
-    segmentation : the pre-trained segmentation checkpoint (the frozen kinds need it).
+    segmentation : the pre-trained segmentation checkpoint the frozen kinds embed with (None:
+        the one shipped with semloco, `semloco.resources.default_segmentation_checkpoint`, as
+        ``semloco train`` takes it); ``scratch`` reads none.
     device : ``auto``, ``cpu`` or ``cuda``.
     resume : continue ``out`` from its last epoch; without it an existing ``out`` is an error.
     progress : progress bars and per-epoch lines.
@@ -130,7 +133,9 @@ def train_speed_policy(
     cfg = config or TrainConfig()
     dev = resolve_device(device)
     out = Path(out)
-    seg = Path(segmentation) if segmentation else None
+    seg = None
+    if cfg.embedding != "scratch":
+        seg = Path(segmentation) if segmentation else default_segmentation_checkpoint()
     policy = initial_policy(cfg, seg, _image_size(demos, val_demos), dev)
     data = training_inputs(
         policy,

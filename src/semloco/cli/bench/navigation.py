@@ -71,6 +71,7 @@ def _run_field(args) -> int:
         max_failures=args.max_failures,
         ray_address=args.ray,
         profile=args.profile,
+        inline=False,  # every run in a fresh process, as `semloco.bench.procs` makes it
     )
     print(
         json.dumps(report.to_json()) if args.json else format_field(report) + f"\nreport: {args.out}/field.md"

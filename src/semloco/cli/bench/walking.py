@@ -400,6 +400,7 @@ def _run_trail(args) -> int:
         profile=args.profile,
         steering=args.steering,
         controller_config=cli_args.controller_from_toml(args.controller),
+        inline=False,  # every run in a fresh process, as `semloco.bench.procs` makes it
     )
     print(
         json.dumps(report.to_json()) if args.json else format_trail(report) + f"\nreport: {args.out}/trail.md"
@@ -439,6 +440,7 @@ def _run_unseen(args) -> int:
         ray_address=args.ray,
         profile=args.profile,
         steering=args.steering,
+        inline=False,  # every run in a fresh process, as `semloco.bench.procs` makes it
     )
     print(
         json.dumps(report.to_json())

@@ -1,0 +1,209 @@
+"""Two trail results side by side: whether they may be compared, and whether policies differ.
+
+Two results are comparable when their numbers were made the same way: the same trail, the
+same terrain physics (each run's physics digest), the same controller settings (each run's
+controller digest), the same robot profile and the same steering. `comparability` lists every
+reason they are not. For each policy in both (or each pair named), `compare_reports` gives the
+traversal time's mean with its bootstrap interval and the failures per km with their exact
+Poisson interval on either side, and whether they differ: a permutation test of the times and
+an exact rate-ratio test of the failures (`semloco.bench.stats`).
+"""
+
+from __future__ import annotations
+
+import json
+from collections.abc import Sequence
+from dataclasses import dataclass
+from pathlib import Path
+
+from semloco.bench.report import markdown_table
+from semloco.bench.results import TrailReport, TrailResult
+from semloco.bench.stats import (
+    Difference,
+    Interval,
+    RateInterval,
+    bootstrap_mean,
+    permutation_test_means,
+    poisson_rate,
+    rate_ratio_test,
+)
+
+PER_KM = 10.0
+"""`RateInterval`'s per-100-m figures times this are per km."""
+
+
+def load_trail_report(path: Path | str) -> TrailReport:
+    """A stored trail report: ``trail.json`` or a report folder holding one.
+
+    Raises
+    ------
+    ValueError
+        A path with no trail report, or a file that is not one.
+    """
+    path = Path(path)
+    file = path / "trail.json" if path.is_dir() else path
+    try:
+        data = json.loads(file.read_text())
+    except (OSError, ValueError) as err:
+        raise ValueError(f"{path}: no readable trail report ({err})") from None
+    try:
+        return TrailReport.from_json(data)
+    except (ValueError, TypeError, KeyError) as err:
+        raise ValueError(f"{file}: not a trail report ({err})") from None
+
+
+@dataclass(frozen=True)
+class Comparability:
+    """Whether two results may be compared; ``reasons`` why not (empty when they may)."""
+
+    reasons: tuple[str, ...]
+
+    @property
+    def comparable(self) -> bool:
+        return not self.reasons
+
+
+def _digests(report: TrailReport, field_name: str) -> set[str]:
+    return {str(getattr(r, field_name) or "") for r in report.runs}
+
+
+def comparability(a: TrailReport, b: TrailReport) -> Comparability:
+    """Every difference between how ``a`` and ``b`` were made that changes their numbers."""
+    reasons = []
+    if a.trail != b.trail:
+        reasons.append(f"trail: {a.trail!r} against {b.trail!r}")
+    for what, name in (("terrain physics digest", "physics"), ("controller settings digest", "controller")):
+        da, db = _digests(a, name), _digests(b, name)
+        if da != db:
+            reasons.append(f"{what}: {sorted(da)} against {sorted(db)}")
+    if a.profile != b.profile:
+        reasons.append(f"robot profile: {a.profile!r} against {b.profile!r}")
+    if a.steering != b.steering:
+        reasons.append(f"steering: {a.steering!r} against {b.steering!r}")
+    return Comparability(tuple(reasons))
+
+
+@dataclass(frozen=True)
+class PolicyFigures:
+    """One policy's runs in one result: time (min) with its interval, failures per 100 m."""
+
+    policy: str
+    runs: int
+    time_min: Interval
+    rate: RateInterval
+    times_min: tuple[float, ...]
+
+
+@dataclass(frozen=True)
+class PolicyComparison:
+    """One policy of ``a`` against one of ``b``, with the two tests."""
+
+    a: PolicyFigures
+    b: PolicyFigures
+    time_test: Difference
+    failure_test: Difference
+
+
+def policy_figures(report: TrailReport, policy: str) -> PolicyFigures:
+    """``policy``'s figures over its runs in ``report`` (`ValueError` naming the policies it has)."""
+    runs: list[TrailResult] = [r for r in report.runs if r.policy == policy]
+    if not runs:
+        known = ", ".join(dict.fromkeys(r.policy for r in report.runs))
+        raise ValueError(f"no runs of policy {policy!r} in the result (it has: {known})")
+    times = tuple(r.traversal_time_s / 60.0 for r in runs)
+    metres = sum(r.reached_m - r.path.x_m[0] for r in runs)
+    failures = sum(r.failures for r in runs)
+    return PolicyFigures(
+        policy, len(runs), bootstrap_mean(times), poisson_rate(failures, max(metres, 1e-9)), times
+    )
+
+
+def compare_reports(
+    a: TrailReport, b: TrailReport, pairs: Sequence[tuple[str, str]] | None = None
+) -> tuple[PolicyComparison, ...]:
+    """Each pair (a policy of ``a``, one of ``b``) compared; None: every policy in both, by name."""
+    if pairs is None:
+        in_b = {r.policy for r in b.runs}
+        pairs = [(p, p) for p in dict.fromkeys(r.policy for r in a.runs) if p in in_b]
+    out = []
+    for name_a, name_b in pairs:
+        fa, fb = policy_figures(a, name_a), policy_figures(b, name_b)
+        out.append(
+            PolicyComparison(
+                fa,
+                fb,
+                permutation_test_means(fa.times_min, fb.times_min),
+                rate_ratio_test(fa.rate.events, fa.rate.distance_m, fb.rate.events, fb.rate.distance_m),
+            )
+        )
+    return tuple(out)
+
+
+def _time(f: PolicyFigures) -> str:
+    return f"{f.time_min.value:.2f} ({f.time_min.low:.2f} to {f.time_min.high:.2f})"
+
+
+def _rate(f: PolicyFigures) -> str:
+    r = f.rate
+    return f"{r.events} · {r.rate * PER_KM:.2f} ({r.low * PER_KM:.2f} to {r.high * PER_KM:.2f})"
+
+
+def _names(c: PolicyComparison) -> str:
+    from semloco.policies import display_name
+
+    a, b = display_name(c.a.policy), display_name(c.b.policy)
+    return a if a == b else f"{a} / {b}"
+
+
+def format_comparison(rows: Sequence[PolicyComparison]) -> str:
+    """The side-by-side Markdown table, with the tests' p-values and what they are."""
+    table = markdown_table(
+        ["policy (A / B)", "runs", "time A (min)", "time B (min)", "p (time)", "failures · per km A",
+         "failures · per km B", "p (failures)"],
+        [
+            [_names(c), f"{c.a.runs} / {c.b.runs}", _time(c.a), _time(c.b), f"{c.time_test.p_value:.3g}",
+             _rate(c.a), _rate(c.b), f"{c.failure_test.p_value:.3g}"]
+            for c in rows
+        ],
+    )  # fmt: skip
+    return (
+        table + "\n\nTimes: the mean over runs with its 95 % percentile bootstrap interval; p (time) from a "
+        "two-sided permutation test of the difference of means. Failures per km with their exact 95 % "
+        "Poisson interval over the distance walked; p (failures) from the exact conditional rate-ratio test."
+    )
+
+
+def comparison_json(verdict: Comparability, rows: Sequence[PolicyComparison]) -> dict:
+    """The comparison as JSON: ``comparable``, ``reasons`` and one entry per pair."""
+
+    def side(f: PolicyFigures) -> dict:
+        return {
+            "policy": f.policy,
+            "runs": f.runs,
+            "time_min": f.time_min.value,
+            "time_min_low": f.time_min.low,
+            "time_min_high": f.time_min.high,
+            "failures": f.rate.events,
+            "distance_km": f.rate.distance_m / 1000.0,
+            "failures_per_km": f.rate.rate * PER_KM,
+            "failures_per_km_low": f.rate.low * PER_KM,
+            "failures_per_km_high": f.rate.high * PER_KM,
+        }
+
+    return {
+        "comparable": verdict.comparable,
+        "reasons": list(verdict.reasons),
+        "pairs": [
+            {
+                "a": side(c.a),
+                "b": side(c.b),
+                "time_test": {"test": c.time_test.test, "p_value": c.time_test.p_value},
+                "failure_test": {
+                    "test": c.failure_test.test,
+                    "p_value": c.failure_test.p_value,
+                    "rate_ratio": c.failure_test.statistic,
+                },
+            }
+            for c in rows
+        ],
+    }
