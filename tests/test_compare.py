@@ -19,7 +19,8 @@ def _run(policy, seed, minutes, failures=0, physics="p1", controller="c1"):
         for i in range(failures)
     )
     return TrailResult(
-        policy=policy, trail="mixed_short", seed=seed, physics=physics, checkpoint="", terrain_seed=seed, profile="a1",
+        policy=policy, trail="mixed_short", seed=seed, physics=physics, checkpoint="", terrain_seed=seed,
+        profile="a1",
         steering="operator", controller=controller, trail_length_m=450.0, completed=True,
         traversal_time_s=minutes * 60.0, failures=failures, failure_log=log, mean_speed_mps=0.5,
         mean_command_mps=0.5, speed_by_terrain_mps={"gravel": 0.5}, energy_j=1.0,

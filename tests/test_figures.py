@@ -291,6 +291,7 @@ def test_a_written_report_names_its_version_and_reads_back_as_one_stored_without
     assert "semloco_version" not in stored  # written before reports named their version
     write_report(tmp_path, "sweep_moss", stored)
     written = json.loads((tmp_path / "sweep_moss.json").read_text())
+    assert written.pop("provenance")["semloco_version"] == semloco.__version__
     assert written == {"semloco_version": semloco.__version__, **stored}
     assert SweepReport.from_json(written) == SweepReport.from_json(stored)
     assert [p.name for p in redraw_results(tmp_path)] == ["sweep_moss.png", "sweep_moss.svg"]

@@ -84,10 +84,12 @@ def test_stored_reports_give_the_stored_report_files_byte_for_byte_and_their_fig
         stored = RESULTS / ("sweep_learned" if folder == "sweep" else folder)
         for name in texts:
             written = (tmp_path / folder / name).read_bytes()
-            if name.endswith(".json"):  # the one addition: the version that wrote it, first
+            if name.endswith(".json"):  # two additions: the version that wrote it, first, and the provenance
                 version = f'\n  "semloco_version": {json.dumps(semloco.__version__)},'.encode()
                 assert written.startswith(b"{" + version), name
-                written = written.replace(version, b"", 1)
+                data = json.loads(written)
+                assert list(data)[-1] == "provenance" and data.pop("provenance")["versions"]["python"]
+                written = json.dumps(data, indent=2).encode().replace(version, b"", 1)
             assert written == (stored / name).read_bytes(), name
         with Image.open(tmp_path / folder / f"{figure}.png") as im:
             assert im.format == "PNG"
@@ -247,10 +249,13 @@ def test_csv_text_quotes_where_needed_and_ends_lines_as_asked():
 def test_write_report_writes_only_the_files_it_is_given(tmp_path):
     written = write_report(tmp_path / "r", "wedges", {"a": 1}, markdown="# t\n")
     assert [p.name for p in written] == ["wedges.json", "wedges.md"]
-    assert json.loads((tmp_path / "r" / "wedges.json").read_text()) == {
-        "semloco_version": semloco.__version__,
-        "a": 1,
-    }
+    stored = json.loads((tmp_path / "r" / "wedges.json").read_text())
+    assert list(stored) == ["semloco_version", "a", "provenance"]
+    assert (stored["semloco_version"], stored["a"]) == (semloco.__version__, 1)
+    assert (
+        stored["provenance"]["semloco_version"] == semloco.__version__
+        and stored["provenance"]["settings"] == {}
+    )
     assert sorted(p.name for p in (tmp_path / "r").iterdir()) == ["wedges.json", "wedges.md"]
 
 
