@@ -116,3 +116,4 @@ def test_the_permutation_test_is_exact_for_three_runs_a_side():
     # 20 ways to split six runs in three and three; the observed split is one of the two extremes
     assert apart.p_value == pytest.approx(0.1) and apart.statistic == pytest.approx(-4.6)
     assert permutation_test_means([1.0, 2.0, 3.0], [2.0, 1.0, 3.0]).p_value == pytest.approx(1.0)
+    assert math.isnan(permutation_test_means([1.0], [2.0, 3.0]).p_value)  # one run: no test

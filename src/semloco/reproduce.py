@@ -91,7 +91,9 @@ def _sweep(out: Path, ckpt: Path, workers: int) -> dict:
     from semloco.bench.sweep_report import write_sweep_report
 
     _say("5/6 per-terrain safety sweep")
-    sweep = run_sweep(list(SWEEP_TERRAINS), trials=5, workers=workers, run_dir=out / "sweep" / "runs")
+    sweep = run_sweep(
+        list(SWEEP_TERRAINS), trials=5, workers=workers, run_dir=out / "sweep" / "runs", inline=False
+    )
     learned = learned_speeds(
         str(ckpt), list(SWEEP_TERRAINS), 5, workers, run_dir=out / "sweep" / "learned_runs"
     )

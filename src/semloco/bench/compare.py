@@ -2,8 +2,9 @@
 
 Two results are comparable when their numbers were made the same way: the same trail, the
 same terrain physics (each run's physics digest), the same controller settings (each run's
-controller digest), the same robot profile and the same steering. `comparability` lists every
-reason they are not. For each policy in both (or each pair named), `compare_reports` gives the
+controller digest), the same robot profile and the same steering, and, for two suite results
+(`semloco.bench.suite`), the same suite version. `comparability` lists every reason they are
+not. For each policy in both (or each pair named), `compare_reports` gives the
 traversal time's mean with its bootstrap interval and the failures per km with their exact
 Poisson interval on either side, and whether they differ: a permutation test of the times and
 an exact rate-ratio test of the failures (`semloco.bench.stats`).
@@ -12,6 +13,7 @@ an exact rate-ratio test of the failures (`semloco.bench.stats`).
 from __future__ import annotations
 
 import json
+import math
 from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
@@ -30,6 +32,37 @@ from semloco.bench.stats import (
 
 PER_KM = 10.0
 """`RateInterval`'s per-100-m figures times this are per km."""
+
+
+@dataclass(frozen=True)
+class StoredResult:
+    """A result to compare: its trail reports by trail, and its suite version (None: a
+    benchmark's report, not a suite's)."""
+
+    trails: dict[str, TrailReport]
+    suite_version: str | None = None
+
+
+def load_result(path: Path | str) -> StoredResult:
+    """A trail report (``trail.json`` or its folder) or a suite result (``suite.json`` or its
+    folder: its trail part's reports, ``trail/<trail>/trail.json``).
+
+    Raises
+    ------
+    ValueError
+        A path with neither, or a file that is not one.
+    """
+    path = Path(path)
+    suite_file = path / "suite.json" if path.is_dir() else path
+    if suite_file.name == "suite.json" and suite_file.is_file():
+        data = json.loads(suite_file.read_text())
+        trails = data.get("figures", {}).get("trail", {})
+        folder = suite_file.parent / "trail"
+        return StoredResult(
+            {t: load_trail_report(folder / Path(t).stem) for t in trails}, data.get("version")
+        )
+    report = load_trail_report(path)
+    return StoredResult({report.trail: report})
 
 
 def load_trail_report(path: Path | str) -> TrailReport:
@@ -65,6 +98,20 @@ class Comparability:
 
 def _digests(report: TrailReport, field_name: str) -> set[str]:
     return {str(getattr(r, field_name) or "") for r in report.runs}
+
+
+def result_comparability(a: StoredResult, b: StoredResult) -> Comparability:
+    """`comparability` of two stored results: their suite versions, then each trail in both
+    (a suite against a single report: the trails they share)."""
+    reasons = []
+    if a.suite_version != b.suite_version and a.suite_version is not None and b.suite_version is not None:
+        reasons.append(f"suite version: {a.suite_version} against {b.suite_version}")
+    shared = [t for t in a.trails if t in b.trails]
+    if not shared:
+        reasons.append(f"no trail in both: {sorted(a.trails)} against {sorted(b.trails)}")
+    for trail in shared:
+        reasons.extend(comparability(a.trails[trail], b.trails[trail]).reasons)
+    return Comparability(tuple(reasons))
 
 
 def comparability(a: TrailReport, b: TrailReport) -> Comparability:
@@ -148,6 +195,10 @@ def _rate(f: PolicyFigures) -> str:
     return f"{r.events} · {r.rate * PER_KM:.2f} ({r.low * PER_KM:.2f} to {r.high * PER_KM:.2f})"
 
 
+def _p(test: Difference) -> str:
+    return "—" if math.isnan(test.p_value) else f"{test.p_value:.3g}"
+
+
 def _names(c: PolicyComparison) -> str:
     from semloco.policies import display_name
 
@@ -161,7 +212,7 @@ def format_comparison(rows: Sequence[PolicyComparison]) -> str:
         ["policy (A / B)", "runs", "time A (min)", "time B (min)", "p (time)", "failures · per km A",
          "failures · per km B", "p (failures)"],
         [
-            [_names(c), f"{c.a.runs} / {c.b.runs}", _time(c.a), _time(c.b), f"{c.time_test.p_value:.3g}",
+            [_names(c), f"{c.a.runs} / {c.b.runs}", _time(c.a), _time(c.b), _p(c.time_test),
              _rate(c.a), _rate(c.b), f"{c.failure_test.p_value:.3g}"]
             for c in rows
         ],
@@ -197,11 +248,16 @@ def comparison_json(verdict: Comparability, rows: Sequence[PolicyComparison]) ->
             {
                 "a": side(c.a),
                 "b": side(c.b),
-                "time_test": {"test": c.time_test.test, "p_value": c.time_test.p_value},
+                "time_test": {
+                    "test": c.time_test.test,
+                    "p_value": None if math.isnan(c.time_test.p_value) else c.time_test.p_value,
+                },
                 "failure_test": {
                     "test": c.failure_test.test,
                     "p_value": c.failure_test.p_value,
-                    "rate_ratio": c.failure_test.statistic,
+                    "rate_ratio": c.failure_test.statistic
+                    if math.isfinite(c.failure_test.statistic)
+                    else None,
                 },
             }
             for c in rows

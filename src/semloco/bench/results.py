@@ -241,7 +241,9 @@ class SweepCell(JsonRecord):
     ``fall_causes`` counts the falls by cause (``{"bump": 2, "slip": 1}``); None where no
     fall's cause is known (no falls, or trials stored before causes were kept).
     ``fall_rates`` (long-course sweeps only) gives each speed's failures per 100 m with its
-    interval, keyed like ``success_rate``.
+    interval, keyed like ``success_rate``. ``success_interval`` gives each success rate's
+    95 % Wilson interval ``[low, high]`` (`semloco.bench.stats.wilson`), keyed like it; None
+    in reports written before it.
     """
 
     success_rate: dict[str, float]
@@ -250,6 +252,7 @@ class SweepCell(JsonRecord):
     catalogue_max_safe_speed_mps: float
     fall_causes: dict[str, int] | None = field(default=None, metadata={OMIT_NONE: True})
     fall_rates: dict[str, FallRate] | None = field(default=None, metadata={OMIT_NONE: True})
+    success_interval: dict[str, tuple[float, float]] | None = field(default=None, metadata={OMIT_NONE: True})
 
     def __post_init__(self) -> None:
         bad = {s: r for s, r in self.success_rate.items() if not 0.0 <= r <= 1.0}

@@ -152,10 +152,14 @@ def rate_ratio_test(events_a: int, distance_a_m: float, events_b: int, distance_
 def permutation_test_means(a, b, seed: int = 0, resamples: int = 9999) -> Difference:
     """Whether two samples' means differ: a two-sided permutation test of the difference of
     means (`scipy.stats.permutation_test`, exact where there are fewer distinct splits than
-    ``resamples``, seeded by ``seed`` otherwise). The statistic is mean(a) − mean(b)."""
+    ``resamples``, seeded by ``seed`` otherwise). The statistic is mean(a) − mean(b). With
+    fewer than two values on a side there is no test (`scipy.stats.permutation_test` needs two):
+    the p-value is then nan."""
     xa, xb = np.asarray(a, float).ravel(), np.asarray(b, float).ravel()
     if xa.size == 0 or xb.size == 0 or not (np.all(np.isfinite(xa)) and np.all(np.isfinite(xb))):
         raise ValueError("permutation_test_means needs finite values in both samples")
+    if min(xa.size, xb.size) < 2:
+        return Difference("none: fewer than two runs on a side", math.nan, float(xa.mean() - xb.mean()))
     found = stats.permutation_test(
         (xa, xb), lambda x, y: np.mean(x) - np.mean(y), permutation_type="independent",
         n_resamples=resamples, alternative="two-sided", rng=np.random.default_rng(seed),

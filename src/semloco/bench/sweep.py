@@ -28,6 +28,7 @@ import numpy as np
 from semloco.bench.report import profile_suffix
 from semloco.bench.results import FallRate, LearnedSpeedCell, SweepCell, SweepReport, SweepTrial, TrailResult
 from semloco.bench.runner import controller_for_runs, run_specs
+from semloco.bench.stats import wilson
 from semloco.control import GaitSelector
 from semloco.robot.profiles import DEFAULT_PROFILE, robot_profile
 from semloco.sim.failures import Failure
@@ -256,6 +257,7 @@ def run_sweep(
     profile: str = DEFAULT_PROFILE,
     controller_config: ControllerConfig | None = None,
     distance_m: float | None = None,
+    inline: bool | None = None,
 ) -> SweepReport:
     """Run the sweep; returns per-class success rates and ``max_safe_speed_mps``.
 
@@ -270,7 +272,8 @@ def run_sweep(
 
     ``swing_height_m`` replaces the selector's swing height in every run (to isolate SH).
     With ``run_dir`` every trial's result is stored there and reused (resume);
-    ``ray_address`` runs the trials on Ray (see `semloco.bench.runner.run_all`).
+    ``ray_address`` runs the trials on Ray (see `semloco.bench.runner.run_all`); ``inline`` runs
+    them in this process (None: with one worker, as `semloco.bench.trail.run_trail_bench`).
     """
     from semloco.terrain import load_catalogue
 
@@ -304,6 +307,7 @@ def run_sweep(
         run_dir=run_dir,
         ray_address=ray_address,
         progress=progress,
+        inline=workers == 1 if inline is None else inline,
     )
     return SweepReport(
         profile=profile,
@@ -328,6 +332,7 @@ def sweep_cell(results: Sequence[SweepTrial], terrain: str, speeds, catalogue_sa
         causes = Counter(r.cause for r in rows if r.cause)
     return SweepCell(
         success_rate={str(s): float(np.mean([r.success for r in rows if r.speed_mps == s])) for s in speeds},
+        success_interval={str(s): _wilson([r.success for r in rows if r.speed_mps == s]) for s in speeds},
         failures=tuple(
             sorted({k.split(":")[0] for r in rows for k in (r.failure_kinds or (r.failure,)) if k})
         ),
@@ -336,6 +341,11 @@ def sweep_cell(results: Sequence[SweepTrial], terrain: str, speeds, catalogue_sa
         fall_causes=dict(sorted(causes.items())) or None,
         fall_rates=rates,
     )
+
+
+def _wilson(successes: list[bool]) -> tuple[float, float]:
+    ci = wilson(sum(successes), len(successes))
+    return round(ci.low, 4), round(ci.high, 4)
 
 
 def max_safe_speed_from_rates(rates: dict[str, FallRate], speeds) -> float:

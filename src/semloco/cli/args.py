@@ -84,6 +84,14 @@ def image_size(text: str) -> tuple[int, int]:
     return w, h
 
 
+def policy_list(text: str) -> list[str]:
+    """``--policies``: comma-separated specs, at least one."""
+    policies = [p.strip() for p in text.split(",") if p.strip()]
+    if not policies:
+        raise ValueError("--policies is empty")
+    return policies
+
+
 def add_profile_option(parser: argparse.ArgumentParser) -> None:
     """Add ``--profile {a1,ideal}``: which simulated A1 walks (`semloco.robot.profiles`)."""
     from semloco.robot.profiles import DEFAULT_PROFILE, PROFILE_NAMES

@@ -22,7 +22,7 @@ def add_report(sub) -> None:
     redraw.set_defaults(run=_run_redraw)
     compare = actions.add_parser(
         "compare",
-        help="two trail results (trail.json or its folder) side by side, with tests, if comparable",
+        help="two trail or suite results (trail.json, suite.json, their folders) side by side, if comparable",
     )
     compare.add_argument("a", type=Path, help="result A")
     compare.add_argument("b", type=Path, help="result B")
@@ -56,20 +56,20 @@ def _run_compare(args) -> int:
     import sys
 
     from semloco.bench.compare import (
-        comparability,
         compare_reports,
         comparison_json,
         format_comparison,
-        load_trail_report,
+        load_result,
+        result_comparability,
     )
 
-    a, b = load_trail_report(args.a), load_trail_report(args.b)
-    verdict = comparability(a, b)
-    rows = (
-        compare_reports(a, b, [tuple(p) for p in args.pair] if args.pair else None)
-        if verdict.comparable
-        else ()
-    )
+    a, b = load_result(args.a), load_result(args.b)
+    verdict = result_comparability(a, b)
+    pairs = [tuple(p) for p in args.pair] if args.pair else None
+    rows = ()
+    if verdict.comparable:
+        shared = [t for t in a.trails if t in b.trails]
+        rows = tuple(c for t in shared for c in compare_reports(a.trails[t], b.trails[t], pairs))
     if args.json:
         print(json.dumps(comparison_json(verdict, rows)))
     elif not verdict.comparable:

@@ -2,12 +2,13 @@
 
 The walking benchmarks are in `semloco.cli.bench.walking`, the perception ones in
 `semloco.cli.bench.perception`, the navigation one in `semloco.cli.bench.navigation`, the fall
-forensics (``explain``) in `semloco.cli.bench.forensics`.
+forensics (``explain``) in `semloco.cli.bench.forensics`, the versioned suites in
+`semloco.cli.bench.suites`.
 """
 
 from __future__ import annotations
 
-from semloco.cli.bench import forensics, navigation, perception, walking
+from semloco.cli.bench import forensics, navigation, perception, suites, walking
 
 # the order of `semloco bench --help`
 _SUBCOMMANDS = (
@@ -24,6 +25,7 @@ _SUBCOMMANDS = (
     walking.add_trail,
     walking.add_unseen,
     navigation.add_field,
+    suites.add_suite,
     forensics.add_explain,
 )
 

@@ -10,7 +10,7 @@ import json
 import sys
 from pathlib import Path
 
-from semloco.cli.args import add_profile_option, positive_int
+from semloco.cli.args import add_profile_option, policy_list, positive_int
 
 
 def add_field(bench) -> None:
@@ -56,9 +56,7 @@ def _progress(result) -> None:
 def _run_field(args) -> int:
     from semloco.bench.field import format_field, run_field_bench
 
-    policies = [p.strip() for p in args.policies.split(",") if p.strip()]
-    if not policies:
-        raise ValueError("--policies is empty")
+    policies = policy_list(args.policies)
     if args.max_failures < 0:
         raise ValueError(f"--max-failures must be ≥ 0, got {args.max_failures}")
     report = run_field_bench(

@@ -24,7 +24,7 @@ from pathlib import Path
 
 from semloco.bench.report import write_json
 from semloco.cli import args as cli_args
-from semloco.cli.args import add_profile_option, finite, positive_float, positive_int
+from semloco.cli.args import add_profile_option, finite, policy_list, positive_float, positive_int
 
 
 def add_perf(bench) -> None:
@@ -180,6 +180,7 @@ def _run_sweep(args) -> int:
         profile=args.profile,
         controller_config=cli_args.controller_from_toml(args.controller),
         distance_m=args.distance,
+        inline=False,  # every trial in a fresh process, as `semloco.bench.procs` makes it
     )
     if args.learned is not None:
         from semloco.bench.sweep import learned_speeds
@@ -375,19 +376,11 @@ def _add_run_options(p, repeats: int, repeats_help: str, out: str, out_help: str
     )
 
 
-def _policy_list(text: str) -> list[str]:
-    """``--policies``: comma-separated names, at least one."""
-    policies = [p.strip() for p in text.split(",") if p.strip()]
-    if not policies:
-        raise ValueError("--policies is empty")
-    return policies
-
-
 def _run_trail(args) -> int:
     from semloco.bench.trail import progress_line, run_trail_bench
     from semloco.bench.trail_report import format_trail
 
-    policies = _policy_list(args.policies)
+    policies = policy_list(args.policies)
     report = run_trail_bench(
         policies,
         args.trail,
@@ -429,7 +422,7 @@ def _run_unseen(args) -> int:
     from semloco.bench.trail import progress_line
     from semloco.bench.unseen import format_unseen, run_unseen_bench
 
-    policies = _policy_list(args.policies)
+    policies = policy_list(args.policies)
     report = run_unseen_bench(
         policies,
         args.trails,

@@ -1,0 +1,388 @@
+"""``semloco bench suite NAME``: a named, versioned protocol of benchmarks, defined as data.
+
+A suite (``envs/suites/NAME.toml``) says which trails, unseen trails, sweep cells and fields
+are walked, with how many repeats; the seeds are the first ``repeats`` of the evaluation range
+for the walks (`semloco.terrain.seeds.EVALUATION`) and the first ``trials`` of the calibration
+range for the sweep, which is a property of the robot and its controller, not of the policies.
+`run_suite` runs every part with the existing benchmarks (each resumable in its folder under
+``out``) and writes ``suite.json`` and ``suite.md``: per part the figures with their intervals
+(`semloco.bench.stats`) and the suite's version.
+
+The version is ``NAME+`` and a digest of everything that changes the suite's numbers: the
+suite file, the terrain physics of every trail, field and sweep class (the catalogue's entries
+and what the feet stand on), the robot profile, the controller settings, the failure rule and
+the seed ranges. `semloco.bench.compare` refuses to compare results of two versions.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import tomllib
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass
+from pathlib import Path
+from typing import TYPE_CHECKING, Any
+
+from semloco.bench.report import markdown_table, write_report
+from semloco.bench.stats import wilson
+from semloco.resources import data_path
+
+if TYPE_CHECKING:
+    from semloco.bench.results import FieldReport, SweepReport, TrailReport, UnseenReport
+    from semloco.control import ControllerConfig
+
+PARTS = ("trail", "unseen", "sweep", "field")
+"""A suite's parts, in the order they run."""
+
+_PART_KEYS = {
+    "trail": {"trails", "repeats"},
+    "unseen": {"trails", "repeats"},
+    "sweep": {"terrains", "speeds_mps", "trials", "distance_m"},
+    "field": {"fields", "repeats"},
+}
+
+
+@dataclass(frozen=True)
+class Suite:
+    """A suite as its file declares it.
+
+    Attributes
+    ----------
+    name : the file's stem (``paper-v1``).
+    description : one line on what it measures.
+    parts : part name (`PARTS`) → its settings as the file gives them.
+    text_digest : digest of the file's settings (part of the version).
+    """
+
+    name: str
+    description: str
+    parts: dict[str, dict[str, Any]]
+    text_digest: str
+
+
+def suites_dir() -> Path:
+    """Where the shipped suites live (``envs/suites``)."""
+    return data_path("envs") / "suites"
+
+
+def list_suites() -> list[str]:
+    """The shipped suites' names."""
+    return sorted(p.stem for p in suites_dir().glob("*.toml"))
+
+
+def load_suite(name_or_path: str | Path) -> Suite:
+    """A shipped suite by name, or a suite file by path.
+
+    Raises
+    ------
+    ValueError
+        An unknown suite (the message lists the shipped ones), an unknown part or key, a part
+        missing a key, or repeats or trials below 1.
+    """
+    path = Path(name_or_path)
+    if path.suffix != ".toml":
+        path = suites_dir() / f"{name_or_path}.toml"
+    if not path.is_file():
+        raise ValueError(f"unknown suite {str(name_or_path)!r}; known: {', '.join(list_suites())}")
+    data = tomllib.loads(path.read_text())
+    unknown = sorted(set(data) - {"description", *PARTS})
+    if unknown:
+        raise ValueError(f"{path}: unknown suite keys {unknown}; a suite has description and parts {PARTS}")
+    parts = {}
+    for part in PARTS:
+        if part not in data:
+            continue
+        settings = dict(data[part])
+        wanted = _PART_KEYS[part] - ({"distance_m"} if part == "sweep" else set())
+        extra, missing = sorted(set(settings) - _PART_KEYS[part]), sorted(wanted - set(settings))
+        if extra or missing:
+            raise ValueError(f"{path}: [{part}] unknown keys {extra}, missing keys {missing}")
+        for key in ("repeats", "trials"):
+            if key in settings and not (isinstance(settings[key], int) and settings[key] >= 1):
+                raise ValueError(f"{path}: [{part}] {key} must be a whole number ≥ 1, got {settings[key]!r}")
+        parts[part] = settings
+    if not parts:
+        raise ValueError(f"{path}: a suite needs at least one of the parts {PARTS}")
+    text = json.dumps(parts, sort_keys=True)
+    return Suite(
+        path.stem, str(data.get("description", "")), parts, hashlib.sha256(text.encode()).hexdigest()[:16]
+    )
+
+
+def suite_version(suite: Suite, profile: str, controller_config: ControllerConfig | None = None) -> str:
+    """``NAME+digest`` of everything that changes the suite's numbers (the module docstring)."""
+    from semloco.bench.field import field_digest
+    from semloco.bench.runner import controller_for_runs, physics_digest
+    from semloco.config import settings_digest
+    from semloco.envs.config import EnvConfig
+    from semloco.terrain import load_catalogue
+    from semloco.terrain.catalogue import catalogue_digest
+    from semloco.terrain.seeds import CALIBRATION, EVALUATION
+
+    catalogue = load_catalogue()
+    parts = suite.parts
+    trails = [*parts.get("trail", {}).get("trails", ()), *parts.get("unseen", {}).get("trails", ())]
+    physics = {
+        "trails": {t: physics_digest(t) for t in trails},
+        "fields": {f: field_digest(f) for f in parts.get("field", {}).get("fields", ())},
+        "sweep": catalogue_digest([catalogue[t] for t in parts.get("sweep", {}).get("terrains", ())]),
+    }
+    everything = {
+        "suite": suite.text_digest,
+        "physics": physics,
+        "profile": profile,
+        "controller": settings_digest(controller_for_runs(controller_config)),
+        "failure_rule": EnvConfig().failure_rule(),
+        "seeds": [EVALUATION.seed(0), CALIBRATION.seed(0)],
+    }
+    text = json.dumps(everything, sort_keys=True, default=str)
+    return f"{suite.name}+{hashlib.sha256(text.encode()).hexdigest()[:12]}"
+
+
+@dataclass(frozen=True)
+class SuiteReports:
+    """What `run_suite` walked: each part's report (None: the suite has no such part)."""
+
+    trail: dict[str, TrailReport] | None
+    unseen: UnseenReport | None
+    sweep: SweepReport | None
+    field: FieldReport | None
+
+
+def run_suite(
+    name_or_path: str | Path,
+    policies: Sequence[str | Any],
+    out: Path | str,
+    workers: int = 1,
+    ray_address: str | None = None,
+    profile: str | None = None,
+    controller_config: ControllerConfig | None = None,
+    progress: Callable[[Any], None] | None = None,
+    inline: bool | None = None,
+) -> dict[str, Any]:
+    """Run every part of a suite for ``policies`` (specs or policy objects); write
+    ``out/suite.json`` and ``out/suite.md``; return the suite's JSON.
+
+    Each part's runs are stored under ``out/<part>/`` and reused by a later call (resume).
+    ``profile`` (None: the default robot) and ``controller_config`` as in every benchmark;
+    ``inline`` as in `semloco.bench.trail.run_trail_bench`.
+    """
+    from semloco.bench.policy_specs import policy_choices
+    from semloco.robot.profiles import DEFAULT_PROFILE, robot_profile
+
+    suite = load_suite(name_or_path)
+    profile = profile or DEFAULT_PROFILE
+    robot_profile(profile)
+    names = [c.name for c in policy_choices(policies, check=True)]  # bad policies fail here
+    out = Path(out)
+    kw = {
+        "workers": workers,
+        "ray_address": ray_address,
+        "profile": profile,
+        "controller_config": controller_config,
+    }
+    reports = SuiteReports(
+        trail=_trail_part(suite, policies, out, progress, inline, kw),
+        unseen=_unseen_part(suite, policies, out, progress, inline, kw),
+        sweep=_sweep_part(suite, out, inline, kw),
+        field=_field_part(suite, policies, out, inline, kw),
+    )
+    data = {
+        "suite": suite.name,
+        "version": suite_version(suite, profile, controller_config),
+        "description": suite.description,
+        "profile": profile,
+        "policies": names,
+        "figures": suite_figures(reports),
+    }
+    settings = {"suite": suite.name, "version": data["version"], "profile": profile}
+    write_report(out, "suite", data, markdown=format_suite(data), settings=settings)
+    return data
+
+
+def _trail_part(suite, policies, out, progress, inline, kw) -> dict[str, TrailReport] | None:
+    from semloco.bench.trail import run_trail_bench
+
+    part = suite.parts.get("trail")
+    if part is None:
+        return None
+    return {
+        t: run_trail_bench(
+            policies,
+            t,
+            part["repeats"],
+            out=out / "trail" / Path(t).stem,
+            progress=progress,
+            inline=inline,
+            **kw,
+        )
+        for t in part["trails"]
+    }
+
+
+def _unseen_part(suite, policies, out, progress, inline, kw) -> UnseenReport | None:
+    from semloco.bench.unseen import run_unseen_bench
+
+    part = suite.parts.get("unseen")
+    if part is None:
+        return None
+    return run_unseen_bench(
+        policies, part["trails"], part["repeats"], out=out / "unseen", progress=progress, inline=inline, **kw
+    )
+
+
+def _sweep_part(suite, out, inline, kw) -> SweepReport | None:
+    from semloco.bench.sweep import run_sweep
+    from semloco.bench.sweep_report import write_sweep_report
+
+    part = suite.parts.get("sweep")
+    if part is None:
+        return None
+    report = run_sweep(
+        list(part["terrains"]), tuple(part["speeds_mps"]), part["trials"], kw["workers"],
+        run_dir=out / "sweep" / "runs", ray_address=kw["ray_address"], profile=kw["profile"],
+        controller_config=kw["controller_config"], distance_m=part.get("distance_m"), inline=inline,
+    )  # fmt: skip
+    write_sweep_report(report, out / "sweep")
+    return report
+
+
+def _field_part(suite, policies, out, inline, kw) -> FieldReport | None:
+    from semloco.bench.field import run_field_bench
+
+    part = suite.parts.get("field")
+    if part is None:
+        return None
+    return run_field_bench(policies, part["fields"], part["repeats"], out=out / "field", inline=inline, **kw)
+
+
+def suite_figures(reports: SuiteReports) -> dict[str, Any]:
+    """Each part's figures with their intervals, as JSON."""
+    figures: dict[str, Any] = {}
+    if reports.trail is not None:
+        figures["trail"] = {
+            trail: [
+                {
+                    "policy": s.policy,
+                    "privileged": s.privileged,
+                    "runs": s.runs,
+                    "time_min": s.time_min_mean,
+                    "time_min_low": s.time_min_low,
+                    "time_min_high": s.time_min_high,
+                    "failures": s.failures_total,
+                    "distance_km": s.distance_km,
+                    "failures_per_km": s.failures_per_km,
+                    "failures_per_km_low": s.failures_per_km_low,
+                    "failures_per_km_high": s.failures_per_km_high,
+                    "paper_time_min": s.paper_time_min,
+                    "paper_failures": s.paper_failures,
+                }
+                for s in report.summary
+            ]
+            for trail, report in reports.trail.items()
+        }
+    if reports.unseen is not None:
+        figures["unseen"] = [
+            {
+                "trail": r.trail,
+                "policy": r.policy,
+                "runs": r.runs,
+                "mean_speed_mps": r.mean_speed_mps,
+                "failures": r.failures_total,
+                "paper_mean_speed_mps": r.paper_mean_speed_mps,
+            }
+            for r in reports.unseen.rows
+        ]
+    if reports.sweep is not None:
+        figures["sweep"] = _sweep_figures(reports.sweep)
+    if reports.field is not None:
+        figures["field"] = _field_figures(reports.field)
+    return figures
+
+
+def _sweep_figures(report: SweepReport) -> dict[str, Any]:
+    out = {}
+    for terrain, cell in report.terrains.items():
+        rows = {}
+        for speed, rate in cell.success_rate.items():
+            low, high = (cell.success_interval or {}).get(speed, (None, None))
+            fall = (cell.fall_rates or {}).get(speed)
+            rows[speed] = {
+                "success_rate": rate, "success_low": low, "success_high": high,
+                **({} if fall is None else {
+                    "falls_per_100m": fall.per_100m, "falls_per_100m_low": fall.low_per_100m,
+                    "falls_per_100m_high": fall.high_per_100m, "p_all_of_five": fall.p_all_of_five,
+                }),
+            }  # fmt: skip
+        out[terrain] = {"max_safe_speed_mps": cell.max_safe_speed_mps, "speeds": rows}
+    return out
+
+
+def _field_figures(report: FieldReport) -> list[dict[str, Any]]:
+    rows = []
+    for field in report.fields:
+        for policy in report.policies:
+            runs = [r for r in report.runs if r.field == field and r.policy == policy]
+            reached = sum(r.reached for r in runs)
+            ci = wilson(reached, len(runs))
+            rows.append(
+                {
+                    "field": field,
+                    "policy": policy,
+                    "runs": len(runs),
+                    "reached": reached,
+                    "reached_low": round(ci.low, 4),
+                    "reached_high": round(ci.high, 4),
+                    "time_s": round(sum(r.time_s for r in runs) / len(runs), 2),
+                    "failures": sum(r.failures for r in runs),
+                }
+            )
+    return rows
+
+
+def format_suite(data: dict[str, Any]) -> str:
+    """The suite's Markdown: its version, then one table per part."""
+    from semloco.policies import display_name
+
+    figures = data["figures"]
+    lines = [f"# Suite {data['suite']} ({data['version']})", "", data["description"], ""]
+    for trail, rows in figures.get("trail", {}).items():
+        lines += [f"## {trail}", "", markdown_table(
+            ["policy", "time (min, 95 %)", "failures", "per km (95 %)", "paper time", "paper failures"],
+            [[display_name(r["policy"]) + (" (privileged)" if r["privileged"] else ""),
+              f"{r['time_min']:.2f} ({r['time_min_low']:.2f} to {r['time_min_high']:.2f})", r["failures"],
+              _per_km(r), "—" if r["paper_failures"] is None else (r["paper_time_min"] or "∞"),
+              "—" if r["paper_failures"] is None else r["paper_failures"]] for r in rows],
+        ), ""]  # fmt: skip
+    if "unseen" in figures:
+        lines += ["## Unseen trails", "", markdown_table(
+            ["trail", "policy", "mean speed (m/s)", "failures", "paper (m/s)"],
+            [[r["trail"], display_name(r["policy"]), f"{r['mean_speed_mps']:.2f}", r["failures"],
+              "—" if r["paper_mean_speed_mps"] is None else f"{r['paper_mean_speed_mps']:.2f}"]
+             for r in figures["unseen"]],
+        ), ""]  # fmt: skip
+    if "sweep" in figures:
+        lines += ["## Sweep", "", markdown_table(
+            ["class", "speed (m/s)", "success (Wilson 95 %)", "falls per 100 m (95 %)", "safe speed"],
+            [[terrain, speed, f"{c['success_rate']:.2f} ({c['success_low']:.2f} to {c['success_high']:.2f})",
+              "—" if "falls_per_100m" not in c else
+              f"{c['falls_per_100m']:.2f} ({c['falls_per_100m_low']:.2f} to {c['falls_per_100m_high']:.2f})",
+              cell["max_safe_speed_mps"]]
+             for terrain, cell in figures["sweep"].items() for speed, c in cell["speeds"].items()],
+        ), ""]  # fmt: skip
+    if "field" in figures:
+        lines += ["## Fields", "", markdown_table(
+            ["field", "policy", "reached (Wilson 95 %)", "mean time (s)", "failures"],
+            [[r["field"], display_name(r["policy"]),
+              f"{r['reached']}/{r['runs']} ({r['reached_low']:.2f} to {r['reached_high']:.2f})",
+              f"{r['time_s']:.1f}", r["failures"]] for r in figures["field"]],
+        ), ""]  # fmt: skip
+    return "\n".join(lines)
+
+
+def _per_km(row: dict[str, Any]) -> str:
+    if row["failures_per_km"] is None:
+        return "—"
+    low, high = row["failures_per_km_low"], row["failures_per_km_high"]
+    return f"{row['failures_per_km']:.2f} ({low:.2f} to {high:.2f})"
