@@ -104,3 +104,21 @@ def test_results_of_two_suite_versions_are_not_compared(tiny, tmp_path, capsys):
     (tmp_path / "b" / "trail" / "course_asphalt").symlink_to(tmp_path / "a" / "trail" / "course_asphalt")
     assert main(["report", "compare", str(tmp_path / "a"), str(tmp_path / "b")]) == 1
     assert "suite version: tiny-v1+" in capsys.readouterr().err
+
+
+def test_a_partial_run_says_so_and_the_leaderboard_is_generated_from_stored_results(tiny, tmp_path):
+    partial = run_suite(tiny, ["fixed-fast"], tmp_path / "p", parts=["trail"])
+    assert partial["parts_missing"] == ["sweep", "field"] and list(partial["figures"]) == ["trail"]
+    with pytest.raises(ValueError, match=r"has no parts \['unseen'\]"):
+        run_suite(tiny, ["fixed-fast"], tmp_path / "p", parts=["unseen"])
+    page = tmp_path / "leaderboard.md"
+    assert main(["report", "leaderboard", str(tmp_path / "p"), "--out", str(page)]) == 0
+    text = page.read_text()
+    assert text.startswith("# Leaderboard\n") and f"## Suite tiny-v1 ({partial['version']})" in text
+    assert "**Partial result**: the parts ['sweep', 'field'] were not run." in text
+    assert "| fixed-fast | 1.0" not in text and "| fixed-fast |" in text
+    with pytest.raises(ValueError, match="not a suite result"):
+        from semloco.bench.leaderboard import load_suite_result
+
+        (tmp_path / "x.json").write_text("{}")
+        load_suite_result(tmp_path / "x.json")

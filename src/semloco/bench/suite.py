@@ -160,18 +160,26 @@ def run_suite(
     controller_config: ControllerConfig | None = None,
     progress: Callable[[Any], None] | None = None,
     inline: bool | None = None,
+    parts: Sequence[str] | None = None,
 ) -> dict[str, Any]:
     """Run every part of a suite for ``policies`` (specs or policy objects); write
     ``out/suite.json`` and ``out/suite.md``; return the suite's JSON.
 
     Each part's runs are stored under ``out/<part>/`` and reused by a later call (resume).
     ``profile`` (None: the default robot) and ``controller_config`` as in every benchmark;
-    ``inline`` as in `semloco.bench.trail.run_trail_bench`.
+    ``inline`` as in `semloco.bench.trail.run_trail_bench`. ``parts`` runs only those of the
+    suite's parts (None: all); the JSON's ``"parts_missing"`` names the others, so a partial
+    result says it is one (a later call with every part completes it from the stored runs).
     """
     from semloco.bench.policy_specs import policy_choices
     from semloco.robot.profiles import DEFAULT_PROFILE, robot_profile
 
     suite = load_suite(name_or_path)
+    wanted = list(suite.parts) if parts is None else list(parts)
+    unknown = sorted(set(wanted) - set(suite.parts))
+    if unknown:
+        raise ValueError(f"suite {suite.name!r} has no parts {unknown}; its parts: {list(suite.parts)}")
+    chosen = Suite(suite.name, suite.description, {p: s for p, s in suite.parts.items() if p in wanted}, "")
     profile = profile or DEFAULT_PROFILE
     robot_profile(profile)
     names = [c.name for c in policy_choices(policies, check=True)]  # bad policies fail here
@@ -183,10 +191,10 @@ def run_suite(
         "controller_config": controller_config,
     }
     reports = SuiteReports(
-        trail=_trail_part(suite, policies, out, progress, inline, kw),
-        unseen=_unseen_part(suite, policies, out, progress, inline, kw),
-        sweep=_sweep_part(suite, out, inline, kw),
-        field=_field_part(suite, policies, out, inline, kw),
+        trail=_trail_part(chosen, policies, out, progress, inline, kw),
+        unseen=_unseen_part(chosen, policies, out, progress, inline, kw),
+        sweep=_sweep_part(chosen, out, inline, kw),
+        field=_field_part(chosen, policies, out, inline, kw),
     )
     data = {
         "suite": suite.name,
@@ -194,6 +202,7 @@ def run_suite(
         "description": suite.description,
         "profile": profile,
         "policies": names,
+        "parts_missing": [p for p in suite.parts if p not in wanted],
         "figures": suite_figures(reports),
     }
     settings = {"suite": suite.name, "version": data["version"], "profile": profile}
@@ -347,14 +356,10 @@ def format_suite(data: dict[str, Any]) -> str:
 
     figures = data["figures"]
     lines = [f"# Suite {data['suite']} ({data['version']})", "", data["description"], ""]
+    if data.get("parts_missing"):
+        lines += [f"**Partial result**: the parts {data['parts_missing']} were not run.", ""]
     for trail, rows in figures.get("trail", {}).items():
-        lines += [f"## {trail}", "", markdown_table(
-            ["policy", "time (min, 95 %)", "failures", "per km (95 %)", "paper time", "paper failures"],
-            [[display_name(r["policy"]) + (" (privileged)" if r["privileged"] else ""),
-              f"{r['time_min']:.2f} ({r['time_min_low']:.2f} to {r['time_min_high']:.2f})", r["failures"],
-              _per_km(r), "—" if r["paper_failures"] is None else (r["paper_time_min"] or "∞"),
-              "—" if r["paper_failures"] is None else r["paper_failures"]] for r in rows],
-        ), ""]  # fmt: skip
+        lines += [f"## {trail}", "", _trail_table(trail, rows), ""]
     if "unseen" in figures:
         lines += ["## Unseen trails", "", markdown_table(
             ["trail", "policy", "mean speed (m/s)", "failures", "paper (m/s)"],
@@ -379,6 +384,31 @@ def format_suite(data: dict[str, Any]) -> str:
               f"{r['time_s']:.1f}", r["failures"]] for r in figures["field"]],
         ), ""]  # fmt: skip
     return "\n".join(lines)
+
+
+def _trail_table(trail: str, rows: list[dict[str, Any]]) -> str:
+    from semloco.policies import display_name
+
+    paper = Path(trail).stem == "paper_test_trail"  # the paper's numbers are for it alone
+
+    def paper_cells(r: dict[str, Any]) -> list[Any]:
+        if not paper or r["paper_failures"] is None:
+            return ["—", "—"]
+        return [r["paper_time_min"] or "∞", r["paper_failures"]]
+
+    return markdown_table(
+        ["policy", "time (min, 95 %)", "failures", "per km (95 %)", "paper time", "paper failures"],
+        [
+            [
+                display_name(r["policy"]) + (" (privileged)" if r["privileged"] else ""),
+                f"{r['time_min']:.2f} ({r['time_min_low']:.2f} to {r['time_min_high']:.2f})",
+                r["failures"],
+                _per_km(r),
+                *paper_cells(r),
+            ]
+            for r in rows
+        ],
+    )
 
 
 def _per_km(row: dict[str, Any]) -> str:

@@ -1,5 +1,6 @@
 """``semloco report redraw DIR``: every figure of a results folder, redrawn from its stored JSON.
 ``semloco report compare A B``: two trail results side by side, if they may be compared.
+``semloco report leaderboard DIR… --out FILE``: the leaderboard page from stored suite results.
 
 See `semloco.bench.redraw` for which files give which figures; ``make results`` runs it on
 ``docs/results``. See `semloco.bench.compare` for when two results are comparable and which
@@ -35,6 +36,10 @@ def add_report(sub) -> None:
     )
     compare.add_argument("--json", action="store_true", help="print the comparison as JSON")
     compare.set_defaults(run=_run_compare)
+    board = actions.add_parser("leaderboard", help="the leaderboard page from stored suite results")
+    board.add_argument("results", nargs="+", type=Path, help="suite results (suite.json or its folder)")
+    board.add_argument("--out", type=Path, required=True, help="the Markdown page to write")
+    board.set_defaults(run=_run_leaderboard)
 
 
 def _run_redraw(args) -> int:
@@ -81,3 +86,13 @@ def _run_compare(args) -> int:
     else:
         print(format_comparison(rows))
     return 0 if verdict.comparable else 1
+
+
+def _run_leaderboard(args) -> int:
+    from semloco.bench.leaderboard import leaderboard
+
+    page = leaderboard(args.results)
+    args.out.parent.mkdir(parents=True, exist_ok=True)
+    args.out.write_text(page)
+    print(f"{args.out}: {len(args.results)} suite result(s)")
+    return 0

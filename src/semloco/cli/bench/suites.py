@@ -27,6 +27,12 @@ def add_suite(bench) -> None:
         "--ray", nargs="?", const="auto", default=None, metavar="ADDRESS",
         help="run on a Ray cluster (default address: auto; 'local' starts one here)",
     )  # fmt: skip
+    p.add_argument(
+        "--parts",
+        nargs="+",
+        default=None,
+        help="run only these of the suite's parts (trail, unseen, sweep, field)",
+    )
     p.add_argument("--json", action="store_true")
     add_profile_option(p)
     cli_args.add_controller_option(p)
@@ -48,6 +54,7 @@ def _run_suite(args) -> int:
         controller_config=cli_args.controller_from_toml(args.controller),
         progress=None if args.json else progress_line,
         inline=False,  # every run in a fresh process, as `semloco.bench.procs` makes it
+        parts=args.parts,
     )
     print(json.dumps(data) if args.json else format_suite(data) + f"\nreport: {args.out}/suite.md")
     return 0
