@@ -90,9 +90,15 @@ def summarize(results: Sequence[TrailResult]) -> tuple[TrailSummary, ...]:
 
 
 def _privileged(results: Sequence[TrailResult]) -> bool | None:
-    """Whether the runs' policy was privileged; None where no run kept it."""
+    """Whether the runs' policy was privileged: as the runs kept it, else as its spec's kind
+    is registered; None where neither tells (a policy object's runs stored before it was kept)."""
     known = [r.privileged for r in results if r.privileged is not None]
-    return any(known) if known else None
+    if known:
+        return any(known)
+    try:
+        return policy_info(results[0].policy).privileged
+    except ValueError:
+        return None
 
 
 def _per_km(failures: int, metres: float) -> dict[str, float | None]:
