@@ -41,21 +41,16 @@ def test_a_world_writes_each_tiles_own_friction(catalogue):
     np.testing.assert_allclose(got, want)
 
 
-def test_patch_layer_heights_vary_about_the_class_height_within_the_spread(catalogue):
+def test_patch_layer_heights_fall_below_the_full_stand_by_up_to_the_spread(catalogue):
     grass = dataclasses.replace(catalogue["deep_grass"], layer_height_m=0.14, layer_height_spread=0.25)
     heights = np.array([patch_layer_height(grass, 7, patch) for patch in range(400)])
-    assert heights.min() >= 0.14 * 0.75 and heights.max() <= 0.14 * 1.25
-    assert abs(heights.mean() - 0.14) < 0.005  # the class's height stays the mean
-    assert heights.std() > 0.01
+    assert heights.min() >= 0.14 * 0.75 and heights.max() <= 0.14  # the class's height is the tallest
+    assert abs(heights.mean() - 0.14 * (1 - 0.25 / 2)) < 0.003
+    assert heights.std() > 0.005
     assert list(heights) == [patch_layer_height(grass, 7, patch) for patch in range(400)]
     assert list(heights) != [patch_layer_height(grass, 8, patch) for patch in range(400)]
     even = dataclasses.replace(grass, layer_height_spread=0.0)
     assert {patch_layer_height(even, 7, patch) for patch in range(20)} == {0.14}
-
-
-def test_a_layer_whose_tallest_patch_is_above_the_limit_is_refused(catalogue):
-    with pytest.raises(ValueError, match="tallest patch"):
-        dataclasses.replace(catalogue["deep_grass"], layer_height_m=0.3, layer_height_spread=0.5)
 
 
 def test_a_trail_layer_follows_each_patchs_height_and_the_slope(catalogue):
@@ -87,11 +82,11 @@ def test_a_fixed_low_swing_is_caught_on_tall_patches_and_free_over_short_ones(ca
     data = SimpleNamespace(xpos=np.zeros((m.nbody, 3)), xfrc_applied=np.zeros((m.nbody, 6)))
     drag = LayerDrag(world.layers, m, refresh_every=1)
     caught = []
-    for tile in range(4, 56):  # one short sweep in the middle of each patch, its bottom at 0.14 m
+    for tile in range(4, 56):  # one short sweep in the middle of each patch, its bottom at 0.12 m
         x0 = tile * 0.5 + 0.2
-        force = _sweep(drag, m, data, [(x0, 0.0), (x0 + 0.02, 0.14), (x0 + 0.08, 0.14)])[-1, 0]
+        force = _sweep(drag, m, data, [(x0, 0.0), (x0 + 0.02, 0.12), (x0 + 0.08, 0.12)])[-1, 0]
         caught.append(force < 0.0)
-        assert caught[-1] == (patch_layer_height(grass, 2, tile) > 0.14)  # its top above the foot
+        assert caught[-1] == (patch_layer_height(grass, 2, tile) > 0.12)  # its top above the foot
     assert 0 < sum(caught) < len(caught)  # a rate, not a wall
 
 

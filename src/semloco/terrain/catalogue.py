@@ -29,9 +29,9 @@ class TerrainClass:
     ``layer_catch_npm2`` → the pull of the stems a foot gathers while it sweeps through the
     layer below its top, ``k · d²`` for ``d`` swept (`semloco.terrain.drag.LayerDrag`: a
     foot swung over the top sheds them); ``layer_height_spread`` → each patch's layer is
-    ``layer_height_m · (1 + spread · (2u − 1))`` high, ``u`` uniform in [0, 1) per patch and
-    terrain seed (`semloco.terrain.heights.patch_layer_height`: stems taller in one place,
-    shorter a stride on); ``stone_height_m`` → the tallest a bump rises above the mean
+    ``layer_height_m · (1 − spread · u)`` high, ``u`` uniform in [0, 1) per patch and terrain
+    seed (`semloco.terrain.heights.patch_layer_height`: the full stand in one place, flattened
+    or sparse a stride on); ``stone_height_m`` → the tallest a bump rises above the mean
     ground: higher bumps saturate smoothly there (`semloco.terrain.heights.TerrainHeights`),
     so a class can have many mid-sized stones without rare outliers taller than any swing;
     ``cobble_height_m`` / ``cobble_radius_m`` / ``cobble_spacing_m`` → sparse single stones on
@@ -92,12 +92,6 @@ class TerrainClass:
             raise bad(
                 f"cobbles need 0 < cobble_radius_m ≤ cobble_spacing_m, got radius {self.cobble_radius_m} "
                 f"and spacing {self.cobble_spacing_m}"
-            )
-        tallest_m = self.layer_height_m * (1.0 + self.layer_height_spread)
-        if tallest_m > ranges["layer_height_m"][1]:
-            raise bad(
-                f"layer_height_m · (1 + layer_height_spread) = {tallest_m:g} m: its tallest patch is "
-                f"above {ranges['layer_height_m'][1]} m"
             )
 
 

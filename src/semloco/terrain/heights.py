@@ -190,12 +190,13 @@ def patch_layer_height(cls: TerrainClass, terrain_seed: int, patch: int) -> floa
     """Layer height (m) of one `LAYER_PATCH_M` patch: the class's, varied by up to
     ``layer_height_spread``.
 
-    Stems in a patch of meadow stand taller in one place and shorter a stride on: each patch
-    draws ``u`` uniform in [0, 1) from (terrain seed, patch, `LAYER_STREAM`), and its layer is
-    ``layer_height_m · (1 + spread · (2u − 1))`` high, so the mean height stays the class's and
-    a swing that barely clears the mean is caught on some patches, not on all.
+    Stems in a stand of tall grass are flattened, grazed or sparse in one place and stand full
+    a stride on: each patch draws ``u`` uniform in [0, 1) from (terrain seed, patch,
+    `LAYER_STREAM`), and its layer is ``layer_height_m · (1 − spread · u)`` high. The class's
+    height is its full stand's, the tallest a patch gets, so a swing that clears the full stand
+    clears every patch, and one that does not is caught on some patches, not on all.
     """
     if cls.layer_height_spread == 0.0 or cls.layer_height_m == 0.0:
         return float(cls.layer_height_m)
     u = np.random.default_rng((terrain_seed, patch, LAYER_STREAM)).random()
-    return float(cls.layer_height_m * (1.0 + cls.layer_height_spread * (2.0 * u - 1.0)))
+    return float(cls.layer_height_m * (1.0 - cls.layer_height_spread * u))
