@@ -1,6 +1,7 @@
 """A researcher's own policy: plug-in specs, policy objects from Python, what a policy that is
 not privileged is handed, and the example package through every walking benchmark."""
 
+import json
 import subprocess
 import sys
 import textwrap
@@ -178,3 +179,31 @@ def test_a_script_without_a_main_guard_runs_a_bench_with_one_worker(tmp_path):
     done = subprocess.run([sys.executable, str(script)], capture_output=True, text=True, timeout=300)
     assert done.returncode == 0, done.stderr[-2000:]
     assert "walked 1" in done.stdout
+
+
+def test_an_example_policy_runs_the_quick_paper_suite_by_its_spec_with_intervals_and_provenance(
+    tmp_path, capsys
+):
+    from semloco.cli import main
+
+    spec = f"{COLOUR}?grey_speed_mps=1.1"
+    code = main(
+        ["bench", "suite", "paper-v1", "--quick", "--policies", spec, "--out", str(tmp_path), "--json"]
+    )
+    assert code == 0
+    data = json.loads(capsys.readouterr().out)
+    assert data["version"].startswith("paper-v1-quick+") and data["policies"] == [spec]
+    (row,) = data["figures"]["trail"]["course_asphalt"]
+    assert row["policy"] == spec and row["privileged"] is False
+    assert row["time_min_low"] <= row["time_min"] <= row["time_min_high"]
+    assert row["failures_per_km_low"] == 0.0 < row["failures_per_km_high"]  # the exact interval of none
+    (unseen,) = data["figures"]["unseen"]
+    assert unseen["trail"] == "course_dirt" and unseen["mean_speed_mps"] > 0.3
+    cell = data["figures"]["sweep"]["asphalt"]["speeds"]["1.0"]
+    assert cell["success_low"] < cell["success_rate"] <= cell["success_high"]
+    stored = json.loads((tmp_path / "suite.json").read_text())
+    made = stored["provenance"]
+    assert made["command"] and made["written_utc"].startswith("20")  # the command line and when
+    assert made["settings"]["version"] == data["version"] and made["versions"]["mujoco"]
+    trail_made = json.loads((tmp_path / "trail" / "course_asphalt" / "trail.json").read_text())["provenance"]
+    assert trail_made["settings"]["trail"] == "course_asphalt" and trail_made["settings"]["physics"]

@@ -41,6 +41,10 @@ _PART_KEYS = {
     "sweep": {"terrains", "speeds_mps", "trials", "distance_m"},
     "field": {"fields", "repeats"},
 }
+_OPTIONAL_KEYS = {"distance_m", "max_episode_s", "quick"}
+"""Keys a part may leave out: the sweep's long courses, a time limit on each walk (seconds of
+simulated time), and the ``[PART.quick]`` table of settings that replace the part's own in the
+suite's quick form (``--quick``: a small subset that checks a policy runs, not how well)."""
 
 
 @dataclass(frozen=True)
@@ -49,10 +53,10 @@ class Suite:
 
     Attributes
     ----------
-    name : the file's stem (``paper-v1``).
+    name : the file's stem (``paper-v1``), with ``-quick`` for its quick form.
     description : one line on what it measures.
-    parts : part name (`PARTS`) → its settings as the file gives them.
-    text_digest : digest of the file's settings (part of the version).
+    parts : part name (`PARTS`) → its settings (the quick form's where ``quick``).
+    text_digest : digest of the settings (part of the version).
     """
 
     name: str
@@ -71,14 +75,15 @@ def list_suites() -> list[str]:
     return sorted(p.stem for p in suites_dir().glob("*.toml"))
 
 
-def load_suite(name_or_path: str | Path) -> Suite:
-    """A shipped suite by name, or a suite file by path.
+def load_suite(name_or_path: str | Path, quick: bool = False) -> Suite:
+    """A shipped suite by name, or a suite file by path; with ``quick``, its quick form (each
+    part's settings replaced by its ``[PART.quick]`` table's; a part without one is left out).
 
     Raises
     ------
     ValueError
         An unknown suite (the message lists the shipped ones), an unknown part or key, a part
-        missing a key, or repeats or trials below 1.
+        missing a key, repeats or trials below 1, or ``quick`` for a suite with no quick form.
     """
     path = Path(name_or_path)
     if path.suffix != ".toml":
@@ -93,21 +98,35 @@ def load_suite(name_or_path: str | Path) -> Suite:
     for part in PARTS:
         if part not in data:
             continue
-        settings = dict(data[part])
-        wanted = _PART_KEYS[part] - ({"distance_m"} if part == "sweep" else set())
-        extra, missing = sorted(set(settings) - _PART_KEYS[part]), sorted(wanted - set(settings))
-        if extra or missing:
-            raise ValueError(f"{path}: [{part}] unknown keys {extra}, missing keys {missing}")
-        for key in ("repeats", "trials"):
-            if key in settings and not (isinstance(settings[key], int) and settings[key] >= 1):
-                raise ValueError(f"{path}: [{part}] {key} must be a whole number ≥ 1, got {settings[key]!r}")
+        settings = _part_settings(path, part, dict(data[part]))
+        if quick and "quick" not in settings:
+            continue
+        if quick:
+            settings = _part_settings(path, f"{part}.quick", dict(settings["quick"]), part)
+        settings.pop("quick", None)
         parts[part] = settings
     if not parts:
-        raise ValueError(f"{path}: a suite needs at least one of the parts {PARTS}")
+        form = " with a quick form" if quick else ""
+        raise ValueError(f"{path}: a suite needs at least one of the parts {PARTS}{form}")
     text = json.dumps(parts, sort_keys=True)
+    name = path.stem + ("-quick" if quick else "")
     return Suite(
-        path.stem, str(data.get("description", "")), parts, hashlib.sha256(text.encode()).hexdigest()[:16]
+        name, str(data.get("description", "")), parts, hashlib.sha256(text.encode()).hexdigest()[:16]
     )
+
+
+def _part_settings(
+    path: Path, where: str, settings: dict[str, Any], part: str | None = None
+) -> dict[str, Any]:
+    part = part or where
+    known = _PART_KEYS[part] | _OPTIONAL_KEYS
+    extra, missing = sorted(set(settings) - known), sorted(_PART_KEYS[part] - _OPTIONAL_KEYS - set(settings))
+    if extra or missing:
+        raise ValueError(f"{path}: [{where}] unknown keys {extra}, missing keys {missing}")
+    for key in ("repeats", "trials"):
+        if key in settings and not (isinstance(settings[key], int) and settings[key] >= 1):
+            raise ValueError(f"{path}: [{where}] {key} must be a whole number ≥ 1, got {settings[key]!r}")
+    return settings
 
 
 def suite_version(suite: Suite, profile: str, controller_config: ControllerConfig | None = None) -> str:
@@ -161,6 +180,7 @@ def run_suite(
     progress: Callable[[Any], None] | None = None,
     inline: bool | None = None,
     parts: Sequence[str] | None = None,
+    quick: bool = False,
 ) -> dict[str, Any]:
     """Run every part of a suite for ``policies`` (specs or policy objects); write
     ``out/suite.json`` and ``out/suite.md``; return the suite's JSON.
@@ -170,11 +190,12 @@ def run_suite(
     ``inline`` as in `semloco.bench.trail.run_trail_bench`. ``parts`` runs only those of the
     suite's parts (None: all); the JSON's ``"parts_missing"`` names the others, so a partial
     result says it is one (a later call with every part completes it from the stored runs).
+    ``quick`` runs the suite's quick form (`load_suite`), a version of its own.
     """
     from semloco.bench.policy_specs import policy_choices
     from semloco.robot.profiles import DEFAULT_PROFILE, robot_profile
 
-    suite = load_suite(name_or_path)
+    suite = load_suite(name_or_path, quick)
     wanted = list(suite.parts) if parts is None else list(parts)
     unknown = sorted(set(wanted) - set(suite.parts))
     if unknown:
@@ -224,6 +245,7 @@ def _trail_part(suite, policies, out, progress, inline, kw) -> dict[str, TrailRe
             out=out / "trail" / Path(t).stem,
             progress=progress,
             inline=inline,
+            max_episode_s=part.get("max_episode_s"),
             **kw,
         )
         for t in part["trails"]
@@ -237,8 +259,9 @@ def _unseen_part(suite, policies, out, progress, inline, kw) -> UnseenReport | N
     if part is None:
         return None
     return run_unseen_bench(
-        policies, part["trails"], part["repeats"], out=out / "unseen", progress=progress, inline=inline, **kw
-    )
+        policies, part["trails"], part["repeats"], out=out / "unseen", progress=progress, inline=inline,
+        max_episode_s=part.get("max_episode_s"), **kw,
+    )  # fmt: skip
 
 
 def _sweep_part(suite, out, inline, kw) -> SweepReport | None:
@@ -263,7 +286,10 @@ def _field_part(suite, policies, out, inline, kw) -> FieldReport | None:
     part = suite.parts.get("field")
     if part is None:
         return None
-    return run_field_bench(policies, part["fields"], part["repeats"], out=out / "field", inline=inline, **kw)
+    return run_field_bench(
+        policies, part["fields"], part["repeats"], out=out / "field", inline=inline,
+        max_episode_s=part.get("max_episode_s"), **kw,
+    )  # fmt: skip
 
 
 def suite_figures(reports: SuiteReports) -> dict[str, Any]:

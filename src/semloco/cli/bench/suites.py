@@ -33,6 +33,10 @@ def add_suite(bench) -> None:
         default=None,
         help="run only these of the suite's parts (trail, unseen, sweep, field)",
     )
+    p.add_argument(
+        "--quick", action="store_true",
+        help="the suite's quick form: a small subset (each part's [PART.quick]) that checks a policy runs",
+    )  # fmt: skip
     p.add_argument("--json", action="store_true")
     add_profile_option(p)
     cli_args.add_controller_option(p)
@@ -43,7 +47,7 @@ def _run_suite(args) -> int:
     from semloco.bench.suite import format_suite, load_suite, run_suite
     from semloco.bench.trail import progress_line
 
-    load_suite(args.name)  # an unknown suite fails before anything else
+    load_suite(args.name, args.quick)  # an unknown suite fails before anything else
     data = run_suite(
         args.name,
         policy_list(args.policies),
@@ -55,6 +59,7 @@ def _run_suite(args) -> int:
         progress=None if args.json else progress_line,
         inline=False,  # every run in a fresh process, as `semloco.bench.procs` makes it
         parts=args.parts,
+        quick=args.quick,
     )
     print(json.dumps(data) if args.json else format_suite(data) + f"\nreport: {args.out}/suite.md")
     return 0
