@@ -25,3 +25,9 @@ plugins:
           options:
             docstring_style: numpy
             show_source: false
+# A stored explain report links each failure's timeline figure; the figures are kept only where a
+# page shows one (`semloco bench explain` draws them again from the stored records), so the
+# reports themselves stay out of the site.
+exclude_docs: |
+  results/**/explain.md
+  results/**/*.explain.md

@@ -257,7 +257,7 @@ def test_images_round_trip_through_pillow_and_a_bad_file_is_named(tmp_path):
 
 
 def test_redraw_draws_every_stored_report_of_a_folder_and_skips_runs_and_other_json(tmp_path):
-    shutil.copy(RESULTS / "sweep_learned" / "sweep.json", tmp_path / "sweep.json")
+    shutil.copy(RESULTS / "history" / "sweep_learned" / "sweep.json", tmp_path / "sweep.json")
     (tmp_path / "trail").mkdir()
     (tmp_path / "trail" / "trail.json").write_text(json.dumps(a_trail_report().to_json()))
     (tmp_path / "trail" / "runs").mkdir()
@@ -273,7 +273,7 @@ def test_redraw_draws_every_stored_report_of_a_folder_and_skips_runs_and_other_j
 
 
 def test_report_redraw_command_lists_the_files_it_wrote(tmp_path, capsys):
-    shutil.copy(RESULTS / "sweep_moss.json", tmp_path / "sweep_moss.json")
+    shutil.copy(RESULTS / "history" / "sweep_moss.json", tmp_path / "sweep_moss.json")
     assert main(["report", "redraw", str(tmp_path), "--json"]) == 0
     assert json.loads(capsys.readouterr().out) == [
         str(tmp_path / "sweep_moss.png"),
@@ -287,7 +287,7 @@ def test_a_written_report_names_its_version_and_reads_back_as_one_stored_without
     import semloco
     from semloco.bench.report import write_report
 
-    stored = json.loads((RESULTS / "sweep_moss.json").read_text())
+    stored = json.loads((RESULTS / "history" / "sweep_moss.json").read_text())
     assert "semloco_version" not in stored  # written before reports named their version
     write_report(tmp_path, "sweep_moss", stored)
     written = json.loads((tmp_path / "sweep_moss.json").read_text())

@@ -120,3 +120,19 @@ def test_trail_bench_cli_runs_on_the_address_given_to_ray(head_address, tmp_path
             run.pop("wall_s")
         report.pop("wall_s")
     assert on_ray == local
+
+
+def test_a_suite_gives_the_same_figures_serially_on_two_workers_and_on_ray(head_address, tmp_path):
+    from semloco.bench.suite import run_suite
+
+    suite = tmp_path / "small-v1.toml"
+    suite.write_text(
+        '[trail]\ntrails = ["mixed_short"]\nrepeats = 2\nmax_episode_s = 2.0\n'
+        '[sweep]\nterrains = ["asphalt"]\nspeeds_mps = [1.5]\ntrials = 1\n'
+    )
+    serial = run_suite(suite, POLICIES, tmp_path / "serial")
+    two = run_suite(suite, POLICIES, tmp_path / "two", workers=2)
+    on_ray = run_suite(suite, POLICIES, tmp_path / "ray", ray_address=head_address)
+    assert serial["version"] == two["version"] == on_ray["version"]
+    assert serial["figures"] == two["figures"] == on_ray["figures"]
+    assert len(serial["figures"]["trail"]["mixed_short"]) == 2

@@ -75,13 +75,13 @@ def test_stored_sweep_reports_load_and_write_back_the_same_json(name):
 
 
 def test_stored_reports_give_the_stored_report_files_byte_for_byte_and_their_figures(tmp_path):
-    write_trail_report(TrailReport.from_json(load("trail/trail.json")), tmp_path / "trail")
-    write_sweep_report(SweepReport.from_json(load("sweep_learned/sweep.json")), tmp_path / "sweep")
+    write_trail_report(TrailReport.from_json(load("history/trail/trail.json")), tmp_path / "trail")
+    write_sweep_report(SweepReport.from_json(load("history/sweep_learned/sweep.json")), tmp_path / "sweep")
     for folder, texts, figure in (
         ("trail", ["trail.json", "trail.csv", "trail.md"], "trail_paths"),
         ("sweep", ["sweep.json", "sweep.csv", "sweep.md"], "sweep"),
     ):
-        stored = RESULTS / ("sweep_learned" if folder == "sweep" else folder)
+        stored = RESULTS / "history" / ("sweep_learned" if folder == "sweep" else folder)
         for name in texts:
             written = (tmp_path / folder / name).read_bytes()
             if name.endswith(".json"):  # two additions: the version that wrote it, first, and the provenance
@@ -97,7 +97,7 @@ def test_stored_reports_give_the_stored_report_files_byte_for_byte_and_their_fig
 
 
 def test_a_run_judged_by_an_older_failure_rule_is_not_reused(tmp_path):
-    stored = load("trail/trail.json")["runs"][1]
+    stored = load("history/trail/trail.json")["runs"][1]
     spec = TrailRun(
         stored["policy"], stored["trail"], stored["seed"], stored["physics"], stored["checkpoint"]
     )
@@ -109,7 +109,7 @@ def test_a_run_judged_by_an_older_failure_rule_is_not_reused(tmp_path):
 
 
 def test_a_stored_run_of_the_same_spec_and_rule_is_reused_by_a_resumed_benchmark(tmp_path):
-    stored = load("trail/trail.json")["runs"][1]
+    stored = load("history/trail/trail.json")["runs"][1]
     spec = TrailRun(
         stored["policy"], stored["trail"], stored["seed"], stored["physics"], stored["checkpoint"]
     )
@@ -125,15 +125,15 @@ def test_a_stored_run_of_the_same_spec_and_rule_is_reused_by_a_resumed_benchmark
 
 
 def test_a_run_stored_before_the_digests_reads_with_empty_digests():
-    old = {k: v for k, v in load("trail/trail.json")["runs"][0].items() if k not in ("physics", "checkpoint")}
+    old = {k: v for k, v in load("history/trail/trail.json")["runs"][0].items() if k not in ("physics", "checkpoint")}
     run = TrailResult.from_json(old)
     assert (run.physics, run.checkpoint) == ("", "")
     assert run.reached_m == old["path"]["x_m"][-1]
 
 
 def test_records_survive_a_json_round_trip():
-    trail = TrailReport.from_json(load("trail/trail.json"))
-    sweep = SweepReport.from_json(load("sweep_learned/sweep.json"))
+    trail = TrailReport.from_json(load("history/trail/trail.json"))
+    sweep = SweepReport.from_json(load("history/sweep_learned/sweep.json"))
     wedge = WedgeReport(
         trail="course_gravel",
         seeds=1,
@@ -165,7 +165,7 @@ def test_a_failure_keeps_its_time_and_terrain_through_a_run_record():
 
 
 def test_bad_records_are_refused_naming_the_value():
-    data = load("trail/trail.json")["runs"][0]
+    data = load("history/trail/trail.json")["runs"][0]
     with pytest.raises(ValueError, match="'energy_j'"):
         TrailResult.from_json({k: v for k, v in data.items() if k != "energy_j"})
     with pytest.raises(ValueError, match="failures = 3 but the log holds 0"):
@@ -223,7 +223,7 @@ def test_a_sweep_counts_falls_by_cause_and_its_table_and_csv_name_them():
 
 
 def test_a_sweep_stored_before_fall_causes_were_kept_reads_and_writes_as_it_was():
-    data = load("sweep_learned/sweep.json")
+    data = load("history/sweep_learned/sweep.json")
     report = SweepReport.from_json(data)
     assert all(cell.fall_causes is None for cell in report.terrains.values())
     assert report.to_json() == data and "cause" not in sweep_csv(report).splitlines()[0]
@@ -282,7 +282,7 @@ def test_closed_loop_result_round_trips_and_refuses_a_failure_count_that_disagre
 def test_trail_summary_states_failures_per_km_with_their_interval_over_the_distance_walked():
     from semloco.bench.trail_report import format_trail, summarize
 
-    results = [TrailResult.from_json(r) for r in load("trail/trail.json")["runs"]]
+    results = [TrailResult.from_json(r) for r in load("history/trail/trail.json")["runs"]]
     rows = {row.policy: row for row in summarize(results)}
     fast, slow = rows["fixed-fast"], rows["fixed-slow"]
     walked_km = sum(r.reached_m - r.path.x_m[0] for r in results if r.policy == "fixed-fast") / 1e3
@@ -292,6 +292,6 @@ def test_trail_summary_states_failures_per_km_with_their_interval_over_the_dista
     # no failure: the rate is 0 and its interval's top the exact 3.69 / distance (95 %)
     assert slow.failures_per_km == slow.failures_per_km_low == 0.0
     assert slow.failures_per_km_high == pytest.approx(3.689 / slow.distance_km, rel=1e-3)
-    report = replace(TrailReport.from_json(load("trail/trail.json")), summary=tuple(rows.values()))
+    report = replace(TrailReport.from_json(load("history/trail/trail.json")), summary=tuple(rows.values()))
     text = format_trail(report)
     assert "failures per km (95 %)" in text and f"{fast.failures_per_km:.2f} (" in text

@@ -9,7 +9,7 @@ speeds (``speeds_mps``). `class_speeds_from_sweep` reads them from a safe-speed 
 (``semloco bench sweep --json``): per class, the safe speed that made the fastest progress.
 In vegetation that is not the fastest safe one: the layer drag holds a fast foot longer, and
 on the third calibration round's grass 0.75 m/s made 0.70 m/s of progress where 1.0 m/s made
-0.48 (`docs/results/sweep_round3`). Named ``field-planner:SWEEP_JSON`` in `make_policy`.
+0.48 (`docs/results/history/sweep_round3`). Named ``field-planner:SWEEP_JSON`` in `make_policy`.
 """
 
 from __future__ import annotations
