@@ -56,7 +56,7 @@ def a_wedge_run() -> WedgeResult:
     )
 
 
-@pytest.mark.parametrize("name", ["trail/trail.json", "trail/learned_seeds.json"])
+@pytest.mark.parametrize("name", ["history/trail/trail.json", "history/trail/learned_seeds.json"])
 def test_stored_trail_reports_load_and_write_back_the_same_json(name):
     data = load(name)
     report = TrailReport.from_json(data)
@@ -65,7 +65,9 @@ def test_stored_trail_reports_load_and_write_back_the_same_json(name):
     assert report.summary[0].policy == report.runs[0].policy
 
 
-@pytest.mark.parametrize("name", ["sweep.json", "sweep_moss.json", "sweep_learned/sweep.json"])
+@pytest.mark.parametrize(
+    "name", ["history/sweep.json", "history/sweep_moss.json", "history/sweep_learned/sweep.json"]
+)
 def test_stored_sweep_reports_load_and_write_back_the_same_json(name):
     data = load(name)
     report = SweepReport.from_json(data)
@@ -125,7 +127,11 @@ def test_a_stored_run_of_the_same_spec_and_rule_is_reused_by_a_resumed_benchmark
 
 
 def test_a_run_stored_before_the_digests_reads_with_empty_digests():
-    old = {k: v for k, v in load("history/trail/trail.json")["runs"][0].items() if k not in ("physics", "checkpoint")}
+    old = {
+        k: v
+        for k, v in load("history/trail/trail.json")["runs"][0].items()
+        if k not in ("physics", "checkpoint")
+    }
     run = TrailResult.from_json(old)
     assert (run.physics, run.checkpoint) == ("", "")
     assert run.reached_m == old["path"]["x_m"][-1]

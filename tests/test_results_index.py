@@ -15,10 +15,14 @@ def test_every_result_of_a_family_with_rounds_is_current_or_superseded_by_one_th
     superseded = index["superseded"]
     for path in current | set(superseded) | set(superseded.values()):
         assert (RESULTS / path).exists(), path
-    assert all(p.startswith("history/") for p in superseded) and not any(p.startswith("history/") for p in current)
+    assert all(p.startswith("history/") for p in superseded) and not any(
+        p.startswith("history/") for p in current
+    )
     assert all(target not in superseded for target in superseded.values())  # replaced by a current one
     listed = {p.split("/")[0] for p in current} | {p.split("/")[1] for p in superseded}
-    on_disk = {p.name for d in (RESULTS, RESULTS / "history") for p in d.iterdir() if p.name.startswith(FAMILIES)}
+    on_disk = {
+        p.name for d in (RESULTS, RESULTS / "history") for p in d.iterdir() if p.name.startswith(FAMILIES)
+    }
     assert on_disk - listed == set()
     readme = (RESULTS / "history" / "README.md").read_text()
     assert all(f"`{p.split('/', 1)[1]}`" in readme for p in superseded)
