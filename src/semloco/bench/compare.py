@@ -12,13 +12,12 @@ an exact rate-ratio test of the failures (`semloco.bench.stats`).
 
 from __future__ import annotations
 
-import json
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
 
-from semloco.bench.report import markdown_table
+from semloco.bench.report import markdown_table, read_report_json
 from semloco.bench.results import TrailReport, TrailResult
 from semloco.bench.stats import (
     Difference,
@@ -55,7 +54,7 @@ def load_result(path: Path | str) -> StoredResult:
     path = Path(path)
     suite_file = path / "suite.json" if path.is_dir() else path
     if suite_file.name == "suite.json" and suite_file.is_file():
-        data = json.loads(suite_file.read_text())
+        _, data = read_report_json(suite_file, "suite.json", "suite result")
         trails = data.get("figures", {}).get("trail", {})
         folder = suite_file.parent / "trail"
         return StoredResult(
@@ -73,12 +72,7 @@ def load_trail_report(path: Path | str) -> TrailReport:
     ValueError
         A path with no trail report, or a file that is not one.
     """
-    path = Path(path)
-    file = path / "trail.json" if path.is_dir() else path
-    try:
-        data = json.loads(file.read_text())
-    except (OSError, ValueError) as err:
-        raise ValueError(f"{path}: no readable trail report ({err})") from None
+    file, data = read_report_json(path, "trail.json", "trail report")
     try:
         return TrailReport.from_json(data)
     except (ValueError, TypeError, KeyError) as err:

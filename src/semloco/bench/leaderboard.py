@@ -8,21 +8,16 @@ made it. ``semloco report leaderboard DIR… --out docs/leaderboard.md`` writes 
 
 from __future__ import annotations
 
-import json
 from collections.abc import Sequence
 from pathlib import Path
 
+from semloco.bench.report import read_report_json
 from semloco.bench.suite import format_suite
 
 
 def load_suite_result(path: Path | str) -> dict:
     """A stored suite result: ``suite.json`` or its folder (`ValueError` for anything else)."""
-    path = Path(path)
-    file = path / "suite.json" if path.is_dir() else path
-    try:
-        data = json.loads(file.read_text())
-    except (OSError, ValueError) as err:
-        raise ValueError(f"{path}: no readable suite result ({err})") from None
+    file, data = read_report_json(path, "suite.json", "suite result")
     if not isinstance(data, dict) or "version" not in data or "figures" not in data:
         raise ValueError(f"{file}: not a suite result (no version or figures)")
     return data

@@ -32,6 +32,17 @@ def stamped(data: dict[str, Any]) -> dict[str, Any]:
     return {VERSION_KEY: __version__, **{k: v for k, v in data.items() if k != VERSION_KEY}}
 
 
+def read_report_json(path: Path | str, file_name: str, what: str) -> tuple[Path, Any]:
+    """A stored report's JSON: ``path`` itself, or ``path/file_name`` for a folder; returns the
+    file and its data. `ValueError` naming ``what`` (``"trail report"``) when it cannot be read."""
+    path = Path(path)
+    file = path / file_name if path.is_dir() else path
+    try:
+        return file, json.loads(file.read_text())
+    except (OSError, ValueError) as err:
+        raise ValueError(f"{path}: no readable {what} ({err})") from None
+
+
 def write_json(path: Path | str, data: dict[str, Any]) -> Path:
     """Write a benchmark's JSON file (`stamped`, indented by 2) at ``path``; returns it."""
     path = Path(path)
