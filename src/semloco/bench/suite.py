@@ -302,6 +302,8 @@ def suite_figures(reports: SuiteReports) -> dict[str, Any]:
                     "policy": s.policy,
                     "privileged": s.privileged,
                     "runs": s.runs,
+                    "completed": s.completed,
+                    "reached_m_min": s.reached_m_min,
                     "time_min": s.time_min_mean,
                     "time_min_low": s.time_min_low,
                     "time_min_high": s.time_min_high,
@@ -427,7 +429,7 @@ def _trail_table(trail: str, rows: list[dict[str, Any]]) -> str:
         [
             [
                 display_name(r["policy"]) + (" (privileged)" if r["privileged"] else ""),
-                f"{r['time_min']:.2f} ({r['time_min_low']:.2f} to {r['time_min_high']:.2f})",
+                _time(r),
                 r["failures"],
                 _per_km(r),
                 *paper_cells(r),
@@ -435,6 +437,16 @@ def _trail_table(trail: str, rows: list[dict[str, Any]]) -> str:
             for r in rows
         ],
     )
+
+
+def _time(row: dict[str, Any]) -> str:
+    """The mean time with its interval; ∞ where a run stopped before the end (its failure budget
+    spent), as the paper writes it."""
+    if row.get("completed", row["runs"]) < row["runs"]:
+        return (
+            f"∞ ({row['runs'] - row['completed']}/{row['runs']} stopped, at ≥ {row['reached_m_min']:.0f} m)"
+        )
+    return f"{row['time_min']:.2f} ({row['time_min_low']:.2f} to {row['time_min_high']:.2f})"
 
 
 def _per_km(row: dict[str, Any]) -> str:
