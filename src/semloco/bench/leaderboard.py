@@ -12,7 +12,7 @@ from collections.abc import Sequence
 from pathlib import Path
 
 from semloco.bench.report import read_report_json
-from semloco.bench.suite import format_suite
+from semloco.bench.suite_report import format_suite
 
 
 def load_suite_result(path: Path | str) -> dict:

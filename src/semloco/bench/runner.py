@@ -206,16 +206,8 @@ def run_all(
         raise ValueError("two runs share a name; their stored results would overwrite each other")
     run_dir = Path(run_dir) if run_dir is not None else None
     key_of = {i: run_key(s, args) for i, s in enumerate(specs)}
-    results: dict[int, dict] = {}
-    todo = []
-    for i, name in enumerate(slugs):
-        stored = load_stored(run_dir / f"{name}.json", key_of[i]) if run_dir else None
-        if stored is not None and result_type is not None:
-            stored = _as_record(result_type, stored)
-        if stored is not None:
-            results[i] = stored
-        else:
-            todo.append(i)
+    results = _stored_results(slugs, key_of, run_dir, result_type)
+    todo = [i for i in range(len(specs)) if i not in results]
 
     def done(i: int, result: Any) -> None:
         files = None
@@ -235,15 +227,31 @@ def run_all(
         for i in todo:
             done(i, fn(specs[i], *args))
     elif todo:
-        from semloco.bench.procs import reproducible_pool
-
-        # every run in a fresh, reproducible process whatever the worker count: serial and
-        # parallel runs give the same numbers
-        with reproducible_pool(workers) as pool:
-            futures = {pool.submit(fn, specs[i], *args): i for i in todo}
-            for fut in as_completed(futures):
-                done(futures[fut], fut.result())
+        _run_in_processes(fn, specs, todo, args, workers, done)
     return [results[i] for i in range(len(specs))]
+
+
+def _run_in_processes(fn, specs, todo, args, workers: int, done) -> None:
+    from semloco.bench.procs import reproducible_pool
+
+    # every run in a fresh, reproducible process whatever the worker count: serial and
+    # parallel runs give the same numbers
+    with reproducible_pool(workers) as pool:
+        futures = {pool.submit(fn, specs[i], *args): i for i in todo}
+        for fut in as_completed(futures):
+            done(futures[fut], fut.result())
+
+
+def _stored_results(slugs, key_of, run_dir: Path | None, result_type) -> dict[int, Any]:
+    """The runs already stored for their keys, by index (as ``result_type`` records if given)."""
+    results = {}
+    for i, name in enumerate(slugs):
+        stored = load_stored(run_dir / f"{name}.json", key_of[i]) if run_dir else None
+        if stored is not None and result_type is not None:
+            stored = _as_record(result_type, stored)
+        if stored is not None:
+            results[i] = stored
+    return results
 
 
 def _as_record(result_type: type[JsonRecord], stored: Any) -> JsonRecord | None:

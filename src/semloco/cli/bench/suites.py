@@ -44,7 +44,8 @@ def add_suite(bench) -> None:
 
 
 def _run_suite(args) -> int:
-    from semloco.bench.suite import format_suite, load_suite, run_suite
+    from semloco.bench.suite import load_suite, run_suite
+    from semloco.bench.suite_report import format_suite
     from semloco.bench.trail import progress_line
 
     load_suite(args.name, args.quick)  # an unknown suite fails before anything else
