@@ -12,6 +12,7 @@ nav:
   - Datasets: datasets.md
   - Training: learning.md
   - Benchmarks: benchmarks.md
+  - Leaderboard: leaderboard.md
   - Why the robot fails: failures.md
   - Command-line JSON: cli.md
   - The real A1: real_robot.md

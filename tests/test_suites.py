@@ -122,3 +122,11 @@ def test_a_partial_run_says_so_and_the_leaderboard_is_generated_from_stored_resu
 
         (tmp_path / "x.json").write_text("{}")
         load_suite_result(tmp_path / "x.json")
+
+
+def test_a_new_policy_is_placed_against_a_stored_suite_result(tiny, tmp_path, capsys):
+    run_suite(tiny, ["fixed-slow"], tmp_path / "board", parts=["trail"])
+    args = ["bench", "suite", str(tiny), "--parts", "trail", "--policies", "fixed:1.2"]
+    assert main([*args, "--out", str(tmp_path / "mine"), "--against", str(tmp_path / "board")]) == 0
+    out = capsys.readouterr().out
+    assert f"Against {tmp_path / 'board'}:" in out and "| fixed:1.2 / fixed-slow | 1 / 1 |" in out

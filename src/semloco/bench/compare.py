@@ -257,3 +257,20 @@ def comparison_json(verdict: Comparability, rows: Sequence[PolicyComparison]) ->
             for c in rows
         ],
     }
+
+
+def standing(mine: Path | str, baseline: Path | str) -> tuple[Comparability, tuple[PolicyComparison, ...]]:
+    """Where the policies of result ``mine`` stand against those of ``baseline`` (the
+    leaderboard's stored suite result, say): every policy of ``mine`` that ``baseline`` lacks,
+    against every policy of ``baseline``, trail by trail; nothing where the two are not
+    comparable (the verdict says why)."""
+    a, b = load_result(mine), load_result(baseline)
+    verdict = result_comparability(a, b)
+    if not verdict.comparable:
+        return verdict, ()
+    rows = []
+    for trail in (t for t in a.trails if t in b.trails):
+        theirs = list(dict.fromkeys(r.policy for r in b.trails[trail].runs))
+        ours = [p for p in dict.fromkeys(r.policy for r in a.trails[trail].runs) if p not in theirs]
+        rows.extend(compare_reports(a.trails[trail], b.trails[trail], [(p, q) for p in ours for q in theirs]))
+    return verdict, tuple(rows)

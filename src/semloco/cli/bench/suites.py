@@ -37,6 +37,10 @@ def add_suite(bench) -> None:
         "--quick", action="store_true",
         help="the suite's quick form: a small subset (each part's [PART.quick]) that checks a policy runs",
     )  # fmt: skip
+    p.add_argument(
+        "--against", type=Path, default=None, metavar="RESULT",
+        help="a stored suite result (docs/results/suites/paper-v1): where the policies it lacks stand",
+    )  # fmt: skip
     p.add_argument("--json", action="store_true")
     add_profile_option(p)
     cli_args.add_controller_option(p)
@@ -62,5 +66,20 @@ def _run_suite(args) -> int:
         parts=args.parts,
         quick=args.quick,
     )
-    print(json.dumps(data) if args.json else format_suite(data) + f"\nreport: {args.out}/suite.md")
+    if args.against is None:
+        print(json.dumps(data) if args.json else format_suite(data) + f"\nreport: {args.out}/suite.md")
+        return 0
+    from semloco.bench.compare import comparison_json, format_comparison, standing
+
+    verdict, rows = standing(args.out, args.against)
+    if args.json:
+        print(
+            json.dumps({**data, "against": {"result": str(args.against), **comparison_json(verdict, rows)}})
+        )
+        return 0
+    print(format_suite(data) + f"\nreport: {args.out}/suite.md\n")
+    if not verdict.comparable:
+        print(f"not comparable with {args.against}: " + "; ".join(verdict.reasons))
+    else:
+        print(f"Against {args.against}:\n\n" + format_comparison(rows))
     return 0
