@@ -9,6 +9,7 @@ from typing import TYPE_CHECKING, Any
 
 from semloco.bench.report import markdown_table
 from semloco.bench.stats import wilson
+from semloco.bench.sweep_report import PAPER_MAX_SAFE_SPEED_MPS
 
 if TYPE_CHECKING:
     from semloco.bench.field_results import FieldReport
@@ -85,7 +86,11 @@ def _sweep_figures(report: SweepReport) -> dict[str, Any]:
                     "falls_per_100m_high": fall.high_per_100m, "p_all_of_five": fall.p_all_of_five,
                 }),
             }  # fmt: skip
-        out[terrain] = {"max_safe_speed_mps": cell.max_safe_speed_mps, "speeds": rows}
+        out[terrain] = {
+            "max_safe_speed_mps": cell.max_safe_speed_mps,
+            "paper_max_safe_speed_mps": PAPER_MAX_SAFE_SPEED_MPS.get(terrain),
+            "speeds": rows,
+        }
     return out
 
 
@@ -130,11 +135,13 @@ def format_suite(data: dict[str, Any]) -> str:
         ), ""]  # fmt: skip
     if "sweep" in figures:
         lines += ["## Sweep", "", markdown_table(
-            ["class", "speed (m/s)", "success (Wilson 95 %)", "falls per 100 m (95 %)", "safe speed"],
+            ["class", "speed (m/s)", "success (Wilson 95 %)", "falls per 100 m (95 %)", "safe speed",
+             "paper's safe speed"],
             [[terrain, speed, f"{c['success_rate']:.2f} ({c['success_low']:.2f} to {c['success_high']:.2f})",
               "—" if "falls_per_100m" not in c else
               f"{c['falls_per_100m']:.2f} ({c['falls_per_100m_low']:.2f} to {c['falls_per_100m_high']:.2f})",
-              cell["max_safe_speed_mps"]]
+              cell["max_safe_speed_mps"],
+              "—" if cell.get("paper_max_safe_speed_mps") is None else cell["paper_max_safe_speed_mps"]]
              for terrain, cell in figures["sweep"].items() for speed, c in cell["speeds"].items()],
         ), ""]  # fmt: skip
     if "field" in figures:
