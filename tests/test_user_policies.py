@@ -114,14 +114,16 @@ def test_objects_given_twice_by_one_name_and_bad_actions_are_refused():
         broken({"proprio": np.zeros(38)}, {})
 
 
-def test_a_reset_that_takes_the_env_is_refused_to_a_policy_that_is_not_privileged():
+def test_a_reset_that_takes_the_env_and_an_object_that_is_no_policy_are_refused():
     class Nosy(Recorder):
         def reset(self, env):
             self.env = env
 
-    with pytest.raises(TypeError, match="reset\\(env\\) would hand the simulator"):
+    with pytest.raises(ValueError, match="reset\\(env\\) would hand the simulator"):
         as_policy(Nosy()).reset(object())
     as_policy(Nosy(privileged=True)).reset(object())  # a privileged one may look
+    with pytest.raises(ValueError, match="an object of type int is no policy\\(obs, info\\) callable"):
+        as_policy(3)
 
 
 def test_the_example_policies_walk_the_trail_bench_as_objects_and_as_specs_and_resume(tmp_path):

@@ -67,7 +67,8 @@ class UserPolicy(SkillPolicy):
 
     def __init__(self, inner: Any, name: str):
         if not callable(inner):
-            raise TypeError(f"policy {name!r}: a {type(inner).__name__} is not callable as policy(obs, info)")
+            kind = type(inner).__name__
+            raise ValueError(f"policy {name!r}: an object of type {kind} is no policy(obs, info) callable")
         super().__init__(name, GaitSelector())
         self.inner = inner
         self._hidden_keys: tuple[str, ...] = PRIVILEGED_INFO_KEYS
@@ -101,7 +102,7 @@ class UserPolicy(SkillPolicy):
             return
         takes_env = len(inspect.signature(reset).parameters) > 0
         if takes_env and not self.privileged:
-            raise TypeError(
+            raise ValueError(
                 f"policy {self.name!r}: reset(env) would hand the simulator to a policy that is not "
                 "privileged; define reset() without arguments, or declare privileged = True"
             )
