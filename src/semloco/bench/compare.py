@@ -28,6 +28,7 @@ from semloco.bench.stats import (
     poisson_rate,
     rate_ratio_test,
 )
+from semloco.bench.trail_report import run_digests
 
 PER_KM = 10.0
 """`RateInterval`'s per-100-m figures times this are per km."""
@@ -90,10 +91,6 @@ class Comparability:
         return not self.reasons
 
 
-def _digests(report: TrailReport, field_name: str) -> set[str]:
-    return {str(getattr(r, field_name) or "") for r in report.runs}
-
-
 def result_comparability(a: StoredResult, b: StoredResult) -> Comparability:
     """`comparability` of two stored results: their suite versions, then each trail in both
     (a suite against a single report: the trails they share)."""
@@ -114,9 +111,9 @@ def comparability(a: TrailReport, b: TrailReport) -> Comparability:
     if a.trail != b.trail:
         reasons.append(f"trail: {a.trail!r} against {b.trail!r}")
     for what, name in (("terrain physics digest", "physics"), ("controller settings digest", "controller")):
-        da, db = _digests(a, name), _digests(b, name)
+        da, db = run_digests(a, name), run_digests(b, name)
         if da != db:
-            reasons.append(f"{what}: {sorted(da)} against {sorted(db)}")
+            reasons.append(f"{what}: {da} against {db}")
     if a.profile != b.profile:
         reasons.append(f"robot profile: {a.profile!r} against {b.profile!r}")
     if a.steering != b.steering:

@@ -102,7 +102,7 @@ def run_one(run: FieldRun, max_failures: int = 10, max_episode_s: float | None =
     """Walk ``run.field`` with ``run.policy`` to its goal; the run's result."""
     from semloco.envs import make_field_env
 
-    policy = PolicyChoice.of_run(run.policy, run.instance).build(run.seed)
+    policy = PolicyChoice(run.policy, run.checkpoint, run.instance).build(run.seed)
     env = make_field_env(
         field=run.field,
         max_failures=max_failures,

@@ -32,15 +32,13 @@ class PolicyChoice:
 
     @classmethod
     def of(cls, policy: str | Any) -> PolicyChoice:
-        """The choice of a spec (its kind resolved, its file digested) or of a policy object."""
+        """The choice of a spec (its kind resolved, its file digested) or of a policy object; a
+        choice made already as it is."""
+        if isinstance(policy, PolicyChoice):
+            return policy
         if isinstance(policy, str):
             return cls(policy, policy_info(policy).checkpoint_digest())
         return cls(policy_name(policy), _object_digest(policy), policy)
-
-    @classmethod
-    def of_run(cls, name: str, instance: Any) -> PolicyChoice:
-        """The choice a run spec holds (its policy name, and the object if one was handed in)."""
-        return cls(name, "", instance)
 
     def build(self, seed: int = 0) -> SkillPolicy:
         """The policy a run walks with: built from the spec, or a deep copy of the object."""
@@ -64,7 +62,7 @@ def policy_choices(
 
     Parameters
     ----------
-    policies : specs and policy objects.
+    policies : specs, policy objects and choices made already (kept as they are).
     check : build each once (an unknown spec, a bad checkpoint or a plug-in factory that fails
         raises here, before any walking).
     picklable : the runs go to other processes: an object that does not pickle is refused.

@@ -80,10 +80,10 @@ def trail_runs(
     steering: str = "operator",
     controller_config: ControllerConfig | None = None,
 ) -> list[TrailRun]:
-    """Every policy (a spec, or a policy object: `semloco.bench.policy_specs`) × ``repeats``
-    seeds on ``trail`` as run specs, with the digests they are stored by: a run walked with
-    other terrain physics, another checkpoint under the same file name or other controller
-    settings is walked again, not reused."""
+    """Every policy (a spec, a policy object or a `PolicyChoice`, `semloco.bench.policy_specs`)
+    × ``repeats`` seeds on ``trail`` as run specs, with the digests they are stored by: a run
+    walked with other terrain physics, another checkpoint under the same file name or other
+    controller settings is walked again, not reused."""
     choices = policy_choices(policies)
     physics = physics_digest(trail)
     controller = controller_for_runs(controller_config)
@@ -110,7 +110,7 @@ def run_one(run: TrailRun, max_failures: int = 50, max_episode_s: float | None =
     from semloco.envs.tasks import TRAIL_END_MARGIN_M
     from semloco.envs.wrappers import RecoverFromFailures
 
-    policy = PolicyChoice.of_run(run.policy, run.instance).build(run.seed)
+    policy = PolicyChoice(run.policy, run.checkpoint, run.instance).build(run.seed)
     # a policy that reads no image gets none: the frame is most of a step's cost outside the
     # controller, and the physics does not depend on rendering
     base = make_terrain_env(
@@ -216,8 +216,8 @@ def run_trail_bench(
     robot_profile(profile)  # an unknown profile too (an unknown steering: building the specs)
     inline = workers == 1 if inline is None else inline
     # an unknown name, a bad checkpoint or an object that cannot travel fails here
-    policy_choices(policies, check=True, picklable=not inline or ray_address is not None)
-    specs = trail_runs(policies, trail, repeats, profile, steering, controller_config)
+    choices = policy_choices(policies, check=True, picklable=not inline or ray_address is not None)
+    specs = trail_runs(choices, trail, repeats, profile, steering, controller_config)
     runs = run_specs(
         run_one,
         specs,

@@ -269,6 +269,12 @@ def write_trail_report(report: TrailReport, out: Path) -> None:
     )
 
 
+def run_digests(report: TrailReport, key: str) -> list[str]:
+    """The distinct values of a digest its runs are keyed by (``"physics"``, ``"controller"``),
+    sorted; "" for runs stored before it was kept."""
+    return sorted({str(getattr(r, key) or "") for r in report.runs})
+
+
 def trail_settings(report: TrailReport) -> dict[str, Any]:
     """What a trail report's numbers depend on beside the policies, from its runs: the trail,
     its physics digests, the controller settings digests, the robot profile and the steering
@@ -278,8 +284,8 @@ def trail_settings(report: TrailReport) -> dict[str, Any]:
 
     return {
         "trail": report.trail,
-        "physics": sorted({r.physics for r in report.runs}),
-        "controller": sorted({r.controller or "" for r in report.runs}),
+        "physics": run_digests(report, "physics"),
+        "controller": run_digests(report, "controller"),
         "profile": report.profile,
         "steering": report.steering,
         "catalogue": catalogue_digest(list(load_catalogue().values())),

@@ -420,11 +420,11 @@ class FieldLayout:
         width_m, depth_m = self.spec.size_m
         nx, ny = math.ceil(width_m / LAYER_PATCH_M - 1e-9), math.ceil(depth_m / LAYER_PATCH_M - 1e-9)
         table = np.zeros((ny, nx, 7))
+        rows = {n: _layer_rows([self.catalogue[n]])[0] for n in self.spec.terrains()}
         for iy in range(ny):
             for ix in range(nx):
-                centre = ((ix + 0.5) * LAYER_PATCH_M, (iy + 0.5) * LAYER_PATCH_M)
-                cls = self.catalogue[self.spec.terrain_at(*centre)]
-                c, _, catch = _layer_rows([cls])[0]
+                name = self.spec.terrain_at((ix + 0.5) * LAYER_PATCH_M, (iy + 0.5) * LAYER_PATCH_M)
+                cls, (c, _, catch) = self.catalogue[name], rows[name]
                 h = patch_layer_height(cls, self.seed, iy * nx + ix)
                 table[iy, ix, [0, 1, 2, 5]] = c, h, max(h, 1e-6), catch
         starts = np.arange(max(nx, ny)) * LAYER_PATCH_M

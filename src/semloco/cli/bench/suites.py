@@ -48,11 +48,10 @@ def add_suite(bench) -> None:
 
 
 def _run_suite(args) -> int:
-    from semloco.bench.suite import load_suite, run_suite
+    from semloco.bench.suite import run_suite
     from semloco.bench.suite_report import format_suite
     from semloco.bench.trail import progress_line
 
-    load_suite(args.name, args.quick)  # an unknown suite fails before anything else
     data = run_suite(
         args.name,
         policy_list(args.policies),
