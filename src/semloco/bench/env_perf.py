@@ -16,6 +16,7 @@ def run_env_perf(
     resets: int = 3,
     camera: bool = True,
     profile: str = DEFAULT_PROFILE,
+    looks: str = "plain",
 ) -> dict:
     """Build the env, time ``resets`` resets (at different places along the trail) and
     ``steps`` skill-level steps (1/3 s of control plus one 424×240 camera frame each).
@@ -27,6 +28,8 @@ def run_env_perf(
     speed_mps : the commanded forward speed of every step.
     resets : resets to time (≥ 1), spread along the trail.
     camera : render the front camera; False times the physics and control alone.
+    profile : the simulated robot.
+    looks : the camera's range of looks (`semloco.envs.looks`).
 
     Returns
     -------
@@ -39,7 +42,7 @@ def run_env_perf(
     if steps < 1 or resets < 1:
         raise ValueError(f"bench env needs steps ≥ 1 and resets ≥ 1, got steps={steps}, resets={resets}")
     t0 = time.perf_counter()
-    env = make_terrain_env(trail=trail, camera=camera, profile=profile)
+    env = make_terrain_env(trail=trail, camera=camera, profile=profile, looks=looks)
     build_s = time.perf_counter() - t0
     try:
         reset_s = []
@@ -75,4 +78,55 @@ def run_env_perf(
         "resets": resets,
         "camera": bool(camera),
         "profile": profile,
+        "looks": looks,
+    }
+
+
+def run_looks_cost(
+    looks: tuple[str, ...] = ("plain", "train", "heldout"),
+    trail: str = "paper_test_trail",
+    steps: int = 30,
+    speed_mps: float = 1.0,
+    profile: str = DEFAULT_PROFILE,
+) -> dict:
+    """The camera env's step under each range of looks, timed side by side: one env per
+    range, their steps interleaved (a step of each in turn), so a shared machine's load falls
+    on all alike; the medians and their ratios to the first range's.
+
+    Returns
+    -------
+    dict
+        ``step_ms_median`` and ``ratio`` per range (``ratio`` to ``looks[0]``), with the
+        settings.
+    """
+    from semloco.envs import make_terrain_env
+
+    if steps < 1 or len(looks) < 2:
+        raise ValueError(f"timing looks side by side needs steps ≥ 1 and two ranges, got {steps}, {looks}")
+    envs = {name: make_terrain_env(trail=trail, profile=profile, looks=name) for name in looks}
+    times: dict[str, list[float]] = {name: [] for name in looks}
+    action = np.array([speed_mps, 0.0], np.float32)
+    try:
+        for env in envs.values():
+            env.reset(seed=0)
+            env.step(action)  # the first frame uploads every texture: not a step's cost
+        for _ in range(steps):
+            for name, env in envs.items():
+                t0 = time.perf_counter()
+                _, _, terminated, truncated, _ = env.step(action)
+                times[name].append(time.perf_counter() - t0)
+                if terminated or truncated:
+                    env.reset(seed=0)
+    finally:
+        for env in envs.values():
+            env.close()
+    medians = {name: 1e3 * float(np.median(t)) for name, t in times.items()}
+    base = medians[looks[0]]
+    return {
+        "trail": trail,
+        "steps": steps,
+        "speed_mps": speed_mps,
+        "profile": profile,
+        "camera": True,
+        "looks": {name: {"step_ms_median": medians[name], "ratio": medians[name] / base} for name in looks},
     }

@@ -31,8 +31,9 @@ import numpy as np
 
 from semloco.bench.field_results import FieldReport, FieldResult, FieldSummary
 from semloco.bench.policy_specs import PolicyChoice, policy_choices
-from semloco.bench.report import markdown_table, profile_note, profile_suffix, write_report
-from semloco.bench.runner import NOT_KEYED, controller_for_runs, run_specs, spec_fields
+from semloco.bench.report import looks_suffix, markdown_table, profile_note, profile_suffix, write_report
+from semloco.bench.runner import KEYED_OFF_DEFAULT, NOT_KEYED, controller_for_runs, run_specs, spec_fields
+from semloco.envs.looks import looks_key, looks_of_key
 from semloco.robot.profiles import DEFAULT_PROFILE, robot_profile
 from semloco.sim.failures import Failure
 from semloco.terrain.seeds import EVALUATION
@@ -66,6 +67,8 @@ class FieldRun:
     controller: ControllerConfig | None = None  # None: the env's default (`controller_for_runs`)
     # a policy object handed in from Python (keyed by ``policy``, its name, and ``checkpoint``)
     instance: Any = field(default=None, compare=False, repr=False, metadata={NOT_KEYED: True})
+    # the camera's range of looks, as `semloco.envs.looks.looks_key` (its name and the ranges' digest)
+    looks: str = field(default="plain", metadata={KEYED_OFF_DEFAULT: True})
 
     def __post_init__(self):
         if self.terrain_seed is None:
@@ -75,7 +78,8 @@ class FieldRun:
     @property
     def slug(self) -> str:
         name = re.sub(r"[^A-Za-z0-9_.-]+", "_", self.policy.replace("/", "_"))[-80:]
-        return f"{name}-{Path(self.field).stem}{profile_suffix(self.profile)}-seed{self.seed}"
+        suffix = profile_suffix(self.profile) + looks_suffix(self.looks)
+        return f"{name}-{Path(self.field).stem}{suffix}-seed{self.seed}"
 
 
 def field_digest(field_name: str) -> str:
@@ -113,6 +117,7 @@ def run_one(run: FieldRun, max_failures: int = 10, max_episode_s: float | None =
         max_episode_s=max_episode_s,
         profile=run.profile,
         controller_config=run.controller,
+        looks=looks_of_key(run.looks),
     )
     t0 = time.perf_counter()
     try:
@@ -176,6 +181,30 @@ def summarize(results: Sequence[FieldResult]) -> tuple[FieldSummary, ...]:
     return tuple(rows)
 
 
+def field_runs(choices, fields, repeats: int, profile: str, controller_config, looks: str) -> list[FieldRun]:
+    """Every field × policy (`PolicyChoice`) × ``repeats`` seeds as run specs, with the digests
+    they are stored by (the field's physics, the checkpoint, the controller, the looks)."""
+    physics = {f: field_digest(f) for f in fields}
+    controller = controller_for_runs(controller_config)
+    key = looks_key(looks)
+    return [
+        FieldRun(
+            c.name,
+            f,
+            seed,
+            physics[f],
+            c.digest,
+            profile=profile,
+            controller=controller,
+            instance=c.instance,
+            looks=key,
+        )
+        for f in fields
+        for c in choices
+        for seed in range(repeats)
+    ]
+
+
 def run_field_bench(
     policies: Sequence[str | Any],
     fields: Sequence[str] = FIELDS,
@@ -189,13 +218,14 @@ def run_field_bench(
     profile: str = DEFAULT_PROFILE,
     controller_config: ControllerConfig | None = None,
     inline: bool | None = None,
+    looks: str = "plain",
 ) -> FieldReport:
     """Every policy × field × ``repeats`` seeds; with ``out``, runs stored in ``out/runs/``
     (resume) and the report and paths figure written there. Fields, policies and the profile
     are checked before any walking. ``controller_config``: the controller's settings (None:
     the env's defaults); they, the profile, the field's physics and the policy's checkpoint
-    are part of every stored run's key. ``policies`` (specs or policy objects) and ``inline``
-    as in `semloco.bench.trail.run_trail_bench`."""
+    are part of every stored run's key. ``policies`` (specs or policy objects), ``inline`` and
+    ``looks`` (the camera's range of looks, also keyed) as in `semloco.bench.trail.run_trail_bench`."""
     from semloco.terrain.field import load_field
 
     if repeats < 1 or workers < 1:
@@ -208,16 +238,7 @@ def run_field_bench(
     inline = workers == 1 if inline is None else inline
     # an unknown name, a bad checkpoint or an object that cannot travel fails here
     choices = policy_choices(policies, check=True, picklable=not inline or ray_address is not None)
-    physics = {f: field_digest(f) for f in fields}
-    controller = controller_for_runs(controller_config)
-    specs = [
-        FieldRun(
-            c.name, f, seed, physics[f], c.digest, profile=profile, controller=controller, instance=c.instance
-        )
-        for f in fields
-        for c in choices
-        for seed in range(repeats)
-    ]
+    specs = field_runs(choices, fields, repeats, profile, controller_config, looks)
     runs = run_specs(
         run_one,
         specs,
@@ -231,6 +252,7 @@ def run_field_bench(
     )
     report = FieldReport(
         profile=profile,
+        looks=None if looks == "plain" else looks,
         repeats=repeats,
         fields=tuple(fields),
         policies=tuple(c.name for c in choices),

@@ -65,6 +65,8 @@ class FieldReport(JsonRecord):
     """``semloco bench field``: every field × policy × seed."""
 
     profile: str
+    # the range of looks the camera saw (`semloco.envs.looks`); None: the plain look
+    looks: str | None = field(default=None, metadata={OMIT_NONE: True})
     repeats: int
     fields: tuple[str, ...]
     policies: tuple[str, ...]

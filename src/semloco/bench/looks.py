@@ -5,6 +5,12 @@ given terrain seed), cuts the crop the speed policy looks at (the bottom trapezo
 box, ≈ 0.5–0.9 m ahead), and trains a small softmax classifier on colour-histogram and
 texture-energy features from renders with some seeds; accuracy is measured on renders with
 *other* seeds (other bumps, texture instances and tints).
+
+Under a range of looks (`semloco.envs.looks`) the classifier is trained on the training range
+(never on held-out looks) and, for ``looks="heldout"``, tested on both ranges, so held-out
+accuracy stands beside the accuracy on unseen seeds of the looks it was trained on. A crop
+is the frame the camera delivers (exposure settled on the view, white balance, noise, JPEG;
+the robot stands, so no motion blur).
 """
 
 from __future__ import annotations
@@ -40,8 +46,10 @@ def render_crops(
     names: list[str] | None = None,
     progress=None,
     image_size: tuple[int, int] = (424, 240),
+    looks: str = "plain",
 ):
-    """Front-camera features at ``per_class`` positions per class, for each terrain seed."""
+    """Front-camera features at ``per_class`` positions per class, for each terrain seed,
+    under ``looks``."""
     from semloco.envs import make_terrain_env
     from semloco.robot.a1 import PLACE_HEIGHT_M
 
@@ -49,7 +57,7 @@ def render_crops(
     trail = class_trail(names)
     X, y = [], []
     for seed in seeds:
-        env = make_terrain_env(trail=trail, terrain_seed=seed, image_size=image_size)
+        env = make_terrain_env(trail=trail, terrain_seed=seed, image_size=image_size, looks=looks)
         rng = np.random.default_rng(seed)
         try:
             for ci, _name in enumerate(names):
@@ -65,13 +73,58 @@ def render_crops(
                         ),
                         base_quat_wxyz=_yaw_quat(rng.uniform(-0.2, 0.2)),
                     )
-                    X.append(crop_features(env.camera.read().rgb))
+                    X.append(crop_features(_delivered_frame(env)))
                     y.append(ci)
                 if progress:
                     progress(seed, _name)
         finally:
             env.close()
     return np.array(X), np.array(y)
+
+
+CONTACT_SHEET_LOOKS = (
+    ("plain", 1), ("train", 1), ("train", 2), ("train", 3), ("heldout", 2_000_000_001),
+    ("heldout", 2_000_000_002), ("heldout", 2_000_000_003),
+)  # fmt: skip
+"""The contact sheet's columns: (range of looks, terrain seed); training looks on
+demonstration seeds, held-out looks on evaluation seeds, as they are used."""
+
+
+def contact_sheet_frames(
+    columns=CONTACT_SHEET_LOOKS, names: list[str] | None = None, image_size: tuple[int, int] = (424, 240)
+) -> tuple[dict[str, list[np.ndarray]], list[str]]:
+    """The front camera's delivered frame of every class under each column's look (the robot
+    standing 2.5 m into the class's stretch); the frames per class and the column titles."""
+    from semloco.envs import make_terrain_env
+    from semloco.robot.a1 import PLACE_HEIGHT_M
+
+    names = names or list(load_catalogue())
+    trail = class_trail(names)
+    frames: dict[str, list[np.ndarray]] = {n: [] for n in names}
+    titles = []
+    for looks, seed in columns:
+        env = make_terrain_env(trail=trail, terrain_seed=seed, image_size=image_size, looks=looks)
+        try:
+            for ci, name in enumerate(names):
+                x = ci * STRETCH_M + 2.5
+                z = float(env.world.ground_height(np.array([x]), np.zeros(1))[0]) + PLACE_HEIGHT_M
+                env.world.reset(x, 0.0)
+                env.robot.reset(base_pos_m=(x, 0.0, z), base_quat_wxyz=(1.0, 0.0, 0.0, 0.0))
+                frames[name].append(_delivered_frame(env))
+        finally:
+            env.close()
+        titles.append(f"{looks} (seed {seed})" if looks == "plain" else f"{looks}, seed {seed}")
+    return frames, titles
+
+
+def _delivered_frame(env) -> np.ndarray:
+    """The frame the camera delivers of the view it stands at (its exposure settled on it)."""
+    raw = env.camera.read().rgb
+    imaging = env.backend.imaging
+    if imaging is None:
+        return raw
+    imaging.settle(raw)
+    return imaging.apply(raw)
 
 
 def _yaw_quat(yaw: float) -> tuple[float, float, float, float]:
@@ -108,26 +161,51 @@ def run_looks(
     test_seeds: int = 2,
     progress=None,
     image_size: tuple[int, int] = (424, 240),
+    looks: str = "plain",
 ) -> dict:
-    """Train on ``train_seeds`` terrain seeds, test on ``test_seeds`` others; returns accuracy."""
+    """Train on ``train_seeds`` terrain seeds, test on ``test_seeds`` others; returns accuracy.
+
+    ``looks``: ``"plain"`` trains and tests on the plain look; ``"train"`` on the training
+    range; ``"heldout"`` trains on the training range and tests on both (``accuracy`` is the
+    held-out one, ``accuracy_by_looks`` has both).
+    """
+    from semloco.envs.looks import check_looks
+
+    check_looks(looks)
     names = list(load_catalogue())
     started = time.perf_counter()
     per_seed = max(1, renders_per_class // (train_seeds + test_seeds))
-    Xtr, ytr = render_crops(list(range(train_seeds)), per_seed, names, progress, image_size)
-    Xte, yte = render_crops(list(range(100, 100 + test_seeds)), per_seed, names, progress, image_size)
+    trained_on = "plain" if looks == "plain" else "train"
+    tested_on = [trained_on] if looks != "heldout" else ["train", "heldout"]
+    Xtr, ytr = render_crops(list(range(train_seeds)), per_seed, names, progress, image_size, trained_on)
     predict = train_softmax(Xtr, ytr, len(names))
-    pred = predict(Xte)
-    confusion = np.zeros((len(names), len(names)), int)
-    np.add.at(confusion, (yte, pred), 1)
+    test_seed_list = list(range(100, 100 + test_seeds))
+    scores = {}
+    for test_looks in tested_on:
+        Xte, yte = render_crops(test_seed_list, per_seed, names, progress, image_size, test_looks)
+        scores[test_looks] = _scores(names, yte, predict(Xte))
+    main = scores[tested_on[-1]]
     return {
         "classes": names,
+        "looks": looks,
+        "trained_on_looks": trained_on,
         "renders_per_class": per_seed * (train_seeds + test_seeds),
         "train_renders": len(ytr),
         "test_renders": len(yte),
-        "accuracy": float((pred == yte).mean()),
+        **main,
+        "accuracy_by_looks": {k: v["accuracy"] for k, v in scores.items()},
+        "per_class_accuracy_by_looks": {k: v["per_class_accuracy"] for k, v in scores.items()},
+        "wall_s": time.perf_counter() - started,
+    }
+
+
+def _scores(names: list[str], truth: np.ndarray, pred: np.ndarray) -> dict:
+    confusion = np.zeros((len(names), len(names)), int)
+    np.add.at(confusion, (truth, pred), 1)
+    return {
+        "accuracy": float((pred == truth).mean()),
         "per_class_accuracy": {
             n: float(confusion[i, i] / max(confusion[i].sum(), 1)) for i, n in enumerate(names)
         },
         "confusion": confusion.tolist(),
-        "wall_s": time.perf_counter() - started,
     }

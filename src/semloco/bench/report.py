@@ -64,6 +64,13 @@ def steering_note(steering: str | None) -> str:
     return ", steered by the operator" if steering == "operator" else ", steered by the policies' odometry"
 
 
+def looks_suffix(looks: str) -> str:
+    """``"-heldout"`` in a stored run's file name for runs under a range of looks (``looks``:
+    its name or its `semloco.envs.looks.looks_key`); "" for the plain look."""
+    name = looks.split(":", 1)[0]
+    return "" if name == "plain" else f"-{name}"
+
+
 def profile_suffix(profile: str) -> str:
     """``"-ideal"`` in a stored run's file name for a non-default robot profile, so runs of
     two robots can share a folder; "" for the default one."""

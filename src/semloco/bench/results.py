@@ -43,7 +43,7 @@ class TrailPath(JsonRecord):
 class TrailResult(JsonRecord):
     """One policy on one trail instance (`semloco.bench.trail.run_one`).
 
-    The fields up to ``controller`` are the run's spec as its stored key holds it
+    The fields up to ``looks`` are the run's spec as its stored key holds it
     (`semloco.bench.trail.TrailRun`, `semloco.bench.runner.spec_fields`; ``terrain_seed``, the
     terrain seed the run walked, is None in runs stored before it was kept; ``controller``, the
     digest of the controller settings, in runs stored before they were keyed). ``failures`` is
@@ -64,6 +64,8 @@ class TrailResult(JsonRecord):
     # who steered (`semloco.bench.trail.STEERING`); None: stored before it was chosen (odometry)
     steering: str | None = field(default=None, metadata={OMIT_NONE: True})
     controller: str | None = field(default=None, metadata={OMIT_NONE: True})
+    # the camera's range of looks (`semloco.envs.looks.looks_key`); None: the plain look
+    looks: str | None = field(default=None, metadata={OMIT_NONE: True})
     trail_length_m: float
     completed: bool
     traversal_time_s: float
@@ -154,6 +156,8 @@ class TrailReport(JsonRecord):
     )  # None: stored before profiles (ideal)
     # who steered every run (`semloco.bench.trail.STEERING`); None: before it was chosen (odometry)
     steering: str | None = field(default=None, metadata={OMIT_NONE: True})
+    # the range of looks the camera saw (`semloco.envs.looks`); None: the plain look
+    looks: str | None = field(default=None, metadata={OMIT_NONE: True})
     repeats: int
     workers: int
     wall_s: float
@@ -416,6 +420,8 @@ class UnseenReport(JsonRecord):
     profile: str
     # who steered (`semloco.bench.trail.STEERING`); None: before it was chosen (odometry)
     steering: str | None = field(default=None, metadata={OMIT_NONE: True})
+    # the range of looks the camera saw (`semloco.envs.looks`); None: the plain look
+    looks: str | None = field(default=None, metadata={OMIT_NONE: True})
     repeats: int
     rows: tuple[UnseenRow, ...]
     wall_s: float

@@ -92,15 +92,23 @@ NOT_KEYED = "not_keyed"
 from Python: it is keyed by its name and digest, fields that are keyed)."""
 
 
+KEYED_OFF_DEFAULT = "keyed_off_default"
+"""Metadata flag of a run spec's field that its stored key holds only when it differs from the
+field's default: a setting added after runs were stored (the camera's looks) leaves the keys of
+runs made without it as they were, so they are reused."""
+
+
 def spec_fields(spec: Any) -> dict[str, Any]:
     """A run spec's fields as its stored key holds them: a nested settings dataclass by its
     `semloco.config.settings_digest`, every other value as it is; fields marked `NOT_KEYED`
-    left out."""
+    left out, and those marked `KEYED_OFF_DEFAULT` while at their default."""
     out = {}
     for f in fields(spec):
         if f.metadata.get(NOT_KEYED):
             continue
         value = getattr(spec, f.name)
+        if f.metadata.get(KEYED_OFF_DEFAULT) and value == f.default:
+            continue
         out[f.name] = settings_digest(value) if is_dataclass(value) else value
     return out
 

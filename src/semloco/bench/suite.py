@@ -130,8 +130,12 @@ def _part_settings(
     return settings
 
 
-def suite_version(suite: Suite, profile: str, controller_config: ControllerConfig | None = None) -> str:
-    """``NAME+digest`` of everything that changes the suite's numbers (the module docstring)."""
+def suite_version(
+    suite: Suite, profile: str, controller_config: ControllerConfig | None = None, looks: str = "plain"
+) -> str:
+    """``NAME+digest`` of everything that changes the suite's numbers (the module docstring);
+    ``looks``, the camera's range of looks, enters it by its `semloco.envs.looks.looks_key`
+    (the plain look adds nothing, so versions from before the ranges stand)."""
     from semloco.bench.field import field_digest
     from semloco.bench.runner import controller_for_runs, physics_digest
     from semloco.config import settings_digest
@@ -156,6 +160,10 @@ def suite_version(suite: Suite, profile: str, controller_config: ControllerConfi
         "failure_rule": EnvConfig().failure_rule(),
         "seeds": [EVALUATION.seed(0), CALIBRATION.seed(0)],
     }
+    if looks != "plain":
+        from semloco.envs.looks import looks_key
+
+        everything["looks"] = looks_key(looks)
     text = json.dumps(everything, sort_keys=True, default=str)
     return f"{suite.name}+{hashlib.sha256(text.encode()).hexdigest()[:12]}"
 
@@ -172,6 +180,7 @@ def run_suite(
     inline: bool | None = None,
     parts: Sequence[str] | None = None,
     quick: bool = False,
+    looks: str = "plain",
 ) -> dict[str, Any]:
     """Run every part of a suite for ``policies`` (specs or policy objects); write
     ``out/suite.json`` and ``out/suite.md``; return the suite's JSON.
@@ -181,9 +190,12 @@ def run_suite(
     ``inline`` as in `semloco.bench.trail.run_trail_bench`. ``parts`` runs only those of the
     suite's parts (None: all); the JSON's ``"parts_missing"`` names the others, so a partial
     result says it is one (a later call with every part completes it from the stored runs).
-    ``quick`` runs the suite's quick form (`load_suite`), a version of its own.
+    ``quick`` runs the suite's quick form (`load_suite`), a version of its own. ``looks`` is
+    the camera's range of looks for the parts that walk a policy (the sweep walks without a
+    camera); a range other than plain is a version of its own.
     """
     from semloco.bench.policy_specs import policy_choices
+    from semloco.envs.looks import check_looks
     from semloco.robot.profiles import DEFAULT_PROFILE, robot_profile
 
     suite = load_suite(name_or_path, quick)
@@ -194,6 +206,7 @@ def run_suite(
     chosen = Suite(suite.name, suite.description, {p: s for p, s in suite.parts.items() if p in wanted}, "")
     profile = profile or DEFAULT_PROFILE
     robot_profile(profile)
+    check_looks(looks)
     names = [c.name for c in policy_choices(policies, check=True)]  # bad policies fail here
     out = Path(out)
     kw = {
@@ -202,17 +215,19 @@ def run_suite(
         "profile": profile,
         "controller_config": controller_config,
     }
+    walked = {**kw, "looks": looks}  # the parts that walk a policy see the looks
     reports = SuiteReports(
-        trail=_trail_part(chosen, policies, out, progress, inline, kw),
-        unseen=_unseen_part(chosen, policies, out, progress, inline, kw),
+        trail=_trail_part(chosen, policies, out, progress, inline, walked),
+        unseen=_unseen_part(chosen, policies, out, progress, inline, walked),
         sweep=_sweep_part(chosen, out, inline, kw),
-        field=_field_part(chosen, policies, out, inline, kw),
+        field=_field_part(chosen, policies, out, inline, walked),
     )
     data = {
         "suite": suite.name,
-        "version": suite_version(suite, profile, controller_config),
+        "version": suite_version(suite, profile, controller_config, looks),
         "description": suite.description,
         "profile": profile,
+        **({} if looks == "plain" else {"looks": looks}),
         "policies": names,
         "parts_missing": [p for p in suite.parts if p not in wanted],
         "figures": suite_figures(reports),

@@ -30,11 +30,19 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from semloco.bench.policy_specs import PolicyChoice, policy_choices
-from semloco.bench.report import profile_suffix
+from semloco.bench.report import looks_suffix, profile_suffix
 from semloco.bench.results import TrailPath, TrailReport, TrailResult
-from semloco.bench.runner import NOT_KEYED, controller_for_runs, physics_digest, run_specs, spec_fields
+from semloco.bench.runner import (
+    KEYED_OFF_DEFAULT,
+    NOT_KEYED,
+    controller_for_runs,
+    physics_digest,
+    run_specs,
+    spec_fields,
+)
 from semloco.bench.steering import STEERING, operator_steers
 from semloco.bench.trail_report import summarize, write_trail_report
+from semloco.envs.looks import looks_key, looks_of_key
 from semloco.robot.profiles import DEFAULT_PROFILE, robot_profile
 from semloco.sim.failures import Failure
 from semloco.terrain.seeds import EVALUATION
@@ -58,6 +66,8 @@ class TrailRun:
     controller: ControllerConfig | None = None  # None: the env's default (`controller_for_runs`)
     # a policy object handed in from Python (keyed by ``policy``, its name, and ``checkpoint``)
     instance: Any = field(default=None, compare=False, repr=False, metadata={NOT_KEYED: True})
+    # the camera's range of looks, as `semloco.envs.looks.looks_key` (its name and the ranges' digest)
+    looks: str = field(default="plain", metadata={KEYED_OFF_DEFAULT: True})
 
     def __post_init__(self):
         if self.terrain_seed is None:
@@ -69,7 +79,8 @@ class TrailRun:
     @property
     def slug(self) -> str:
         name = re.sub(r"[^A-Za-z0-9_.-]+", "_", self.policy.replace("/", "_"))[-80:]
-        return f"{name}-{Path(self.trail).stem}{profile_suffix(self.profile)}-seed{self.seed}"
+        suffix = profile_suffix(self.profile) + looks_suffix(self.looks)
+        return f"{name}-{Path(self.trail).stem}{suffix}-seed{self.seed}"
 
 
 def trail_runs(
@@ -79,14 +90,16 @@ def trail_runs(
     profile: str = DEFAULT_PROFILE,
     steering: str = "operator",
     controller_config: ControllerConfig | None = None,
+    looks: str = "plain",
 ) -> list[TrailRun]:
     """Every policy (a spec, a policy object or a `PolicyChoice`, `semloco.bench.policy_specs`)
     × ``repeats`` seeds on ``trail`` as run specs, with the digests they are stored by: a run
-    walked with other terrain physics, another checkpoint under the same file name or other
-    controller settings is walked again, not reused."""
+    walked with other terrain physics, another checkpoint under the same file name, other
+    controller settings or other looks is walked again, not reused."""
     choices = policy_choices(policies)
     physics = physics_digest(trail)
     controller = controller_for_runs(controller_config)
+    key = looks_key(looks)
     return [
         TrailRun(
             c.name,
@@ -98,6 +111,7 @@ def trail_runs(
             steering=steering,
             controller=controller,
             instance=c.instance,
+            looks=key,
         )
         for c in choices
         for seed in range(repeats)
@@ -122,6 +136,7 @@ def run_one(run: TrailRun, max_failures: int = 50, max_episode_s: float | None =
         max_episode_s=max_episode_s,
         profile=run.profile,
         controller_config=run.controller,
+        looks=looks_of_key(run.looks),
     )
     env = RecoverFromFailures(base, max_failures=max_failures)
     t0 = time.perf_counter()
@@ -187,6 +202,7 @@ def run_trail_bench(
     steering: str = "operator",
     controller_config: ControllerConfig | None = None,
     inline: bool | None = None,
+    looks: str = "plain",
 ) -> TrailReport:
     """Every policy × ``repeats`` seeds on ``trail``; returns the report (runs + summary table).
 
@@ -198,8 +214,9 @@ def run_trail_bench(
 
     ``profile`` is the simulated robot (`semloco.robot.profiles`: ``"a1"``, the real one's
     actuators and sensing, or ``"ideal"``); ``steering`` who steers (`STEERING`);
-    ``controller_config`` the controller's settings (None: the env's defaults). All three are
-    part of every stored run's key (`trail_runs`).
+    ``controller_config`` the controller's settings (None: the env's defaults); ``looks`` the
+    camera's range of looks (`semloco.envs.looks`: ``"plain"``, ``"train"``, ``"heldout"``).
+    All four are part of every stored run's key (`trail_runs`).
 
     ``ray_address`` (``"auto"``, ``"local"`` or ``"ray://HOST:PORT"``) runs the runs as Ray tasks
     instead of local processes (``pip install 'semloco[ray]'``); each run is the same function
@@ -217,7 +234,7 @@ def run_trail_bench(
     inline = workers == 1 if inline is None else inline
     # an unknown name, a bad checkpoint or an object that cannot travel fails here
     choices = policy_choices(policies, check=True, picklable=not inline or ray_address is not None)
-    specs = trail_runs(choices, trail, repeats, profile, steering, controller_config)
+    specs = trail_runs(choices, trail, repeats, profile, steering, controller_config, looks)
     runs = run_specs(
         run_one,
         specs,
@@ -233,6 +250,7 @@ def run_trail_bench(
         trail=trail,
         profile=profile,
         steering=steering,
+        looks=None if looks == "plain" else looks,
         repeats=repeats,
         workers=workers,
         wall_s=round(runs.wall_s, 1),

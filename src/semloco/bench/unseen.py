@@ -81,13 +81,14 @@ def run_unseen_bench(
     inline: bool | None = None,
     max_failures: int = 50,
     max_episode_s: float | None = None,
+    looks: str = "plain",
 ) -> UnseenReport:
     """Every policy × ``repeats`` seeds on each trail; with ``out``, each trail's runs and
     report go to ``out/<trail>/`` (resumable) and the summary to ``out/unseen.{json,md}``.
     ``steering``: who steers (`semloco.bench.trail.STEERING`); ``controller_config``: the
     controller's settings (None: the env's defaults), part of every stored run's key as in
-    `semloco.bench.trail.run_trail_bench`; ``policies``, ``inline``, ``max_failures`` and
-    ``max_episode_s`` as there."""
+    `semloco.bench.trail.run_trail_bench`; ``policies``, ``inline``, ``max_failures``,
+    ``max_episode_s`` and ``looks`` (the camera's range of looks) as there."""
     from semloco.bench.trail import run_trail_bench
     from semloco.terrain import load_trail
 
@@ -111,12 +112,14 @@ def run_unseen_bench(
             steering=steering,
             controller_config=controller_config,
             inline=inline,
+            looks=looks,
         )
         for trail in trails
     }
     report = UnseenReport(
         profile=profile,
         steering=steering,
+        looks=None if looks == "plain" else looks,
         repeats=repeats,
         rows=unseen_rows(reports),
         wall_s=round(time.perf_counter() - started, 1),

@@ -105,6 +105,31 @@ def add_profile_option(parser: argparse.ArgumentParser) -> None:
     )
 
 
+def add_looks_option(parser: argparse.ArgumentParser) -> None:
+    """Add ``--looks {plain,train,heldout}``: the camera's range of looks (`semloco.envs.looks`)."""
+    from semloco.envs.looks import LOOKS
+
+    parser.add_argument(
+        "--looks",
+        choices=LOOKS,
+        default="plain",
+        help="how the world looks to the camera: 'plain' (one light, no shadows, no camera "
+        "effects), 'train' or 'heldout' (drawn per terrain seed from that range of "
+        "envs/appearance.toml: sun, sky, haze, shadows, texture moods, exposure, blur, noise, JPEG)",
+    )
+
+
+def looks_list(text: str) -> tuple[str, ...]:
+    """Parse a comma-separated list of ranges of looks (`semloco.envs.looks.LOOKS`)."""
+    from semloco.envs.looks import LOOKS
+
+    names = tuple(n.strip() for n in text.split(",") if n.strip())
+    bad = [n for n in names if n not in LOOKS]
+    if not names or bad:
+        raise argparse.ArgumentTypeError(f"--looks takes some of {', '.join(LOOKS)}, got {text!r}")
+    return names
+
+
 def add_controller_option(parser: argparse.ArgumentParser) -> None:
     """Add ``--controller TOML``: the controller's settings as data (`controller_from_toml`)."""
     from pathlib import Path

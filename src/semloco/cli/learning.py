@@ -22,7 +22,7 @@ import json
 import sys
 from pathlib import Path
 
-from semloco.cli.args import add_profile_option, image_size, positive_float, positive_int
+from semloco.cli.args import add_looks_option, add_profile_option, image_size, positive_float, positive_int
 
 
 # --- collect / teleop ---------------------------------------------------------------------------
@@ -39,6 +39,7 @@ def add_collect(sub) -> None:
     p.add_argument("--chunk-frames", type=positive_int("--chunk-frames"), default=200)
     p.add_argument("--no-progress", action="store_true")
     add_profile_option(p)
+    add_looks_option(p)
     p.set_defaults(run=_run_collect)
     t = sub.add_parser("teleop", help="drive the simulated A1 yourself and record it (needs a display)")
     t.add_argument("--trail", default="mixed_train_a")
@@ -67,6 +68,7 @@ def _run_collect(args) -> int:
         chunk_frames=args.chunk_frames,
         progress=not args.no_progress,
         profile=args.profile,
+        looks=args.looks,
     )
     print(json.dumps(result))
     return 0

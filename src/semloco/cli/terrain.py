@@ -11,7 +11,7 @@ from __future__ import annotations
 import json
 from pathlib import Path
 
-from semloco.cli.args import finite
+from semloco.cli.args import add_looks_option, finite
 
 
 def add_terrains(sub) -> None:
@@ -67,6 +67,13 @@ def add_render(sub) -> None:
     )
     p.add_argument("--seed", type=int, default=0, help="terrain seed")
     p.add_argument("--labels", action="store_true", help="add the RUGD label image of the robot camera")
+    add_looks_option(p)
+    p.add_argument(
+        "--contact-sheet",
+        action="store_true",
+        help="instead: a figure of the robot camera's view of every class under the plain look, "
+        "three training looks and three held-out looks (PNG and SVG at --out)",
+    )
     p.set_defaults(run=_run_render)
 
 
@@ -80,15 +87,18 @@ def _run_render(args) -> int:
 
     if args.out.suffix.lower() != ".png":
         raise ValueError(f"--out must be a .png file, got {args.out}")
+    if args.contact_sheet:
+        return _render_contact_sheet(args)
     if args.field is not None:
         return _render_field(args)
     if args.y is not None or args.heading_deg is not None:
         raise ValueError("--y and --heading-deg place the robot on a field: give --field")
-    env = make_terrain_env(trail=args.trail or "paper_test_trail", terrain_seed=args.seed)
+    env = make_terrain_env(trail=args.trail or "paper_test_trail", terrain_seed=args.seed, looks=args.looks)
     try:
         options = {"x_m": args.x} if args.x is not None else None
         env.reset(seed=args.seed, options=options)
-        front = env.camera.read(labels=args.labels)
+        front = env.backend.frame(labels=args.labels)  # as the camera delivers it
+        lit = env.world.look is not None
         chase = MujocoCamera(
             env.world.model,
             env.robot.data,
@@ -96,6 +106,8 @@ def _run_render(args) -> int:
             front.rgb.shape[1],
             front.rgb.shape[0],
             hfield_versions=env.world.hfield_versions,
+            shadows=bool(env.world.model.vis.quality.shadowsize),
+            fog=lit,
         )
         panels = [chase.read().rgb, front.rgb]
         if args.labels:
@@ -108,6 +120,22 @@ def _run_render(args) -> int:
     return 0
 
 
+def _render_contact_sheet(args) -> int:
+    """``semloco render --contact-sheet``: every class under several looks (PNG and SVG)."""
+    from semloco.bench.figures import contact_sheet_figure, save_figure
+    from semloco.bench.looks import contact_sheet_frames
+
+    if args.field is not None or args.trail is not None or args.x is not None:
+        raise ValueError("--contact-sheet renders every class's course itself: drop --trail, --field and --x")
+    frames, titles = contact_sheet_frames()
+    fig = contact_sheet_figure(
+        frames, titles, "the robot camera under the plain, training and held-out looks"
+    )
+    png, svg = save_figure(fig, args.out)
+    print(f"wrote {png} and {svg}")
+    return 0
+
+
 def _render_field(args) -> int:
     """``semloco render --field``: the field's map, and the chase and robot camera views of the
     A1 standing at the start (or at ``--x``/``--y``/``--heading-deg``)."""
@@ -115,9 +143,11 @@ def _render_field(args) -> int:
 
     from semloco.bench.figures import save_figure
     from semloco.bench.figures.fields import field_map_figure
+    from semloco.envs.looks import draw_look
     from semloco.robot import MujocoRobot
     from semloco.robot.a1 import FRONT_CAMERA, PLACE_HEIGHT_M
     from semloco.sensors import MujocoCamera
+    from semloco.sensors.imaging import CameraImaging
     from semloco.terrain import colorize_labels, load_catalogue
     from semloco.terrain.field import load_field
     from semloco.terrain.layouts import FieldLayout
@@ -132,7 +162,8 @@ def _render_field(args) -> int:
             f"--x {x} --y {y} must lie 0.5 m inside field {field.name!r} (size {field.size_m} m)"
         )
     yaw = field.start_heading_rad if args.heading_deg is None else math.radians(args.heading_deg)
-    world = TiledWorld(FieldLayout(field, catalogue, args.seed))
+    look, imaging = draw_look(args.looks, args.seed)
+    world = TiledWorld(FieldLayout(field, catalogue, args.seed), look=look)
     world.reset(x, y)
     robot = MujocoRobot(world.model)
     quat = (math.cos(yaw / 2), 0.0, 0.0, math.sin(yaw / 2))
@@ -142,11 +173,16 @@ def _render_field(args) -> int:
         camera = MujocoCamera(
             world.model, robot.data, name, geom_labels=world.geom_labels,
             background_label=world.background_label(), hfield_versions=world.hfield_versions,
+            shadows=bool(world.model.vis.quality.shadowsize), fog=look is not None,
         )  # fmt: skip
         try:
             frame = camera.read(labels=args.labels and name == FRONT_CAMERA)
         finally:
             camera.close()
+        if imaging is not None and name == FRONT_CAMERA:  # as the camera delivers it, standing
+            delivered = CameraImaging(imaging)
+            delivered.settle(frame.rgb)
+            frame.rgb = delivered.apply(frame.rgb)
         views.append((title, frame.rgb))
         if frame.labels is not None:
             views.append(("RUGD labels", colorize_labels(frame.labels)))

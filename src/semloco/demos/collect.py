@@ -37,6 +37,14 @@ def _existing(root: Path) -> tuple[int, int]:
     return len(ds), max(walks) + 1
 
 
+def writer_looks(root: Path | str) -> str:
+    """The range of looks a demonstration folder was recorded under (``"plain"`` when its
+    header names none: recorded before the ranges existed)."""
+    from semloco.demos.dataset import read_header
+
+    return str(read_header(Path(root)).get("looks", "plain"))
+
+
 def demonstration_terrain_seed(seed: int, walk_id: int) -> int:
     """The terrain seed walk ``walk_id`` of a `collect` with ``seed`` walks."""
     return seed * 100_003 + walk_id
@@ -55,42 +63,46 @@ def collect(
     progress: bool = True,
     max_walk_frames: int | None = None,
     profile: str = DEFAULT_PROFILE,
+    looks: str = "plain",
 ) -> dict:
     """Walk ``trails`` in turn (each walk a new terrain seed) until ``out`` holds ``frames`` frames.
 
     An existing folder is resumed: its frames count toward ``frames`` and new walks continue its
     walk numbering. Each walk ends at the trail's end, on a failure, or after
     ``max_walk_frames``. ``profile`` is the simulated robot (`semloco.robot.profiles`; the
-    realistic ``"a1"`` by default), recorded in the dataset's info. Returns `dataset_info`-like
-    counts of what this call recorded.
+    realistic ``"a1"`` by default), recorded in the dataset's info, as is ``looks``, the
+    camera's range of looks (`semloco.envs.looks`): ``"train"`` for demonstrations that train,
+    ``"heldout"`` only for a validation folder (`semloco.training.bc.train_speed_policy` refuses
+    to train on it). Returns `dataset_info`-like counts of what this call recorded.
     """
-    from semloco.terrain import load_catalogue, load_trail
-
-    if demonstrator not in DEMONSTRATORS:
-        raise ValueError(f"demonstrator must be one of {DEMONSTRATORS}, got {demonstrator!r}")
-    if frames < 1:
-        raise ValueError(f"frames must be ≥ 1, got {frames}")
-    if not trails:
-        raise ValueError("give at least one trail")
-    robot_profile(profile)  # an unknown profile fails before any work
-    catalogue = load_catalogue()
-    specs = [load_trail(t, catalogue) for t in trails]  # unknown trails fail here, before any work
     out = Path(out)
-    check_in(DEMONSTRATION, demonstration_terrain_seed(seed, 0), f"demonstrations of seed {seed}")
+    specs = _checked(out, trails, frames, demonstrator, seed, profile, looks)
     cfg = config or DemonstratorConfig()
     writer = DemoWriter(
         out,
         image_size,
         chunk_frames,
-        info={"frame_dt_s": 0.3325, "demonstrator": demonstrator, "config": asdict(cfg), "profile": profile},
-    )
+        info={
+            "frame_dt_s": 0.3325, "demonstrator": demonstrator, "config": asdict(cfg), "profile": profile,
+            **({} if looks == "plain" else {"looks": looks}),
+        },
+    )  # fmt: skip
+
     have, walk_id = _existing(out)
     recorded, failures, walks = 0, 0, 0
     bar = _progress(total=frames, initial=min(have, frames), enabled=progress)
     try:
         while have + recorded < frames:
             walk = _Walk(
-                specs[walk_id % len(specs)], walk_id, seed, demonstrator, cfg, image_size, labels, profile
+                specs[walk_id % len(specs)],
+                walk_id,
+                seed,
+                demonstrator,
+                cfg,
+                image_size,
+                labels,
+                profile,
+                looks,
             )
             n, failed, stop = _record_walk(
                 walk, writer, bar, budget=frames - (have + recorded), max_walk_frames=max_walk_frames
@@ -113,6 +125,29 @@ def collect(
     }
 
 
+def _checked(out: Path, trails, frames: int, demonstrator: str, seed: int, profile: str, looks: str):
+    """`collect`'s inputs checked before any work; the trails' specs."""
+    from semloco.envs.looks import check_looks
+    from semloco.terrain import load_catalogue, load_trail
+
+    if demonstrator not in DEMONSTRATORS:
+        raise ValueError(f"demonstrator must be one of {DEMONSTRATORS}, got {demonstrator!r}")
+    if frames < 1:
+        raise ValueError(f"frames must be ≥ 1, got {frames}")
+    if not trails:
+        raise ValueError("give at least one trail")
+    robot_profile(profile)
+    check_looks(looks)
+    catalogue = load_catalogue()
+    specs = [load_trail(t, catalogue) for t in trails]
+    check_in(DEMONSTRATION, demonstration_terrain_seed(seed, 0), f"demonstrations of seed {seed}")
+    if (out / "dataset.json").exists() and writer_looks(out) != looks:
+        raise ValueError(
+            f"{out} was recorded under the {writer_looks(out)!r} looks, not {looks!r}: use another folder"
+        )
+    return specs
+
+
 @dataclass(frozen=True)
 class _Walk:
     """One walk of `collect`: its trail, number and seeds, and who chooses the speed."""
@@ -125,6 +160,7 @@ class _Walk:
     image_size: tuple[int, int]
     labels: bool
     profile: str = DEFAULT_PROFILE
+    looks: str = "plain"
 
     @property
     def terrain_seed(self) -> int:
@@ -149,6 +185,7 @@ def _record_walk(
         terrain_seed=walk.terrain_seed,
         segmentation=walk.labels,
         profile=walk.profile,
+        looks=walk.looks,
     )
     try:
         obs, info = env.reset(seed=walk.reset_seed)

@@ -14,9 +14,10 @@ from __future__ import annotations
 
 import math
 import os
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from typing import ClassVar
 
+import mujoco
 import numpy as np
 
 from semloco.control import LocomotionController, Skill, stand_up_on
@@ -24,11 +25,12 @@ from semloco.envs.config import EnvTiming
 from semloco.envs.judge import Pose
 from semloco.envs.odometry import Odometry
 from semloco.robot import MotorCommand, MujocoRobot, RobotState
-from semloco.robot.a1 import FRONT_CAMERA, PLACE_HEIGHT_M
+from semloco.robot.a1 import FRONT_CAMERA, PLACE_HEIGHT_M, STAND_HEIGHT_M
 from semloco.robot.geometry import quat_yaw_rad
 from semloco.robot.udp.client import RobotLinkError
 from semloco.sensors import MujocoCamera
 from semloco.sensors.camera import CameraFrame
+from semloco.sensors.imaging import CameraImaging, ImagingConfig
 from semloco.sim.failures import SlipWatch, fall_reason
 from semloco.sim.recorder import TickRecorder
 from semloco.terrain.catalogue import TerrainClass
@@ -59,6 +61,8 @@ class MujocoBackend:
         (`semloco.sim.world_robot.robot_on_world`).
     image_size : (width, height) of the front camera.
     camera_samples : its multisampling.
+    imaging : what the camera does to its frames (`semloco.sensors.imaging`: exposure, white
+        balance, motion blur, noise, compression); None: the rendered frames as they are.
     """
 
     privileged: ClassVar[bool] = True
@@ -75,8 +79,10 @@ class MujocoBackend:
         drag: LayerDrag,
         image_size: tuple[int, int],
         camera_samples: int = 0,
+        imaging: ImagingConfig | None = None,
     ):
         self.world, self.robot, self.drag = world, robot, drag
+        self.imaging = None if imaging is None else CameraImaging(self._with_camera_geometry(imaging))
         self.robot.track_energy = True  # info["energy_j"]
         self.image_size, self.camera_samples = image_size, camera_samples
         self._slips = SlipWatch()  # tells a slip from a bump in each fall's record
@@ -89,7 +95,17 @@ class MujocoBackend:
     # --- placing and stepping ----------------------------------------------------------------
     def reseed(self, np_random: np.random.Generator) -> None:
         """The robot's random stream (its sensor noise) from the env's generator."""
-        self.robot.rng = np.random.default_rng(np_random.integers(2**63))
+        seed = np_random.integers(2**63)
+        self.robot.rng = np.random.default_rng(seed)
+        if self.imaging is not None:  # a stream of its own: the robot's stays what it was
+            self.imaging.reseed(np.random.default_rng([seed, 1]))
+
+    def _with_camera_geometry(self, imaging: ImagingConfig) -> ImagingConfig:
+        """``imaging`` with the front camera's field of view and standing height."""
+        m = self.world.model
+        cam = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_CAMERA, FRONT_CAMERA)
+        height = STAND_HEIGHT_M + float(m.cam_pos[cam][2])
+        return replace(imaging, fovy_deg=float(m.cam_fovy[cam]), camera_height_m=height)
 
     def place(self, pose: Pose, controller: LocomotionController, timing: EnvTiming) -> RobotState:
         """Stand the robot at ``pose`` above the ground and let it settle standing; the last
@@ -179,18 +195,27 @@ class MujocoBackend:
         if self._camera is None:
             width, height = self.image_size
             self.world.paint_textures()
-            m = self.world.model  # all that a frame draws (groups 0 to 2) is culled out of view
+            m = self.world.model  # all that a frame draws (groups 0 to 2) is culled out of view,
+            # but the trees: out of view, they still cast their shadows into it
+            trees = self.world.trees.geoms if self.world.trees is not None else []
+            cull = np.setdiff1d(np.flatnonzero(m.geom_group <= 2), trees)
             self._camera = MujocoCamera(
                 m, self.robot.data, FRONT_CAMERA, width, height,
                 geom_labels=self.world.geom_labels, background_label=self.world.background_label(),
                 hfield_versions=self.world.hfield_versions, samples=self.camera_samples,
-                cull_geoms=np.flatnonzero(m.geom_group <= 2), cull_sites=np.flatnonzero(m.site_group <= 2),
+                cull_geoms=cull, cull_sites=np.flatnonzero(m.site_group <= 2),
+                shadows=bool(m.vis.quality.shadowsize), fog=self.world.look is not None,
             )  # fmt: skip
         return self._camera
 
     def frame(self, labels: bool) -> CameraFrame:
-        """The front camera's frame (with RUGD labels when asked for)."""
-        return self.camera.read(labels=labels)
+        """The front camera's frame (with RUGD labels when asked for), through the camera's
+        imaging when it has one (the labels are the scene's, untouched)."""
+        frame = self.camera.read(labels=labels)
+        if self.imaging is not None:
+            speed_mps = float(np.hypot(*self.robot.data.qvel[:2]))  # the camera's own motion
+            frame.rgb = self.imaging.apply(frame.rgb, speed_mps)
+        return frame
 
     def render(self, mode: str | None, image: np.ndarray):
         """The chase camera's RGB (``"rgb_array"``), or MuJoCo's viewer (``"human"``)."""
@@ -200,6 +225,7 @@ class MujocoBackend:
                 self._chase = MujocoCamera(
                     self.world.model, self.robot.data, "chase", 640, 480,
                     hfield_versions=self.world.hfield_versions, cull_geoms=self.world.tile_geoms,
+                    shadows=bool(self.world.model.vis.quality.shadowsize), fog=self.world.look is not None,
                 )  # fmt: skip
             return self._chase.read().rgb
         if mode == "human":

@@ -13,6 +13,7 @@ from dataclasses import dataclass, fields, replace
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
+from semloco.envs.looks import check_looks
 from semloco.envs.spaces import ACTION_MODES
 from semloco.robot import a1
 from semloco.robot.profiles import DEFAULT_PROFILE, robot_profile
@@ -100,6 +101,12 @@ class EnvConfig:
     profile : the simulated A1 (`semloco.robot.profiles`): ``"a1"`` (default: the real one's
         motor limits, sensor noise and bias, IMU yaw drift, UDP-link latency) or ``"ideal"``
         (exact sensing, a plain torque clip). A ``robot_config`` carries its own profile.
+    looks : how the world looks to the camera (`semloco.envs.looks`): ``"plain"`` (default:
+        one light, no shadows, no camera effects; the look of the shipped demonstrations and
+        results), ``"train"`` or ``"heldout"`` (drawn from that range of ``envs/appearance.toml``
+        by the terrain seed: sun, sky, haze, shadows, texture moods, and the camera's exposure,
+        white balance, motion blur, noise and compression). Physics is the same under every look.
+    appearance_path : another appearance TOML (None: the shipped one).
     """
 
     trail: str | Path | TrailSpec = "paper_test_trail"
@@ -120,6 +127,8 @@ class EnvConfig:
     camera_samples: int = 0
     segmentation: bool = False
     profile: str = DEFAULT_PROFILE
+    looks: str = "plain"
+    appearance_path: str | Path | None = None
 
     def __post_init__(self):
         if self.action_mode not in ACTION_MODES:
@@ -143,6 +152,7 @@ class EnvConfig:
         if not (isinstance(self.camera_samples, int) and 0 <= self.camera_samples <= 16):
             raise ValueError(f"camera_samples must be an integer in 0...16, got {self.camera_samples!r}")
         robot_profile(self.profile)  # an unknown name fails here, listing the known ones
+        check_looks(self.looks)
         explicit = self.robot_config is not None and self.profile != DEFAULT_PROFILE
         if explicit and self.robot_config.profile_name != self.profile:
             raise ValueError(

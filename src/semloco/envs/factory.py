@@ -24,6 +24,7 @@ from semloco.control import ControllerConfig, LocomotionController
 from semloco.envs.backends import MujocoBackend, UdpBackend
 from semloco.envs.config import EnvConfig, EnvTiming
 from semloco.envs.env import SemlocoEnv
+from semloco.envs.looks import draw_look
 from semloco.envs.tasks import PUT_BACK_MARGIN_M, FieldTask, TrailTask
 from semloco.robot import MujocoRobotConfig
 from semloco.robot.udp.client import A1UdpRobot
@@ -123,14 +124,15 @@ def _simulated(task, layout, cfg: EnvConfig, max_failures: int, render_mode) -> 
     """The task on the simulated A1 in ``layout``'s world, every setting from ``cfg``."""
     timing = cfg.timing or EnvTiming()
     # without the camera nothing renders: the textures and the GL context wait for first use
-    world = TiledWorld(layout, model_path=cfg.model_path, textures=bool(cfg.camera))
+    look, imaging = draw_look(cfg.looks, cfg.terrain_seed, cfg.appearance_path)
+    world = TiledWorld(layout, model_path=cfg.model_path, textures=bool(cfg.camera), look=look)
     rc = cfg.robot_config or MujocoRobotConfig(control_dt_s=timing.control_dt_s, profile=cfg.profile)
     if rc.control_dt_s != timing.control_dt_s:
         raise ValueError(f"robot control_dt_s={rc.control_dt_s} differs from the env's {timing.control_dt_s}")
     robot, drag = robot_on_world(world, rc)
     cc = cfg.controller_config or ControllerConfig(control_dt_s=timing.control_dt_s)
     controller = matched_controller(robot, cc, model_path=cfg.model_path)
-    backend = MujocoBackend(world, robot, drag, cfg.image_size, cfg.camera_samples)
+    backend = MujocoBackend(world, robot, drag, cfg.image_size, cfg.camera_samples, imaging)
     return SemlocoEnv(
         task,
         backend,

@@ -130,7 +130,7 @@ class Camera(Protocol):
 class MujocoCamera:
     """Renders a named MuJoCo camera (RGB, and on request RUGD labels and depth).
 
-    Shadows and reflections are off (they cost ~10× on a CPU renderer). Height-field tiles
+    Reflections are off, and shadows unless asked for (they cost most on a CPU renderer). Height-field tiles
     rewritten by a `semloco.terrain.world.TiledWorld` are re-uploaded before the next render.
 
     A frame is one scene update and one draw per channel, the pixels those of
@@ -157,6 +157,9 @@ class MujocoCamera:
         pixel for pixel (a CPU renderer draws every triangle it is given, seen or not).
     cull_sites : site ids left out of a frame's scene when wholly outside the view (the
         robot's IMU and foot sites, drawn as small spheres), likewise.
+    shadows : draw the shadows of lights that cast them (the model's ``shadowsize`` must be
+        above 0); off by default, a CPU renderer's costliest effect.
+    fog : fade the scene into the model's fog colour between its ``fogstart`` and ``fogend``.
     """
 
     def __init__(
@@ -172,6 +175,8 @@ class MujocoCamera:
         samples: int | None = None,
         cull_geoms: np.ndarray | None = None,
         cull_sites: np.ndarray | None = None,
+        shadows: bool = False,
+        fog: bool = False,
     ):
         import mujoco
 
@@ -200,9 +205,9 @@ class MujocoCamera:
         self._view.type, self._view.fixedcamid = mujoco.mjtCamera.mjCAMERA_FIXED, self._camera_id
         self._rgb = np.empty((height, width, 3), np.uint8)  # read-back buffers, bottom row first
         self._segments = np.empty((height, width, 3), np.uint8)
-        self._renderer = self._make_renderer(samples)
+        self._renderer = self._make_renderer(samples, shadows, fog)
 
-    def _make_renderer(self, samples: int | None):
+    def _make_renderer(self, samples: int | None, shadows: bool, fog: bool):
         """A ``mujoco.Renderer`` with an offscreen buffer of the camera's size and ``samples``
         (the model's settings are read when its context is made, then restored)."""
         mujoco, vis = self._mujoco, self.model.vis
@@ -219,7 +224,8 @@ class MujocoCamera:
         finally:
             vis.quality.offsamples, vis.global_.offwidth, vis.global_.offheight = saved
         flags = renderer.scene.flags
-        flags[mujoco.mjtRndFlag.mjRND_SHADOW] = False
+        flags[mujoco.mjtRndFlag.mjRND_SHADOW] = shadows
+        flags[mujoco.mjtRndFlag.mjRND_FOG] = fog
         flags[mujoco.mjtRndFlag.mjRND_REFLECTION] = False
         flags[mujoco.mjtRndFlag.mjRND_SKYBOX] = True
         return renderer

@@ -38,6 +38,7 @@ RUGD_CLASSES: tuple[tuple[str, tuple[int, int, int]], ...] = (
 
 RUGD_VOID = 0
 RUGD_SKY = 7
+RUGD_TREE = [name for name, _ in RUGD_CLASSES].index("tree")
 NUM_RUGD_CLASSES = len(RUGD_CLASSES)
 
 

@@ -3,6 +3,11 @@
 Every pattern draws from the class's palette (``colors``: base, dark, light) with structure at
 the class's ``scale`` (features per texture tile), so two classes differ in colour statistics
 *and* in texture structure, and two seeds of one class differ in detail only.
+
+A *mood* (`MOODS`) is what the season and the weather did to a surface, laid over its pattern:
+dry ground pales, wet ground darkens and saturates, leaf litter covers it in patches, walking
+wears bare, lighter patches into it. `make_texture` applies one, and turns the palette's hue,
+for the looks of `semloco.terrain.appearance`.
 """
 
 from __future__ import annotations
@@ -172,13 +177,83 @@ PATTERNS = {
 }
 
 
-def make_texture(spec: TextureSpec, seed: int, size: int = 256) -> np.ndarray:
-    """A (size, size, 3) uint8 texture of ``spec``, deterministic in ``seed``, tileable."""
+def _luma(img: np.ndarray) -> np.ndarray:
+    return (img @ np.array([0.299, 0.587, 0.114]))[..., None]
+
+
+def _dry(rng, img):
+    """Paler and greyer: dry soil and dead grass reflect more and show less colour."""
+    grey = _luma(img)
+    return (grey + (img - grey) * rng.uniform(0.6, 0.75)) * rng.uniform(1.08, 1.18)
+
+
+def _wet(rng, img):
+    """Darker and more saturated: water fills the surface's pores (its material also shines)."""
+    grey = _luma(img)
+    return (grey + (img - grey) * rng.uniform(1.15, 1.3)) * rng.uniform(0.6, 0.72)
+
+
+def _leafy(rng, img):
+    """Fallen leaves over the surface in patches: small ellipses of autumn browns and yellows."""
+    size = img.shape[0]
+    cover = _smooth_noise(rng, size, 3) > rng.uniform(0.55, 0.7)  # where the litter lies
+    colours = np.array([[120, 70, 30], [160, 100, 35], [95, 60, 35], [175, 140, 60], [110, 45, 25]], float)
+    dy, dx = np.mgrid[-7:8, -7:8]  # a leaf's neighbourhood (its half length is below 7 px)
+    out = img.copy()
+    for _ in range(int(size * size / 150)):
+        y, x = rng.integers(0, size, 2)
+        if not cover[y, x]:
+            continue
+        a, b, turn = rng.uniform(3, 7), rng.uniform(1.5, 3.5), rng.uniform(0, np.pi)
+        u, v = dx * np.cos(turn) + dy * np.sin(turn), -dx * np.sin(turn) + dy * np.cos(turn)
+        leaf = (u / a) ** 2 + (v / b) ** 2 < 1
+        colour = colours[rng.integers(len(colours))] * rng.uniform(0.8, 1.1)
+        out[(y + dy[leaf]) % size, (x + dx[leaf]) % size] = colour
+    return out
+
+
+def _worn(rng, img):
+    """Trodden patches: the surface worn lighter and smoother, dusted with soil."""
+    size = img.shape[0]
+    bare = np.clip((_smooth_noise(rng, size, 3) - 0.55) * 3, 0, 1)[..., None]
+    mean = img.reshape(-1, 3).mean(0)
+    soil = np.array([150, 130, 105], float) * rng.uniform(0.85, 1.1)
+    worn = 0.6 * (1.2 * mean + 0.3 * (img - mean)) + 0.4 * soil  # its own colour, bleached and dusty
+    return img * (1 - 0.6 * bare) + worn * 0.6 * bare
+
+
+MOODS = {"fresh": None, "dry": _dry, "wet": _wet, "leafy": _leafy, "worn": _worn}
+"""Mood name → what it does to a texture image (``fresh``: nothing)."""
+
+
+def turn_hue(img: np.ndarray, degrees: float) -> np.ndarray:
+    """Rotate colours about the grey axis by ``degrees`` (grey stays grey, brightness stays)."""
+    a = np.radians(degrees)
+    k = np.full((3, 3), (1 - np.cos(a)) / 3) + np.cos(a) * np.eye(3)
+    s = np.sin(a) / np.sqrt(3)
+    k += np.array([[0, -s, s], [s, 0, -s], [-s, s, 0]])
+    return img @ k.T
+
+
+def make_texture(
+    spec: TextureSpec, seed: int, size: int = 256, mood: str = "fresh", hue_deg: float = 0.0
+) -> np.ndarray:
+    """A (size, size, 3) uint8 texture of ``spec``, deterministic in ``seed``, tileable.
+
+    ``mood`` (`MOODS`) lays a season's or weather's change over the pattern and ``hue_deg``
+    turns its colours; the defaults give the plain texture, unchanged.
+    """
     if spec.pattern not in PATTERNS:
         raise ValueError(f"unknown texture pattern {spec.pattern!r}; known: {sorted(PATTERNS)}")
+    if mood not in MOODS:
+        raise ValueError(f"unknown texture mood {mood!r}; known: {sorted(MOODS)}")
     rng = np.random.default_rng(seed)
     palette = np.array(spec.colors, dtype=float)
     # per-instance variation: a small random tint and contrast change
     palette = palette * rng.uniform(0.9, 1.1) + rng.uniform(-3, 3, 3)
     img = PATTERNS[spec.pattern](rng, size, palette, spec.scale)
+    if MOODS[mood] is not None:
+        img = MOODS[mood](np.random.default_rng([seed, 1]), np.clip(img, 0, 255))
+    if hue_deg:
+        img = turn_hue(img, hue_deg)
     return np.clip(img, 0, 255).astype(np.uint8)

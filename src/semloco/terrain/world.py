@@ -35,12 +35,15 @@ import numpy as np
 from semloco.robot import a1
 from semloco.robot.a1 import GROUND_PRIORITY
 from semloco.robot.model_check import load_robot_spec
+from semloco.terrain.appearance import WorldLook
 from semloco.terrain.catalogue import TerrainClass
 from semloco.terrain.drag import LayerGrid
 from semloco.terrain.field import FieldSpec
 from semloco.terrain.foot_ground import FootGround, add_plates
 from semloco.terrain.layouts import PARKED_Z_M, FieldLayout, FieldWorldConfig, TrailLayout, WorldConfig
-from semloco.terrain.rugd import RUGD_SKY, RUGD_VOID
+from semloco.terrain.lighting import add_lights, add_sky, paint_materials
+from semloco.terrain.rugd import RUGD_SKY, RUGD_TREE, RUGD_VOID
+from semloco.terrain.scenery import TreeLine, add_trees
 from semloco.terrain.texture import TextureSpec, make_texture
 from semloco.terrain.trail import TrailSpec
 
@@ -62,16 +65,14 @@ def texture_seed(terrain_seed: int, class_index: int, variant: int) -> int:
 
 
 @lru_cache(maxsize=128)
-def _texture(spec: TextureSpec, seed: int, size: int) -> bytes:
-    return make_texture(spec, seed, size).tobytes()
+def _texture(spec: TextureSpec, seed: int, size: int, mood: str = "fresh", hue_deg: float = 0.0) -> bytes:
+    return make_texture(spec, seed, size, mood, hue_deg).tobytes()
 
 
-def add_view(spec: mujoco.MjSpec, model_name: str) -> None:
-    """Name, lighting, render limits, sky and the chase camera of a terrain world's model."""
+def add_view(spec: mujoco.MjSpec, model_name: str, look: WorldLook | None = None) -> None:
+    """Name, lighting, render limits, sky and the chase camera of a terrain world's model
+    (``look``: `semloco.terrain.appearance`; None, the plain look)."""
     spec.modelname = model_name
-    spec.visual.quality.shadowsize = 0
-    spec.visual.headlight.ambient = [0.35, 0.35, 0.35]
-    spec.visual.headlight.diffuse = [0.4, 0.4, 0.4]
     # parked tiles sit far away; keep the model's extent robot-sized, else the near clip
     # plane (a fraction of the extent) would cut the ground just in front of the camera
     spec.stat.extent = 1.0
@@ -79,24 +80,8 @@ def add_view(spec: mujoco.MjSpec, model_name: str) -> None:
     spec.visual.map.zfar = 40.0
     spec.visual.global_.offwidth = 1280
     spec.visual.global_.offheight = 960
-    spec.add_texture(
-        name="sky",
-        type=mujoco.mjtTexture.mjTEXTURE_SKYBOX,
-        builtin=mujoco.mjtBuiltin.mjBUILTIN_GRADIENT,
-        rgb1=[0.55, 0.7, 0.9],
-        rgb2=[0.95, 0.97, 1.0],
-        width=64,
-        height=64,
-    )
-    world = spec.worldbody
-    world.add_light(
-        name="sun",
-        pos=[0, 0, 10],
-        dir=[0.3, 0.2, -1],
-        castshadow=0,
-        type=mujoco.mjtLightType.mjLIGHT_DIRECTIONAL,
-        diffuse=[0.7, 0.7, 0.7],
-    )
+    add_sky(spec, look)
+    add_lights(spec, look, a1.TRUNK_BODY)
     trunk = spec.body(a1.TRUNK_BODY)
     trunk.add_camera(
         name="chase",
@@ -164,14 +149,17 @@ def add_tile(
     )
 
 
-def paint_class_textures(m: mujoco.MjModel, classes, seed: int, cfg) -> None:
-    """Write the textures of `add_class_materials` into a compiled model (``texture_seed``)."""
+def paint_class_textures(m: mujoco.MjModel, classes, seed: int, cfg, look: WorldLook | None = None) -> None:
+    """Write the textures of `add_class_materials` into a compiled model (``texture_seed``),
+    each variant in its mood and each class's hue turned as ``look`` says (None: plain)."""
     size = cfg.texture_size_px
     for ci, cls in enumerate(classes):
         for v in range(cfg.texture_variants):
             tex = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_TEXTURE, f"{cls.name}_{v}")
             adr = m.tex_adr[tex]
-            pixels = _texture(cls.texture, texture_seed(seed, ci, v), size)
+            mood = "fresh" if look is None else look.mood_of_variant(v)
+            hue = 0.0 if look is None else look.hue_of_class(ci)
+            pixels = _texture(cls.texture, texture_seed(seed, ci, v), size, mood, hue)
             m.tex_data[adr : adr + len(pixels)] = np.frombuffer(pixels, np.uint8)
 
 
@@ -193,6 +181,8 @@ class TiledWorld:
     model_path : A1 MJCF (default: the shipped one).
     textures : paint the class textures now (False: the model's textures stay black until
         `paint_textures`; generating them is most of the build, and physics never reads them).
+    look : how the world looks to a camera (`semloco.terrain.appearance.WorldLook`: sun, sky,
+        haze, shadows, texture moods); None, the plain look. Physics is the same under every look.
 
     Attributes
     ----------
@@ -208,14 +198,14 @@ class TiledWorld:
         collide with the height field.
     """
 
-    def __init__(self, layout: Layout, model_path: Path | str | None = None, textures: bool = True):
-        self.layout = layout
+    def __init__(
+        self, layout: Layout, model_path: Path | str | None = None, textures: bool = True,
+        look: WorldLook | None = None,
+    ):  # fmt: skip
+        self.layout, self.look = layout, look
         self.catalogue, self.seed, self.classes = layout.catalogue, layout.seed, layout.classes
         self._class_index = {c.name: i for i, c in enumerate(self.classes)}
         self.model = m = self._build(model_path)
-        self.textures_painted = False
-        if textures:
-            self.paint_textures()
         self.tile_geoms = _ids(m, mujoco.mjtObj.mjOBJ_GEOM, layout.slots)
         self.tile_bodies = _ids(m, mujoco.mjtObj.mjOBJ_BODY, layout.slots)
         self.tile_hfields = _ids(m, mujoco.mjtObj.mjOBJ_HFIELD, layout.slots)
@@ -224,6 +214,9 @@ class TiledWorld:
             [[mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_MATERIAL, f"{c.name}_{v}") for v in variants]
              for c in self.classes]
         )  # fmt: skip
+        self.textures_painted = False
+        if textures:
+            self.paint_textures()
         self.tile_keys: list = [None] * layout.slots
         """The layout's tile each slot holds (None: parked)."""
         self._window = None
@@ -234,28 +227,36 @@ class TiledWorld:
         self.geom_labels = np.full(m.ngeom, RUGD_VOID, dtype=np.int32)
         self.layers: LayerGrid = layout.layers()
         """The vegetation / mud layer over the ground, for `semloco.terrain.drag.LayerDrag`."""
+        self.trees: TreeLine | None = None
+        """The trees beside a trail (`semloco.terrain.scenery`); None: none."""
+        if self._has_trees():
+            half = layout.config.width_m / 2
+            self.trees = TreeLine(m, self.seed, self.look, half, self.ground_height)
+            self.geom_labels[self.trees.geoms] = RUGD_TREE
         self.reset(*layout.start_xy_m)
 
     @classmethod
     def of_trail(
         cls, trail: TrailSpec, catalogue: dict[str, TerrainClass], seed: int = 0,
         config: WorldConfig | None = None, model_path: Path | str | None = None, textures: bool = True,
+        look: WorldLook | None = None,
     ) -> TiledWorld:  # fmt: skip
         """The world of a trail (`TrailLayout`)."""
-        return cls(TrailLayout(trail, catalogue, seed, config), model_path, textures)
+        return cls(TrailLayout(trail, catalogue, seed, config), model_path, textures, look)
 
     @classmethod
     def of_field(
         cls, field: FieldSpec, catalogue: dict[str, TerrainClass], seed: int = 0,
         config: FieldWorldConfig | None = None, model_path: Path | str | None = None, textures: bool = True,
+        look: WorldLook | None = None,
     ) -> TiledWorld:  # fmt: skip
         """The world of a field (`FieldLayout`)."""
-        return cls(FieldLayout(field, catalogue, seed, config), model_path, textures)
+        return cls(FieldLayout(field, catalogue, seed, config), model_path, textures, look)
 
     def _build(self, model_path) -> mujoco.MjModel:
         layout = self.layout
         spec = load_robot_spec(model_path)
-        add_view(spec, layout.model_name)
+        add_view(spec, layout.model_name, self.look)
         add_class_materials(spec, self.classes, layout.config)
         for k in range(layout.slots):
             add_tile(
@@ -264,12 +265,20 @@ class TiledWorld:
             )  # fmt: skip
         if layout.foot_contact == "surface":
             add_plates(spec, self.classes[0].friction, HFIELD_SOLREF, HFIELD_SOLIMP)
+        if self._has_trees():
+            add_trees(spec)
         return spec.compile()
+
+    def _has_trees(self) -> bool:
+        """Trees stand beside trails under a look that has them (a field has no edge)."""
+        look = self.look
+        return look is not None and look.trees_per_10m > 0 and isinstance(self.layout, TrailLayout)
 
     def paint_textures(self) -> None:
         """Write the class textures into the model (once; before a renderer uploads them)."""
         if not self.textures_painted:
-            paint_class_textures(self.model, self.classes, self.seed, self.layout.config)
+            paint_class_textures(self.model, self.classes, self.seed, self.layout.config, self.look)
+            paint_materials(self.model, self._materials, self.look)
             self.textures_painted = True
 
     # --- streaming ----------------------------------------------------------------------------
@@ -277,9 +286,13 @@ class TiledWorld:
         """Lay out the window of tiles around the point (x, y)."""
         self.tile_keys = [None] * self.layout.slots
         self._place(self.layout.window(x_m, y_m))
+        if self.trees is not None:
+            self.trees.update(x_m)
 
     def update(self, x_m: float, y_m: float) -> bool:
         """Recycle tiles so the window stays around (x, y); True when any tile changed."""
+        if self.trees is not None:
+            self.trees.update(x_m)
         window = self.layout.window(x_m, y_m)
         if window == self._window:
             return False

@@ -165,8 +165,14 @@ def train_speed_policy(
 
 
 def _image_size(demos: Path | str, val_demos: Path | str | None) -> tuple[int, int]:
-    """The demonstrations' (width, height); the validation folder's must be the same."""
+    """The demonstrations' (width, height); the validation folder's must be the same. A
+    training folder recorded under held-out looks is refused: those looks are for judging."""
     train_ds = DemoDataset(demos)
+    if train_ds.header.get("looks") == "heldout":
+        raise DatasetError(
+            f"{demos}: recorded under the held-out looks, which no policy may train on; "
+            "record training demonstrations with --looks train (held-out folders go to --val-demos)"
+        )
     val_ds = DemoDataset(val_demos) if val_demos else None
     if val_ds is not None and val_ds.image_size != train_ds.image_size:
         raise DatasetError(

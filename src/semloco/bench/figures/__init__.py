@@ -10,6 +10,7 @@
 | `speed_map_figure` | frames, one `SpeedMapColumn` per policy | ``speedmap``, ``demo`` |
 | `demonstrations_figure` | demonstration frames and commands | ``data show``, ``demo`` |
 | `training_curves_figure` | a training log (JSON lines) | ``train``, ``pretrain``, ``demo`` |
+| `contact_sheet_figure` | camera frames per class and look | ``render --contact-sheet`` |
 
 `save_figure` writes a figure as PNG and SVG side by side; `semloco.bench.redraw` redraws a
 results folder from its stored JSON. The package draws stored results only: it imports no
@@ -19,6 +20,7 @@ benchmark runner, env or simulator (a contract in pyproject.toml), so redrawing 
 from semloco.bench.figures.base import FIGURE_SUFFIXES, new_figure, save_figure, terrain_colors
 from semloco.bench.figures.learning import (
     SpeedMapColumn,
+    contact_sheet_figure,
     demonstrations_figure,
     speed_map_figure,
     training_curves_figure,
@@ -36,6 +38,7 @@ __all__ = [
     "FAILURE_MARKERS",
     "FIGURE_SUFFIXES",
     "SpeedMapColumn",
+    "contact_sheet_figure",
     "demonstrations_figure",
     "new_figure",
     "perf_timing_figure",

@@ -156,3 +156,32 @@ def training_curves_figure(log: Sequence[Mapping[str, float | None]], title: str
     if title:
         fig.suptitle(title, fontsize=10)
     return fig
+
+
+def contact_sheet_figure(
+    frames: Mapping[str, Sequence[np.ndarray]], columns: Sequence[str], title: str = ""
+) -> Figure:
+    """A grid of camera frames: one row per terrain class (``frames``' keys, in order), one
+    column per look (``columns`` titles them: e.g. "plain", "train 1", "held-out 1")."""
+    names = list(frames)
+    if not names or any(len(frames[n]) != len(columns) for n in names):
+        raise ValueError(
+            f"every row needs one frame per column ({len(columns)}), got {[len(frames[n]) for n in names]}"
+        )
+    first = np.asarray(frames[names[0]][0])
+    aspect = first.shape[0] / first.shape[1]
+    fig = new_figure(1.9 * len(columns) + 0.9, 1.9 * aspect * len(names) + 0.5)
+    axes = fig.subplots(len(names), len(columns), squeeze=False)
+    for r, name in enumerate(names):
+        for c, img in enumerate(frames[name]):
+            ax = axes[r, c]
+            ax.imshow(np.asarray(img))
+            ax.set_xticks([])
+            ax.set_yticks([])
+            if r == 0:
+                ax.set_title(columns[c], fontsize=8)
+            if c == 0:
+                ax.set_ylabel(name, fontsize=8)
+    if title:
+        fig.suptitle(title, fontsize=9)
+    return fig

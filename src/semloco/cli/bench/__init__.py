@@ -3,12 +3,12 @@
 The walking benchmarks are in `semloco.cli.bench.walking`, the perception ones in
 `semloco.cli.bench.perception`, the navigation one in `semloco.cli.bench.navigation`, the fall
 forensics (``explain``) in `semloco.cli.bench.forensics`, the versioned suites in
-`semloco.cli.bench.suites`.
+`semloco.cli.bench.suites`, the env's cost in `semloco.cli.bench.env_cost`.
 """
 
 from __future__ import annotations
 
-from semloco.cli.bench import forensics, navigation, perception, suites, walking
+from semloco.cli.bench import env_cost, forensics, navigation, perception, suites, walking
 
 # the order of `semloco bench --help`
 _SUBCOMMANDS = (
@@ -17,7 +17,7 @@ _SUBCOMMANDS = (
     walking.add_sweep,
     walking.add_wedges,
     perception.add_looks,
-    walking.add_env,
+    env_cost.add_env,
     walking.add_udp,
     perception.add_policy,
     perception.add_ablation,

@@ -10,7 +10,7 @@ import json
 import sys
 from pathlib import Path
 
-from semloco.cli.args import add_profile_option, policy_list, positive_int
+from semloco.cli.args import add_looks_option, add_profile_option, policy_list, positive_int
 
 
 def add_field(bench) -> None:
@@ -40,6 +40,7 @@ def add_field(bench) -> None:
     )  # fmt: skip
     p.add_argument("--json", action="store_true")
     add_profile_option(p)
+    add_looks_option(p)
     p.set_defaults(run=_run_field)
 
 
@@ -70,6 +71,7 @@ def _run_field(args) -> int:
         ray_address=args.ray,
         profile=args.profile,
         inline=False,  # every run in a fresh process, as `semloco.bench.procs` makes it
+        looks=args.looks,
     )
     print(
         json.dumps(report.to_json()) if args.json else format_field(report) + f"\nreport: {args.out}/field.md"

@@ -12,6 +12,7 @@ import json
 from pathlib import Path
 
 from semloco.cli.args import add_profile_option, positive_int
+from semloco.envs.looks import LOOKS
 
 
 def add_looks(bench) -> None:
@@ -20,6 +21,14 @@ def add_looks(bench) -> None:
     lk.add_argument("--renders", type=int, default=200, help="renders per class (train + test)")
     lk.add_argument("--train-seeds", type=int, default=4)
     lk.add_argument("--test-seeds", type=int, default=2)
+    lk.add_argument(
+        "--looks",
+        choices=LOOKS,
+        default="plain",
+        help="plain: train and test on the plain look; train: on the training range of looks; "
+        "heldout: train on the training range, test on it and on the held-out range",
+    )
+    lk.add_argument("--out", type=Path, default=None, help="also write the report JSON here")
     lk.add_argument("--json", action="store_true")
     lk.set_defaults(run=_run_looks)
 
@@ -29,16 +38,24 @@ def _run_looks(args) -> int:
 
     if args.renders < args.train_seeds + args.test_seeds:
         raise ValueError("--renders must be at least one per seed")
-    report = run_looks(args.renders, args.train_seeds, args.test_seeds)
+    report = run_looks(args.renders, args.train_seeds, args.test_seeds, looks=args.looks)
+    if args.out is not None:
+        from semloco.bench.report import write_json
+
+        args.out.parent.mkdir(parents=True, exist_ok=True)
+        write_json(args.out, report)
     if args.json:
         print(json.dumps(report))
-    else:
-        print(
-            f"accuracy on unseen seeds: {report['accuracy']:.1%} "
-            f"({report['train_renders']} train / {report['test_renders']} test renders)"
-        )
-        for name, acc in report["per_class_accuracy"].items():
-            print(f"  {name:>12s}: {acc:.1%}")
+        return 0
+    print(
+        f"trained on the {report['trained_on_looks']} looks ({report['train_renders']} renders), "
+        f"{report['test_renders']} test renders per range of looks, unseen terrain seeds"
+    )
+    by_class = report["per_class_accuracy_by_looks"]
+    print(f"  {'':>12s}  " + "  ".join(f"{k:>8s}" for k in by_class))
+    print(f"  {'accuracy':>12s}  " + "  ".join(f"{v:8.1%}" for v in report["accuracy_by_looks"].values()))
+    for name in report["classes"]:
+        print(f"  {name:>12s}  " + "  ".join(f"{by_class[k][name]:8.1%}" for k in by_class))
     return 0
 
 

@@ -6,7 +6,7 @@ import json
 from pathlib import Path
 
 from semloco.cli import args as cli_args
-from semloco.cli.args import add_profile_option, policy_list, positive_int
+from semloco.cli.args import add_looks_option, add_profile_option, policy_list, positive_int
 
 
 def add_suite(bench) -> None:
@@ -43,6 +43,7 @@ def add_suite(bench) -> None:
     )  # fmt: skip
     p.add_argument("--json", action="store_true")
     add_profile_option(p)
+    add_looks_option(p)
     cli_args.add_controller_option(p)
     p.set_defaults(run=_run_suite)
 
@@ -64,6 +65,7 @@ def _run_suite(args) -> int:
         inline=False,  # every run in a fresh process, as `semloco.bench.procs` makes it
         parts=args.parts,
         quick=args.quick,
+        looks=args.looks,
     )
     if args.against is None:
         print(json.dumps(data) if args.json else format_suite(data) + f"\nreport: {args.out}/suite.md")

@@ -24,7 +24,14 @@ from pathlib import Path
 
 from semloco.bench.report import write_json
 from semloco.cli import args as cli_args
-from semloco.cli.args import add_profile_option, finite, policy_list, positive_float, positive_int
+from semloco.cli.args import (
+    add_looks_option,
+    add_profile_option,
+    finite,
+    policy_list,
+    positive_float,
+    positive_int,
+)
 
 
 def add_perf(bench) -> None:
@@ -264,39 +271,6 @@ def _run_wedges(args) -> int:
     return 0
 
 
-def add_env(bench) -> None:
-    """Add ``semloco bench env``."""
-    ep = bench.add_parser("env", help="env cost: skill-level step (control + camera), reset, build")
-    ep.add_argument("--trail", default="paper_test_trail")
-    ep.add_argument("--steps", type=positive_int("--steps"), default=30, help="skill steps to time")
-    ep.add_argument("--resets", type=positive_int("--resets"), default=3, help="resets to time")
-    ep.add_argument(
-        "--no-camera",
-        dest="camera",
-        action="store_false",
-        help="do not render the front camera: time the physics and control alone",
-    )
-    ep.add_argument("--json", action="store_true")
-    add_profile_option(ep)
-    ep.set_defaults(run=_run_env_perf)
-
-
-def _run_env_perf(args) -> int:
-    from semloco.bench.env_perf import run_env_perf
-
-    r = run_env_perf(args.trail, args.steps, resets=args.resets, camera=args.camera, profile=args.profile)
-    if args.json:
-        print(json.dumps(r))
-    else:
-        camera = "" if r["camera"] else ", no camera"
-        print(
-            f"{r['trail']} ({r['trail_length_m']:.0f} m{camera}): step median {r['step_ms_median']:.1f} ms "
-            f"(p90 {r['step_ms_p90']:.1f}), {r['realtime_factor']:.2f}x real time; reset max "
-            f"{r['reset_s_max']:.3f} s; build {r['build_s']:.2f} s"
-        )
-    return 0
-
-
 def add_udp(bench) -> None:
     """Add ``semloco bench udp``."""
     p = bench.add_parser("udp", help="UDP link in real time: loop rate, jitter, packets, vs an emulated A1")
@@ -353,7 +327,7 @@ def add_trail(bench) -> None:
 
 def _add_run_options(p, repeats: int, repeats_help: str, out: str, out_help: str) -> None:
     """The options every trail-walking benchmark shares: seeds, workers or Ray, the report
-    folder, JSON output and the robot profile."""
+    folder, JSON output, the robot profile and the camera's looks."""
     p.add_argument("--repeats", type=positive_int("--repeats"), default=repeats, help=repeats_help)
     p.add_argument("--workers", type=positive_int("--workers"), default=1, help="local processes")
     p.add_argument("--out", type=Path, default=Path(out), help=out_help)
@@ -367,6 +341,7 @@ def _add_run_options(p, repeats: int, repeats_help: str, out: str, out_help: str
     )
     p.add_argument("--json", action="store_true")
     add_profile_option(p)
+    add_looks_option(p)
     p.add_argument(
         "--steering",
         choices=("operator", "odometry"),
@@ -394,6 +369,7 @@ def _run_trail(args) -> int:
         steering=args.steering,
         controller_config=cli_args.controller_from_toml(args.controller),
         inline=False,  # every run in a fresh process, as `semloco.bench.procs` makes it
+        looks=args.looks,
     )
     print(
         json.dumps(report.to_json()) if args.json else format_trail(report) + f"\nreport: {args.out}/trail.md"
@@ -434,6 +410,7 @@ def _run_unseen(args) -> int:
         profile=args.profile,
         steering=args.steering,
         inline=False,  # every run in a fresh process, as `semloco.bench.procs` makes it
+        looks=args.looks,
     )
     print(
         json.dumps(report.to_json())
