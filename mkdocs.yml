@@ -7,6 +7,7 @@ nav:
   - Architecture: architecture.md
   - The env: env.md
   - Terrains and trails: terrains.md
+  - How the world looks: looks.md
   - Fields and navigation: navigation.md
   - Controller: controller.md
   - Datasets: datasets.md

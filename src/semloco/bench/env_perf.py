@@ -88,10 +88,12 @@ def run_looks_cost(
     steps: int = 30,
     speed_mps: float = 1.0,
     profile: str = DEFAULT_PROFILE,
+    appearance_path=None,
 ) -> dict:
     """The camera env's step under each range of looks, timed side by side: one env per
     range, their steps interleaved (a step of each in turn), so a shared machine's load falls
-    on all alike; the medians and their ratios to the first range's.
+    on all alike; the medians and their ratios to the first range's. ``appearance_path``:
+    another appearance file (None: the shipped one).
 
     Returns
     -------
@@ -103,7 +105,10 @@ def run_looks_cost(
 
     if steps < 1 or len(looks) < 2:
         raise ValueError(f"timing looks side by side needs steps ≥ 1 and two ranges, got {steps}, {looks}")
-    envs = {name: make_terrain_env(trail=trail, profile=profile, looks=name) for name in looks}
+    envs = {
+        name: make_terrain_env(trail=trail, profile=profile, looks=name, appearance_path=appearance_path)
+        for name in looks
+    }
     times: dict[str, list[float]] = {name: [] for name in looks}
     action = np.array([speed_mps, 0.0], np.float32)
     try:
@@ -128,5 +133,6 @@ def run_looks_cost(
         "speed_mps": speed_mps,
         "profile": profile,
         "camera": True,
+        "appearance": str(appearance_path) if appearance_path is not None else "envs/appearance.toml",
         "looks": {name: {"step_ms_median": medians[name], "ratio": medians[name] / base} for name in looks},
     }

@@ -4,6 +4,7 @@ range of looks or several side by side."""
 from __future__ import annotations
 
 import json
+from pathlib import Path
 
 from semloco.cli.args import add_profile_option, looks_list, positive_int
 
@@ -28,6 +29,10 @@ def add_env(bench) -> None:
         help="the camera's range of looks (plain, train, heldout); several, comma-separated, time "
         "their envs side by side (interleaved steps) and give each one's ratio to the first",
     )
+    ep.add_argument(
+        "--appearance", type=Path, default=None, metavar="TOML",
+        help="another appearance file for the ranges of looks (default: envs/appearance.toml)",
+    )  # fmt: skip
     ep.add_argument("--json", action="store_true")
     add_profile_option(ep)
     ep.set_defaults(run=_run_env_perf)
@@ -39,7 +44,9 @@ def _run_env_perf(args) -> int:
     if len(args.looks) > 1:
         if not args.camera:
             raise SystemExit("--looks with several ranges times the camera: drop --no-camera")
-        r = run_looks_cost(args.looks, args.trail, args.steps, profile=args.profile)
+        r = run_looks_cost(
+            args.looks, args.trail, args.steps, profile=args.profile, appearance_path=args.appearance
+        )
         if args.json:
             print(json.dumps(r))
         else:
