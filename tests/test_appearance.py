@@ -227,3 +227,17 @@ def test_the_looks_bench_trains_on_training_looks_and_tests_on_both():
     assert report["trained_on_looks"] == "train" and list(report["accuracy_by_looks"]) == ["train", "heldout"]
     assert report["accuracy"] == report["accuracy_by_looks"]["heldout"]
     assert report["test_renders"] == len(report["classes"])
+
+
+def test_demonstrations_keep_their_looks_and_no_policy_trains_on_held_out_ones(tmp_path):
+    from semloco.demos.collect import collect, writer_looks
+    from semloco.demos.dataset import DatasetError
+    from semloco.training.bc import TrainConfig, train_speed_policy
+
+    folder = tmp_path / "heldout"
+    collect(folder, [SHORT], 2, image_size=(64, 48), labels=False, progress=False, looks="heldout")
+    assert writer_looks(folder) == "heldout"
+    with pytest.raises(ValueError, match="recorded under the 'heldout' looks"):
+        collect(folder, [SHORT], 4, image_size=(64, 48), labels=False, progress=False, looks="train")
+    with pytest.raises(DatasetError, match="held-out looks"):
+        train_speed_policy(folder, tmp_path / "p.pt", TrainConfig(epochs=1), device="cpu", progress=False)

@@ -23,13 +23,15 @@ def closed_loop_r2(
     seed: int = 0,
     progress: bool = False,
     profile: str = DEFAULT_PROFILE,
+    looks: str = "plain",
 ) -> ClosedLoopResult:
     """Walk ``trail`` (default: the demonstrations' trail) with the policy choosing the speed
     from the camera, and compare its per-segment mean command with the demonstrator's
     per-segment mean over the demonstration folder (R² over segments). Failures are counted
     and the robot put back on its feet, as in the paper. The walk's terrain is
     ``EVALUATION.seed(seed)`` (`semloco.terrain.seeds`: never a demonstration's); the robot
-    is ``profile`` (`semloco.robot.profiles`)."""
+    is ``profile`` (`semloco.robot.profiles`), the camera's range of looks ``looks``
+    (`semloco.envs.looks`)."""
     from tqdm import tqdm
 
     from semloco.envs.factory import make_terrain_env
@@ -41,7 +43,9 @@ def closed_loop_r2(
     w, h = policy.image_size
     terrain_seed = EVALUATION.seed(seed)
     env = RecoverFromFailures(
-        make_terrain_env(trail=trail, image_size=(w, h), terrain_seed=terrain_seed, profile=profile)
+        make_terrain_env(
+            trail=trail, image_size=(w, h), terrain_seed=terrain_seed, profile=profile, looks=looks
+        )
     )
     base = env.unwrapped
     spec = base.task.trail

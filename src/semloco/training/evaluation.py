@@ -21,14 +21,19 @@ def segment_r2(policy: SpeedPolicy, demos: Path | str, progress: bool = False) -
     """Per-segment mean speed of the policy vs the demonstrator on a demonstration folder.
 
     Frames are grouped by (walk, trail segment under the look-ahead point); R² of the policy's
-    per-segment mean command against the demonstrator's, plus the per-segment table.
+    per-segment mean command against the demonstrator's, plus the per-segment table, and
+    ``frame_mse``: the mean squared error of the policy's speed against the demonstrator's
+    command over every frame (the training's validation MSE, on this folder).
     """
     from tqdm import tqdm
 
     ds = DemoDataset(demos)
     rows: dict[tuple, list] = {}
+    squared, frames = 0.0, 0
     for chunk in tqdm(list(ds.chunks(images=True)), desc="evaluate", disable=not progress):
         pred = policy.predict(chunk.arrays["image"])
+        squared += float(np.sum((np.asarray(pred, float) - chunk.arrays["speed_cmd_mps"]) ** 2))
+        frames += len(chunk)
         names = chunk.terrain_names("terrain_ahead")
         for k in range(len(chunk)):
             key = (chunk.meta.get("walk_id", -1), int(chunk.arrays["segment"][k]))
@@ -40,6 +45,7 @@ def segment_r2(policy: SpeedPolicy, demos: Path | str, progress: bool = False) -
     r2 = r_squared(pol, demo)
     return {
         "r2": round(r2, 4),
+        "frame_mse": round(squared / max(frames, 1), 6),
         "segments": [
             {
                 "walk": int(k[0]),

@@ -11,7 +11,7 @@ from __future__ import annotations
 import json
 from pathlib import Path
 
-from semloco.cli.args import add_profile_option, positive_int
+from semloco.cli.args import add_looks_option, add_profile_option, positive_int
 from semloco.envs.looks import LOOKS
 
 
@@ -73,6 +73,7 @@ def add_policy(bench) -> None:
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--json", action="store_true")
     add_profile_option(p)
+    add_looks_option(p)  # closed loop: the camera's range of looks on the walk
     p.set_defaults(run=_run_policy)
 
 
@@ -182,8 +183,9 @@ def _run_policy(args) -> int:
     DemoDataset(args.demos)
     if args.closed_loop:
         result = closed_loop_r2(
-            policy, args.demos, args.trail, args.seed, progress=not args.json, profile=args.profile
-        )
+            policy, args.demos, args.trail, args.seed, progress=not args.json, profile=args.profile,
+            looks=args.looks,
+        )  # fmt: skip
     else:
         result = segment_r2(policy, args.demos, progress=not args.json)
     if args.json:
