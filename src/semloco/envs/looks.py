@@ -14,7 +14,7 @@ import hashlib
 import json
 import math
 import tomllib
-from dataclasses import dataclass
+from dataclasses import dataclass, fields
 from pathlib import Path
 
 import numpy as np
@@ -27,11 +27,11 @@ from semloco.terrain.texture import MOODS
 LOOKS = ("plain", "train", "heldout")
 """The ranges of looks an env may be built with (``plain``: no range, today's single look)."""
 DRAWN_RANGES = LOOKS[1:]
-SCENE_KEYS = (
-    "sun_elevation_deg", "sun_azimuth_deg", "sun_temperature_k", "sun_intensity", "ambient",
-    "fog_end_m", "hue_shift_deg", "trees_per_10m",
-)  # fmt: skip
-CAMERA_KEYS = ("exposure_ev", "white_balance_shift", "exposure_ms", "noise_sigma", "jpeg_quality")
+SCENE_KEYS = (*(f.name for f in fields(WorldLook) if f.type == "float"), "hue_shift_deg")
+"""The scene's drawn settings: `WorldLook`'s numbers, and the per-class hue turn."""
+CAMERA_GEOMETRY = ("camera_height_m", "fovy_deg")
+"""`ImagingConfig` fields that are the camera's own, not drawn (the env sets them)."""
+CAMERA_KEYS = tuple(f.name for f in fields(ImagingConfig) if f.name not in CAMERA_GEOMETRY)
 CATEGORY_KEYS = ("moods",)
 HUE_DRAWS = 16
 """Hue turns drawn per world (classes take them by index, cycling)."""
@@ -163,14 +163,8 @@ def draw_look(
     moods = tuple(str(m) for m in rng.permutation(r.moods))
     look = WorldLook(moods=moods, hue_shifts_deg=hues, shadow_maps=r.shadow_maps, **v)
     cam = {k: r.value(k, rng) for k in CAMERA_KEYS}
-    imaging = ImagingConfig(
-        exposure_ev=cam["exposure_ev"],
-        white_balance_shift=cam["white_balance_shift"],
-        exposure_ms=cam["exposure_ms"],
-        noise_sigma=cam["noise_sigma"],
-        jpeg_quality=round(cam["jpeg_quality"]),
-    )
-    return look, imaging
+    cam["jpeg_quality"] = round(cam["jpeg_quality"])  # a whole quality
+    return look, ImagingConfig(**cam)
 
 
 def looks_key(looks: str, path: Path | str | None = None) -> str:
