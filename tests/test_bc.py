@@ -1,3 +1,5 @@
+import json
+
 import numpy as np
 import pytest
 import torch
@@ -233,7 +235,8 @@ def test_bad_input_is_reported_before_work(setup, tmp_path, capsys):
         == 0
     )
     assert main(["bench", "policy", "--policy", str(tmp_path / "p.pt"), "--demos", str(val), "--json"]) == 0
-    assert '"r2"' in capsys.readouterr().out
+    evaluated = json.loads(capsys.readouterr().out.strip().splitlines()[-1])
+    assert "r2" in evaluated and evaluated["frame_mse"] >= 0
     assert (
         main(
             [
@@ -246,11 +249,14 @@ def test_bad_input_is_reported_before_work(setup, tmp_path, capsys):
                 str(tmp_path / "maps.png"),
                 "--count",
                 "2",
+                "--labels",
+                "mine",
             ]
         )
         == 0
     )
     assert (tmp_path / "maps.png").exists() and (tmp_path / "maps.svg").exists()
+    assert "frame (demonstrator's command), mine" in capsys.readouterr().out
     assert (tmp_path / "p_curves.png").exists()  # training curves beside the checkpoint
 
 

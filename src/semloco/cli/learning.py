@@ -349,6 +349,12 @@ def add_speedmap(sub) -> None:
     p.add_argument(
         "--downscale", type=positive_int("--downscale"), default=1, help="keep every k-th pixel of the frames"
     )
+    p.add_argument(
+        "--labels",
+        nargs="+",
+        default=None,
+        help="column titles, one per --policy (default: their embeddings)",
+    )
     p.set_defaults(run=_run_speedmap)
 
 
@@ -361,23 +367,25 @@ def _run_speedmap(args) -> int:
 
     if args.out.suffix.lower() != ".png":
         raise ValueError(f"--out must be a .png file, got {args.out}")
+    if args.labels is not None and len(args.labels) != len(args.policy):
+        raise ValueError(
+            f"--labels needs one title per --policy ({len(args.policy)}), got {len(args.labels)}"
+        )
     policies = [SpeedPolicy.from_checkpoint(p) for p in args.policy]
+    titles = args.labels or [pol.embedding for pol in policies]
     data = DemoDataset(args.demos).sample(args.count)
     images = data["image"]
     columns = [
         SpeedMapColumn(
-            pol.embedding,
+            title,
             np.stack([pol.speed_map(img) for img in images]),
             np.array([pol(img) for img in images]),
             pol.crop_top_frac,
         )
-        for pol in policies
+        for title, pol in zip(titles, policies, strict=True)
     ]
     k = args.downscale  # the frames only: the maps are drawn over them at any size
     fig = speed_map_figure(images[:, ::k, ::k], columns, commands_mps=data["speed_cmd_mps"])
     png, svg = save_figure(fig, args.out)
-    print(
-        f"wrote {png} and {svg}: columns = frame (demonstrator's command), "
-        + ", ".join(p.embedding for p in policies)
-    )
+    print(f"wrote {png} and {svg}: columns = frame (demonstrator's command), " + ", ".join(titles))
     return 0
