@@ -202,6 +202,7 @@ def test_runs_under_a_range_of_looks_are_keyed_and_stored_apart_and_plain_keys_s
 
     from semloco.bench.runner import spec_fields
     from semloco.bench.trail import TrailRun, run_trail_bench
+    from semloco.bench.trail_report import format_trail
 
     monkeypatch.syspath_prepend(str(Path(__file__).resolve().parents[1] / "examples"))
     plain = TrailRun("fixed-slow", "mixed_short", 0)
@@ -214,6 +215,7 @@ def test_runs_under_a_range_of_looks_are_keyed_and_stored_apart_and_plain_keys_s
     for looks in ("heldout", "plain"):
         report = run_trail_bench([colour], "mixed_short", 1, out=tmp_path, max_episode_s=2.0, looks=looks)
         assert report.looks == (None if looks == "plain" else looks)
+        assert ("under the held-out looks" in format_trail(report)) == (looks == "heldout")
     stored = sorted(p.name for p in (tmp_path / "runs").glob("*.json"))
     assert len(stored) == 2 and sum("-heldout-" in name for name in stored) == 1
 

@@ -31,7 +31,14 @@ import numpy as np
 
 from semloco.bench.field_results import FieldReport, FieldResult, FieldSummary
 from semloco.bench.policy_specs import PolicyChoice, policy_choices
-from semloco.bench.report import looks_suffix, markdown_table, profile_note, profile_suffix, write_report
+from semloco.bench.report import (
+    looks_note,
+    looks_suffix,
+    markdown_table,
+    profile_note,
+    profile_suffix,
+    write_report,
+)
 from semloco.bench.runner import KEYED_OFF_DEFAULT, NOT_KEYED, controller_for_runs, run_specs, spec_fields
 from semloco.envs.looks import looks_key, looks_of_key
 from semloco.robot.profiles import DEFAULT_PROFILE, robot_profile
@@ -301,7 +308,8 @@ def format_field(report: FieldReport) -> str:
         ],
     )
     head = (
-        f"Fields{profile_note(report.profile)}, {report.repeats} seed(s) of the evaluation range "
+        f"Fields{profile_note(report.profile)}{looks_note(report.looks)}, "
+        f"{report.repeats} seed(s) of the evaluation range "
         "per field and policy; time to goal over the runs that reached it."
     )
     return f"{head}\n\n{table}\n"

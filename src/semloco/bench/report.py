@@ -50,6 +50,12 @@ def write_json(path: Path | str, data: dict[str, Any]) -> Path:
     return path
 
 
+def looks_note(looks: str | None) -> str:
+    """``", under the held-out looks"`` for a report's heading; "" for the plain look (None)."""
+    names = {"train": "the training looks", "heldout": "the held-out looks"}
+    return "" if looks in (None, "plain") else f", under {names.get(looks, repr(looks))}"
+
+
 def profile_note(profile: str | None) -> str:
     """``", robot profile 'a1'"`` for a report's heading; "" for reports stored before robot
     profiles existed (they walked the ideal robot), so their Markdown stays as it was."""

@@ -13,7 +13,14 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from semloco.bench.report import csv_text, markdown_table, profile_note, steering_note, write_report
+from semloco.bench.report import (
+    csv_text,
+    looks_note,
+    markdown_table,
+    profile_note,
+    steering_note,
+    write_report,
+)
 from semloco.bench.results import TrailReport, TrailResult, TrailSummary
 from semloco.bench.stats import PER_M, bootstrap_mean, poisson_rate
 from semloco.policies import display_name, policy_info
@@ -214,7 +221,8 @@ def format_trail(report: TrailReport) -> str:
         for r in report.summary
     ]
     lines = [
-        f"Trail benchmark: {report.trail}{profile_note(report.profile)}{steering_note(report.steering)}, "
+        f"Trail benchmark: {report.trail}{profile_note(report.profile)}{looks_note(report.looks)}"
+        f"{steering_note(report.steering)}, "
         f"{report.repeats} repeat(s) per policy. Time is the "
         "traversal time with failed robots put back on their feet; the paper writes ∞ for any run "
         "with a failure."

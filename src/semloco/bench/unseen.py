@@ -21,7 +21,7 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from semloco.bench.report import markdown_table, profile_note, steering_note, write_report
+from semloco.bench.report import looks_note, markdown_table, profile_note, steering_note, write_report
 from semloco.bench.results import TrailReport, UnseenReport, UnseenRow
 from semloco.robot.profiles import DEFAULT_PROFILE
 
@@ -173,7 +173,8 @@ def format_unseen(report: UnseenReport) -> str:
         ],
     )
     head = (
-        f"Unseen trails{profile_note(report.profile)}{steering_note(report.steering)}, "
+        f"Unseen trails{profile_note(report.profile)}{looks_note(report.looks)}"
+        f"{steering_note(report.steering)}, "
         f"{report.repeats} seed(s) of the evaluation "
         "range per trail and policy; failures over all seeds."
     )
