@@ -51,7 +51,6 @@ def render_crops(
     """Front-camera features at ``per_class`` positions per class, for each terrain seed,
     under ``looks``."""
     from semloco.envs import make_terrain_env
-    from semloco.robot.a1 import PLACE_HEIGHT_M
 
     names = names or list(load_catalogue())
     trail = class_trail(names)
@@ -64,15 +63,8 @@ def render_crops(
                 for _ in range(per_class):
                     # the crop looks ~0.7 m ahead: keep it inside this class's stretch
                     x = ci * STRETCH_M + rng.uniform(0.6, STRETCH_M - 1.6)
-                    env.world.reset(x, 0.0)
-                    env.robot.reset(
-                        base_pos_m=(
-                            x,
-                            rng.uniform(-0.5, 0.5),
-                            float(env.world.ground_height(np.array([x]), np.zeros(1))[0]) + PLACE_HEIGHT_M,
-                        ),
-                        base_quat_wxyz=_yaw_quat(rng.uniform(-0.2, 0.2)),
-                    )
+                    y_m = rng.uniform(-0.5, 0.5)
+                    _stand_at(env, x, y_m, rng.uniform(-0.2, 0.2))
                     X.append(crop_features(_delivered_frame(env)))
                     y.append(ci)
                 if progress:
@@ -96,7 +88,6 @@ def contact_sheet_frames(
     """The front camera's delivered frame of every class under each column's look (the robot
     standing 2.5 m into the class's stretch); the frames per class and the column titles."""
     from semloco.envs import make_terrain_env
-    from semloco.robot.a1 import PLACE_HEIGHT_M
 
     names = names or list(load_catalogue())
     trail = class_trail(names)
@@ -106,10 +97,7 @@ def contact_sheet_frames(
         env = make_terrain_env(trail=trail, terrain_seed=seed, image_size=image_size, looks=looks)
         try:
             for ci, name in enumerate(names):
-                x = ci * STRETCH_M + 2.5
-                z = float(env.world.ground_height(np.array([x]), np.zeros(1))[0]) + PLACE_HEIGHT_M
-                env.world.reset(x, 0.0)
-                env.robot.reset(base_pos_m=(x, 0.0, z), base_quat_wxyz=(1.0, 0.0, 0.0, 0.0))
+                _stand_at(env, ci * STRETCH_M + 2.5, 0.0, 0.0)
                 frames[name].append(_delivered_frame(env))
         finally:
             env.close()
@@ -117,14 +105,21 @@ def contact_sheet_frames(
     return frames, titles
 
 
+def _stand_at(env, x_m: float, y_m: float, yaw_rad: float) -> None:
+    """The robot standing at (x, y) with ``yaw_rad``, on the trail's ground at x, the world's
+    tiles laid around it."""
+    from semloco.robot.a1 import PLACE_HEIGHT_M
+
+    z_m = float(env.world.ground_height(np.array([x_m]), np.zeros(1))[0]) + PLACE_HEIGHT_M
+    env.world.reset(x_m, 0.0)
+    env.robot.reset(base_pos_m=(x_m, y_m, z_m), base_quat_wxyz=_yaw_quat(yaw_rad))
+
+
 def _delivered_frame(env) -> np.ndarray:
     """The frame the camera delivers of the view it stands at (its exposure settled on it)."""
     raw = env.camera.read().rgb
     imaging = env.backend.imaging
-    if imaging is None:
-        return raw
-    imaging.settle(raw)
-    return imaging.apply(raw)
+    return raw if imaging is None else imaging.still(raw)
 
 
 def _yaw_quat(yaw: float) -> tuple[float, float, float, float]:

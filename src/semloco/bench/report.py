@@ -73,7 +73,9 @@ def steering_note(steering: str | None) -> str:
 def looks_suffix(looks: str) -> str:
     """``"-heldout"`` in a stored run's file name for runs under a range of looks (``looks``:
     its name or its `semloco.envs.looks.looks_key`); "" for the plain look."""
-    name = looks.split(":", 1)[0]
+    from semloco.envs.looks import looks_of_key
+
+    name = looks_of_key(looks)
     return "" if name == "plain" else f"-{name}"
 
 

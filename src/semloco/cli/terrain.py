@@ -180,9 +180,7 @@ def _render_field(args) -> int:
         finally:
             camera.close()
         if imaging is not None and name == FRONT_CAMERA:  # as the camera delivers it, standing
-            delivered = CameraImaging(imaging)
-            delivered.settle(frame.rgb)
-            frame.rgb = delivered.apply(frame.rgb)
+            frame.rgb = CameraImaging(imaging).still(frame.rgb)
         views.append((title, frame.rgb))
         if frame.labels is not None:
             views.append(("RUGD labels", colorize_labels(frame.labels)))

@@ -114,6 +114,12 @@ class CameraImaging:
         mean = max(float(rgb.mean()) / 255.0, 1e-3)
         self._log_gain = min(max(math.log(target / mean), low), high)
 
+    def still(self, rgb: np.ndarray) -> np.ndarray:
+        """The frame a camera standing at this view delivers once its exposure has settled on
+        it (`settle`, then `apply` at rest)."""
+        self.settle(rgb)
+        return self.apply(rgb)
+
     def apply(self, rgb: np.ndarray, speed_mps: float = 0.0) -> np.ndarray:
         """The frame the camera delivers for the rendered ``rgb`` ((H, W, 3) uint8), taken
         while it moves at ``speed_mps``."""

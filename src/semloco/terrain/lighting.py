@@ -64,12 +64,13 @@ def add_lights(spec: mujoco.MjSpec, look: WorldLook | None, trunk_body: str) -> 
 
 
 def paint_materials(m: mujoco.MjModel, material_ids: np.ndarray, look: WorldLook | None) -> None:
-    """Wet variants shine: a higher specular and shininess than dry ground's.
+    """Wet variants shine: a higher specular and shininess than the dry ground's, which keeps
+    those its material was made with (`semloco.terrain.world.add_class_materials`).
 
     ``material_ids`` is (classes, variants) of the class materials' ids."""
     if look is None:
         return
     for v in range(material_ids.shape[1]):
-        wet = look.mood_of_variant(v) == "wet"
-        m.mat_specular[material_ids[:, v]] = 0.35 if wet else 0.05
-        m.mat_shininess[material_ids[:, v]] = 0.7 if wet else 0.1
+        if look.mood_of_variant(v) == "wet":
+            m.mat_specular[material_ids[:, v]] = 0.35
+            m.mat_shininess[material_ids[:, v]] = 0.7

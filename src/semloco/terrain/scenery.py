@@ -107,15 +107,13 @@ class TreeLine:
             return False
         self._block = block
         m = self.model
-        trees = [self.block_trees(b) for b in range(block - BLOCKS_BEHIND, block + BLOCKS_AHEAD + 1)]
-        rows = np.concatenate(trees) if trees else np.zeros((0, 7))
+        rows = np.concatenate(
+            [self.block_trees(b) for b in range(block - BLOCKS_BEHIND, block + BLOCKS_AHEAD + 1)]
+        )
+        edge_y = np.clip(rows[:, 1], -self.half_width_m, self.half_width_m)  # the ground ends at the edge
+        feet_z = self._ground_z(rows[:, 0], edge_y)
         m.geom_pos[self.geoms, 2] = PARKED_Z_M
-        for k, (x, y, r, h, cr, ch, colour) in enumerate(rows):
-            z = float(
-                self._ground_z(np.array([x]), np.array([np.clip(y, -self.half_width_m, self.half_width_m)]))[
-                    0
-                ]
-            )
+        for k, ((x, y, r, h, cr, ch, colour), z) in enumerate(zip(rows, feet_z, strict=True)):
             trunk, canopy = self.trunks[k], self.canopies[k]
             m.geom_pos[trunk] = [x, y, z + h / 2]
             m.geom_size[trunk] = [r, h / 2, 0.0]
