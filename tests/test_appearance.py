@@ -45,7 +45,7 @@ def test_a_world_walks_the_same_under_every_look():
         assert np.abs(plain[3].astype(int) - other[3].astype(int)).mean() > 5  # and it looks different
 
 
-def test_the_label_image_is_the_same_under_every_look_but_where_trees_stand():
+def test_the_label_image_is_the_same_under_every_look_but_where_trees_stand_and_patches_lie():
     from semloco.terrain.rugd import RUGD_TREE
 
     labels = []
@@ -53,11 +53,67 @@ def test_the_label_image_is_the_same_under_every_look_but_where_trees_stand():
         env = make_terrain_env(trail=SHORT, terrain_seed=2_000_000_006, looks=looks, image_size=(96, 64))
         env.reset(seed=0)
         labels.append(env.backend.frame(labels=True).labels)
+        if looks == "heldout":  # the same view with the seams' patches parked
+            import mujoco
+
+            env.world.model.geom_pos[env.world.seams.geoms, 2] = -60.0
+            mujoco.mj_kinematics(env.world.model, env.robot.data)
+            labels.append(env.backend.frame(labels=True).labels)
         env.close()
-    plain, heldout = labels
-    trees = heldout == RUGD_TREE
+    plain, heldout, bare = labels
+    trees = bare == RUGD_TREE
     assert not (plain == RUGD_TREE).any()
-    np.testing.assert_array_equal(plain[~trees], heldout[~trees])
+    np.testing.assert_array_equal(plain[~trees], bare[~trees])
+    patched = heldout != bare
+    assert set(np.unique(heldout[patched])) <= set(np.unique(plain))  # a patch shows a class of the trail
+
+
+def test_where_two_classes_meet_each_spills_over_the_seam_and_is_labelled_as_what_it_shows():
+    from semloco.terrain.layouts import TrailLayout
+    from semloco.terrain.seams import REACH_M
+    from semloco.terrain.trail import Segment, TrailSpec
+    from semloco.terrain.world import TiledWorld
+
+    catalogue = load_catalogue()
+    trail = TrailSpec("seam", (Segment("grass", 6.0), Segment("asphalt", 6.0)))
+    look = WorldLook(50.0, 0.0, 5500.0, 0.7, 0.3, 40.0, ("fresh",), seam_patches_per_m=10.0)
+    world = TiledWorld(TrailLayout(trail, catalogue, 4), textures=False, look=look)
+    world.reset(6.0, 0.0)
+    m, g = world.model, world.seams.geoms
+    placed = g[m.geom_pos[g, 2] > -50.0]
+    assert len(placed) >= 20  # 10 per metre over the trail's 4 m width, Poisson
+    assert (m.geom_contype[g] == 0).all() and (m.geom_conaffinity[g] == 0).all()
+    seam_x = 6.0  # the 0.5 m tiles' edge where grass ends
+    x = m.geom_pos[placed, 0]
+    assert (np.abs(x - seam_x) <= REACH_M + 1e-9).all()
+    grass, asphalt = catalogue["grass"].rugd_id, catalogue["asphalt"].rugd_id
+    # on the grass side a patch shows asphalt, on the asphalt side grass
+    assert (world.geom_labels[placed[x < seam_x]] == asphalt).all()
+    assert (world.geom_labels[placed[x > seam_x]] == grass).all()
+    before = m.geom_pos[placed].copy()
+    world.reset(30.0, 0.0)  # away (the seam out of the window) and back: the same patches
+    world.reset(6.0, 0.0)
+    np.testing.assert_array_equal(m.geom_pos[placed], before)
+
+
+def test_a_field_has_a_seam_wherever_neighbouring_tiles_differ():
+    from semloco.terrain.field import load_field
+    from semloco.terrain.layouts import FieldLayout
+
+    layout = FieldLayout(load_field("road_around_deep_grass"), load_catalogue(), 0)
+    tiles = layout.window_tiles(layout.window(*layout.start_xy_m))
+    seams = layout.seams(tiles)
+    have = set(tiles)
+    differing = sum(
+        1
+        for iy, ix in tiles
+        for n in ((iy, ix + 1), (iy + 1, ix))
+        if n in have and layout.tile_look(n)[0] != layout.tile_look((iy, ix))[0]
+    )
+    assert len(seams) == differing > 0
+    for s in seams:
+        assert layout.tile_look(s.a)[0] != layout.tile_look(s.b)[0]
+        assert math.dist(s.start, s.end) == pytest.approx(layout.config.tile_m)
 
 
 def test_held_out_looks_differ_from_every_training_look_in_every_drawn_setting():
@@ -243,3 +299,19 @@ def test_demonstrations_keep_their_looks_and_no_policy_trains_on_held_out_ones(t
         collect(folder, [SHORT], 4, image_size=(64, 48), labels=False, progress=False, looks="train")
     with pytest.raises(DatasetError, match="held-out looks"):
         train_speed_policy(folder, tmp_path / "p.pt", TrainConfig(epochs=1), device="cpu", progress=False)
+
+
+def test_the_contact_sheet_shows_every_class_and_each_transition_under_each_look():
+    from semloco.bench.figures import contact_sheet_figure
+    from semloco.bench.looks import contact_sheet_frames
+
+    frames, titles = contact_sheet_frames(
+        (("plain", 1), ("heldout", 1)), names=["grass", "asphalt"], image_size=(64, 48), seams=1
+    )
+    assert list(frames) == ["grass", "asphalt", "grass → asphalt"]
+    assert titles == ["plain (seed 1)", "heldout, seed 1"]
+    assert all(len(row) == 2 and row[0].shape == (48, 64, 3) for row in frames.values())
+    grass, asphalt = (frames[n][0].astype(int) for n in ("grass", "asphalt"))
+    assert np.abs(grass - asphalt).mean() > 5
+    fig = contact_sheet_figure(frames, titles)
+    assert len(fig.axes) == 6

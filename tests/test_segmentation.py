@@ -150,3 +150,44 @@ def test_shipped_segmentation_checkpoint_is_small_and_carries_its_metrics():
     with torch.no_grad():
         emb = model.embed(torch.zeros(1, 3, 240, 424))
     assert emb.shape == (1, 48, 60, 106) and emb.dtype == torch.float32
+
+
+def test_offroad_sim_under_a_range_of_looks_keeps_each_scene_and_changes_its_light(offroad, tmp_path):
+    from dataclasses import replace
+
+    from semloco.segmentation.offroad_sim import offroad_looks
+
+    plain_dir, _ = offroad
+    cfg = OffroadSimConfig(
+        scenes=1, views_per_scene=2, width=96, height=72, objects_per_scene=20, texture_px=32, looks="heldout"
+    )
+    held = tmp_path / "held"
+    generate_offroad_dataset(held, cfg, seed=0, progress=False)
+    plain_image, plain_ids = RugdDataset(plain_dir, "all")[0]
+    image, ids = RugdDataset(held, "all")[0]
+    np.testing.assert_array_equal(ids, plain_ids)  # the same scene, labelled the same
+    assert np.abs(image.astype(int) - plain_image.astype(int)).mean() > 5
+    assert offroad_looks(held) == "heldout" and offroad_looks(plain_dir) == "plain"
+    with pytest.raises(ValueError, match="other settings"):
+        generate_offroad_dataset(held, replace(cfg, looks="train"), seed=0, progress=False)
+    with pytest.raises(ValueError, match="held-out looks"):
+        pretrain(held, tmp_path / "s.pt", PretrainConfig(epochs=1), device="cpu", progress=False)
+
+
+def test_bench_segmentation_scores_each_checkpoint_on_each_set_and_names_its_looks(offroad, tmp_path, capsys):
+    import json
+
+    from semloco.resources import default_segmentation_checkpoint
+
+    data, _ = offroad
+    out = tmp_path / "seg.json"
+    assert main(["bench", "segmentation", "--rugd", str(data), "--split", "all", "--out", str(out)]) == 0
+    report = json.loads(out.read_text())
+    name = f"{data.name}:all"
+    expected = {"name": name, "kind": "rugd", "path": str(data), "looks": "plain", "frames": 10}
+    assert report["sets"] == [expected]
+    score = report["scores"][str(default_segmentation_checkpoint())][name]
+    assert 0.0 <= score["miou"] <= 1.0 and "sky" in score["iou"]
+    assert name in capsys.readouterr().out
+    assert main(["bench", "segmentation"]) == 2  # no scoring set
+    assert "scoring set" in capsys.readouterr().err

@@ -82,23 +82,35 @@ CONTACT_SHEET_LOOKS = (
 demonstration seeds, held-out looks on evaluation seeds, as they are used."""
 
 
+SEAM_VIEW_M = 0.9
+"""How far before a seam the robot stands for a transition's frame (its crop spans the seam)."""
+
+
 def contact_sheet_frames(
-    columns=CONTACT_SHEET_LOOKS, names: list[str] | None = None, image_size: tuple[int, int] = (424, 240)
+    columns=CONTACT_SHEET_LOOKS,
+    names: list[str] | None = None,
+    image_size: tuple[int, int] = (424, 240),
+    seams: int = 3,
 ) -> tuple[dict[str, list[np.ndarray]], list[str]]:
     """The front camera's delivered frame of every class under each column's look (the robot
-    standing 2.5 m into the class's stretch); the frames per class and the column titles."""
+    standing 2.5 m into the class's stretch), then of the first ``seams`` transitions between
+    consecutive classes (standing `SEAM_VIEW_M` before the seam: ``"a → b"`` rows); the frames
+    per row and the column titles."""
     from semloco.envs import make_terrain_env
 
     names = names or list(load_catalogue())
     trail = class_trail(names)
-    frames: dict[str, list[np.ndarray]] = {n: [] for n in names}
+    views = {n: ci * STRETCH_M + 2.5 for ci, n in enumerate(names)}
+    for ci in range(1, min(seams, len(names) - 1) + 1):
+        views[f"{names[ci - 1]} → {names[ci]}"] = ci * STRETCH_M - SEAM_VIEW_M
+    frames: dict[str, list[np.ndarray]] = {row: [] for row in views}
     titles = []
     for looks, seed in columns:
         env = make_terrain_env(trail=trail, terrain_seed=seed, image_size=image_size, looks=looks)
         try:
-            for ci, name in enumerate(names):
-                _stand_at(env, ci * STRETCH_M + 2.5, 0.0, 0.0)
-                frames[name].append(_delivered_frame(env))
+            for row, x_m in views.items():
+                _stand_at(env, x_m, 0.0, 0.0)
+                frames[row].append(_delivered_frame(env))
         finally:
             env.close()
         titles.append(f"{looks} (seed {seed})" if looks == "plain" else f"{looks}, seed {seed}")

@@ -5,7 +5,7 @@ semloco teleop --trail T --out DIR [--frames N] [--gamepad]
 semloco data info DIR [--json]
 semloco data show DIR --out PNG [--count N]          (and an SVG beside the PNG)
 semloco checkpoint convert OLD NEW --trust           (a checkpoint that needs pickle, as plain data)
-semloco offroad-sim --out DIR [--recipe TOML] [--scenes N] [--views N] [--seed K]
+semloco offroad-sim --out DIR [--recipe TOML] [--scenes N] [--views N] [--seed K] [--looks L]
 semloco pretrain [--data DIR] --out CKPT [--recipe TOML] [--epochs N] [--batch-size N] [--lr LR]
                  [--seed K] [--device auto|cpu|cuda] [--resume] [--export PATH]
 semloco train --demos DIR --embedding hidden|class-label|scratch --epochs 60 --batch-size 32
@@ -23,6 +23,7 @@ import sys
 from pathlib import Path
 
 from semloco.cli.args import add_looks_option, add_profile_option, image_size, positive_float, positive_int
+from semloco.envs.looks import LOOKS
 
 
 # --- collect / teleop ---------------------------------------------------------------------------
@@ -170,6 +171,14 @@ def add_pretrain(sub) -> None:
     o.add_argument("--scenes", type=positive_int("--scenes"), default=None)
     o.add_argument("--views", type=positive_int("--views"), default=None, help="views per scene")
     o.add_argument("--seed", type=int, default=0)
+    o.add_argument(
+        "--looks",
+        choices=LOOKS,
+        default=None,
+        help="range of looks each scene draws its light, sky, haze, ground moods and camera from "
+        "(default: the recipe's; the shipped recipes draw 'train'; 'heldout' for a scoring set)",
+    )
+    o.add_argument("--no-progress", action="store_true")
     o.set_defaults(run=_run_offroad_sim)
     p = sub.add_parser("pretrain", help="pre-train FCHarDNet-70 segmentation on a RUGD-layout folder")
     p.add_argument(
@@ -205,8 +214,14 @@ def _run_offroad_sim(args) -> int:
     from semloco.segmentation.offroad_sim import generate_offroad_dataset
 
     sim, _ = _recipe(args.recipe)
-    changes = {k: v for k, v in (("scenes", args.scenes), ("views_per_scene", args.views)) if v is not None}
-    result = generate_offroad_dataset(args.out, dataclasses.replace(sim, **changes), seed=args.seed)
+    changes = {
+        k: v
+        for k, v in (("scenes", args.scenes), ("views_per_scene", args.views), ("looks", args.looks))
+        if v is not None
+    }
+    result = generate_offroad_dataset(
+        args.out, dataclasses.replace(sim, **changes), seed=args.seed, progress=not args.no_progress
+    )
     print(json.dumps(result))
     return 0
 

@@ -157,7 +157,13 @@ def draw_look(
     if looks == "plain":
         return None, None
     r = load_look_ranges(path)[looks]
-    rng = np.random.default_rng([int(terrain_seed), 0x100C5, LOOKS.index(looks)])
+    return sample_look(r, np.random.default_rng([int(terrain_seed), 0x100C5, LOOKS.index(looks)]))
+
+
+def sample_look(r: LookRange, rng: np.random.Generator) -> tuple[WorldLook, ImagingConfig]:
+    """A scene look and a camera imaging drawn from the range ``r`` with ``rng`` (`draw_look`
+    gives each world its stream; other scenes, such as `semloco.segmentation.offroad_sim`'s,
+    pass their own)."""
     v = {k: r.value(k, rng) for k in SCENE_KEYS if k != "hue_shift_deg"}
     hues = tuple(r.value("hue_shift_deg", rng) for _ in range(HUE_DRAWS))
     moods = tuple(str(m) for m in rng.permutation(r.moods))

@@ -7,29 +7,36 @@ textures (plus water) around a track, and objects RUGD labels — trees, bushes,
 poles, fences, buildings, vehicles, signs — under a sky. A camera at vehicle height (1.0–1.6 m,
 looking a few degrees down, 70° vertical field of view, unlike the A1's 0.3 m high camera)
 takes views along the track; segmentation rendering gives each pixel its geom's RUGD id (sky:
-the background). Output::
+the background). ``OffroadSimConfig.looks`` draws each scene's light, sky, haze, ground moods
+and camera imaging from a range of `semloco.envs.looks` (``"train"`` for pre-training,
+``"heldout"`` to score on looks never trained on); ``"plain"`` keeps the dataset's own simple
+sky and sun. A scene's layout is the same under every look. Output::
 
     OUT/RUGD_frames-with-annotations/<scene>/<scene>_<NNNNN>.png
     OUT/RUGD_annotations/<scene>/<scene>_<NNNNN>.png      (RUGD colours)
     OUT/RUGD_annotation-colormap.txt
+    OUT/offroad_sim.json                                  (the config, seed and looks key)
 
 so `semloco.segmentation.rugd.RugdDataset` reads it exactly like the real RUGD.
 """
 
 from __future__ import annotations
 
+import json
 import math
-from dataclasses import dataclass
+from dataclasses import asdict, dataclass, replace
 from pathlib import Path
 
 import numpy as np
 
+from semloco.envs.looks import LOOKS, check_looks, load_look_ranges, looks_key, sample_look
 from semloco.imageio import write_png
+from semloco.segmentation.offroad_objects import OBJECT_BUILDERS, OBJECT_KINDS, SMALL_OBJECTS, Geoms
+from semloco.sensors.imaging import CameraImaging
+from semloco.terrain.appearance import WorldLook
 from semloco.terrain.catalogue import load_catalogue
 from semloco.terrain.rugd import RUGD_CLASSES, RUGD_SKY, colorize_labels
 from semloco.terrain.texture import TextureSpec, make_texture
-
-RUGD = {name: i for i, (name, _) in enumerate(RUGD_CLASSES)}
 
 # looks of the objects (pattern, palette base/dark/light, scale), our choice
 OBJECT_TEXTURES: dict[str, TextureSpec] = {
@@ -73,48 +80,41 @@ class OffroadSimConfig:
     extent_m: float = 60.0
     objects_per_scene: int = 45
     texture_px: int = 128
+    looks: str = "plain"
+    """Range of looks each scene draws from (`semloco.envs.looks.LOOKS`)."""
+
+    def __post_init__(self):
+        check_looks(self.looks)
 
 
-# objects RUGD labels, drawn with these odds; the small ones may stand closer to the track
-OBJECT_KINDS = (
-    "tree",
-    "tree",
-    "tree",
-    "bush",
-    "bush",
-    "rock",
-    "rock",
-    "log",
-    "pole",
-    "fence",
-    "building",
-    "vehicle",
-    "sign",
-)
-SMALL_OBJECTS = ("rock", "bush", "log", "pole", "sign")
-
-
-def _build_scene(rng: np.random.Generator, cfg: OffroadSimConfig, catalogue):
-    """A compiled scene and the RUGD id of each of its geoms (every draw from ``rng``)."""
-    spec = _new_spec(rng, cfg)
-    for cls in GROUND_CLASSES:
-        _add_material(spec, rng, cfg, f"g_{cls}", catalogue[cls].texture, 1.0)
+def _build_scene(rng: np.random.Generator, cfg: OffroadSimConfig, catalogue, look: WorldLook | None):
+    """A compiled scene and the RUGD id of each of its geoms (every draw of its layout from
+    ``rng``; the ground's moods and hues as ``look`` says, None: plain)."""
+    spec = _new_spec(rng, cfg, look)
+    for i, cls in enumerate(GROUND_CLASSES):
+        mood = "fresh" if look is None else look.mood_of_variant(i)  # moods: a per-scene permutation
+        hue = 0.0 if look is None else look.hue_of_class(i)
+        _add_material(spec, rng, cfg, f"g_{cls}", catalogue[cls].texture, 1.0, mood, hue)
     for name, tex in OBJECT_TEXTURES.items():
         _add_material(spec, rng, cfg, f"o_{name}", tex, 1.0 if name not in ("wall", "water") else 2.0)
-    geoms = _Geoms(spec, catalogue)
+    geoms = Geoms(spec, catalogue)
     track_width_m = _add_ground(geoms, rng, cfg)
     for _ in range(cfg.objects_per_scene):
         kind = str(rng.choice(OBJECT_KINDS))
         x, y = _spot(rng, cfg, track_width_m, 1.0 if kind in SMALL_OBJECTS else 3.0)
         yaw = rng.uniform(0, math.pi)
-        _OBJECT_BUILDERS[kind](geoms, rng, x, y, yaw)
+        OBJECT_BUILDERS[kind](geoms, rng, x, y, yaw)
     spec.worldbody.add_camera(name="vehicle", pos=[0, 0, 1.3], fovy=70)  # moved per view
     return spec.compile(), np.array(geoms.labels, np.int32)
 
 
-def _new_spec(rng: np.random.Generator, cfg: OffroadSimConfig):
-    """An empty scene: render settings, a gradient sky and a sun of random direction and strength."""
+def _new_spec(rng: np.random.Generator, cfg: OffroadSimConfig, look: WorldLook | None):
+    """An empty scene: render settings and the look's sky and sun, or (plain) a gradient sky and
+    a sun of random direction and strength. The plain draws are made under every look, so the
+    scene's layout that follows is the same."""
     import mujoco
+
+    from semloco.terrain.lighting import add_sky, add_static_lights
 
     spec = mujoco.MjSpec()
     spec.modelname = "offroad_scene"
@@ -122,11 +122,16 @@ def _new_spec(rng: np.random.Generator, cfg: OffroadSimConfig):
     spec.visual.global_.offheight = max(cfg.height, 64)
     spec.visual.quality.shadowsize = 0
     spec.visual.map.zfar = 200.0
-    spec.visual.headlight.ambient = [0.3, 0.3, 0.3]
-    spec.visual.headlight.diffuse = [0.5, 0.5, 0.5]
     spec.stat.extent = 5.0
     spec.stat.center = [0, 0, 0]
     top, bottom = rng.uniform(0.45, 0.75, 3), rng.uniform(0.85, 1.0, 3)
+    sun, strength = rng.uniform(-0.6, 0.6, 2), rng.uniform(0.5, 0.8)
+    if look is not None:
+        add_sky(spec, look)
+        add_static_lights(spec, look)
+        return spec
+    spec.visual.headlight.ambient = [0.3, 0.3, 0.3]
+    spec.visual.headlight.diffuse = [0.5, 0.5, 0.5]
     spec.add_texture(
         name="sky",
         type=mujoco.mjtTexture.mjTEXTURE_SKYBOX,
@@ -136,21 +141,28 @@ def _new_spec(rng: np.random.Generator, cfg: OffroadSimConfig):
         width=64,
         height=64,
     )
-    sun = rng.uniform(-0.6, 0.6, 2)
     spec.worldbody.add_light(
         pos=[0, 0, 30],
         dir=[sun[0], sun[1], -1.0],
         type=mujoco.mjtLightType.mjLIGHT_DIRECTIONAL,
-        diffuse=list(np.full(3, rng.uniform(0.5, 0.8))),
+        diffuse=list(np.full(3, strength)),
         castshadow=0,
     )
     return spec
 
 
 def _add_material(
-    spec, rng: np.random.Generator, cfg: OffroadSimConfig, name: str, tex: TextureSpec, repeat_m: float
+    spec,
+    rng: np.random.Generator,
+    cfg: OffroadSimConfig,
+    name: str,
+    tex: TextureSpec,
+    repeat_m: float,
+    mood: str = "fresh",
+    hue_deg: float = 0.0,
 ) -> None:
-    """A material ``name`` with a freshly drawn texture of ``tex``, repeated every ``repeat_m``."""
+    """A material ``name`` with a freshly drawn texture of ``tex`` in ``mood``, its hue turned by
+    ``hue_deg``, repeated every ``repeat_m``."""
     import mujoco
 
     t = spec.add_texture(
@@ -160,30 +172,16 @@ def _add_material(
         height=cfg.texture_px,
         nchannel=3,
     )
-    t.data = make_texture(tex, int(rng.integers(2**31)), cfg.texture_px).tobytes()
-    m = spec.add_material(name=name, texuniform=True, texrepeat=[1.0 / repeat_m] * 2, specular=0.05)
+    t.data = make_texture(tex, int(rng.integers(2**31)), cfg.texture_px, mood, hue_deg).tobytes()
+    wet = mood == "wet"  # wet ground shines, as in the terrain worlds
+    m = spec.add_material(
+        name=name, texuniform=True, texrepeat=[1.0 / repeat_m] * 2,
+        specular=0.35 if wet else 0.05, shininess=0.7 if wet else 0.5,
+    )  # fmt: skip
     m.textures[mujoco.mjtTextureRole.mjTEXROLE_RGB] = name
 
 
-class _Geoms:
-    """Adds geoms to a scene and keeps the RUGD id of each, in MuJoCo's geom order."""
-
-    def __init__(self, spec, catalogue):
-        import mujoco
-
-        self.spec, self.catalogue = spec, catalogue
-        self.labels: list[int] = []
-        self.box = mujoco.mjtGeom.mjGEOM_BOX
-        self.cylinder = mujoco.mjtGeom.mjGEOM_CYLINDER
-        self.ellipsoid = mujoco.mjtGeom.mjGEOM_ELLIPSOID
-
-    def add(self, label: str, **kw) -> None:
-        """A geom (``kw`` as `mujoco.MjsBody.add_geom` takes them) labelled as ``label``."""
-        self.spec.worldbody.add_geom(**kw)
-        self.labels.append(self.catalogue[label].rugd_id if label in self.catalogue else RUGD[label])
-
-
-def _add_ground(g: _Geoms, rng: np.random.Generator, cfg: OffroadSimConfig) -> float:
+def _add_ground(g: Geoms, rng: np.random.Generator, cfg: OffroadSimConfig) -> float:
     """The ground patchwork and the track along +x through y = 0; returns the track's width (m)."""
     n = int(cfg.extent_m / cfg.patch_m)
     half = cfg.patch_m / 2
@@ -218,127 +216,6 @@ def _spot(
     return x, side * rng.uniform(track_width_m / 2 + min_off, cfg.extent_m / 3)
 
 
-def _tree(g: _Geoms, rng: np.random.Generator, x: float, y: float, yaw: float) -> None:
-    h, r = rng.uniform(3, 9), rng.uniform(0.1, 0.3)
-    g.add("tree", type=g.cylinder, size=[r, h / 2, 0], pos=[x, y, h / 2], material="o_bark")
-    c = rng.uniform(1.0, 2.5)
-    g.add("tree", type=g.ellipsoid, size=[c, c, c * rng.uniform(1, 1.8)], pos=[x, y, h], material="o_leaves")
-
-
-def _bush(g: _Geoms, rng: np.random.Generator, x: float, y: float, yaw: float) -> None:
-    r = rng.uniform(0.4, 1.2)
-    g.add(
-        "bush",
-        type=g.ellipsoid,
-        size=[r, r * rng.uniform(0.7, 1.3), r * 0.7],
-        pos=[x, y, r * 0.4],
-        material="o_bush",
-    )
-
-
-def _rock(g: _Geoms, rng: np.random.Generator, x: float, y: float, yaw: float) -> None:
-    r = rng.uniform(0.2, 1.0)
-    g.add(
-        "rock",
-        type=g.ellipsoid,
-        size=[r, r * rng.uniform(0.6, 1.2), r * 0.6],
-        pos=[x, y, 0.1],
-        material="o_rock",
-    )
-
-
-def _log(g: _Geoms, rng: np.random.Generator, x: float, y: float, yaw: float) -> None:
-    r, ln = rng.uniform(0.1, 0.3), rng.uniform(1.5, 4)
-    g.add(
-        "log",
-        type=g.cylinder,
-        size=[r, ln / 2, 0],
-        pos=[x, y, r],
-        quat=_quat(yaw, math.pi / 2),
-        material="o_wood",
-    )
-
-
-def _pole(g: _Geoms, rng: np.random.Generator, x: float, y: float, yaw: float) -> None:
-    h = rng.uniform(3, 7)
-    g.add("pole", type=g.cylinder, size=[0.08, h / 2, 0], pos=[x, y, h / 2], material="o_metal")
-
-
-def _sign(g: _Geoms, rng: np.random.Generator, x: float, y: float, yaw: float) -> None:
-    g.add("pole", type=g.cylinder, size=[0.04, 0.8, 0], pos=[x, y, 0.8], material="o_metal")
-    g.add(
-        "sign",
-        type=g.box,
-        size=[0.02, 0.4, 0.3],
-        pos=[x, y, 1.8],
-        quat=_quat(yaw, 0),
-        rgba=[*rng.uniform(0.3, 1.0, 3), 1],
-    )
-
-
-def _fence(g: _Geoms, rng: np.random.Generator, x: float, y: float, yaw: float) -> None:
-    ln = rng.uniform(4, 12)
-    c, s = math.cos(yaw), math.sin(yaw)
-    g.add(
-        "fence",
-        type=g.box,
-        size=[ln / 2, 0.03, 0.05],
-        pos=[x, y, 1.0],
-        quat=_quat(yaw, 0),
-        material="o_wood",
-    )
-    for k in np.linspace(-ln / 2, ln / 2, max(2, int(ln / 2) + 1)):
-        g.add(
-            "fence",
-            type=g.box,
-            size=[0.05, 0.05, 0.6],
-            pos=[x + k * c, y + k * s, 0.6],
-            material="o_wood",
-        )
-
-
-def _building(g: _Geoms, rng: np.random.Generator, x: float, y: float, yaw: float) -> None:
-    sx, sy, sz = rng.uniform(3, 8), rng.uniform(3, 8), rng.uniform(2.5, 7)
-    g.add(
-        "building",
-        type=g.box,
-        size=[sx / 2, sy / 2, sz / 2],
-        pos=[x, y * 1.5, sz / 2],
-        quat=_quat(yaw, 0),
-        material="o_wall",
-    )
-
-
-def _vehicle(g: _Geoms, rng: np.random.Generator, x: float, y: float, yaw: float) -> None:
-    g.add(
-        "vehicle",
-        type=g.box,
-        size=[2.0, 0.9, 0.7],
-        pos=[x, y, 0.75],
-        quat=_quat(yaw, 0),
-        material="o_car",
-    )
-
-
-_OBJECT_BUILDERS = {
-    "tree": _tree,
-    "bush": _bush,
-    "rock": _rock,
-    "log": _log,
-    "pole": _pole,
-    "sign": _sign,
-    "fence": _fence,
-    "building": _building,
-    "vehicle": _vehicle,
-}
-
-
-def _quat(yaw: float, pitch: float) -> list[float]:
-    """Quaternion (w, x, y, z) of a yaw about z then a pitch about the new y."""
-    cy, sy, cp, sp = math.cos(yaw / 2), math.sin(yaw / 2), math.cos(pitch / 2), math.sin(pitch / 2)
-    return [cy * cp, -sy * sp, cy * sp, sy * cp]
-
-
 def _camera_quat(yaw: float, pitch_down: float) -> np.ndarray:
     """MuJoCo camera orientation looking along heading ``yaw``, tilted ``pitch_down`` below level."""
     fwd = np.array(
@@ -353,6 +230,42 @@ def _camera_quat(yaw: float, pitch_down: float) -> np.ndarray:
 
     mujoco.mju_mat2Quat(q, R.reshape(-1))
     return q
+
+
+VEHICLE_CAMERA_HEIGHT_M = 1.3
+VEHICLE_FOVY_DEG = 70.0
+
+
+def _vehicle_look(looks, rng: np.random.Generator) -> tuple[WorldLook, CameraImaging]:
+    """A scene's look from the range ``looks``, and its camera's imaging at the vehicle's
+    camera geometry (its frames are stills: a camera at rest, its exposure settled)."""
+    look, imaging = sample_look(looks, rng)
+    geometry = replace(imaging, camera_height_m=VEHICLE_CAMERA_HEIGHT_M, fovy_deg=VEHICLE_FOVY_DEG)
+    return look, CameraImaging(geometry, np.random.default_rng(rng.integers(2**63)))
+
+
+def _write_meta(path: Path, cfg: OffroadSimConfig, seed: int) -> None:
+    """What made the folder: the config, the seed and the looks' key. A folder begun under
+    settings that change its frames is refused rather than mixed (more scenes may be added)."""
+    meta = {"format": "semloco-offroad-sim", "config": asdict(cfg), "seed": seed}
+    meta["looks"] = looks_key(cfg.looks)
+    if path.exists():
+        old = json.loads(path.read_text())
+        same = {**old, "config": {**old.get("config", {}), "scenes": cfg.scenes}} == meta
+        if not same:
+            raise ValueError(
+                f"{path.parent} was begun with other settings ({old}); choose another --out or delete it"
+            )
+    path.write_text(json.dumps(meta, indent=1) + "\n")
+
+
+def offroad_looks(root: Path | str) -> str:
+    """The range of looks a generated folder was drawn from (``"plain"`` for folders without
+    ``offroad_sim.json``: real RUGD, or one generated before the looks)."""
+    meta = Path(root) / "offroad_sim.json"
+    if not meta.exists():
+        return "plain"
+    return str(json.loads(meta.read_text())["config"].get("looks", "plain"))
 
 
 def generate_offroad_dataset(
@@ -373,6 +286,8 @@ def generate_offroad_dataset(
         "".join(f"{i} {name} {r} {g} {b}\n" for i, (name, (r, g, b)) in enumerate(RUGD_CLASSES))
     )
     catalogue = load_catalogue()
+    looks = None if cfg.looks == "plain" else load_look_ranges()[cfg.looks]
+    _write_meta(out / "offroad_sim.json", cfg, seed)
     counts = np.zeros(len(RUGD_CLASSES), np.int64)
     written = 0
     bar = tqdm(total=cfg.scenes * cfg.views_per_scene, unit="frame", desc="offroad-sim", disable=not progress)
@@ -382,12 +297,17 @@ def generate_offroad_dataset(
         if last.exists():
             bar.update(cfg.views_per_scene)
             continue
+        look, imaging = None, None
+        if looks is not None:  # a stream of its own: the layout's draws are the same under every look
+            look_rng = np.random.default_rng([seed, s, 0x100C5, LOOKS.index(cfg.looks)])
+            look, imaging = _vehicle_look(looks, look_rng)
         rng = np.random.default_rng([seed, s])
-        model, labels = _build_scene(rng, cfg, catalogue)
+        model, labels = _build_scene(rng, cfg, catalogue, look)
         data = mujoco.MjData(model)
         cam = MujocoCamera(
-            model, data, "vehicle", cfg.width, cfg.height, geom_labels=labels, background_label=RUGD_SKY
-        )
+            model, data, "vehicle", cfg.width, cfg.height, geom_labels=labels, background_label=RUGD_SKY,
+            fog=look is not None,
+        )  # fmt: skip
         cam_id = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_CAMERA, "vehicle")
         try:
             for v in range(cfg.views_per_scene):
@@ -399,10 +319,11 @@ def generate_offroad_dataset(
                 model.cam_fovy[cam_id] = 70.0
                 mujoco.mj_forward(model, data)
                 frame = cam.read(labels=True)
+                rgb = frame.rgb if imaging is None else imaging.still(frame.rgb)
                 ids = frame.labels.astype(np.uint8)
                 counts += np.bincount(ids.reshape(-1), minlength=len(RUGD_CLASSES))
                 name = f"{scene}_{v:05d}.png"
-                write_png(frames_dir / scene / name, frame.rgb)
+                write_png(frames_dir / scene / name, rgb)
                 write_png(ann_dir / scene / name, colorize_labels(ids))
                 written += 1
                 bar.update(1)

@@ -49,6 +49,8 @@ class WorldLook:
     hue_shifts_deg : per class (by index, cycling) a turn of its palette's hue.
     trees_per_10m : trees beside a trail per 10 m, both sides (`semloco.terrain.scenery`;
         shadow casters, never in the robot's way; fields have none).
+    seam_patches_per_m : where two classes meet, patches of each over the other per metre of
+        seam (`semloco.terrain.seams`; 0: a hard seam).
     shadow_maps : MuJoCo's shadow maps (the robot's and the trees' exact shadows; a CPU
         renderer draws a frame several times slower); False: the trees' shadows as shades.
     """
@@ -62,6 +64,7 @@ class WorldLook:
     moods: tuple[str, ...]
     hue_shifts_deg: tuple[float, ...] = (0.0,)
     trees_per_10m: float = 0.0
+    seam_patches_per_m: float = 0.0
     shadow_maps: bool = False
 
     def __post_init__(self):
@@ -79,6 +82,8 @@ class WorldLook:
             raise ValueError(f"moods must name some of {sorted(MOODS)}, got {list(self.moods)}")
         if not 0.0 <= self.trees_per_10m <= 5.0:
             raise ValueError(f"trees_per_10m must be in [0, 5], got {self.trees_per_10m}")
+        if not 0.0 <= self.seam_patches_per_m <= 40.0:
+            raise ValueError(f"seam_patches_per_m must be in [0, 40], got {self.seam_patches_per_m}")
         if not self.hue_shifts_deg:
             raise ValueError("hue_shifts_deg needs at least one value")
 

@@ -39,6 +39,7 @@ from semloco.terrain.heights import (
     patch_layer_height,
     tile_friction,
 )
+from semloco.terrain.seams import Seam
 from semloco.terrain.trail import TrailSpec
 
 MAX_TEXTURE_VARIANTS = 10
@@ -52,16 +53,9 @@ PARKED_Z_M = -50.0
 
 def _layer_rows(classes: list[TerrainClass]) -> np.ndarray:
     """(n, 3): each class's drag coefficient, layer height and catch (none without a layer)."""
-    return np.array(
-        [
-            [
-                float(t.layer_drag_nspm2),
-                float(t.layer_height_m),
-                float(t.layer_catch_npm2) if t.layer_height_m > 0 else 0.0,
-            ]
-            for t in classes
-        ]
-    ).reshape(-1, 3)
+    catch = [t.layer_catch_npm2 if t.layer_height_m > 0 else 0.0 for t in classes]
+    rows = [[t.layer_drag_nspm2, t.layer_height_m, c] for t, c in zip(classes, catch, strict=True)]
+    return np.array(rows, dtype=float).reshape(-1, 3)
 
 
 def _check_classes(classes: list[TerrainClass], what: str, spacing_m: float) -> None:
@@ -248,6 +242,15 @@ class TrailLayout:
         centre = self.tile_centre(tile)[0]
         return self.spec.terrain_at(centre), int(self.spec.segment_index(centre))
 
+    def seams(self, tiles: list[int]) -> list[Seam]:
+        """The edges across the trail between neighbours of ``tiles`` whose classes differ."""
+        half, length, have = self.config.width_m / 2, self.config.tile_length_m, set(tiles)
+        return [
+            Seam(t, t + 1, ((t + 1) * length, -half), ((t + 1) * length, half), (1.0, 0.0))
+            for t in tiles
+            if t + 1 in have and self.tile_look(t)[0] != self.tile_look(t + 1)[0]
+        ]
+
     def grip_grid(self, tiles: list[int], grips: np.ndarray) -> GripGrid:
         """The grip ``grips`` of the window's ``tiles`` (`window_tiles`) as the plates read it:
         one row of consecutive tiles."""
@@ -369,6 +372,19 @@ class FieldLayout:
         x, y = self.tile_centre(tile)
         j, i = self.spec.cell_of(x, y)
         return self.spec.terrain_at(x, y), self.spec.regions[int(j)][int(i)] + 1
+
+    def seams(self, tiles: list[tuple[int, int]]) -> list[Seam]:
+        """The edges between neighbours of ``tiles`` (along x, then along y) whose classes differ."""
+        t, have = self.config.tile_m, set(tiles)
+        out = []
+        for iy, ix in tiles:
+            for n, start, end, normal in (
+                ((iy, ix + 1), ((ix + 1) * t, iy * t), ((ix + 1) * t, (iy + 1) * t), (1.0, 0.0)),
+                ((iy + 1, ix), (ix * t, (iy + 1) * t), ((ix + 1) * t, (iy + 1) * t), (0.0, 1.0)),
+            ):
+                if n in have and self.tile_look(n)[0] != self.tile_look((iy, ix))[0]:
+                    out.append(Seam((iy, ix), n, start, end, normal))
+        return out
 
     def grip_grid(self, tiles: list[tuple[int, int]], grips: np.ndarray) -> GripGrid:
         """The grip ``grips`` of the window's ``tiles`` (`window_tiles`: a rectangle of them,

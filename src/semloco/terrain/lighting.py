@@ -45,22 +45,42 @@ def add_lights(spec: mujoco.MjSpec, look: WorldLook | None, trunk_body: str) -> 
             type=mujoco.mjtLightType.mjLIGHT_DIRECTIONAL, diffuse=[0.7, 0.7, 0.7],
         )  # fmt: skip
         return
-    zenith, horizon = look.sky_rgb
+    _sky_light_and_haze(spec, look)
     vis.quality.shadowsize = SHADOW_SIZE_PX if look.shadow_maps else 0
     vis.map.shadowclip = SHADOW_CLIP
-    vis.headlight.ambient = list(look.ambient * zenith / zenith.max())  # skylight is bluish
-    vis.headlight.diffuse = [0.0, 0.0, 0.0]  # no lamp on the camera: the sun alone shades
-    vis.headlight.specular = [0.0, 0.0, 0.0]
-    vis.map.fogstart = 0.15 * look.fog_end_m  # in units of the model's extent, 1 m
-    vis.map.fogend = look.fog_end_m
-    vis.rgba.fog = [*horizon, 1.0]
-    vis.rgba.haze = [*horizon, 1.0]
     centre = np.array([SUN_AHEAD_M, 0.0, -STAND_HEIGHT_M])  # on the ground ahead of the trunk
     spec.body(trunk_body).add_light(
         name="sun", pos=list(centre - SUN_BACK_M * look.sun_dir), dir=list(look.sun_dir),
         mode=mujoco.mjtCamLight.mjCAMLIGHT_TRACK, type=mujoco.mjtLightType.mjLIGHT_DIRECTIONAL,
         castshadow=look.shadow_maps, diffuse=list(look.sun_rgb), specular=list(0.3 * look.sun_rgb),
     )  # fmt: skip
+
+
+def add_static_lights(spec: mujoco.MjSpec, look: WorldLook) -> None:
+    """The look's sun fixed in the world (no shadow maps), its ambient sky light and its haze,
+    for a scene without a robot to ride on (the off-road driving dataset's)."""
+    _sky_light_and_haze(spec, look)
+    spec.visual.quality.shadowsize = 0
+    spec.worldbody.add_light(
+        name="sun", pos=[0, 0, 30], dir=list(look.sun_dir), castshadow=0,
+        type=mujoco.mjtLightType.mjLIGHT_DIRECTIONAL, diffuse=list(look.sun_rgb),
+        specular=list(0.3 * look.sun_rgb),
+    )  # fmt: skip
+
+
+def _sky_light_and_haze(spec: mujoco.MjSpec, look: WorldLook) -> None:
+    """Ambient light from the sky (bluish, no lamp on the camera: the sun alone shades) and
+    MuJoCo's fog in the horizon's colour (set ``spec.stat.extent`` first: fog distances are in
+    its units)."""
+    vis, extent_m = spec.visual, float(spec.stat.extent)
+    zenith, horizon = look.sky_rgb
+    vis.headlight.ambient = list(look.ambient * zenith / zenith.max())
+    vis.headlight.diffuse = [0.0, 0.0, 0.0]
+    vis.headlight.specular = [0.0, 0.0, 0.0]
+    vis.map.fogstart = 0.15 * look.fog_end_m / extent_m
+    vis.map.fogend = look.fog_end_m / extent_m
+    vis.rgba.fog = [*horizon, 1.0]
+    vis.rgba.haze = [*horizon, 1.0]
 
 
 def paint_materials(m: mujoco.MjModel, material_ids: np.ndarray, look: WorldLook | None) -> None:

@@ -44,6 +44,7 @@ from semloco.terrain.layouts import PARKED_Z_M, FieldLayout, FieldWorldConfig, T
 from semloco.terrain.lighting import add_lights, add_sky, paint_materials
 from semloco.terrain.rugd import RUGD_SKY, RUGD_TREE, RUGD_VOID
 from semloco.terrain.scenery import TreeLine, add_trees
+from semloco.terrain.seams import SeamPatches, add_patches
 from semloco.terrain.texture import TextureSpec, make_texture
 from semloco.terrain.trail import TrailSpec
 
@@ -233,6 +234,10 @@ class TiledWorld:
             half = layout.config.width_m / 2
             self.trees = TreeLine(m, self.seed, self.look, half, self.ground_height)
             self.geom_labels[self.trees.geoms] = RUGD_TREE
+        self.seams: SeamPatches | None = None
+        """Patches along the seams between classes (`semloco.terrain.seams`); None: hard seams."""
+        if self._has_seams():
+            self.seams = SeamPatches(m, self.seed, self.look.seam_patches_per_m, self.ground_height)
         self.reset(*layout.start_xy_m)
 
     @classmethod
@@ -267,7 +272,12 @@ class TiledWorld:
             add_plates(spec, self.classes[0].friction, HFIELD_SOLREF, HFIELD_SOLIMP)
         if self._has_trees():
             add_trees(spec)
+        if self._has_seams():
+            add_patches(spec, f"{self.classes[0].name}_0")
         return spec.compile()
+
+    def _has_seams(self) -> bool:
+        return self.look is not None and self.look.seam_patches_per_m > 0
 
     def _has_trees(self) -> bool:
         """Trees stand beside trails under a look that has them (a field has no edge)."""
@@ -285,7 +295,7 @@ class TiledWorld:
     def reset(self, x_m: float, y_m: float) -> None:
         """Lay out the window of tiles around the point (x, y)."""
         self.tile_keys = [None] * self.layout.slots
-        self._place(self.layout.window(x_m, y_m))
+        self._place(self.layout.window(x_m, y_m), (x_m, y_m))
         if self.trees is not None:
             self.trees.update(x_m)
 
@@ -296,10 +306,10 @@ class TiledWorld:
         window = self.layout.window(x_m, y_m)
         if window == self._window:
             return False
-        self._place(window)
+        self._place(window, (x_m, y_m))
         return True
 
-    def _place(self, window) -> None:
+    def _place(self, window, near_xy: tuple[float, float]) -> None:
         wanted = self.layout.window_tiles(window)
         keep = set(wanted)
         held = set(self.tile_keys)
@@ -311,6 +321,11 @@ class TiledWorld:
             self.tile_keys[slot] = None
             self.model.body_pos[self.tile_bodies[slot]] = [-100.0 - slot, 0.0, PARKED_Z_M]
         self._window = window
+        if self.seams is not None:
+            materials = {key: self._tile_material(key) for key in wanted}
+            labels = {key: self.catalogue[self.layout.tile_look(key)[0]].rugd_id for key in wanted}
+            seams = self.layout.seams(wanted)
+            self.geom_labels[self.seams.geoms] = self.seams.place(seams, materials, labels, near_xy)
         if self.foot_ground is not None and wanted:  # far beyond a field: no tiles, the grip stays
             grips = np.array([self._tile_grip(key) for key in wanted])
             self.foot_ground.set_grip(self.layout.grip_grid(wanted, grips))
@@ -324,14 +339,18 @@ class TiledWorld:
         m.hfield_data[adr : adr + Z.size] = np.clip((Z - base) / layout.config.elevation_m, 0.0, 1.0).ravel()
         x, y = layout.tile_centre(key)
         m.body_pos[self.tile_bodies[slot]] = [x, y, base]
-        name, look = layout.tile_look(key)
         g = self.tile_geoms[slot]
         m.geom_friction[g] = [self._tile_grip(key), 0.02, 0.01]
-        variant = (look * 7919 + self.seed) % layout.config.texture_variants
-        m.geom_matid[g] = self._materials[self._class_index[name], variant]
-        self.geom_labels[g] = self.catalogue[name].rugd_id
+        m.geom_matid[g] = self._tile_material(key)
+        self.geom_labels[g] = self.catalogue[layout.tile_look(key)[0]].rugd_id
         self.tile_keys[slot] = key
         self.hfield_versions[hf] += 1
+
+    def _tile_material(self, key) -> int:
+        """The material a tile is drawn with: its class's, in the variant its look number picks."""
+        name, look = self.layout.tile_look(key)
+        variant = (look * 7919 + self.seed) % self.layout.config.texture_variants
+        return int(self._materials[self._class_index[name], variant])
 
     # --- queries ---------------------------------------------------------------------------
     def terrain_at(self, x_m: float, y_m: float) -> TerrainClass:

@@ -21,6 +21,7 @@ from torch.nn import functional as F  # noqa: N812
 from semloco.perception.checkpoint import load_checkpoint, resolve_device, save_checkpoint
 from semloco.perception.fchardnet import FCHarDNet, to_input
 from semloco.perception.segload import load_backbone
+from semloco.segmentation.offroad_sim import offroad_looks
 from semloco.segmentation.rugd import RugdDataset
 from semloco.terrain.rugd import NUM_RUGD_CLASSES, RUGD_CLASSES, RUGD_VOID
 from semloco.training.checkpoints import restore_segmentation_run, save_segmentation_epoch
@@ -132,6 +133,11 @@ def pretrain(
     ``seconds``). The validation split is ``data``'s ``val`` split unless ``val_data`` is given.
     """
     cfg = config or PretrainConfig()
+    if offroad_looks(data) == "heldout":
+        raise ValueError(
+            f"{data} was drawn under the held-out looks: those are for scoring (--val-data), never for "
+            "training; draw the training set with --looks train"
+        )
     dev = resolve_device(device)
     out = Path(out)
     train_set = RugdDataset(data, "train", scale=cfg.load_scale)

@@ -161,8 +161,8 @@ def training_curves_figure(log: Sequence[Mapping[str, float | None]], title: str
 def contact_sheet_figure(
     frames: Mapping[str, Sequence[np.ndarray]], columns: Sequence[str], title: str = ""
 ) -> Figure:
-    """A grid of camera frames: one row per terrain class (``frames``' keys, in order), one
-    column per look (``columns`` titles them: e.g. "plain", "train 1", "held-out 1")."""
+    """A grid of camera frames: one row per terrain class or transition (``frames``' keys, in
+    order), one column per look (``columns`` titles them: e.g. "plain", "train 1", "held-out 1")."""
     names = list(frames)
     if not names or any(len(frames[n]) != len(columns) for n in names):
         raise ValueError(

@@ -22,6 +22,7 @@ _SUBCOMMANDS = (
     perception.add_policy,
     perception.add_ablation,
     perception.add_perception,
+    perception.add_segmentation,
     walking.add_trail,
     walking.add_unseen,
     navigation.add_field,

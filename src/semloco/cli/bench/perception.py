@@ -4,6 +4,7 @@ semloco bench looks [--renders N] [--train-seeds N] [--test-seeds N] [--json]
 semloco bench policy --policy CKPT --demos DIR [--closed-loop [--trail NAME] [--seed K]] [--json]
 semloco bench ablation [--seeds 5] [--work DIR] [--paper-size] [--json] (see `semloco.bench.ablation`)
 semloco bench perception [--segmentation CKPT] [--demos DIR] [--epochs N] [--frames N] [--json]
+semloco bench segmentation --segmentation CKPT [CKPT ...] [--rugd DIR ...] [--demos DIR ...] [--out JSON]
 """
 
 from __future__ import annotations
@@ -170,6 +171,43 @@ def _run_perception(args) -> int:
             f"{b['train_s_with_cached_embeddings']} s with cached embeddings "
             f"(cache built in {b['cache_build_s']} s), peak memory {b['peak_rss_gb']} GB"
         )
+    return 0
+
+
+def add_segmentation(bench) -> None:
+    """Add ``semloco bench segmentation``."""
+    p = bench.add_parser(
+        "segmentation", help="segmentation checkpoints' mIoU on RUGD-layout folders and labelled demos"
+    )
+    p.add_argument(
+        "--segmentation", type=Path, nargs="+", default=None, help="checkpoints (default: the shipped one)"
+    )
+    p.add_argument("--rugd", type=Path, nargs="*", default=[], help="RUGD-layout folders (offroad-sim, RUGD)")
+    p.add_argument(
+        "--split", choices=("train", "val", "test", "all"), default="val", help="split of each --rugd folder"
+    )
+    p.add_argument("--demos", type=Path, nargs="*", default=[], help="demonstration folders with labels")
+    p.add_argument("--frames", type=positive_int("--frames"), default=400, help="frames per --demos folder")
+    p.add_argument("--device", default="auto")
+    p.add_argument("--out", type=Path, default=None, help="also write the report JSON here")
+    p.add_argument("--json", action="store_true")
+    p.set_defaults(run=_run_segmentation)
+
+
+def _run_segmentation(args) -> int:
+    from semloco.bench.report import write_json
+    from semloco.bench.segmentation_eval import demos_set, format_scores, rugd_set, score_segmentation
+    from semloco.resources import default_segmentation_checkpoint
+
+    if not args.rugd and not args.demos:
+        raise ValueError("bench segmentation: name at least one scoring set (--rugd DIR or --demos DIR)")
+    sets = [rugd_set(r, args.split) for r in args.rugd] + [demos_set(d, args.frames) for d in args.demos]
+    checkpoints = args.segmentation or [default_segmentation_checkpoint()]
+    report = score_segmentation(checkpoints, sets, args.device)
+    if args.out is not None:
+        args.out.parent.mkdir(parents=True, exist_ok=True)
+        write_json(args.out, report)
+    print(json.dumps(report) if args.json else format_scores(report))
     return 0
 
 
