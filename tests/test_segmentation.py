@@ -139,10 +139,11 @@ def test_pretrain_cli_and_its_bad_input(offroad, tmp_path, capsys):
         load_checkpoint(tmp_path / "junk.pt", "segmentation")
 
 
-def test_shipped_segmentation_checkpoint_is_small_and_carries_its_metrics():
+@pytest.mark.parametrize("looks", ["plain", "train"])
+def test_each_shipped_segmentation_checkpoint_is_small_and_carries_its_metrics(looks):
     from semloco.resources import default_segmentation_checkpoint
 
-    path = default_segmentation_checkpoint()
+    path = default_segmentation_checkpoint(looks)
     assert path.stat().st_size <= 20 * 2**20
     ck = load_checkpoint(path, "segmentation")
     assert ck["metrics"]["miou"] > 0.3 and ck["config"]["batch_size"] == 10
@@ -150,6 +151,15 @@ def test_shipped_segmentation_checkpoint_is_small_and_carries_its_metrics():
     with torch.no_grad():
         emb = model.embed(torch.zeros(1, 3, 240, 424))
     assert emb.shape == (1, 48, 60, 106) and emb.dtype == torch.float32
+
+
+def test_the_default_segmentation_network_follows_the_demonstrations_looks():
+    from semloco.resources import default_segmentation_checkpoint
+
+    assert default_segmentation_checkpoint() == default_segmentation_checkpoint("plain")
+    assert default_segmentation_checkpoint("train") != default_segmentation_checkpoint("plain")
+    with pytest.raises(ValueError, match="held-out looks are for evaluation"):
+        default_segmentation_checkpoint("heldout")
 
 
 def test_offroad_sim_under_a_range_of_looks_keeps_each_scene_and_changes_its_light(offroad, tmp_path):

@@ -51,6 +51,7 @@ def _pretrain_segmentation(out: Path, rugd: Path | str | None, device: str, seg:
 
     _say("1/6 segmentation pre-training (paper recipe)")
     sim, cfg = load_recipe(data_path("train") / "pretrain_paper.toml")
+    sim = replace(sim, looks="plain")  # stage 2 records its demonstrations under the plain look
     data = Path(rugd) if rugd else out / "offroad_sim"
     if rugd is None:
         generate_offroad_dataset(data, sim, seed=cfg.seed)

@@ -46,10 +46,29 @@ def a1_model_path() -> Path:
     return data_path("assets") / "a1" / "a1.xml"
 
 
-def default_segmentation_checkpoint() -> Path:
-    """Path of the small pre-trained FCHarDNet-70 segmentation checkpoint that ships with semloco.
+SEGMENTATION_CHECKPOINTS = {
+    "plain": "fchardnet70_offroad_sim.pt",
+    "train": "fchardnet70_offroad_sim_looks.pt",
+}
+"""The shipped segmentation checkpoint for demonstrations of each range of looks: pre-trained on
+the simulated off-road dataset under its plain look, or over the training range of looks."""
 
-    The default ``--segmentation`` of ``semloco train`` and ``semloco bench ablation``
-    (``assets/weights/fchardnet70_offroad_sim.pt``; see ``assets/weights/README.md``).
+
+def default_segmentation_checkpoint(looks: str = "plain") -> Path:
+    """Path of the small pre-trained FCHarDNet-70 segmentation checkpoint that ships with semloco
+    for demonstrations recorded under ``looks`` (`SEGMENTATION_CHECKPOINTS`).
+
+    The default ``--segmentation`` of ``semloco train`` and ``semloco bench ablation``, which
+    pass the training folder's looks (``assets/weights/``; see ``assets/weights/README.md``).
+
+    Raises
+    ------
+    ValueError
+        ``looks`` names no shipped checkpoint (``"heldout"``: nothing trains on held-out looks).
     """
-    return data_path("assets") / "weights" / "fchardnet70_offroad_sim.pt"
+    if looks not in SEGMENTATION_CHECKPOINTS:
+        raise ValueError(
+            f"no segmentation checkpoint ships for looks {looks!r} "
+            f"(known: {sorted(SEGMENTATION_CHECKPOINTS)}); held-out looks are for evaluation only"
+        )
+    return data_path("assets") / "weights" / SEGMENTATION_CHECKPOINTS[looks]

@@ -74,6 +74,7 @@ def run_ablation(
     progress: bool = True,
 ) -> dict:
     """Run (or resume) the ablation; return the table as a dict (see `format_ablation`)."""
+    from semloco.demos.collect import writer_looks
     from semloco.perception.checkpoint import load_checkpoint
     from semloco.perception.policy import EMBEDDINGS
     from semloco.resources import default_segmentation_checkpoint
@@ -82,7 +83,8 @@ def run_ablation(
     if bad or seeds < 1:
         raise ValueError(f"unknown embeddings {bad} (known {EMBEDDINGS}) or seeds < 1 ({seeds})")
     work = Path(work)
-    seg = Path(segmentation) if segmentation else default_segmentation_checkpoint()
+    looks = writer_looks(demos) if demos is not None else "plain"  # recorded here: the plain look
+    seg = Path(segmentation) if segmentation else default_segmentation_checkpoint(looks)
     load_checkpoint(seg, "segmentation")  # fail before any work
     demos, val_demos = _record_missing_demos(work, demos, val_demos, train_frames, val_frames, progress)
     settings = _Settings(epochs, scratch_epochs, scratch_frames, scratch_input_scale, scratch_crop_top_frac)

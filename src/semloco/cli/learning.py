@@ -282,7 +282,7 @@ def add_train(sub) -> None:
         "--segmentation",
         type=Path,
         default=None,
-        help="pre-trained segmentation checkpoint (default: the one shipped with semloco)",
+        help="pre-trained segmentation checkpoint (default: the one shipped for the demos' looks)",
     )
     p.add_argument("--max-frames", type=positive_int("--max-frames"), default=None)
     p.add_argument("--scratch-input-scale", type=positive_float("--scratch-input-scale"), default=1.0)
@@ -300,6 +300,7 @@ def add_train(sub) -> None:
 
 def _run_train(args) -> int:
     from semloco.demos import DemoDataset
+    from semloco.demos.collect import writer_looks
     from semloco.perception.checkpoint import load_checkpoint
     from semloco.resources import default_segmentation_checkpoint
     from semloco.training.bc import TrainConfig, train_speed_policy
@@ -309,7 +310,7 @@ def _run_train(args) -> int:
         DemoDataset(args.val_demos)
     seg = None
     if args.embedding != "scratch":
-        seg = args.segmentation or default_segmentation_checkpoint()
+        seg = args.segmentation or default_segmentation_checkpoint(writer_looks(args.demos))
         load_checkpoint(seg, "segmentation")
     if not 0.0 <= args.scratch_crop_top < 0.75:
         raise ValueError(f"--scratch-crop-top must be within [0, 0.75), got {args.scratch_crop_top}")

@@ -20,6 +20,7 @@ from pathlib import Path
 import numpy as np
 import torch
 
+from semloco.demos.collect import writer_looks
 from semloco.demos.dataset import DatasetError, DemoDataset
 from semloco.perception.checkpoint import resolve_device
 from semloco.perception.fchardnet import FCHarDNet
@@ -117,8 +118,9 @@ def train_speed_policy(
     val_demos : a demonstration folder from another trail, as in the paper: gives the
         validation MSE after every epoch; the final epoch's is ``val_mse``.
     segmentation : the pre-trained segmentation checkpoint the frozen kinds embed with (None:
-        the one shipped with semloco, `semloco.resources.default_segmentation_checkpoint`, as
-        ``semloco train`` takes it); ``scratch`` reads none.
+        the one shipped with semloco for the folder's looks,
+        `semloco.resources.default_segmentation_checkpoint`, as ``semloco train`` takes it);
+        ``scratch`` reads none.
     device : ``auto``, ``cpu`` or ``cuda``.
     resume : continue ``out`` from its last epoch; without it an existing ``out`` is an error.
     progress : progress bars and per-epoch lines.
@@ -133,10 +135,11 @@ def train_speed_policy(
     cfg = config or TrainConfig()
     dev = resolve_device(device)
     out = Path(out)
+    image_size = _image_size(demos, val_demos)  # refuses a training folder of held-out looks
     seg = None
     if cfg.embedding != "scratch":
-        seg = Path(segmentation) if segmentation else default_segmentation_checkpoint()
-    policy = initial_policy(cfg, seg, _image_size(demos, val_demos), dev)
+        seg = Path(segmentation) if segmentation else default_segmentation_checkpoint(writer_looks(demos))
+    policy = initial_policy(cfg, seg, image_size, dev)
     data = training_inputs(
         policy,
         demos,

@@ -180,7 +180,7 @@ def add_segmentation(bench) -> None:
         "segmentation", help="segmentation checkpoints' mIoU on RUGD-layout folders and labelled demos"
     )
     p.add_argument(
-        "--segmentation", type=Path, nargs="+", default=None, help="checkpoints (default: the shipped one)"
+        "--segmentation", type=Path, nargs="+", default=None, help="checkpoints (default: every shipped one)"
     )
     p.add_argument("--rugd", type=Path, nargs="*", default=[], help="RUGD-layout folders (offroad-sim, RUGD)")
     p.add_argument(
@@ -197,12 +197,12 @@ def add_segmentation(bench) -> None:
 def _run_segmentation(args) -> int:
     from semloco.bench.report import write_json
     from semloco.bench.segmentation_eval import demos_set, format_scores, rugd_set, score_segmentation
-    from semloco.resources import default_segmentation_checkpoint
+    from semloco.resources import SEGMENTATION_CHECKPOINTS, default_segmentation_checkpoint
 
     if not args.rugd and not args.demos:
         raise ValueError("bench segmentation: name at least one scoring set (--rugd DIR or --demos DIR)")
     sets = [rugd_set(r, args.split) for r in args.rugd] + [demos_set(d, args.frames) for d in args.demos]
-    checkpoints = args.segmentation or [default_segmentation_checkpoint()]
+    checkpoints = args.segmentation or [default_segmentation_checkpoint(k) for k in SEGMENTATION_CHECKPOINTS]
     report = score_segmentation(checkpoints, sets, args.device)
     if args.out is not None:
         args.out.parent.mkdir(parents=True, exist_ok=True)
