@@ -51,6 +51,10 @@ def test_writer_round_trips_frames_across_chunks(tmp_path):
     info = dataset_info(tmp_path / "d")
     assert info["frames"] == 10 and info["terrain_mix"] == {"grass": 5, "rock": 5}
     assert sum(info["speed_histogram"].values()) == 10
+    picked = ds.select(np.array([1, 6]), keys=("speed_cmd_mps",))
+    np.testing.assert_allclose(picked["speed_cmd_mps"], [0.6, 1.1], rtol=1e-6)
+    with pytest.raises(ValueError, match="keys="):
+        ds.select(("image", "labels"))  # fields passed where the frame numbers go
 
 
 def test_a_crash_loses_only_the_chunk_being_recorded(tmp_path):

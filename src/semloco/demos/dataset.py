@@ -309,6 +309,10 @@ class DemoDataset:
         """``keys`` of the frames at ``indices`` (all when None), read chunk by chunk so a few
         frames never cost the whole folder's memory."""
         keep = None if indices is None else np.asarray(indices)
+        if keep is not None and keep.size and keep.dtype.kind not in "iu":
+            raise ValueError(
+                f"select: indices must be whole frame numbers, got {indices!r} (pass the fields as keys=)"
+            )
         parts: dict[str, list] = {k: [] for k in keys}
         start = 0
         for chunk in self.chunks(images=any(k in ("image", "labels") for k in keys)):
