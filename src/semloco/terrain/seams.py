@@ -79,6 +79,7 @@ class SeamPatches:
         self.geoms = np.array(
             [mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_GEOM, f"patch{k}") for k in range(PATCH_SLOTS)]
         )
+        self._placed: dict[tuple, np.ndarray] = {}  # seam's tiles → its patches with their ground z
 
     def seam_patches(self, seam: Seam) -> np.ndarray:
         """(n, 4): x, y, radius, and which side hosts it (0: ``a``, 1: ``b``) of
@@ -105,17 +106,26 @@ class SeamPatches:
         order = np.argsort([math.dist(s.midpoint, near_xy) for s in seams]) if seams else []
         k = 0
         for i in order:
-            seam, rows = seams[i], self.seam_patches(seams[i])
-            if k >= len(self.geoms) or not len(rows):
-                continue
-            rows = rows[: len(self.geoms) - k]
-            z = self._ground_z(rows[:, 0], rows[:, 1])
-            for (x, y, radius, side), zi in zip(rows, z, strict=True):
+            seam = seams[i]
+            rows = self._on_ground(seam)[: len(self.geoms) - k]
+            for x, y, radius, side, z in rows:
                 shown = seam.a if side == 1 else seam.b  # the class across the seam
                 g = self.geoms[k]
-                m.geom_pos[g] = [x, y, zi + 0.5 * PATCH_HALF_THICKNESS_M]
+                m.geom_pos[g] = [x, y, z + 0.5 * PATCH_HALF_THICKNESS_M]
                 m.geom_size[g] = [radius, PATCH_HALF_THICKNESS_M, 0.0]
                 m.geom_matid[g] = materials[shown]
                 slot_labels[k] = labels[shown]
                 k += 1
+            if k == len(self.geoms):
+                break
         return slot_labels
+
+    def _on_ground(self, seam: Seam) -> np.ndarray:
+        """`seam_patches` with the ground's height under each as a fifth column, computed once
+        per seam (the window moves every tile; a seam stays in it for many)."""
+        key = (seam.a, seam.b)
+        rows = self._placed.get(key)
+        if rows is None:
+            rows = self.seam_patches(seam)
+            rows = self._placed[key] = np.column_stack([rows, self._ground_z(rows[:, 0], rows[:, 1])])
+        return rows

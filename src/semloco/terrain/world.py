@@ -323,7 +323,7 @@ class TiledWorld:
         self._window = window
         if self.seams is not None:
             materials = {key: self._tile_material(key) for key in wanted}
-            labels = {key: self.catalogue[self.layout.tile_look(key)[0]].rugd_id for key in wanted}
+            labels = {key: self._tile_label(key) for key in wanted}
             seams = self.layout.seams(wanted)
             self.geom_labels[self.seams.geoms] = self.seams.place(seams, materials, labels, near_xy)
         if self.foot_ground is not None and wanted:  # far beyond a field: no tiles, the grip stays
@@ -342,7 +342,7 @@ class TiledWorld:
         g = self.tile_geoms[slot]
         m.geom_friction[g] = [self._tile_grip(key), 0.02, 0.01]
         m.geom_matid[g] = self._tile_material(key)
-        self.geom_labels[g] = self.catalogue[layout.tile_look(key)[0]].rugd_id
+        self.geom_labels[g] = self._tile_label(key)
         self.tile_keys[slot] = key
         self.hfield_versions[hf] += 1
 
@@ -351,6 +351,10 @@ class TiledWorld:
         name, look = self.layout.tile_look(key)
         variant = (look * 7919 + self.seed) % self.layout.config.texture_variants
         return int(self._materials[self._class_index[name], variant])
+
+    def _tile_label(self, key) -> int:
+        """The RUGD id of a tile's class."""
+        return self.catalogue[self.layout.tile_look(key)[0]].rugd_id
 
     # --- queries ---------------------------------------------------------------------------
     def terrain_at(self, x_m: float, y_m: float) -> TerrainClass:
