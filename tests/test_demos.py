@@ -102,7 +102,9 @@ def test_bad_folders_and_chunks_are_named(tmp_path):
 
 def test_scripted_demonstrator_is_careful_late_and_seeded():
     safe = lambda x: 1.5 if x < 10 else 0.75  # noqa: E731
-    cfg = DemonstratorConfig(noise_mps=0.0, drift_mps=0.0, over_caution_rate_hz=0.0, reaction_delay_s=0.99)
+    cfg = DemonstratorConfig(
+        caution=0.8, noise_mps=0.0, drift_mps=0.0, over_caution_rate_hz=0.0, reaction_delay_s=0.99
+    )
     demo = ScriptedDemonstrator(safe, dt_s=0.33, config=cfg, look_ahead_m=1.0, seed=0)
     speeds = [demo(x, 0.0, 0.0)[0] for x in np.arange(0, 20, 0.5)]
     assert speeds[0] == pytest.approx(0.8 * 1.5)
@@ -114,7 +116,7 @@ def test_scripted_demonstrator_is_careful_late_and_seeded():
     b = [ScriptedDemonstrator(safe, 0.33, noisy, seed=4)(x, 0.1, 0.0) for x in range(5)]
     assert a == b
     # about caution × the safe speed ahead (noise and drift: a few cm/s), steering back to y = 0
-    assert all(abs(s - 0.8 * 1.5) < 0.15 and y < 0 for s, y in a), a
+    assert all(abs(s - noisy.caution * 1.5) < 0.15 and y < 0 for s, y in a), a
     with pytest.raises(ValueError, match="caution"):
         DemonstratorConfig(caution=3.0)
 
@@ -122,7 +124,14 @@ def test_scripted_demonstrator_is_careful_late_and_seeded():
 def test_scripted_demonstrator_is_more_cautious_on_the_classes_it_is_told_of():
     safe = lambda x: 1.0  # noqa: E731
     terrain = lambda x: "gravel" if x >= 5 else "asphalt"  # noqa: E731
-    quiet = DemonstratorConfig(noise_mps=0.0, drift_mps=0.0, over_caution_rate_hz=0.0, reaction_delay_s=0.0)
+    quiet = DemonstratorConfig(
+        caution=0.8,
+        caution_by_class=(("gravel", 0.6),),
+        noise_mps=0.0,
+        drift_mps=0.0,
+        over_caution_rate_hz=0.0,
+        reaction_delay_s=0.0,
+    )
     demo = ScriptedDemonstrator(safe, dt_s=0.33, config=quiet, look_ahead_m=1.0, seed=0, class_at=terrain)
     speeds = [demo(x, 0.0, 0.0)[0] for x in (0.0, 1.0, 2.0, 3.0, 4.0, 5.0, 6.0, 7.0)]
     assert speeds[:3] == pytest.approx([0.8, 0.8, 0.8])  # asphalt ahead: the default caution

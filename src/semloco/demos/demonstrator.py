@@ -29,13 +29,16 @@ from semloco.control.gait import SPEED_CLIP_MPS
 class DemonstratorConfig:
     """Parameters of `ScriptedDemonstrator` (defaults: our guess at a careful operator)."""
 
-    caution: float = 0.8
-    """Asked speed as a fraction of the ahead class's max safe speed."""
-    caution_by_class: tuple[tuple[str, float], ...] = (("gravel", 0.6), ("grass", 0.6))
+    caution: float = 0.9
+    """Asked speed as a fraction of the ahead class's max safe speed. Set against the paper's
+    operator, who walked the test trail in 10 min without a failure, on calibration seeds of
+    the test trail: 0.9 (0.7 on gravel and grass) walks it in 10.8 min, 0.8 (0.6) in 12.3 min
+    (docs/failures.md, "The operator's pace")."""
+    caution_by_class: tuple[tuple[str, float], ...] = (("gravel", 0.7), ("grass", 0.7))
     """``(class, fraction)`` pairs that replace ``caution`` on those classes. The paper's
     operator left "a slightly larger gap between the maximum safety speed and the speed
     selected" on pebble and grass (Sec. 6.4) and stepped "slow and cautious" on heavy pebbles
-    (Sec. 1); 0.6 (twice the gap of 0.8) is our reading of "slightly larger", not a figure of
+    (Sec. 1); 0.7 (0.2 below ``caution``) is our reading of "slightly larger", not a figure of
     the paper. Used only when the demonstrator is told the class ahead (``class_at``)."""
     reaction_delay_s: float = 0.6
     """Time from the class ahead changing to the operator starting to react."""

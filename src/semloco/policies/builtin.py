@@ -8,7 +8,9 @@ from __future__ import annotations
 
 from pathlib import Path
 
+from semloco.config import settings_digest
 from semloco.control.gait import GaitSelector
+from semloco.demos.demonstrator import DemonstratorConfig
 from semloco.policies.plugins import PLUGIN_USAGE, resolve_plugin
 from semloco.policies.registry import REGISTRY, PolicyArgument, PolicyKind, PolicyRequest
 from semloco.policies.skills import Demonstrator, FixedSpeed, LearnedSpeed, Oracle, SkillPolicy
@@ -42,7 +44,12 @@ def _oracle(request: PolicyRequest) -> SkillPolicy:
 
 
 def _demonstrator(request: PolicyRequest) -> SkillPolicy:
-    return Demonstrator(request.spec, seed=request.seed)
+    return Demonstrator(request.spec, DemonstratorConfig(), seed=request.seed)
+
+
+def _demonstrator_digest(spec: str) -> str:
+    # its settings key its stored runs, as a checkpoint keys a learned policy's
+    return settings_digest(DemonstratorConfig())
 
 
 def _speed_model(request: PolicyRequest):
@@ -99,6 +106,7 @@ def _register() -> None:
             "the scripted demonstrator",
             privileged=True,
             paper_key="demonstrator",
+            digest_of=_demonstrator_digest,
         ),
         _learned_kind("learned", "learned speed and gait (Fully-Adaptive)", "learned"),
         _learned_kind("fully-adaptive", "the same as learned", "learned"),
