@@ -2,7 +2,7 @@ import numpy as np
 import pytest
 
 from semloco.control import GroundEstimator, VelocityEstimator, fit_ground_normal
-from semloco.control.estimation import stance_trust
+from semloco.control.estimation import VelocityEstimatorConfig, stance_trust
 from semloco.control.geometry import cross, cross_rows, matrix_to_rpy, quat_to_matrix, skew, yaw_cross
 
 
@@ -45,6 +45,33 @@ def test_velocity_estimator_tracks_leg_kinematics_at_constant_speed():
     for _ in range(400):
         v = est.update(0.0025, np.eye(3), acc, np.zeros(3), feet, foot_vel, np.ones(4))
     np.testing.assert_allclose(v, [0.8, 0.0, 0.0], atol=1e-3)
+
+
+def test_a_sliding_stance_foot_is_left_out_of_the_velocity_past_the_slip_gate():
+    feet = np.array([[0.18, -0.13, -0.27], [0.18, 0.13, -0.27], [-0.18, -0.13, -0.27], [-0.18, 0.13, -0.27]])
+    foot_vel = np.tile([-0.8, 0.0, 0.0], (4, 1))
+    foot_vel[2] = [-0.8, 1.2, 0.0]  # the rear-right foot slides sideways at 1.2 m/s under load
+    acc = np.array([0.0, 0.0, 9.81])
+
+    def settled(config):
+        est = VelocityEstimator(config)
+        est.reset([0.8, 0.0, 0.0])
+        for _ in range(400):
+            v = est.update(0.0025, np.eye(3), acc, np.zeros(3), feet, foot_vel, np.ones(4))
+        return v
+
+    gated = settled(VelocityEstimatorConfig(slip_gate_mps=0.5))
+    np.testing.assert_allclose(gated, [0.8, 0.0, 0.0], atol=1e-3)
+    # without the gate the slide reads as the trunk moving sideways at a quarter of its speed
+    np.testing.assert_allclose(settled(VelocityEstimatorConfig()), [0.8, -0.3, 0.0], atol=1e-3)
+    # when every foot disagrees with the prediction, the legs win
+    est = VelocityEstimator(VelocityEstimatorConfig(slip_gate_mps=0.5))
+    standing = np.tile([-0.8, 0.0, 0.0], (4, 1))
+    for _ in range(400):
+        v = est.update(0.0025, np.eye(3), acc, np.zeros(3), feet, standing, np.ones(4))
+    np.testing.assert_allclose(v, [0.8, 0.0, 0.0], atol=1e-3)
+    with pytest.raises(ValueError, match="slip_gate_mps"):
+        VelocityEstimatorConfig(slip_gate_mps=0.0)
 
 
 def test_velocity_estimator_integrates_the_accelerometer_without_contacts():

@@ -53,13 +53,20 @@ def load_toml(cls: type[T], path: Path | str, table: str | None = None) -> T:
     return from_mapping(cls, data)
 
 
+KEYED_OFF_DEFAULT = "keyed_off_default"
+"""Metadata flag of a settings field that digests and stored keys hold only when it differs from
+the field's default: a setting added after results were stored (at a default that changes
+nothing) leaves their digests as they were, so they are still found."""
+
+
 def settings_digest(settings: Any) -> str:
     """A stable digest of a settings dataclass: 16 hex digits of the SHA-256 of its fields.
 
     The fields are read recursively (nested dataclasses, tuples, lists, sets, dicts, enums,
     paths, numpy arrays and scalars) into one canonical text: dict keys sorted, floats written
-    exactly, each dataclass with its class name. Equal settings give the same digest in every
-    process and Python session; no object id, memory address or insertion order enters it.
+    exactly, each dataclass with its class name; a field marked `KEYED_OFF_DEFAULT` only where
+    it is off its default. Equal settings give the same digest in every process and Python
+    session; no object id, memory address or insertion order enters it.
 
     Parameters
     ----------
@@ -80,7 +87,11 @@ def settings_digest(settings: Any) -> str:
 def _canonical(value: Any, where: str) -> Any:
     """``value`` as JSON data that depends only on its contents (see `settings_digest`)."""
     if dataclasses.is_dataclass(value) and not isinstance(value, type):
-        names = [f.name for f in dataclasses.fields(value)]
+        names = [
+            f.name
+            for f in dataclasses.fields(value)
+            if not (f.metadata.get(KEYED_OFF_DEFAULT) and getattr(value, f.name) == f.default)
+        ]
         fields = {name: _canonical(getattr(value, name), f"{where}.{name}") for name in names}
         return {"__class__": type(value).__qualname__, **fields}
     if value is None or isinstance(value, bool | int | float | str):

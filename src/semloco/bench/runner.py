@@ -35,7 +35,7 @@ from typing import TYPE_CHECKING, Any, Generic, TypeVar
 
 from semloco.bench.records import JsonRecord
 from semloco.bench.report import stamped
-from semloco.config import settings_digest
+from semloco.config import KEYED_OFF_DEFAULT, settings_digest
 
 if TYPE_CHECKING:
     from semloco.control import ControllerConfig
@@ -90,12 +90,6 @@ def controller_for_runs(config: ControllerConfig | None = None) -> ControllerCon
 NOT_KEYED = "not_keyed"
 """Metadata flag of a run spec's field that its stored key leaves out (a policy object handed in
 from Python: it is keyed by its name and digest, fields that are keyed)."""
-
-
-KEYED_OFF_DEFAULT = "keyed_off_default"
-"""Metadata flag of a run spec's field that its stored key holds only when it differs from the
-field's default: a setting added after runs were stored (the camera's looks) leaves the keys of
-runs made without it as they were, so they are reused."""
 
 
 def spec_fields(spec: Any) -> dict[str, Any]:

@@ -7,11 +7,12 @@ feeds them from a tick's measurement and schedule.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import NamedTuple
 
 import numpy as np
 
+from semloco.config import KEYED_OFF_DEFAULT
 from semloco.jit import as_array, kernel
 from semloco.robot import a1
 
@@ -192,11 +193,20 @@ class VelocityEstimatorConfig:
     process_noise_mps : velocity uncertainty added by each accelerometer prediction step (m/s).
     leg_noise_mps : measurement noise of one leg's kinematic velocity (m/s).
     window : length of the moving average applied to the filtered velocity (ticks).
+    slip_gate_mps : a stance leg whose kinematic velocity differs from the accelerometer's
+        prediction by more than this (m/s) is left out of the tick's measurement: its foot is
+        taken to slide, not to stand (when every trusted leg differs, all of them count, the
+        prediction being the likelier outlier). ``inf``: every trusted leg counts.
     """
 
     process_noise_mps: float = 0.002
     leg_noise_mps: float = 0.1
     window: int = 20
+    slip_gate_mps: float = field(default=math.inf, metadata={KEYED_OFF_DEFAULT: True})
+
+    def __post_init__(self):
+        if not self.slip_gate_mps > 0.0:
+            raise ValueError(f"slip_gate_mps must be > 0 (inf: off), got {self.slip_gate_mps}")
 
 
 class VelocityEstimator:
@@ -266,7 +276,7 @@ class VelocityEstimator:
     def filter_fields(self) -> tuple:
         """The filter's state and noise settings as the kernels take them (a `VelocityFilter`)."""
         cfg = self.config
-        return (self._state, cfg.process_noise_mps, cfg.leg_noise_mps)
+        return (self._state, cfg.process_noise_mps, cfg.leg_noise_mps, cfg.slip_gate_mps)
 
 
 _RING = 8  # where the ring buffer starts in `VelocityEstimator._state`
@@ -279,6 +289,7 @@ class VelocityFilter(NamedTuple):
     state: np.ndarray  # velocity (3), variance, ring position, running sum (3), ring (in place)
     process_noise_mps: float
     leg_noise_mps: float
+    slip_gate_mps: float
 
 
 @kernel
@@ -291,19 +302,26 @@ def velocity_update(velocity, dt_s, R, acc, gyro, foot_pos, foot_vel, trust) -> 
         g = GRAVITY_WORLD[i]
         v[i] = state[i] + (R[i, 0] * acc[0] + R[i, 1] * acc[1] + R[i, 2] * acc[2] + g) * dt_s
     variance = state[3] + process_noise * process_noise
+    w0, w1, w2 = gyro[0], gyro[1], gyro[2]
+    legs = trust.shape[0]
+    measured = np.zeros((legs, 3))  # a static foot: v = −(J q̇ + ω × p), and ω × p = −p × ω
+    for leg in range(legs):
+        p0, p1, p2 = foot_pos[leg, 0], foot_pos[leg, 1], foot_pos[leg, 2]
+        measured[leg, 0] = -(foot_vel[leg, 0] - (p1 * w2 - p2 * w1))
+        measured[leg, 1] = -(foot_vel[leg, 1] - (p2 * w0 - p0 * w2))
+        measured[leg, 2] = -(foot_vel[leg, 2] - (p0 * w1 - p1 * w0))
+    weight = slip_gated(trust, measured, R, v, velocity.slip_gate_mps)
     total = 0.0
-    for leg in range(trust.shape[0]):
-        total += trust[leg]
+    for leg in range(legs):
+        total += weight[leg]
     if total > 1e-3:
-        w0, w1, w2 = gyro[0], gyro[1], gyro[2]
         m0 = m1 = m2 = 0.0
-        for leg in range(trust.shape[0]):
-            w = trust[leg]
-            if w > 0:  # a static foot: v = −(J q̇ + ω × p), and ω × p = −p × ω
-                p0, p1, p2 = foot_pos[leg, 0], foot_pos[leg, 1], foot_pos[leg, 2]
-                m0 += w * -(foot_vel[leg, 0] - (p1 * w2 - p2 * w1))
-                m1 += w * -(foot_vel[leg, 1] - (p2 * w0 - p0 * w2))
-                m2 += w * -(foot_vel[leg, 2] - (p0 * w1 - p1 * w0))
+        for leg in range(legs):
+            w = weight[leg]
+            if w > 0:
+                m0 += w * measured[leg, 0]
+                m1 += w * measured[leg, 1]
+                m2 += w * measured[leg, 2]
         m0, m1, m2 = m0 / total, m1 / total, m2 / total
         r = leg_noise * leg_noise / total
         gain = variance / (variance + r)
@@ -323,6 +341,28 @@ def velocity_update(velocity, dt_s, R, acc, gyro, foot_pos, foot_vel, trust) -> 
         filtered[i] = state[5 + i] / window
     state[4] = (k + 1) % window
     return filtered
+
+
+@kernel
+def slip_gated(trust, measured, R, predicted, gate_mps) -> np.ndarray:
+    """``trust`` with 0 for each leg whose measured velocity (``measured``, base frame) lies
+    over ``gate_mps`` from the ``predicted`` one (world frame); all of ``trust`` if no
+    trusted leg is left."""
+    gated = trust.copy()
+    if math.isinf(gate_mps):
+        return gated
+    kept = 0.0
+    for leg in range(trust.shape[0]):
+        if trust[leg] > 0:
+            d2 = 0.0
+            for i in range(3):
+                m = R[i, 0] * measured[leg, 0] + R[i, 1] * measured[leg, 1] + R[i, 2] * measured[leg, 2]
+                d2 += (m - predicted[i]) * (m - predicted[i])
+            if d2 > gate_mps * gate_mps:
+                gated[leg] = 0.0
+            else:
+                kept += trust[leg]
+    return gated if kept > 1e-3 else trust.copy()
 
 
 STANCE_SETTLE, STANCE_RELEASE = 0.25, 0.1

@@ -32,7 +32,7 @@ class DemonstratorConfig:
     caution: float = 0.9
     """Asked speed as a fraction of the ahead class's max safe speed. Set against the paper's
     operator, who walked the test trail in 10 min without a failure, on calibration seeds of
-    the test trail: 0.9 (0.7 on gravel and grass) walks it in 10.8 min, 0.8 (0.6) in 12.3 min
+    the test trail: 0.9 (0.7 on gravel and grass) walks it in 10.8 min, 0.8 (0.6) in 11.8 min
     (docs/failures.md, "The operator's pace")."""
     caution_by_class: tuple[tuple[str, float], ...] = (("gravel", 0.7), ("grass", 0.7))
     """``(class, fraction)`` pairs that replace ``caution`` on those classes. The paper's
