@@ -264,8 +264,12 @@ def test_layer_drag_is_the_array_drag_law_bit_for_bit(catalogue):
     from semloco.terrain.drag import LayerDrag
 
     trail = TrailSpec("t", (Segment("asphalt", 2.0), Segment("deep_grass", 2.0, 5.0), Segment("mud", 2.0)))
-    # the drag law alone: the stems' catch (tests/test_terrain_mechanisms.py) switched off
-    no_catch = {name: dataclasses.replace(c, layer_catch_npm2=0.0) for name, c in catalogue.items()}
+    # the drag law alone, under a stand of one height: the stems' catch and patches
+    # (tests/test_terrain_mechanisms.py) switched off
+    no_catch = {
+        name: dataclasses.replace(c, layer_catch_npm2=0.0, layer_height_spread=0.0)
+        for name, c in catalogue.items()
+    }
     world = TiledWorld.of_trail(trail, no_catch, textures=False)
     m = world.model
     drag = LayerDrag(world.layers, m, refresh_every=1)

@@ -67,7 +67,8 @@ def test_a_trail_layer_follows_each_patchs_height_and_the_slope(catalogue):
     np.testing.assert_allclose(tops[1:], want)
     rise = np.tan(np.radians(5.0))
     np.testing.assert_allclose(layers.table[0, 1:, 3], (starts[1:] - 2.2) * rise, atol=1e-12)
-    even = TiledWorld.of_trail(trail, catalogue, seed=4, textures=False).layers
+    flat = dict(catalogue, deep_grass=dataclasses.replace(grass, layer_height_spread=0.0))
+    even = TiledWorld.of_trail(trail, flat, seed=4, textures=False).layers
     np.testing.assert_allclose(even.x_starts_m, [0.0, 2.2])  # no spread: one cell a segment
 
 
