@@ -304,7 +304,7 @@ def velocity_update(velocity, dt_s, R, acc, gyro, foot_pos, foot_vel, trust) -> 
     variance = state[3] + process_noise * process_noise
     w0, w1, w2 = gyro[0], gyro[1], gyro[2]
     legs = trust.shape[0]
-    measured = np.zeros((legs, 3))  # a static foot: v = −(J q̇ + ω × p), and ω × p = −p × ω
+    measured = np.empty((legs, 3))  # a static foot: v = −(J q̇ + ω × p), and ω × p = −p × ω
     for leg in range(legs):
         p0, p1, p2 = foot_pos[leg, 0], foot_pos[leg, 1], foot_pos[leg, 2]
         measured[leg, 0] = -(foot_vel[leg, 0] - (p1 * w2 - p2 * w1))
@@ -346,11 +346,11 @@ def velocity_update(velocity, dt_s, R, acc, gyro, foot_pos, foot_vel, trust) -> 
 @kernel
 def slip_gated(trust, measured, R, predicted, gate_mps) -> np.ndarray:
     """``trust`` with 0 for each leg whose measured velocity (``measured``, base frame) lies
-    over ``gate_mps`` from the ``predicted`` one (world frame); all of ``trust`` if no
-    trusted leg is left."""
-    gated = trust.copy()
+    over ``gate_mps`` from the ``predicted`` one (world frame); ``trust`` itself (read only,
+    not copied) with the gate off or no trusted leg left."""
     if math.isinf(gate_mps):
-        return gated
+        return trust
+    gated = trust.copy()
     kept = 0.0
     for leg in range(trust.shape[0]):
         if trust[leg] > 0:
@@ -362,7 +362,7 @@ def slip_gated(trust, measured, R, predicted, gate_mps) -> np.ndarray:
                 gated[leg] = 0.0
             else:
                 kept += trust[leg]
-    return gated if kept > 1e-3 else trust.copy()
+    return gated if kept > 1e-3 else trust
 
 
 STANCE_SETTLE, STANCE_RELEASE = 0.25, 0.1
