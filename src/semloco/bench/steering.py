@@ -17,6 +17,10 @@ and heading, for every policy alike; the policy never sees them. ``odometry``: t
 own yaw rate from its odometry, which drifts (dead reckoning: feet sliding on gravel, the
 IMU's yaw drift) and can walk the robot off the trail."""
 
+SWEEP_STEERING = ("operator", "none")
+"""Who steers a fixed-speed trial of `semloco.bench.sweep`: ``operator``, as for the trails;
+``none``, no yaw command at all (the heading left to wander with every push of the ground)."""
+
 
 def operator_steers(action, truth) -> np.ndarray:
     """``action`` (a skill action) with its yaw rate, index 1, from the true pose ``truth``

@@ -7,7 +7,11 @@ trials each with a different terrain instance (bumps, textures: trial ``k`` walk
 as the trial's ``terrain_seed``) and ``env.reset`` seed (sensor noise). A
 trial succeeds when the robot reaches the end of the class stretch without a failure.
 A class's ``max_safe_speed_mps`` is the highest speed whose trials *and all slower
-speeds' trials* all succeed; ``--write`` stores it in the catalogue.
+speeds' trials* all succeed (on long courses: by their fall rates, `sweep`); ``--write`` stores
+it in the catalogue. As in the trail benchmarks and the paper, where a person steered while
+the speed was fixed, the operator steers every trial back to the course's centre line from the
+robot's true pose (`semloco.bench.steering.operator_steers`); ``steering="none"`` walks it
+with no yaw command at all, as sweeps stored before steering was chosen did.
 
 Trials run through `semloco.bench.runner.run_all`: in local processes or on Ray with the
 same numbers as a serial run, and, with a ``run_dir``, resumable: a stored trial is reused for
@@ -29,6 +33,7 @@ from semloco.bench.report import profile_suffix
 from semloco.bench.results import FallRate, LearnedSpeedCell, SweepCell, SweepReport, SweepTrial, TrailResult
 from semloco.bench.runner import controller_for_runs, run_specs
 from semloco.bench.stats import wilson
+from semloco.bench.steering import SWEEP_STEERING, operator_steers
 from semloco.control import GaitSelector
 from semloco.robot.profiles import DEFAULT_PROFILE, robot_profile
 from semloco.sim.failures import Failure
@@ -66,8 +71,11 @@ class SweepRun:
     profile: str = DEFAULT_PROFILE  # the simulated robot (`semloco.robot.profiles`)
     controller: ControllerConfig | None = None  # None: the env's default (`controller_for_runs`)
     distance_m: float | None = None  # a long-course trial: this much of the class, put back after failures
+    steering: str = "operator"  # who steers (`semloco.bench.steering.SWEEP_STEERING`)
 
     def __post_init__(self):
+        if self.steering not in SWEEP_STEERING:
+            raise ValueError(f"steering must be one of {SWEEP_STEERING}, got {self.steering!r}")
         if self.terrain_seed is None:
             object.__setattr__(self, "terrain_seed", CALIBRATION.seed(self.trial))
         object.__setattr__(self, "controller", controller_for_runs(self.controller))
@@ -91,6 +99,11 @@ def _action(run: SweepRun) -> np.ndarray:
     return np.array(
         [run.speed_mps, 0.0, g.stepping_frequency_hz, run.swing_height_m, g.base_height_m], np.float32
     )
+
+
+def _steered(run: SweepRun, action: np.ndarray, env) -> np.ndarray:
+    """The trial's command this step: the operator's yaw rate from ``env``'s true pose, or none."""
+    return operator_steers(action, env.robot.privileged_state()) if run.steering == "operator" else action
 
 
 def run_trial(run: SweepRun, catalogue_path: str | None = None) -> SweepTrial:
@@ -121,7 +134,7 @@ def run_trial(run: SweepRun, catalogue_path: str | None = None) -> SweepTrial:
         action = _action(run)
         failure, info = None, {}
         while True:
-            _, _, terminated, truncated, info = env.step(action)
+            _, _, terminated, truncated, info = env.step(_steered(run, action, env))
             if terminated:
                 failure = info["failure"]
                 break
@@ -175,7 +188,7 @@ def run_distance_trial(run: SweepRun, catalogue_path: str | None = None) -> Swee
         _, info = env.reset(seed=run.trial)
         action = _action(run)
         while True:
-            _, _, terminated, truncated, info = env.step(action)
+            _, _, terminated, truncated, info = env.step(_steered(run, action, base))
             if terminated or truncated or info["x_m"] >= goal:
                 break
     finally:
@@ -258,6 +271,7 @@ def run_sweep(
     controller_config: ControllerConfig | None = None,
     distance_m: float | None = None,
     inline: bool | None = None,
+    steering: str = "operator",
 ) -> SweepReport:
     """Run the sweep; returns per-class success rates and ``max_safe_speed_mps``.
 
@@ -268,7 +282,8 @@ def run_sweep(
     highest whose chance, and every slower one's, is at least `SAFE_P_ALL_OF_FIVE`.
 
     ``profile`` is the simulated robot (`semloco.robot.profiles`) and ``controller_config`` the
-    controller's settings (None: the env's defaults); both are part of every trial's key.
+    controller's settings (None: the env's defaults); both are part of every trial's key, as
+    is ``steering``, who steers (`semloco.bench.steering.SWEEP_STEERING`).
 
     ``swing_height_m`` replaces the selector's swing height in every run (to isolate SH).
     With ``run_dir`` every trial's result is stored there and reused (resume);
@@ -293,6 +308,7 @@ def run_sweep(
             profile=profile,
             controller=controller,
             distance_m=per_trial,
+            steering=steering,
         )
         for t in terrains
         for s in speeds
@@ -315,6 +331,7 @@ def run_sweep(
         trials=trials,
         swing_height_m=swing_height_m,
         distance_m=distance_m,
+        steering=steering,
         terrains={t: sweep_cell(runs.results, t, speeds, catalogue[t].max_safe_speed_mps) for t in terrains},
         runs=runs.results,
         wall_s=runs.wall_s,

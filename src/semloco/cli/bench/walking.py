@@ -23,6 +23,7 @@ from dataclasses import replace
 from pathlib import Path
 
 from semloco.bench.report import write_json
+from semloco.bench.steering import SWEEP_STEERING
 from semloco.cli import args as cli_args
 from semloco.cli.args import (
     add_looks_option,
@@ -153,6 +154,13 @@ def add_sweep(bench) -> None:
     )
     sw.add_argument("--json", action="store_true")
     sw.add_argument("--out", type=Path, default=None, help="also write the JSON report here")
+    sw.add_argument(
+        "--steering",
+        choices=SWEEP_STEERING,
+        default="operator",
+        help="who steers each trial: 'operator' (as in the paper, a person: the trail benchmarks' "
+        "law on the true pose) or 'none' (no yaw command: the heading wanders with every push)",
+    )
     add_profile_option(sw)
     cli_args.add_controller_option(sw)
     sw.set_defaults(run=_run_sweep)
@@ -187,6 +195,7 @@ def _run_sweep(args) -> int:
         profile=args.profile,
         controller_config=cli_args.controller_from_toml(args.controller),
         distance_m=args.distance,
+        steering=args.steering,
         inline=False,  # every trial in a fresh process, as `semloco.bench.procs` makes it
     )
     if args.learned is not None:
