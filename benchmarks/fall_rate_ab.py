@@ -7,7 +7,8 @@ Run it from the repository with the project's venv python::
 
 Each report holds the falls of one setting (a controller file, a contact model) on the same
 courses, speeds and seeds. A sweep report (``--distance`` cells) is read class by class, as
-settings ``NAME/CLASS``, counting every failure of its cells (falls, off the trail, stuck).
+settings ``NAME/CLASS``, counting every failure of its cells (falls, off the trail, stuck);
+``--speeds`` pools only those speeds' cells, for reports swept over other speed lists.
 Per setting: falls and metres pooled over its speeds, the rate per
 100 m with its exact 95 % Poisson interval (`semloco.bench.stats.poisson_rate`), the falls per
 speed; and against the base, the exact conditional test of two Poisson counts over (nearly)
@@ -46,13 +47,18 @@ def pooled(report: dict) -> dict:
     return _row(sum(row["falls"] for row in rows), sum(row["distance_m"] for row in rows), per_speed)
 
 
-def pooled_by_class(report: dict) -> dict[str, dict]:
-    """A long-course sweep report's failures of each class over all its speeds."""
+def pooled_by_class(report: dict, speeds: list[float] | None = None) -> dict[str, dict]:
+    """A long-course sweep report's failures of each class over its speeds (only ``speeds``
+    where given, so that reports of other speed lists compare over the same cells)."""
     out = {}
     for name, cell in report["terrains"].items():
         rates = cell.get("fall_rates") or {}
         if not rates:
             raise ValueError(f"the sweep's class {name!r} has no long-course cells (--distance)")
+        if speeds is not None:
+            rates = {s: rate for s, rate in rates.items() if float(s) in speeds}
+            if not rates:
+                raise ValueError(f"the sweep's class {name!r} has no cell at --speeds {speeds}")
         per_speed = {speed: rate["failures"] for speed, rate in rates.items()}
         metres = sum(rate["distance_m"] for rate in rates.values())
         out[name] = _row(sum(per_speed.values()), metres, per_speed)
@@ -71,6 +77,9 @@ def main(argv: list[str]) -> int:
     parser.add_argument("settings", nargs="+", metavar="NAME=WEDGES_JSON")
     parser.add_argument("--base", required=True, help="the setting the others are tested against")
     parser.add_argument("--out", type=Path, required=True)
+    parser.add_argument(
+        "--speeds", type=float, nargs="+", default=None, help="sweep reports: pool only these speeds' cells"
+    )
     args = parser.parse_args(argv)
     rows = {}
     for item in args.settings:
@@ -79,7 +88,7 @@ def main(argv: list[str]) -> int:
             parser.error(f"{item!r} is not NAME=WEDGES_JSON")
         report = json.loads(Path(path).read_text())
         if "terrains" in report:
-            for cls, row in pooled_by_class(report).items():
+            for cls, row in pooled_by_class(report, args.speeds).items():
                 rows[f"{name}/{cls}"] = row | {"report": path}
         else:
             rows[name] = pooled(report) | {"report": path}

@@ -7,7 +7,7 @@ import sys
 import numpy as np
 import pytest
 
-from semloco.config import settings_digest
+from semloco.config import KEYED_OFF, _canonical, settings_digest
 from semloco.control import ControllerConfig, MpcConfig
 
 
@@ -56,3 +56,17 @@ def test_settings_without_a_stable_text_are_refused_by_name():
         settings_digest(WithHook())
     with pytest.raises(TypeError, match="needs a dataclass instance"):
         settings_digest({"horizon": 10})
+
+
+@dataclasses.dataclass(frozen=True)
+class Added:
+    gain: float = 1.0
+    gate: float = dataclasses.field(default=0.5, metadata={KEYED_OFF: float("inf")})
+
+
+def test_a_setting_keyed_off_its_former_value_keeps_old_digests_and_keys_its_new_default():
+    off, on = float("inf"), 0.5
+    texts = {gate: _canonical(Added(gate=gate), "Added") for gate in (off, on)}
+    assert "gate" not in texts[off]  # the value stored results walked with: their keys stay
+    assert texts[on]["gate"] == on  # the new default is keyed, so neither is taken for the other
+    assert settings_digest(Added(gate=off)) != settings_digest(Added())

@@ -63,7 +63,8 @@ def test_a_sliding_stance_foot_is_left_out_of_the_velocity_past_the_slip_gate():
     gated = settled(VelocityEstimatorConfig(slip_gate_mps=0.5))
     np.testing.assert_allclose(gated, [0.8, 0.0, 0.0], atol=1e-3)
     # without the gate the slide reads as the trunk moving sideways at a quarter of its speed
-    np.testing.assert_allclose(settled(VelocityEstimatorConfig()), [0.8, -0.3, 0.0], atol=1e-3)
+    ungated = settled(VelocityEstimatorConfig(slip_gate_mps=np.inf))
+    np.testing.assert_allclose(ungated, [0.8, -0.3, 0.0], atol=1e-3)
     # when every foot disagrees with the prediction, the legs win
     est = VelocityEstimator(VelocityEstimatorConfig(slip_gate_mps=0.5))
     standing = np.tile([-0.8, 0.0, 0.0], (4, 1))

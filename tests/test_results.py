@@ -24,7 +24,7 @@ from semloco.bench.results import (
 )
 from semloco.bench.runner import load_stored, run_all, run_key, spec_fields
 from semloco.bench.sweep import sweep_cell
-from semloco.bench.sweep_report import format_sweep, sweep_csv, write_sweep_report
+from semloco.bench.sweep_report import format_sweep, sweep_csv, sweep_markdown, write_sweep_report
 from semloco.bench.trail import TrailRun, run_one
 from semloco.bench.trail_report import write_trail_report
 from semloco.envs.config import EnvConfig
@@ -226,6 +226,16 @@ def test_a_sweep_counts_falls_by_cause_and_its_table_and_csv_name_them():
     assert through_json(report) == report
     with pytest.raises(ValueError, match="cause 'slip' needs a fall"):
         trial(3, 0.5, "stuck", "slip")
+
+
+def test_a_sweep_reports_heading_says_who_steered_and_a_stored_one_without_steering_says_nothing():
+    data = load("sweep_round6/unsteered/whole/sweep.json")
+    old = SweepReport.from_json(data)
+    assert old.steering is None and "steer" not in sweep_markdown(old).splitlines()[0]
+    steered = SweepReport.from_json({**data, "steering": "operator"})
+    assert "steered by the operator" in sweep_markdown(steered).splitlines()[0]
+    unsteered = SweepReport.from_json({**data, "steering": "none"})
+    assert "with no one steering" in sweep_markdown(unsteered).splitlines()[0]
 
 
 def test_a_sweep_stored_before_fall_causes_were_kept_reads_and_writes_as_it_was():

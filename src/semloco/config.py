@@ -58,6 +58,19 @@ KEYED_OFF_DEFAULT = "keyed_off_default"
 the field's default: a setting added after results were stored (at a default that changes
 nothing) leaves their digests as they were, so they are still found."""
 
+KEYED_OFF = "keyed_off"
+"""Metadata key of a settings field whose value is the one digests leave out: the setting's
+value before it was added (``field(default=0.5, metadata={KEYED_OFF: math.inf})``). Unlike
+`KEYED_OFF_DEFAULT`, the default may then change: results stored at the old value keep their
+digests, and those at the new default are keyed by it, so neither is taken for the other."""
+
+
+def _unkeyed(f: dataclasses.Field, value: Any) -> bool:
+    """Whether settings field ``f`` holding ``value`` is left out of digests and stored keys."""
+    if KEYED_OFF in f.metadata:
+        return value == f.metadata[KEYED_OFF]
+    return bool(f.metadata.get(KEYED_OFF_DEFAULT)) and value == f.default
+
 
 def settings_digest(settings: Any) -> str:
     """A stable digest of a settings dataclass: 16 hex digits of the SHA-256 of its fields.
@@ -65,8 +78,9 @@ def settings_digest(settings: Any) -> str:
     The fields are read recursively (nested dataclasses, tuples, lists, sets, dicts, enums,
     paths, numpy arrays and scalars) into one canonical text: dict keys sorted, floats written
     exactly, each dataclass with its class name; a field marked `KEYED_OFF_DEFAULT` only where
-    it is off its default. Equal settings give the same digest in every process and Python
-    session; no object id, memory address or insertion order enters it.
+    it is off its default, one marked `KEYED_OFF` only where it is off that value. Equal
+    settings give the same digest in every process and Python session; no object id, memory
+    address or insertion order enters it.
 
     Parameters
     ----------
@@ -87,11 +101,7 @@ def settings_digest(settings: Any) -> str:
 def _canonical(value: Any, where: str) -> Any:
     """``value`` as JSON data that depends only on its contents (see `settings_digest`)."""
     if dataclasses.is_dataclass(value) and not isinstance(value, type):
-        names = [
-            f.name
-            for f in dataclasses.fields(value)
-            if not (f.metadata.get(KEYED_OFF_DEFAULT) and getattr(value, f.name) == f.default)
-        ]
+        names = [f.name for f in dataclasses.fields(value) if not _unkeyed(f, getattr(value, f.name))]
         fields = {name: _canonical(getattr(value, name), f"{where}.{name}") for name in names}
         return {"__class__": type(value).__qualname__, **fields}
     if value is None or isinstance(value, bool | int | float | str):

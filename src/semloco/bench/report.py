@@ -65,9 +65,8 @@ def profile_note(profile: str | None) -> str:
 def steering_note(steering: str | None) -> str:
     """``", steered by the operator"`` for a report's heading; "" for reports stored before
     the steering was chosen (the policies steered by odometry), so their Markdown stays."""
-    if steering is None:
-        return ""
-    return ", steered by the operator" if steering == "operator" else ", steered by the policies' odometry"
+    notes = {"operator": ", steered by the operator", "odometry": ", steered by the policies' odometry"}
+    return "" if steering is None else notes.get(steering, ", with no one steering")
 
 
 def looks_suffix(looks: str) -> str:

@@ -9,7 +9,7 @@ from __future__ import annotations
 from pathlib import Path
 from typing import TYPE_CHECKING
 
-from semloco.bench.report import csv_text, markdown_table, profile_note, write_report
+from semloco.bench.report import csv_text, markdown_table, profile_note, steering_note, write_report
 from semloco.bench.results import FallRate, SweepCell, SweepReport
 
 if TYPE_CHECKING:
@@ -74,8 +74,8 @@ def sweep_markdown(report: SweepReport) -> str:
         )
     header = ["terrain", "max safe, ours (m/s)", "max safe, paper (m/s)", "learned policy's mean speed (m/s)"]
     lines = [
-        f"Safe-speed sweep{profile_note(report.profile)}: success rate over {report.trials} "
-        "trials per cell (a trial succeeds "
+        f"Safe-speed sweep{profile_note(report.profile)}{steering_note(report.steering)}: success rate "
+        f"over {report.trials} trials per cell (a trial succeeds "
         "when the robot crosses the class's stretch without a failure).",
         "",
         format_sweep(report),

@@ -12,7 +12,7 @@ from typing import NamedTuple
 
 import numpy as np
 
-from semloco.config import KEYED_OFF_DEFAULT
+from semloco.config import KEYED_OFF
 from semloco.jit import as_array, kernel
 from semloco.robot import a1
 
@@ -196,13 +196,16 @@ class VelocityEstimatorConfig:
     slip_gate_mps : a stance leg whose kinematic velocity differs from the accelerometer's
         prediction by more than this (m/s) is left out of the tick's measurement: its foot is
         taken to slide, not to stand (when every trusted leg differs, all of them count, the
-        prediction being the likelier outlier). ``inf``: every trusted leg counts.
+        prediction being the likelier outlier). ``inf``: every trusted leg counts. The
+        default, 5 × ``leg_noise_mps``, lowered the falls of the long-course sweep on moss,
+        rock and gravel, 103 to 58 at 0.5–1.25 m/s (docs/failures.md, "The slip gate,
+        steered"); stored results walked without it (``inf``) keep their keys.
     """
 
     process_noise_mps: float = 0.002
     leg_noise_mps: float = 0.1
     window: int = 20
-    slip_gate_mps: float = field(default=math.inf, metadata={KEYED_OFF_DEFAULT: True})
+    slip_gate_mps: float = field(default=0.5, metadata={KEYED_OFF: math.inf})
 
     def __post_init__(self):
         if not self.slip_gate_mps > 0.0:
