@@ -85,8 +85,18 @@ def test_each_plate_is_the_tangent_plane_where_its_foot_would_touch_the_ground(c
             slope_y = float(heights(x, y + e) - heights(x, y - e)) / (2 * e)
             want = np.array([-slope_x, -slope_y, 1.0])
             np.testing.assert_allclose(normal, want / np.linalg.norm(want), atol=0.02)
-            # the touching point lies a foot radius from the centre, against the normal
-            np.testing.assert_allclose(feet[leg, :2] - [x, y], FOOT_RADIUS_M * normal[:2], atol=2e-3)
+            # the touching point lies a foot radius from the centre, against the normal under the
+            # centre (one fixed-point step: exact on a plane, within a curvature's worth elsewhere)
+            cx, cy = feet[leg, :2]
+            under = np.array(
+                [
+                    -float(heights(cx + e, cy) - heights(cx - e, cy)) / (2 * e),
+                    -float(heights(cx, cy + e) - heights(cx, cy - e)) / (2 * e),
+                    1.0,
+                ]
+            )
+            under /= np.linalg.norm(under)
+            np.testing.assert_allclose(feet[leg, :2] - [x, y], FOOT_RADIUS_M * under[:2], atol=5e-4)
             assert m.geom_friction[fg.plates[leg], 0] == pytest.approx(env.world.grip_at(x, y)[0])
         assert not any(name.startswith("tile") for name in touched)  # feet never meet a prism
     finally:

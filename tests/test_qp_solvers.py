@@ -112,10 +112,11 @@ def test_a_walk_on_proxqp_is_the_walk_of_5227cf5_bit_for_bit(tmp_path, capsys):
     from semloco.cli import main
 
     gains = tmp_path / "proxqp.toml"
-    # 5227cf5's controller: its solver and friction, no contact-loss rule
+    # 5227cf5's controller: its solver and friction, no contact-loss rule, no slip gate
     gains.write_text(
         '[controller.mpc]\nsolver = "proxqp"\nfriction_coef = 0.45\n\n'
-        "[controller.scheduler]\ncontact_lost_after_s = inf\n"
+        "[controller.scheduler]\ncontact_lost_after_s = inf\n\n"
+        "[controller.velocity]\nslip_gate_mps = inf\n"
     )
     assert main(["walk", "--speed", "1.0", "--duration", "4", "--json", "--controller", str(gains)]) == 0
     result = json.loads(capsys.readouterr().out)

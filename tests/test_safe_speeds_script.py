@@ -7,6 +7,8 @@ from pathlib import Path
 
 import pytest
 
+from semloco.bench.sweep import set_catalogue_value
+
 ROOT = Path(__file__).resolve().parents[1]
 STORED = ROOT / "docs" / "results" / "sweep_round6" / "unsteered" / "whole" / "sweep.json"
 
@@ -31,7 +33,8 @@ def _longer_rock(tmp_path: Path, failures_at_half: int) -> Path:
 
 def test_the_longest_cell_decides_and_the_catalogue_gets_the_rule_s_speed(tmp_path):
     catalogue = tmp_path / "terrains.toml"
-    catalogue.write_text((ROOT / "envs" / "terrains.toml").read_text())
+    shipped = (ROOT / "envs" / "terrains.toml").read_text()
+    catalogue.write_text(set_catalogue_value(shipped, "rock", "max_safe_speed_mps", 1.25))
     out = tmp_path / "safe.json"
     longer = _longer_rock(tmp_path, 1)
     _script().main([str(STORED), str(longer), "--out", str(out), "--write", str(catalogue)])

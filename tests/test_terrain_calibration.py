@@ -30,10 +30,11 @@ def _failures(terrain: str, speed_mps: float, distance_m: float) -> int:
     return sum(len(run_distance_trial(run).failure_kinds) for run in runs)
 
 
-def test_rock_fails_more_often_at_one_and_a_quarter_metres_per_second_than_at_half():
-    # on plates rock's falls rise between 0.8 and 1.1 m/s (docs/failures.md)
+def test_rock_fails_more_often_at_one_and_a_half_metres_per_second_than_at_half():
+    # the steered long-course sweep with the slip gate: 0.62 failures per 100 m at 0.5 m/s,
+    # 8.3 at 1.5 m/s (docs/failures.md, "The slip gate, steered")
     slow = _failures("rock", 0.5, ROCK_COURSE_M)
-    fast = _failures("rock", 1.25, ROCK_COURSE_M)
+    fast = _failures("rock", 1.5, ROCK_COURSE_M)
     assert fast >= 3
     assert fast > slow
 
