@@ -63,8 +63,8 @@ def profile_note(profile: str | None) -> str:
 
 
 def steering_note(steering: str | None) -> str:
-    """``", steered by the operator"`` for a report's heading; "" for reports stored before
-    the steering was chosen (the policies steered by odometry), so their Markdown stays."""
+    """``", steered by the operator"`` for a report's heading (a sweep's ``"none"``: nobody
+    steered); "" for reports stored before the steering was chosen, so their Markdown stays."""
     notes = {"operator": ", steered by the operator", "odometry": ", steered by the policies' odometry"}
     return "" if steering is None else notes.get(steering, ", with no one steering")
 

@@ -291,7 +291,7 @@ class SweepReport(JsonRecord):
     trials: int
     swing_height_m: float | None = None  # absent in sweeps stored before it could be set
     distance_m: float | None = field(default=None, metadata={OMIT_NONE: True})  # long-course: per cell
-    # who steered every trial (`semloco.bench.sweep.SWEEP_STEERING`); None: before it was chosen (none)
+    # who steered every trial (`semloco.bench.steering.SWEEP_STEERING`); None: before it was chosen (none)
     steering: str | None = field(default=None, metadata={OMIT_NONE: True})
     terrains: dict[str, SweepCell]
     runs: tuple[SweepTrial, ...]

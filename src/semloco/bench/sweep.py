@@ -7,7 +7,7 @@ trials each with a different terrain instance (bumps, textures: trial ``k`` walk
 as the trial's ``terrain_seed``) and ``env.reset`` seed (sensor noise). A
 trial succeeds when the robot reaches the end of the class stretch without a failure.
 A class's ``max_safe_speed_mps`` is the highest speed whose trials *and all slower
-speeds' trials* all succeed (on long courses: by their fall rates, `sweep`); ``--write`` stores
+speeds' trials* all succeed (on long courses: by their fall rates, `run_sweep`); ``--write`` stores
 it in the catalogue. As in the trail benchmarks and the paper, where a person steered while
 the speed was fixed, the operator steers every trial back to the course's centre line from the
 robot's true pose (`semloco.bench.steering.operator_steers`); ``steering="none"`` walks it
