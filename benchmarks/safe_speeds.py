@@ -26,11 +26,11 @@ from semloco.bench.results import FallRate
 from semloco.bench.sweep import max_safe_speed_from_rates, set_catalogue_value
 
 
-def longest_cells(reports: list[Path]) -> dict[str, dict[str, tuple[FallRate, str]]]:
-    """Class → speed → (the longest cell's rate, the report it came from)."""
+def longest_cells(reports: dict[Path, dict]) -> dict[str, dict[str, tuple[FallRate, str]]]:
+    """Class → speed → (the longest cell's rate, the report it came from), from the reports
+    read (path → its JSON)."""
     cells: dict[str, dict[str, tuple[FallRate, str]]] = {}
-    for path in reports:
-        report = json.loads(path.read_text())
+    for path, report in reports.items():
         for name, cell in report["terrains"].items():
             if not cell.get("fall_rates"):
                 raise SystemExit(f"{path}: {name} has no fall rates (a sweep without --distance)")
@@ -50,12 +50,14 @@ def main(argv: list[str] | None = None) -> None:
     missing = [str(p) for p in args.reports if not p.is_file()]
     if missing:
         raise SystemExit(f"no such report: {', '.join(missing)}")
-    before = {}
-    for path in args.reports:
-        for name, cell in json.loads(path.read_text())["terrains"].items():
-            before[name] = cell["catalogue_max_safe_speed_mps"]
+    reports = {path: json.loads(path.read_text()) for path in args.reports}
+    before = {
+        name: cell["catalogue_max_safe_speed_mps"]
+        for report in reports.values()
+        for name, cell in report["terrains"].items()
+    }
     classes = {}
-    for name, by_speed in longest_cells(args.reports).items():
+    for name, by_speed in longest_cells(reports).items():
         speeds = sorted(by_speed, key=float)
         rates = {s: by_speed[s][0] for s in speeds}
         classes[name] = {

@@ -68,6 +68,14 @@ def test_on_flat_ground_the_plates_carry_the_robot_as_the_height_field_does():
         env_h.close()
 
 
+def _ground_normal(heights, x: float, y: float, e: float = 1e-4) -> np.ndarray:
+    """The ground's unit normal at (x, y), by a finer central difference than the plate's own."""
+    slope_x = float(heights(x + e, y) - heights(x - e, y)) / (2 * e)
+    slope_y = float(heights(x, y + e) - heights(x, y - e)) / (2 * e)
+    n = np.array([-slope_x, -slope_y, 1.0])
+    return n / np.linalg.norm(n)
+
+
 def test_each_plate_is_the_tangent_plane_where_its_foot_would_touch_the_ground(catalogue):
     env, touched, _ = _walk("surface", "rock", 6)
     try:
@@ -80,22 +88,10 @@ def test_each_plate_is_the_tangent_plane_where_its_foot_would_touch_the_ground(c
             rot = np.zeros(9)
             mujoco.mju_quat2Mat(rot, d.mocap_quat[fg.mocap[leg]])
             normal = rot.reshape(3, 3)[:, 2]
-            e = 1e-4  # the slope by a finer difference than the plate's own
-            slope_x = float(heights(x + e, y) - heights(x - e, y)) / (2 * e)
-            slope_y = float(heights(x, y + e) - heights(x, y - e)) / (2 * e)
-            want = np.array([-slope_x, -slope_y, 1.0])
-            np.testing.assert_allclose(normal, want / np.linalg.norm(want), atol=0.02)
+            np.testing.assert_allclose(normal, _ground_normal(heights, x, y), atol=0.02)
             # the touching point lies a foot radius from the centre, against the normal under the
             # centre (one fixed-point step: exact on a plane, within a curvature's worth elsewhere)
-            cx, cy = feet[leg, :2]
-            under = np.array(
-                [
-                    -float(heights(cx + e, cy) - heights(cx - e, cy)) / (2 * e),
-                    -float(heights(cx, cy + e) - heights(cx, cy - e)) / (2 * e),
-                    1.0,
-                ]
-            )
-            under /= np.linalg.norm(under)
+            under = _ground_normal(heights, *feet[leg, :2])
             np.testing.assert_allclose(feet[leg, :2] - [x, y], FOOT_RADIUS_M * under[:2], atol=5e-4)
             assert m.geom_friction[fg.plates[leg], 0] == pytest.approx(env.world.grip_at(x, y)[0])
         assert not any(name.startswith("tile") for name in touched)  # feet never meet a prism

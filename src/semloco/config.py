@@ -65,8 +65,9 @@ value before it was added (``field(default=0.5, metadata={KEYED_OFF: math.inf})`
 digests, and those at the new default are keyed by it, so neither is taken for the other."""
 
 
-def _unkeyed(f: dataclasses.Field, value: Any) -> bool:
-    """Whether settings field ``f`` holding ``value`` is left out of digests and stored keys."""
+def unkeyed(f: dataclasses.Field, value: Any) -> bool:
+    """Whether field ``f`` holding ``value`` is left out of digests and stored keys
+    (`KEYED_OFF`, `KEYED_OFF_DEFAULT`)."""
     if KEYED_OFF in f.metadata:
         return value == f.metadata[KEYED_OFF]
     return bool(f.metadata.get(KEYED_OFF_DEFAULT)) and value == f.default
@@ -101,7 +102,7 @@ def settings_digest(settings: Any) -> str:
 def _canonical(value: Any, where: str) -> Any:
     """``value`` as JSON data that depends only on its contents (see `settings_digest`)."""
     if dataclasses.is_dataclass(value) and not isinstance(value, type):
-        names = [f.name for f in dataclasses.fields(value) if not _unkeyed(f, getattr(value, f.name))]
+        names = [f.name for f in dataclasses.fields(value) if not unkeyed(f, getattr(value, f.name))]
         fields = {name: _canonical(getattr(value, name), f"{where}.{name}") for name in names}
         return {"__class__": type(value).__qualname__, **fields}
     if value is None or isinstance(value, bool | int | float | str):

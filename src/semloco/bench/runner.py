@@ -35,7 +35,8 @@ from typing import TYPE_CHECKING, Any, Generic, TypeVar
 
 from semloco.bench.records import JsonRecord
 from semloco.bench.report import stamped
-from semloco.config import KEYED_OFF_DEFAULT, settings_digest
+from semloco.config import KEYED_OFF_DEFAULT as KEYED_OFF_DEFAULT  # re-exported for run specs
+from semloco.config import settings_digest, unkeyed
 
 if TYPE_CHECKING:
     from semloco.control import ControllerConfig
@@ -95,13 +96,13 @@ from Python: it is keyed by its name and digest, fields that are keyed)."""
 def spec_fields(spec: Any) -> dict[str, Any]:
     """A run spec's fields as its stored key holds them: a nested settings dataclass by its
     `semloco.config.settings_digest`, every other value as it is; fields marked `NOT_KEYED`
-    left out, and those marked `KEYED_OFF_DEFAULT` while at their default."""
+    left out, and those `semloco.config.unkeyed` leaves out (`KEYED_OFF_DEFAULT` at its default)."""
     out = {}
     for f in fields(spec):
         if f.metadata.get(NOT_KEYED):
             continue
         value = getattr(spec, f.name)
-        if f.metadata.get(KEYED_OFF_DEFAULT) and value == f.default:
+        if unkeyed(f, value):
             continue
         out[f.name] = settings_digest(value) if is_dataclass(value) else value
     return out
