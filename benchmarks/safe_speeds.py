@@ -9,7 +9,9 @@ reports hold a cell (a class at a speed), the one walked over the most metres is
 longer cell on the classes whose verdict turns on one or two falls, the whole catalogue's
 shorter cells elsewhere. The safe speed is the sweep's own rule
 (`semloco.bench.sweep.max_safe_speed_from_rates`): the highest speed at which it and every
-slower speed make five 15 m trials all succeed with a chance of at least 0.5. ``--write``
+slower speed make five 15 m trials all succeed with a chance of at least 0.5. Each report's
+cells are counted again from its stored trials by this version's rule (`semloco.bench.sweep.recount`:
+a trial short of its end in time is a ``too_slow`` failure). ``--write``
 stores it in the catalogue TOML (comments kept); the JSON written holds this command, each
 class's cells with the report each came from, and the catalogue's value before.
 """
@@ -22,22 +24,22 @@ import shlex
 import sys
 from pathlib import Path
 
-from semloco.bench.results import FallRate
-from semloco.bench.sweep import max_safe_speed_from_rates, set_catalogue_value
+from semloco.bench.results import FallRate, SweepReport
+from semloco.bench.sweep import max_safe_speed_from_rates, recount, set_catalogue_value
 
 
-def longest_cells(reports: dict[Path, dict]) -> dict[str, dict[str, tuple[FallRate, str]]]:
+def longest_cells(reports: dict[Path, SweepReport]) -> dict[str, dict[str, tuple[FallRate, str]]]:
     """Class → speed → (the longest cell's rate, the report it came from), from the reports
-    read (path → its JSON)."""
+    read (path → the report, its cells counted again by this version's rule)."""
     cells: dict[str, dict[str, tuple[FallRate, str]]] = {}
     for path, report in reports.items():
-        for name, cell in report["terrains"].items():
-            if not cell.get("fall_rates"):
+        for name, cell in report.terrains.items():
+            if not cell.fall_rates:
                 raise SystemExit(f"{path}: {name} has no fall rates (a sweep without --distance)")
-            for speed, rate in cell["fall_rates"].items():
+            for speed, rate in cell.fall_rates.items():
                 best = cells.setdefault(name, {}).get(speed)
-                if best is None or rate["distance_m"] > best[0].distance_m:
-                    cells[name][speed] = (FallRate.from_json(rate), str(path))
+                if best is None or rate.distance_m > best[0].distance_m:
+                    cells[name][speed] = (rate, str(path))
     return cells
 
 
@@ -50,11 +52,11 @@ def main(argv: list[str] | None = None) -> None:
     missing = [str(p) for p in args.reports if not p.is_file()]
     if missing:
         raise SystemExit(f"no such report: {', '.join(missing)}")
-    reports = {path: json.loads(path.read_text()) for path in args.reports}
+    reports = {path: recount(SweepReport.from_json(json.loads(path.read_text()))) for path in args.reports}
     before = {
-        name: cell["catalogue_max_safe_speed_mps"]
+        name: cell.catalogue_max_safe_speed_mps
         for report in reports.values()
-        for name, cell in report["terrains"].items()
+        for name, cell in report.terrains.items()
     }
     classes = {}
     for name, by_speed in longest_cells(reports).items():

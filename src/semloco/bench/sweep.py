@@ -23,7 +23,7 @@ from __future__ import annotations
 import re
 from collections import Counter
 from collections.abc import Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import TYPE_CHECKING
 
@@ -55,6 +55,12 @@ probability (the rate's estimate), as are all slower cells."""
 
 LEAD_M = 2.0
 """A long course's asphalt lead-in and run-out around the class's stretch."""
+
+TOO_SLOW = "too_slow"
+"""The failure of a trial that did not cross the class's stretch in twice the nominal time."""
+
+REACHED_TOL_M = 0.01
+"""A long-course trial that walked its stretch to within this reached its end."""
 
 
 @dataclass(frozen=True)
@@ -143,7 +149,7 @@ def run_trial(run: SweepRun, catalogue_path: str | None = None) -> SweepTrial:
         success = failure is None and info["x_m"] >= goal
         # not reaching the end in twice the nominal time counts as trapped
         failed = Failure.from_json(failure) if failure is not None else None
-        kind = failed.kind if failed is not None else (None if success else "too_slow")
+        kind = failed.kind if failed is not None else (None if success else TOO_SLOW)
         return SweepTrial(
             terrain=run.terrain,
             speed_mps=run.speed_mps,
@@ -205,12 +211,26 @@ def run_distance_trial(run: SweepRun, catalogue_path: str | None = None) -> Swee
     )  # fmt: skip
 
 
-def fall_rate(trials: Sequence[SweepTrial]) -> FallRate:
+def reached_end(trial: SweepTrial, trial_m: float) -> bool:
+    """Whether a long-course trial walked its whole stretch of ``trial_m`` metres of the class
+    before its time ran out (twice the nominal time, `run_distance_trial`)."""
+    return (trial.distance_m or 0.0) >= trial_m - REACHED_TOL_M
+
+
+def fall_rate(trials: Sequence[SweepTrial], trial_m: float | None = None) -> FallRate:
     """The failures of a cell's long-course trials per 100 m, with their interval and what they
-    predict for five trials of `PAPER_TRIAL_M` (`semloco.bench.stats.poisson_rate`)."""
+    predict for five trials of `PAPER_TRIAL_M` (`semloco.bench.stats.poisson_rate`).
+
+    With ``trial_m`` (each trial's stretch), a trial that did not reach its end in time counts
+    one ``"too_slow"`` failure besides those the failure judge logged, as a classic trial that
+    does not cross in time fails (`run_trial`): a crawl below half the asked speed is no safe
+    walk, though no single 6 s of it is slow enough to be judged stuck."""
     from semloco.bench.stats import poisson_rate
 
     kinds = Counter(k for t in trials for k in (t.failure_kinds or ()))
+    if trial_m is not None:
+        kinds.update({TOO_SLOW: sum(1 for t in trials if not reached_end(t, trial_m))})
+        kinds = +kinds  # drop a zero count
     distance = float(sum(t.distance_m or 0.0 for t in trials))
     rate = poisson_rate(sum(kinds.values()), max(distance, 1e-9))
     p, p_low, p_high = rate.all_succeed(5, PAPER_TRIAL_M)
@@ -332,32 +352,64 @@ def run_sweep(
         swing_height_m=swing_height_m,
         distance_m=distance_m,
         steering=steering,
-        terrains={t: sweep_cell(runs.results, t, speeds, catalogue[t].max_safe_speed_mps) for t in terrains},
+        terrains={
+            t: sweep_cell(runs.results, t, speeds, catalogue[t].max_safe_speed_mps, per_trial)
+            for t in terrains
+        },
         runs=runs.results,
         wall_s=runs.wall_s,
     )
 
 
-def sweep_cell(results: Sequence[SweepTrial], terrain: str, speeds, catalogue_safe_mps: float) -> SweepCell:
+def sweep_cell(
+    results: Sequence[SweepTrial],
+    terrain: str,
+    speeds,
+    catalogue_safe_mps: float,
+    trial_m: float | None = None,
+) -> SweepCell:
     """One class's `SweepCell` from its trials among ``results``: success rate per speed,
-    failure kinds, falls by cause and the measured safe speed."""
+    failure kinds, falls by cause and the measured safe speed. ``trial_m``: each long-course
+    trial's stretch, so that a trial short of its end counts as ``"too_slow"`` (`fall_rate`)
+    and is no success; None: every trial is taken to have reached its end."""
     rows = [r for r in results if r.terrain == terrain]
     long = bool(rows) and all(r.distance_m is not None for r in rows)
-    rates = {str(s): fall_rate([r for r in rows if r.speed_mps == s]) for s in speeds} if long else None
+    rates = (
+        {str(s): fall_rate([r for r in rows if r.speed_mps == s], trial_m) for s in speeds} if long else None
+    )
     causes = Counter(k.split(":", 1)[1] for r in rows for k in (r.failure_kinds or ()) if ":" in k)
     if not long:
         causes = Counter(r.cause for r in rows if r.cause)
+
+    def succeeded(r: SweepTrial) -> bool:
+        return r.success and (not long or trial_m is None or reached_end(r, trial_m))
+
+    kinds = {k.split(":")[0] for r in rows for k in (r.failure_kinds or (r.failure,)) if k}
+    if rates and any(TOO_SLOW in rate.kinds for rate in rates.values()):
+        kinds.add(TOO_SLOW)
     return SweepCell(
-        success_rate={str(s): float(np.mean([r.success for r in rows if r.speed_mps == s])) for s in speeds},
-        success_interval={str(s): _wilson([r.success for r in rows if r.speed_mps == s]) for s in speeds},
-        failures=tuple(
-            sorted({k.split(":")[0] for r in rows for k in (r.failure_kinds or (r.failure,)) if k})
-        ),
+        success_rate={
+            str(s): float(np.mean([succeeded(r) for r in rows if r.speed_mps == s])) for s in speeds
+        },
+        success_interval={str(s): _wilson([succeeded(r) for r in rows if r.speed_mps == s]) for s in speeds},
+        failures=tuple(sorted(kinds)),
         max_safe_speed_mps=max_safe_speed_from_rates(rates, speeds) if long else max_safe_speed(rows, speeds),
         catalogue_max_safe_speed_mps=catalogue_safe_mps,
         fall_causes=dict(sorted(causes.items())) or None,
         fall_rates=rates,
     )
+
+
+def recount(report: SweepReport) -> SweepReport:
+    """``report`` with its cells counted again from its stored trials by this version's rule
+    (`sweep_cell`): a long-course report stored before a trial short of its end counted as
+    ``"too_slow"`` gets that count, with no walk repeated."""
+    trial_m = None if report.distance_m is None else report.distance_m / report.trials
+    cells = {
+        name: sweep_cell(report.runs, name, report.speeds_mps, cell.catalogue_max_safe_speed_mps, trial_m)
+        for name, cell in report.terrains.items()
+    }
+    return replace(report, terrains=cells)
 
 
 def _wilson(successes: list[bool]) -> tuple[float, float]:
