@@ -21,13 +21,42 @@ def _script():
 
 
 def _longer_rock(tmp_path: Path, failures_at_half: int) -> Path:
-    """The stored sweep's rock alone, its 0.5 m/s cell walked over 480 m with these failures."""
+    """The stored sweep's rock alone, its 0.5 m/s cell walked again as 16 trials of 30 m (480 m)
+    with these falls among the first trials."""
     report = json.loads(STORED.read_text())
     rock = report["terrains"]["rock"]
-    cell = dict(rock["fall_rates"]["0.5"], failures=failures_at_half, distance_m=480.0)
-    cell["p_all_of_five"] = 0.9 if failures_at_half < 2 else 0.1
+    trial = next(r for r in report["runs"] if r["terrain"] == "rock" and r["speed_mps"] == 0.5)
+    fell = {"success": False, "failure": "fall", "cause": "bump", "failure_kinds": ["fall:bump"]}
+    runs = [dict(trial, trial=i, **(fell if i < failures_at_half else {})) for i in range(16)]
     path = tmp_path / "rock.json"
-    path.write_text(json.dumps({**report, "terrains": {"rock": {**rock, "fall_rates": {"0.5": cell}}}}))
+    path.write_text(
+        json.dumps(
+            {
+                **report,
+                "speeds_mps": [0.5],
+                "trials": 16,
+                "distance_m": 480.0,
+                "terrains": {"rock": rock},
+                "runs": runs,
+            }
+        )
+    )
+    return path
+
+
+def _crawling_grass(tmp_path: Path) -> Path:
+    """The stored sweep's grass alone, its 0.5 m/s trials walking 20 of their 30 m in the time."""
+    report = json.loads(STORED.read_text())
+    runs = [
+        dict(r, distance_m=20.0) for r in report["runs"] if r["terrain"] == "grass" and r["speed_mps"] == 0.5
+    ]
+    assert runs and all(not r["failure_kinds"] for r in runs)
+    path = tmp_path / "grass.json"
+    path.write_text(
+        json.dumps(
+            {**report, "speeds_mps": [0.5], "terrains": {"grass": report["terrains"]["grass"]}, "runs": runs}
+        )
+    )
     return path
 
 
@@ -60,3 +89,12 @@ def test_a_class_unsafe_at_its_slowest_speed_gets_zero(tmp_path):
 def test_a_missing_report_is_named(tmp_path):
     with pytest.raises(SystemExit, match=r"no such report: .*nowhere\.json"):
         _script().main([str(tmp_path / "nowhere.json"), "--out", str(tmp_path / "o.json")])
+
+
+def test_trials_short_of_their_end_make_a_class_unsafe_with_no_fall(tmp_path):
+    out = tmp_path / "safe.json"
+    _script().main([str(_crawling_grass(tmp_path)), "--out", str(out)])
+    grass = json.loads(out.read_text())["classes"]["grass"]
+    assert grass["cells"]["0.5"]["kinds"] == {"too_slow": 4}
+    assert grass["cells"]["0.5"]["distance_m"] == 80.0
+    assert grass["max_safe_speed_mps"] == 0.0

@@ -6,7 +6,14 @@ import pytest
 
 from semloco.bench.results import SweepReport, SweepTrial
 from semloco.bench.stats import poisson_rate
-from semloco.bench.sweep import PAPER_TRIAL_M, fall_rate, max_safe_speed_from_rates, run_sweep
+from semloco.bench.sweep import (
+    PAPER_TRIAL_M,
+    fall_rate,
+    max_safe_speed_from_rates,
+    recount,
+    run_sweep,
+    sweep_cell,
+)
 
 
 def test_the_poisson_interval_is_garwoods_exact_one():
@@ -59,6 +66,32 @@ def test_a_cell_counts_every_failure_of_its_trials_and_the_safe_speed_follows_p_
     assert rates["1.0"].p_all_of_five == pytest.approx(math.exp(-5 * PAPER_TRIAL_M * 0.075), abs=1e-4)
     assert rates["0.5"].p_all_of_five == 1.0
     assert max_safe_speed_from_rates(rates, (0.5, 1.0, 1.5)) == 0.5
+
+
+def test_a_long_course_trial_short_of_its_end_in_time_is_a_too_slow_failure_and_no_success():
+    trials = [
+        _trial(1.0, 0, (), distance=20.0),
+        _trial(1.0, 1, ("stuck",), distance=12.5),
+        _trial(1.0, 2, (), distance=15.0),
+    ]
+    rate = fall_rate(trials, trial_m=20.0)
+    assert rate.kinds == {"stuck": 1, "too_slow": 2} and rate.distance_m == 47.5
+    assert fall_rate(trials).kinds == {"stuck": 1}  # no stretch given: every trial taken as reached
+    cell = sweep_cell(trials, "rock", (1.0,), 1.0, trial_m=20.0)
+    assert cell.success_rate["1.0"] == pytest.approx(1 / 3)  # the only one that reached its end
+    assert cell.failures == ("stuck", "too_slow")
+
+
+def test_recounting_a_stored_report_counts_its_short_trials_without_walking():
+    trials = tuple(_trial(0.5, i, (), distance=20.0 if i == 0 else 30.0) for i in range(4))
+    stored = SweepReport(
+        speeds_mps=(0.5,), trials=4, distance_m=120.0,
+        terrains={"rock": sweep_cell(trials, "rock", (0.5,), 0.5)}, runs=trials, wall_s=1.0,
+    )  # fmt: skip
+    assert stored.terrains["rock"].fall_rates["0.5"].failures == 0  # counted as before the rule
+    again = recount(SweepReport.from_json(stored.to_json()))
+    assert again.terrains["rock"].fall_rates["0.5"].kinds == {"too_slow": 1}
+    assert again.terrains["rock"].success_rate["0.5"] == 0.75 and again.runs == stored.runs
 
 
 def test_a_long_course_sweep_walks_the_distance_on_fresh_terrain_and_reports_rates(tmp_path):

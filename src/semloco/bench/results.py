@@ -183,7 +183,10 @@ class SweepTrial(JsonRecord):
     failure and walks on: ``distance_m`` is the class's stretch it walked (m) and
     ``failure_kinds`` every failure's kind in order (a fall as ``"fall:bump"`` / ``"fall:slip"``
     where its cause is known); ``failure`` and ``cause`` are the first failure's. Both are None
-    in a classic trial (one crossing, ended by the first failure).
+    in a classic trial (one crossing, ended by the first failure). A long-course trial's
+    ``success`` says only that the judge logged no failure: its cell
+    (`semloco.bench.sweep.sweep_cell`) also counts a trial short of its stretch as
+    ``"too_slow"``, and no success.
     """
 
     terrain: str
