@@ -223,7 +223,8 @@ def tree_env(tree: Tree) -> dict[str, str]:
         "OMP_NUM_THREADS": "1",
         "MKL_NUM_THREADS": "1",
     }
-    return {**os.environ, **fixed, "PYTHONPATH": str(tree.root / "src")}
+    # absolute: the subprocess runs in the tree's root, where a relative path would name nothing
+    return {**os.environ, **fixed, "PYTHONPATH": str((tree.root / "src").resolve())}
 
 
 def check_import(python: str, tree: Tree) -> None:

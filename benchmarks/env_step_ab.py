@@ -35,7 +35,17 @@ from pathlib import Path
 import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-from compare import ROOT, Tree, checkout_sha, machine_info, ref_worktree, resolve_ref, tree_env, write_report
+from compare import (
+    ROOT,
+    Tree,
+    check_import,
+    checkout_sha,
+    machine_info,
+    ref_worktree,
+    resolve_ref,
+    tree_env,
+    write_report,
+)
 
 WORKERS = {"old": ("old", "default"), "new": ("new", "default"), "new_proxqp": ("new", "proxqp")}
 """Who walks: the reference, this checkout as it is (DAQP, its default stance-QP solver), and
@@ -155,8 +165,10 @@ def main() -> None:
     parser.add_argument("--out", type=Path, default=ROOT / "build" / "env-step-ab.json")
     args = parser.parse_args()
     sha = resolve_ref(ROOT, args.ref)
-    old_root = args.ref_tree or ref_worktree(ROOT, sha, ROOT / "build")
+    old_root = args.ref_tree.resolve() if args.ref_tree else ref_worktree(ROOT, sha, ROOT / "build")
     trees = {"old": Tree("old", old_root, sha), "new": Tree("new", ROOT, "HEAD")}
+    for tree in trees.values():
+        check_import(args.python, tree)  # each worker must import its own tree's code
     started, machine, envs = time.perf_counter(), machine_info(), {}
     for env in args.envs.split(","):
         workers = {

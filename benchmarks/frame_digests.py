@@ -27,7 +27,17 @@ import sys
 from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-from compare import ROOT, Tree, checkout_sha, machine_info, ref_worktree, resolve_ref, tree_env, write_report
+from compare import (
+    ROOT,
+    Tree,
+    check_import,
+    checkout_sha,
+    machine_info,
+    ref_worktree,
+    resolve_ref,
+    tree_env,
+    write_report,
+)
 from env_equivalence import _canon
 
 WALKS = {
@@ -126,8 +136,12 @@ def main() -> None:
     parser.add_argument("--out", type=Path, default=Path("build/frame-digests.json"))
     args = parser.parse_args()
     sha = resolve_ref(ROOT, args.ref)
-    old = Tree("old", args.ref_tree or ref_worktree(ROOT, sha, ROOT / "build"), sha)
+    old = Tree(
+        "old", args.ref_tree.resolve() if args.ref_tree else ref_worktree(ROOT, sha, ROOT / "build"), sha
+    )
     new = Tree("new", ROOT, "HEAD")
+    for tree in (old, new):
+        check_import(args.python, tree)  # each tree's digests from its own code
     walks = {}
     for walk in WALKS:
         a = walk_digests(args.python, old, walk, args.steps, "default")
