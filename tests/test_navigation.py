@@ -176,7 +176,11 @@ def test_the_field_policies_read_no_ground_truth(kind):
 
 
 def test_the_privileged_planner_takes_the_road_round_the_deep_grass_and_the_straight_way_over_open_grass():
-    catalogue = load_catalogue()
+    shipped = load_catalogue()
+    # the field's premise: grass faster than deep grass, so the last metres to the goal go round
+    # the deep grass too (where the two are as fast, the planner may cut that corner)
+    catalogue = {**shipped, "grass": dataclasses.replace(shipped["grass"], max_safe_speed_mps=1.25)}
+    assert catalogue["grass"].max_safe_speed_mps > catalogue["deep_grass"].max_safe_speed_mps
     road = load_field("road_around_deep_grass", catalogue)
     path = plan_fastest_path(road, catalogue, road.start_xy_m, road.goal_xy_m)
     middle = path[(path[:, 0] > 8.0) & (path[:, 0] < 32.0)]
