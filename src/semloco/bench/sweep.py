@@ -7,8 +7,9 @@ trials each with a different terrain instance (bumps, textures: trial ``k`` walk
 as the trial's ``terrain_seed``) and ``env.reset`` seed (sensor noise). A
 trial succeeds when the robot reaches the end of the class stretch without a failure.
 A class's ``max_safe_speed_mps`` is the highest speed whose trials *and all slower
-speeds' trials* all succeed (on long courses: by their fall rates, `run_sweep`); ``--write`` stores
-it in the catalogue. As in the trail benchmarks and the paper, where a person steered while
+speeds' trials* all succeed (on long courses: by their fall rates, `run_sweep`; the cells are
+counted in `semloco.bench.sweep_cells`, whose names this module also gives); ``--write``
+stores it in the catalogue. As in the trail benchmarks and the paper, where a person steered while
 the speed was fixed, the operator steers every trial back to the course's centre line from the
 robot's true pose (`semloco.bench.steering.operator_steers`); ``steering="none"`` walks it
 with no yaw command at all, as sweeps stored before steering was chosen did.
@@ -21,19 +22,28 @@ the same class physics, speed, gait, robot profile and controller settings (`Swe
 from __future__ import annotations
 
 import re
-from collections import Counter
-from collections.abc import Sequence
-from dataclasses import dataclass, replace
+from dataclasses import dataclass
 from pathlib import Path
 from typing import TYPE_CHECKING
 
 import numpy as np
 
 from semloco.bench.report import profile_suffix
-from semloco.bench.results import FallRate, LearnedSpeedCell, SweepCell, SweepReport, SweepTrial, TrailResult
+from semloco.bench.results import LearnedSpeedCell, SweepReport, SweepTrial, TrailResult
 from semloco.bench.runner import controller_for_runs, run_specs
-from semloco.bench.stats import wilson
 from semloco.bench.steering import SWEEP_STEERING, operator_steers
+from semloco.bench.sweep_cells import (  # noqa: F401  (the sweep's public names)
+    PAPER_TRIAL_M,
+    REACHED_TOL_M,
+    SAFE_P_ALL_OF_FIVE,
+    TOO_SLOW,
+    fall_rate,
+    max_safe_speed,
+    max_safe_speed_from_rates,
+    reached_end,
+    recount,
+    sweep_cell,
+)
 from semloco.control import GaitSelector
 from semloco.robot.profiles import DEFAULT_PROFILE, robot_profile
 from semloco.sim.failures import Failure
@@ -44,23 +54,8 @@ if TYPE_CHECKING:
 
 DEFAULT_SPEEDS = (0.5, 0.75, 1.0, 1.25, 1.5)
 
-PAPER_TRIAL_M = 15.0
-"""The length of one trial of the paper's per-terrain experiment that the fall rates predict
-for: the paper gives none; its terrain patches are a few body lengths to some tens of metres,
-and the classic sweep's courses cross 15 m of the class, so the two sweeps' trials match."""
-
-SAFE_P_ALL_OF_FIVE = 0.5
-"""A long-course cell is safe when five trials of `PAPER_TRIAL_M` all succeed with at least this
-probability (the rate's estimate), as are all slower cells."""
-
 LEAD_M = 2.0
 """A long course's asphalt lead-in and run-out around the class's stretch."""
-
-TOO_SLOW = "too_slow"
-"""The failure of a trial that did not cross the class's stretch in twice the nominal time."""
-
-REACHED_TOL_M = 0.01
-"""A long-course trial that walked its stretch to within this reached its end."""
 
 
 @dataclass(frozen=True)
@@ -211,48 +206,6 @@ def run_distance_trial(run: SweepRun, catalogue_path: str | None = None) -> Swee
     )  # fmt: skip
 
 
-def reached_end(trial: SweepTrial, trial_m: float) -> bool:
-    """Whether a long-course trial walked its whole stretch of ``trial_m`` metres of the class
-    before its time ran out (twice the nominal time, `run_distance_trial`)."""
-    return (trial.distance_m or 0.0) >= trial_m - REACHED_TOL_M
-
-
-def fall_rate(trials: Sequence[SweepTrial], trial_m: float | None = None) -> FallRate:
-    """The failures of a cell's long-course trials per 100 m, with their interval and what they
-    predict for five trials of `PAPER_TRIAL_M` (`semloco.bench.stats.poisson_rate`).
-
-    With ``trial_m`` (each trial's stretch), a trial that did not reach its end in time counts
-    one ``"too_slow"`` failure besides those the failure judge logged, as a classic trial that
-    does not cross in time fails (`run_trial`): a crawl below half the asked speed is no safe
-    walk, though no single 6 s of it is slow enough to be judged stuck."""
-    from semloco.bench.stats import poisson_rate
-
-    kinds = Counter(k for t in trials for k in (t.failure_kinds or ()))
-    if trial_m is not None:
-        kinds.update({TOO_SLOW: sum(1 for t in trials if not reached_end(t, trial_m))})
-        kinds = +kinds  # drop a zero count
-    distance = float(sum(t.distance_m or 0.0 for t in trials))
-    rate = poisson_rate(sum(kinds.values()), max(distance, 1e-9))
-    p, p_low, p_high = rate.all_succeed(5, PAPER_TRIAL_M)
-    return FallRate(
-        failures=rate.events, distance_m=round(distance, 2), per_100m=round(rate.rate, 4),
-        low_per_100m=round(rate.low, 4), high_per_100m=round(rate.high, 4), trial_m=PAPER_TRIAL_M,
-        p_all_of_five=round(p, 4), p_all_of_five_low=round(p_low, 4), p_all_of_five_high=round(p_high, 4),
-        kinds=dict(sorted(kinds.items())),
-    )  # fmt: skip
-
-
-def max_safe_speed(results: Sequence[SweepTrial], speeds) -> float:
-    """Highest speed such that it and every slower speed succeeded in all trials (0 if none)."""
-    safe = 0.0
-    for speed in sorted(speeds):
-        trials = [r for r in results if r.speed_mps == speed]
-        if not trials or not all(r.success for r in trials):
-            break
-        safe = speed
-    return safe
-
-
 def _check_sweep(catalogue, terrains, speeds, trials, workers, distance_m, profile) -> None:
     """Refuse a sweep's bad arguments before any walking."""
     unknown = sorted(set(terrains) - set(catalogue))
@@ -335,97 +288,16 @@ def run_sweep(
         for k in range(trials)
     ]
     runs = run_specs(
-        run_trial,
-        specs,
-        SweepTrial,
-        args=(catalogue_path,),
-        workers=workers,
-        run_dir=run_dir,
-        ray_address=ray_address,
-        progress=progress,
-        inline=workers == 1 if inline is None else inline,
-    )
-    return SweepReport(
-        profile=profile,
-        speeds_mps=tuple(speeds),
-        trials=trials,
-        swing_height_m=swing_height_m,
-        distance_m=distance_m,
-        steering=steering,
-        terrains={
-            t: sweep_cell(runs.results, t, speeds, catalogue[t].max_safe_speed_mps, per_trial)
-            for t in terrains
-        },
-        runs=runs.results,
-        wall_s=runs.wall_s,
-    )
-
-
-def sweep_cell(
-    results: Sequence[SweepTrial],
-    terrain: str,
-    speeds,
-    catalogue_safe_mps: float,
-    trial_m: float | None = None,
-) -> SweepCell:
-    """One class's `SweepCell` from its trials among ``results``: success rate per speed,
-    failure kinds, falls by cause and the measured safe speed. ``trial_m``: each long-course
-    trial's stretch, so that a trial short of its end counts as ``"too_slow"`` (`fall_rate`)
-    and is no success; None: every trial is taken to have reached its end."""
-    rows = [r for r in results if r.terrain == terrain]
-    long = bool(rows) and all(r.distance_m is not None for r in rows)
-    rates = (
-        {str(s): fall_rate([r for r in rows if r.speed_mps == s], trial_m) for s in speeds} if long else None
-    )
-    causes = Counter(k.split(":", 1)[1] for r in rows for k in (r.failure_kinds or ()) if ":" in k)
-    if not long:
-        causes = Counter(r.cause for r in rows if r.cause)
-
-    def succeeded(r: SweepTrial) -> bool:
-        return r.success and (not long or trial_m is None or reached_end(r, trial_m))
-
-    kinds = {k.split(":")[0] for r in rows for k in (r.failure_kinds or (r.failure,)) if k}
-    if rates and any(TOO_SLOW in rate.kinds for rate in rates.values()):
-        kinds.add(TOO_SLOW)
-    return SweepCell(
-        success_rate={
-            str(s): float(np.mean([succeeded(r) for r in rows if r.speed_mps == s])) for s in speeds
-        },
-        success_interval={str(s): _wilson([succeeded(r) for r in rows if r.speed_mps == s]) for s in speeds},
-        failures=tuple(sorted(kinds)),
-        max_safe_speed_mps=max_safe_speed_from_rates(rates, speeds) if long else max_safe_speed(rows, speeds),
-        catalogue_max_safe_speed_mps=catalogue_safe_mps,
-        fall_causes=dict(sorted(causes.items())) or None,
-        fall_rates=rates,
-    )
-
-
-def recount(report: SweepReport) -> SweepReport:
-    """``report`` with its cells counted again from its stored trials by this version's rule
-    (`sweep_cell`): a long-course report stored before a trial short of its end counted as
-    ``"too_slow"`` gets that count, with no walk repeated."""
-    trial_m = None if report.distance_m is None else report.distance_m / report.trials
+        run_trial, specs, SweepTrial, args=(catalogue_path,), workers=workers, run_dir=run_dir,
+        ray_address=ray_address, progress=progress, inline=workers == 1 if inline is None else inline,
+    )  # fmt: skip
     cells = {
-        name: sweep_cell(report.runs, name, report.speeds_mps, cell.catalogue_max_safe_speed_mps, trial_m)
-        for name, cell in report.terrains.items()
+        t: sweep_cell(runs.results, t, speeds, catalogue[t].max_safe_speed_mps, per_trial) for t in terrains
     }
-    return replace(report, terrains=cells)
-
-
-def _wilson(successes: list[bool]) -> tuple[float, float]:
-    ci = wilson(sum(successes), len(successes))
-    return round(ci.low, 4), round(ci.high, 4)
-
-
-def max_safe_speed_from_rates(rates: dict[str, FallRate], speeds) -> float:
-    """Highest speed such that it and every slower speed make five trials of `PAPER_TRIAL_M`
-    all succeed with a chance of at least `SAFE_P_ALL_OF_FIVE` (0 if none)."""
-    safe = 0.0
-    for speed in sorted(speeds):
-        if rates[str(speed)].p_all_of_five < SAFE_P_ALL_OF_FIVE:
-            break
-        safe = speed
-    return safe
+    return SweepReport(
+        profile=profile, speeds_mps=tuple(speeds), trials=trials, swing_height_m=swing_height_m,
+        distance_m=distance_m, steering=steering, terrains=cells, runs=runs.results, wall_s=runs.wall_s,
+    )  # fmt: skip
 
 
 def set_catalogue_value(text: str, terrain: str, key: str, value: float) -> str:
