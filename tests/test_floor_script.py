@@ -7,7 +7,7 @@ from pathlib import Path
 import pytest
 
 ROOT = Path(__file__).resolve().parents[1]
-STORED = ROOT / "docs" / "results" / "trail_round5" / "trail.json"
+STORED = ROOT / "docs" / "results" / "history" / "trail_round5" / "trail.json"
 
 
 def _script():
