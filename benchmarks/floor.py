@@ -11,7 +11,7 @@ once. The runs pooled must have been walked the same way: one robot profile, one
 controller digest, one checkpoint digest per policy, one physics digest per trail; otherwise
 the script stops and names what differs. For each policy, and for each of its trails, the JSON
 written holds the runs, the failures, the kilometres walked (start to end of each path) and the
-failures per km with the exact 95 % Poisson interval (`semloco.bench.stats.poisson_rate`), and
+failures per km with the exact 95 % Poisson interval (`semloco.bench.trail_report.failures_per_km`), and
 every run's failures as the failure judge logged them.
 """
 
@@ -25,9 +25,7 @@ from collections.abc import Sequence
 from pathlib import Path
 
 from semloco.bench.results import TrailResult
-from semloco.bench.stats import PER_M, poisson_rate
-
-PER_KM = 1000.0 / PER_M  # `RateInterval`'s figures are per PER_M metres
+from semloco.bench.trail_report import failures_per_km
 
 
 def read_runs(run_dirs: Sequence[Path], policies: Sequence[str]) -> dict[str, list[TrailResult]]:
@@ -65,23 +63,18 @@ def check_walked_alike(policy: str, runs: Sequence[TrailResult]) -> None:
         raise SystemExit(f"{policy}: its runs were walked in different settings: {mixed}")
 
 
-def walked_m(run: TrailResult) -> float:
-    """The metres a run walked, from the first point of its path to where it reached."""
-    return float(run.reached_m - run.path.x_m[0])
-
-
 def rate_json(runs: Sequence[TrailResult]) -> dict:
-    """Runs, failures, km and failures per km [95 %] of ``runs``."""
-    metres = sum(walked_m(r) for r in runs)
+    """Runs, failures, km and failures per km [95 %] of ``runs``, as a trail report counts them."""
+    metres = sum(r.walked_m for r in runs)
     failures = sum(r.failures for r in runs)
-    rate = poisson_rate(failures, metres)
+    rate = failures_per_km(failures, metres)
     return {
         "runs": len(runs),
         "failures": failures,
         "km": round(metres / 1000.0, 3),
-        "per_km": round(rate.rate * PER_KM, 3),
-        "low_per_km": round(rate.low * PER_KM, 3),
-        "high_per_km": round(rate.high * PER_KM, 3),
+        "per_km": rate["failures_per_km"],
+        "low_per_km": rate["failures_per_km_low"],
+        "high_per_km": rate["failures_per_km_high"],
     }
 
 
@@ -97,7 +90,7 @@ def floor_json(policy: str, runs: Sequence[TrailResult]) -> dict:
             {
                 "trail": r.trail,
                 "seed": r.seed,
-                "walked_m": round(walked_m(r), 1),
+                "walked_m": round(r.walked_m, 1),
                 "failures": r.failures,
                 "completed": r.completed,
                 "time_min": round(r.traversal_time_s / 60.0, 2),

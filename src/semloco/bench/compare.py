@@ -149,7 +149,7 @@ def policy_figures(report: TrailReport, policy: str) -> PolicyFigures:
         known = ", ".join(dict.fromkeys(r.policy for r in report.runs))
         raise ValueError(f"no runs of policy {policy!r} in the result (it has: {known})")
     times = tuple(r.traversal_time_s / 60.0 for r in runs)
-    metres = sum(r.reached_m - r.path.x_m[0] for r in runs)
+    metres = sum(r.walked_m for r in runs)
     failures = sum(r.failures for r in runs)
     return PolicyFigures(
         policy, len(runs), bootstrap_mean(times), poisson_rate(failures, max(metres, 1e-9)), times

@@ -90,6 +90,11 @@ class TrailResult(JsonRecord):
         """Where the run ended (world x, m)."""
         return self.path.x_m[-1]
 
+    @property
+    def walked_m(self) -> float:
+        """The metres the run walked, from the first point of its path to where it ended."""
+        return float(self.reached_m - self.path.x_m[0])
+
 
 @dataclass(frozen=True, kw_only=True)
 class TrailSummary(JsonRecord):

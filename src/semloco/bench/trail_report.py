@@ -67,7 +67,7 @@ def summarize(results: Sequence[TrailResult]) -> tuple[TrailSummary, ...]:
             for k, v in r.speed_by_terrain_mps.items():
                 terr.setdefault(k, []).append(v)
         paper = PAPER_TRAIL.get(_paper_key(policy))
-        metres = float(sum(r.reached_m - r.path.x_m[0] for r in rs))  # walked, start to end
+        metres = float(sum(r.walked_m for r in rs))
         rows.append(
             TrailSummary(
                 policy=policy,
@@ -87,7 +87,7 @@ def summarize(results: Sequence[TrailResult]) -> tuple[TrailSummary, ...]:
                 failure_causes=failure_causes(rs),
                 fall_causes=fall_causes(rs) or None,
                 distance_km=round(metres / 1000.0, 3),
-                **_per_km(int(fails.sum()), metres),
+                **failures_per_km(int(fails.sum()), metres),
                 privileged=_privileged(rs),
                 time_min_low=round(t_ci.low, 2),
                 time_min_high=round(t_ci.high, 2),
@@ -108,7 +108,7 @@ def _privileged(results: Sequence[TrailResult]) -> bool | None:
         return None
 
 
-def _per_km(failures: int, metres: float) -> dict[str, float | None]:
+def failures_per_km(failures: int, metres: float) -> dict[str, float | None]:
     """`TrailSummary`'s failures per km with the ends of their interval (None: nothing walked)."""
     if metres <= 0.0:
         return {"failures_per_km": None, "failures_per_km_low": None, "failures_per_km_high": None}
